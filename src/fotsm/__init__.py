@@ -46,7 +46,11 @@ from .manifold import exponents as exponents
 from .networks import RBFNetwork as RBFNetwork
 from .signals import Signal as Signal
 from .signals import SignalVector as SignalVector
+from .simulation import Actuator as Actuator
+from .simulation import ActuatorModel as ActuatorModel
 from .simulation import Experiment as Experiment
+from .simulation import Sensor as Sensor
+from .simulation import SensorModel as SensorModel
 from .simulation import SimulationResult as SimulationResult
 from .simulation import simulate as simulate
 from .systems import ChainSystem as ChainSystem

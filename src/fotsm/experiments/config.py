@@ -24,6 +24,9 @@ chi = 5
 Ts = 1e-4
 T = 10.0
 [metrics]                        # optional: the tolerances of the convergence times
+[sensor]                         # optional: noise_std or noise_half_width, resolution, delay, seed
+[actuator]                       # optional: u_max (u_min), rate_limit, resolution, time_constant,
+                                 #   computation_delay (see fotsm.simulation.loop_models)
 [sweep]                          # for fotsm sweep: see SweepTable
 ```
 
@@ -139,6 +142,30 @@ class MetricsTable(Table):
     tolerances: list[Annotated[float, Field(gt=0)]] = Field([1e-2, 1e-3], min_length=1)
 
 
+PerEntry = float | list[float]
+
+
+class SensorTable(Table):
+    """[sensor]: the loop's measurement (`fotsm.SensorModel`; a number, or one per state)."""
+
+    noise_std: PerEntry = 0.0
+    noise_half_width: PerEntry = 0.0
+    resolution: PerEntry | None = None
+    delay: int = 0
+    seed: int = 0
+
+
+class ActuatorTable(Table):
+    """[actuator]: the loop's actuation (`fotsm.ActuatorModel`; a number, or one per input)."""
+
+    u_max: PerEntry | None = None
+    u_min: PerEntry | None = None
+    rate_limit: PerEntry | None = None
+    resolution: PerEntry | None = None
+    time_constant: PerEntry | None = None
+    computation_delay: bool = False
+
+
 class Uniform(Table):
     """Uniform on [low, high] (per component for a vector)."""
 
@@ -205,7 +232,7 @@ class SweepSystemTable(Table):
 class SweepTable(Table):
     """[sweep]: how many trajectories, the seed, and what varies (`[sweep.system.x0]`,
     `[sweep.system.parameters.NAME]`, `[sweep.controller.NAME]`, `[sweep.network.NAME]`,
-    each a distribution), with the convergence tolerance and optional deadline that decide
+    `[sweep.sensor.NAME]`, `[sweep.actuator.NAME]`, each a distribution), with the convergence tolerance and optional deadline that decide
     success, how many worst cases to write, and which one or two columns the heat map shows."""
 
     trajectories: int | None = Field(None, ge=1, le=100_000_000)
@@ -218,6 +245,8 @@ class SweepTable(Table):
     system: SweepSystemTable = SweepSystemTable()
     controller: dict[str, Distribution] = {}
     network: dict[str, Distribution] = {}
+    sensor: dict[str, Distribution] = {}
+    actuator: dict[str, Distribution] = {}
 
 
 class ExperimentConfig(Table):
@@ -230,6 +259,8 @@ class ExperimentConfig(Table):
     network: NetworkTable | None = None
     simulation: SimulationTable
     metrics: MetricsTable = MetricsTable()
+    sensor: SensorTable | None = None
+    actuator: ActuatorTable | None = None
     sweep: SweepTable | None = None
 
 

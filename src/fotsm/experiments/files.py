@@ -22,6 +22,7 @@ from ..controllers.base import SampledController
 from ..controllers.registry import build_controller
 from ..errors import ConfigurationError
 from ..simulation.experiment import Experiment
+from ..simulation.loop_models import ActuatorModel, SensorModel
 from ..systems.expression_system import ExpressionSystem
 from ..systems.expressions import parse_expression
 from ..systems.generated import compile_scalar
@@ -129,15 +130,30 @@ def make_controller(
         return build_controller(config.controller.kind, plant, config.simulation.Ts, **merged)
 
 
+def sensor_model(config: ExperimentConfig, overrides: Mapping[str, Any] | None = None) -> SensorModel:
+    """The [sensor] table's model (ideal without one), with some fields replaced."""
+    given = config.sensor.model_dump() if config.sensor is not None else {}
+    return SensorModel(**{**given, **(overrides or {})})
+
+
+def actuator_model(config: ExperimentConfig, overrides: Mapping[str, Any] | None = None) -> ActuatorModel:
+    """The [actuator] table's model (ideal without one), with some fields replaced."""
+    given = config.actuator.model_dump() if config.actuator is not None else {}
+    return ActuatorModel(**{**given, **(overrides or {})})
+
+
 def build_experiment(config: ExperimentConfig, name: str = "experiment") -> Experiment:
     """The experiment a validated configuration describes."""
     plant = build_plant(config.system)
     controller = make_controller(config, plant, controller_parameters(config, plant))
+    sensor, actuator = sensor_model(config), actuator_model(config)
+    sensor.packed(plant.n_states)  # per-state and per-input values must fit the plant
+    actuator.packed(plant.n_inputs, config.simulation.Ts)
     with located("system"):
         return Experiment(
             plant, controller, config.system.x0, config.simulation.T,
             t0=config.simulation.t0, substeps=config.simulation.substeps,
-            name=name, description=config.description,
+            name=name, description=config.description, sensor=sensor, actuator=actuator,
         )
 
 

@@ -7,8 +7,11 @@ what the metrics need (the last sample outside the tolerance, the peak of max|x_
 tail, the total variation and the peak of u), so memory does not grow with the horizon and a
 task can run thousands of trajectories.
 
-Per trajectory j the rows `x0s[j]`, `plant_params[j]`, `law_params[j]`, `initial_states[j]`
-and `prepare_params[j]` are used; a matrix of one row serves every trajectory.
+Per trajectory j the rows `x0s[j]`, `plant_params[j]`, `law_params[j]`, `initial_states[j]`,
+`prepare_params[j]`, `sensor_params[j]` and `actuator_params[j]` are used; a matrix of one row
+serves every trajectory. `trajectories[j]` keys trajectory j's sensor noise (its index in a
+sweep), so that its noise does not depend on the batch it runs in. The metrics are those of the
+true state and of the input the plant received (the actuator's output).
 """
 
 from __future__ import annotations
@@ -20,8 +23,9 @@ from .. import _status
 from .._jit import ADVANCE_TYPE, F8, I8, LAW_TYPE, MATRIX, PREPARE_TYPE, VECTOR, compiled, interpreted, kernel
 from ..errors import ConfigurationError
 from ..signals import SignalVector, signal_derivative
-from .engine import DEFAULT_DIVERGENCE_BOUND, PreparedRun, closed_loop, control_sample, hold_and_advance
+from .engine import DEFAULT_DIVERGENCE_BOUND, PreparedRun, closed_loop, hold_and_advance, loop_control
 from .experiment import Experiment
+from .loop_models import A_ACTIVE, S_ACTIVE, S_DELAY
 from .rk4 import max_abs
 
 #: The columns of `BatchRun.execute`'s result.
@@ -63,6 +67,7 @@ def measured_magnitude(t, x, reference, reference_order):  # type: ignore[no-unt
 def trajectory_metrics(  # type: ignore[no-untyped-def]
     advance, plant_params, prepare, uses_prepare, prepare_params, law, law_params, law_state, work, z, x, u,
     u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start, reference, reference_order, out,
+    trajectory, loop_models,
 ):
     """Run one trajectory from the state in x and the law state in law_state; write its metrics.
 
@@ -70,14 +75,20 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     last sample time with max|x_i| >= tol (t0 if none, inf if the last), the residual band the
     peak of max|x_i| from `tail_start`, the chattering index the total variation of u per
     second; with a reference, of the tracking errors instead of x (see `measured_magnitude`).
-    A run stopped early (status != OK) has t_conv = band = inf.
+    A run stopped early (status != OK) has t_conv = band = inf. `loop_models` is (sensor
+    params, delay line, measurement, actuator params, actuator state, actuator output).
     """
+    sensor_params, sensor_buffer, measured, actuator_params, actuator_state, applied = loop_models
     last_outside = -1
     band = 0.0
     variation = 0.0
     peak_u = 0.0
     status = _status.OK
     k_end = n_samples - 1
+    seen = x if sensor_params[S_ACTIVE] == 0.0 else measured
+    held = u if actuator_params[A_ACTIVE] == 0.0 else applied
+    for i in range(actuator_state.size):
+        actuator_state[i] = 0.0
     for k in range(n_samples):
         t = t0 + k * Ts
         magnitude = measured_magnitude(t, x, reference, reference_order)
@@ -85,18 +96,21 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
             last_outside = k
         if t >= tail_start and magnitude > band:
             band = magnitude
-        status = control_sample(t, x, z, uses_prepare, prepare, prepare_params, law, law_params, law_state, work, u, log)
+        status = loop_control(
+            k, t, trajectory, x, seen, sensor_params, sensor_buffer, uses_prepare, prepare, prepare_params, law,
+            law_params, law_state, work, z, u, log, actuator_params, actuator_state, held,
+        )
         if status != _status.OK:
             k_end = k
             break
-        for i in range(u.size):
-            peak_u = max(peak_u, abs(u[i]))
+        for i in range(held.size):
+            peak_u = max(peak_u, abs(held[i]))
             if k > 0:
-                variation += abs(u[i] - u_previous[i])
-            u_previous[i] = u[i]
+                variation += abs(held[i] - u_previous[i])
+            u_previous[i] = held[i]
         if k + 1 == n_samples:
             break
-        status = hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound)
+        status = hold_and_advance(advance, t, x, held, plant_params, Ts, substeps, stages, bound)
         if status != _status.OK:
             k_end = k + 1
             break
@@ -121,12 +135,14 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     types.void(
         ADVANCE_TYPE, MATRIX, PREPARE_TYPE, types.boolean, MATRIX, LAW_TYPE, MATRIX, MATRIX, MATRIX, VECTOR, VECTOR,
         VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, MATRIX, F8, F8, I8, I8, F8, F8, F8, VECTOR, I8, MATRIX,
+        types.int64[::1], MATRIX, VECTOR, VECTOR, MATRIX, VECTOR, VECTOR,
     )
 )
 def batch_loop(  # type: ignore[no-untyped-def]
     advance, plant_params, prepare, uses_prepare, prepare_params, law, law_params, initial_states, x0s,
     law_state, work, z, x, u, u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start,
-    reference, reference_order, out,
+    reference, reference_order, out, trajectories, sensor_params, sensor_buffer, measured, actuator_params,
+    actuator_state, applied,
 ):
     """Every trajectory j of x0s: from x0s[j] with the law state initial_states[j]; metrics
     into out[j] (columns `METRICS`)."""
@@ -136,7 +152,8 @@ def batch_loop(  # type: ignore[no-untyped-def]
         trajectory_metrics(
             advance, row(plant_params, j), prepare, uses_prepare, row(prepare_params, j), law, row(law_params, j),
             law_state, work, z, x, u, u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start,
-            reference, reference_order, out[j],
+            reference, reference_order, out[j], trajectories[j],
+            (row(sensor_params, j), sensor_buffer, measured, row(actuator_params, j), actuator_state, applied),
         )
 
 
@@ -194,20 +211,36 @@ class BatchRun:
         law_params: np.ndarray | None = None,
         initial_states: np.ndarray | None = None,
         prepare_params: np.ndarray | None = None,
+        sensor_params: np.ndarray | None = None,
+        actuator_params: np.ndarray | None = None,
+        trajectories: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Metrics (one row per row of x0s, columns `METRICS`); parameters default to the run's."""
+        """Metrics (one row per row of x0s, columns `METRICS`); parameters default to the run's
+        (the loop models' rows are `SensorModel.packed` and `ActuatorModel.packed`), and the
+        trajectories' noise keys to 0, 1, 2, ..."""
         run, parts = self.run, self.prepared.parts
         starts = _rows("x0s", x0s, run.plant.n_states)
         plant = _rows("plant_params", run.plant.params if plant_params is None else plant_params, run.plant.params.size)
         law = _rows("law_params", parts.params if law_params is None else law_params, parts.params.size)
         states = _rows("initial_states", parts.initial_state if initial_states is None else initial_states, parts.initial_state.size)
         prepared = _rows("prepare_params", parts.prepare_params if prepare_params is None else prepare_params, parts.prepare_params.size)
+        models = self.prepared.loop_models
+        sensor = _rows("sensor_params", models.sensor_params if sensor_params is None else sensor_params, models.sensor_params.size)
+        actuator = _rows(
+            "actuator_params", models.actuator_params if actuator_params is None else actuator_params, models.actuator_params.size
+        )
+        keys = np.arange(starts.shape[0], dtype=np.int64) if trajectories is None else np.ascontiguousarray(trajectories, dtype=np.int64)
+        if keys.shape != (starts.shape[0],):
+            raise ConfigurationError(f"trajectories must have one index per row of x0s ({starts.shape[0]}); got shape {keys.shape}")
+        longest = int(sensor[:, S_DELAY].max()) if np.any(sensor[:, S_ACTIVE]) else 0
+        buffer = np.zeros((longest + 1) * run.plant.n_states if longest else 0)
         out = np.empty((starts.shape[0], len(METRICS)))
         x, u, log, stages = self.prepared.scratch
         self.loop(
             run.plant.advance, plant, self.prepared.prepare, parts.prepare is not None, prepared, parts.law, law, states,
             starts, self.prepared.state, self.prepared.work, self.prepared.z, x, u, self.u_previous, log, stages,
             run.t0, run.Ts, run.substeps, self.n_samples, self.prepared.bound, self.tolerance, self.tail_start,
-            self.reference, self.reference_order, out,
+            self.reference, self.reference_order, out, keys, sensor, buffer, models.measured, actuator,
+            models.actuator_state, models.applied,
         )
         return out

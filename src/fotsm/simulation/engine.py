@@ -2,7 +2,9 @@
 
 At each sample $t_k = t_0 + k T_s$ the loop runs the controller's `prepare` and `law` on
 $x(t_k)$, holds $u_k$ over $[t_k, t_{k+1})$ and integrates the plant over the sample in
-`substeps` RK4 steps. It stops at the first non-finite or diverging state, or at a law's error
+`substeps` RK4 steps. With a sensor or an actuator model (`loop_models`) the law reads the
+sensor's measurement instead of $x(t_k)$ and the plant receives the actuator's output instead
+of $u_k$; with both ideal the loop skips them and runs exactly as the ideal loop. It stops at the first non-finite or diverging state, or at a law's error
 status, and returns (status, sample index); `simulate` turns those into errors.
 
 The loop is compiled once, for the function types of `fotsm._jit`, whatever the plant and the
@@ -34,6 +36,7 @@ from .._jit import (
 from .._validation import format_array, one_of, positive, positive_int
 from ..errors import ConfigurationError, DivergenceError, FotsmError, NonFiniteError
 from .experiment import Experiment
+from .loop_models import A_ACTIVE, ACTUATOR_STATE_BLOCKS, S_ACTIVE, actuate, measure
 from .result import SimulationResult
 from .rk4 import max_abs
 
@@ -77,32 +80,71 @@ def hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound
     return _status.OK
 
 
+@kernel
+def loop_control(  # type: ignore[no-untyped-def]
+    k, t, trajectory, x, measured, sensor_params, sensor_buffer, uses_prepare, prepare, prepare_params, law,
+    law_params, law_state, work, z, u, log, actuator_params, actuator_state, applied,
+):
+    """The controller's side of sample k: measure (unless the sensor is ideal, when
+    `measured` is x itself), run the law, and drive the actuator (unless it is ideal, when
+    `applied` is u itself); the law's status. While a delayed sensor has not delivered its
+    first measurement the law does not run: u = 0 and the logs are NaN."""
+    ready = True
+    if sensor_params[S_ACTIVE] != 0.0:
+        ready = measure(k, trajectory, x, sensor_params, sensor_buffer, measured)
+    status = _status.OK
+    if ready:
+        status = control_sample(t, measured, z, uses_prepare, prepare, prepare_params, law, law_params, law_state, work, u, log)
+    else:
+        for i in range(u.size):
+            u[i] = 0.0
+        for i in range(log.size):
+            log[i] = np.nan
+    if actuator_params[A_ACTIVE] != 0.0:
+        actuate(u, actuator_params, actuator_state, applied)
+    return status
+
+
 @compiled(
     types.UniTuple(I8, 2)(
         ADVANCE_TYPE, VECTOR, PREPARE_TYPE, types.boolean, VECTOR, LAW_TYPE, VECTOR, VECTOR, VECTOR,
         VECTOR, VECTOR, VECTOR, VECTOR, MATRIX, F8, F8, I8, F8, VECTOR, MATRIX, MATRIX, MATRIX,
+        VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, I8, MATRIX,
     )
 )
 def closed_loop(  # type: ignore[no-untyped-def]
     advance, plant_params, prepare, uses_prepare, prepare_params, law, law_params, law_state, work,
     z, x, u, log, stages, t0, Ts, substeps, bound, t_out, x_out, u_out, log_out,
+    sensor_params, sensor_buffer, measured, actuator_params, actuator_state, applied, trajectory, command_out,
 ):
-    """Run the loop from the state in `x` over `t_out.size` samples, writing t, x, u and the
-    logs; returns (status, k). The law reads x itself unless `uses_prepare`, then z as
-    prepared. `u`, `log` and `stages` (5 x n) are scratch."""
+    """Run the loop from the state in `x` over `t_out.size` samples, writing t, x, the input
+    the plant received and the logs (and, with an actuator model, the law's command); returns
+    (status, k). The law reads x itself unless `uses_prepare`, then z as prepared. `u`, `log`,
+    `stages` (5 x n), `measured` and `applied` are scratch; `trajectory` keys the noise."""
     n_samples = t_out.size
+    ideal_sensor = sensor_params[S_ACTIVE] == 0.0
+    ideal_actuator = actuator_params[A_ACTIVE] == 0.0
+    seen = x if ideal_sensor else measured
+    held = u if ideal_actuator else applied
+    for i in range(actuator_state.size):
+        actuator_state[i] = 0.0
     for k in range(n_samples):
         t = t0 + k * Ts
         t_out[k] = t
         store_row(x_out, k, x)
-        status = control_sample(t, x, z, uses_prepare, prepare, prepare_params, law, law_params, law_state, work, u, log)
-        store_row(u_out, k, u)
+        status = loop_control(
+            k, t, trajectory, x, seen, sensor_params, sensor_buffer, uses_prepare, prepare, prepare_params, law,
+            law_params, law_state, work, z, u, log, actuator_params, actuator_state, held,
+        )
+        store_row(u_out, k, held)
         store_row(log_out, k, log)
+        if not ideal_actuator:
+            store_row(command_out, k, u)
         if status != _status.OK:
             return status, k
         if k + 1 == n_samples:
             break
-        status = hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound)
+        status = hold_and_advance(advance, t, x, held, plant_params, Ts, substeps, stages, bound)
         if status != _status.OK:
             t_out[k + 1] = t0 + (k + 1) * Ts
             store_row(x_out, k + 1, x)
@@ -127,15 +169,17 @@ class PreparedRun:
             raise ConfigurationError("engine='compiled' needs a compiled plant and controller; a user function did not compile")
         self.run, self.parts, self.prepare = run, parts, prepare
         self.loop = closed_loop if fast and engine != "python" else interpreted(closed_loop)
-        n, n_states, n_logs = run.n_samples(), plant.n_states, len(parts.log_names)
+        n, n_states, n_logs, m = run.n_samples(), plant.n_states, len(parts.log_names), parts.n_inputs
         self.t_out, self.x_out = np.empty(n), np.empty((n, n_states))
-        self.u_out, self.log_out = np.empty((n, parts.n_inputs)), np.empty((n, n_logs))
+        self.u_out, self.log_out = np.empty((n, m)), np.empty((n, n_logs))
         self.state, self.work, self.z = np.empty_like(parts.initial_state), np.zeros(parts.work_size), np.zeros(parts.z_size)
-        self.scratch = (np.empty(n_states), np.zeros(parts.n_inputs), np.zeros(n_logs), np.empty((5, n_states)))
+        self.scratch = (np.empty(n_states), np.zeros(m), np.zeros(n_logs), np.empty((5, n_states)))
+        self.loop_models = LoopArrays(run, rows=n)
 
-    def execute(self) -> tuple[int, int]:
-        """Run the loop from the experiment's initial state; (status, last sample index)."""
-        run, parts = self.run, self.parts
+    def execute(self, trajectory: int = 0) -> tuple[int, int]:
+        """Run the loop from the experiment's initial state; (status, last sample index).
+        `trajectory` keys the sensor's noise (trajectory j of a batch draws the same noise)."""
+        run, parts, models = self.run, self.parts, self.loop_models
         x, u, log, stages = self.scratch
         x[:] = run.x0
         self.state[:] = parts.initial_state
@@ -143,18 +187,38 @@ class PreparedRun:
             run.plant.advance, run.plant.params, self.prepare, parts.prepare is not None, parts.prepare_params,
             parts.law, parts.params, self.state, self.work, self.z, x, u, log, stages,
             run.t0, run.Ts, run.substeps, self.bound, self.t_out, self.x_out, self.u_out, self.log_out,
+            models.sensor_params, models.sensor_buffer, models.measured, models.actuator_params, models.actuator_state,
+            models.applied, int(trajectory), models.command_out,
         )
         return int(status), int(k)
 
     def result(self, wall_time: float = float("nan")) -> SimulationResult:
         """The arrays as a result (not copied)."""
-        plant = self.run.plant
+        plant, logs, log_names = self.run.plant, self.log_out, self.parts.log_names
+        if not self.run.actuator.ideal:  # the law's command beside what the plant received
+            logs = np.hstack([logs, self.loop_models.command_out])
+            log_names = (*log_names, *(f"{name}_command" for name in plant.input_names))
         return SimulationResult(
-            t=self.t_out, x=self.x_out, inputs=self.u_out, logs=self.log_out,
-            state_names=plant.state_names, input_names=plant.input_names, log_names=self.parts.log_names,
+            t=self.t_out, x=self.x_out, inputs=self.u_out, logs=logs,
+            state_names=plant.state_names, input_names=plant.input_names, log_names=log_names,
             Ts=self.run.Ts, substeps=self.run.substeps,
             engine="compiled" if self.loop is closed_loop else "python", name=self.run.name, wall_time=wall_time,
         )
+
+
+class LoopArrays:
+    """The loop models' packed parameters and scratch for one run (or, with `rows`, the
+    commands of that many samples): what `closed_loop` and the batch kernel read."""
+
+    def __init__(self, run: Experiment, rows: int = 1) -> None:
+        n, m = run.plant.n_states, run.plant.n_inputs
+        self.sensor_params = run.sensor.packed(n)
+        self.actuator_params = run.actuator.packed(m, run.Ts)
+        self.sensor_buffer = np.zeros(run.sensor.buffer_size(n))
+        self.measured = np.zeros(n)
+        self.actuator_state = np.zeros(ACTUATOR_STATE_BLOCKS * m)
+        self.applied = np.zeros(m)
+        self.command_out = np.zeros((0 if run.actuator.ideal else rows, m))
 
 
 def simulate(

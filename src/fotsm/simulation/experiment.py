@@ -9,6 +9,7 @@ import numpy as np
 
 from .._validation import positive, positive_int, real_number, vector
 from ..errors import ConfigurationError
+from .loop_models import ActuatorModel, SensorModel
 
 
 @dataclass(frozen=True, eq=False)
@@ -16,7 +17,9 @@ class Experiment:
     """What `simulate` runs: `plant` from `x0` at `t0` for `T` seconds under `controller`.
 
     The controller carries the sample period Ts (the only place it is stored); `substeps` is
-    the number of RK4 steps per sample. `description` is free text for reports.
+    the number of RK4 steps per sample. `description` is free text for reports. `sensor` and
+    `actuator` are the loop's measurement and actuation (`fotsm.SensorModel`,
+    `fotsm.ActuatorModel`; ideal by default).
     """
 
     plant: Any
@@ -27,6 +30,8 @@ class Experiment:
     substeps: int = 1
     name: str = "experiment"
     description: str = ""
+    sensor: SensorModel = SensorModel()
+    actuator: ActuatorModel = ActuatorModel()
 
     def __post_init__(self) -> None:
         check_plant_and_controller(self.plant, self.controller)
@@ -34,6 +39,12 @@ class Experiment:
         object.__setattr__(self, "T", positive("T", self.T))
         object.__setattr__(self, "t0", real_number("t0", self.t0))
         object.__setattr__(self, "substeps", positive_int("substeps", self.substeps))
+        if not isinstance(self.sensor, SensorModel):
+            raise ConfigurationError(f"sensor must be a fotsm.SensorModel; got {self.sensor!r}")
+        if not isinstance(self.actuator, ActuatorModel):
+            raise ConfigurationError(f"actuator must be a fotsm.ActuatorModel; got {self.actuator!r}")
+        self.sensor.packed(self.plant.n_states)  # per-state values must fit the plant
+        self.actuator.packed(self.plant.n_inputs, self.Ts)
 
     @property
     def Ts(self) -> float:

@@ -28,7 +28,15 @@ from ..controllers.base import LawParts
 from ..controllers.tracking import TrackingController
 from ..errors import AdmissibilityWarning, ConfigurationError
 from ..experiments.config import ExperimentConfig, Grid
-from ..experiments.files import MODEL_PARAMETERS, build_experiment, controller_parameters, located, make_controller
+from ..experiments.files import (
+    MODEL_PARAMETERS,
+    actuator_model,
+    build_experiment,
+    controller_parameters,
+    located,
+    make_controller,
+    sensor_model,
+)
 from ..simulation.batch import BAND, METRICS, STATUS, T_CONV, BatchRun
 from .sampling import SweptParameter, check_samplable, grid_size, sample, sample_range
 
@@ -47,6 +55,7 @@ OUTCOMES = {
     INVALID: "invalid parameters",
 }
 CONTROLLER_SECTIONS = ("controller.", "network.")
+LOOP_SECTIONS = ("sensor.", "actuator.")
 
 
 @dataclass(frozen=True)
@@ -93,10 +102,14 @@ def swept_parameters(config: ExperimentConfig) -> list[SweptParameter]:
     sections = (
         ("controller", spec.controller, config.controller.parameters()),
         ("network", spec.network, config.network.parameters() if config.network else {}),
+        ("sensor", spec.sensor, sensor_model(config).__dict__),
+        ("actuator", spec.actuator, actuator_model(config).__dict__),
     )
     for section, table, given in sections:
         for name, distribution in table.items():
-            base = _numeric_base(section, name, given.get(name))
+            if section in ("sensor", "actuator") and name not in given:
+                raise ConfigurationError(f"sweep.{section}.{name}: [{section}] has no field {name!r}; its fields: {', '.join(given)}")
+            base = _numeric_base(section, name, _listed(given.get(name)))
             size = len(base) if isinstance(base, list) else 1 if base is not None else _widest(distribution)
             found.append(SweptParameter(f"{section}.{name}", base, size, distribution))
     for parameter in found:
@@ -105,6 +118,11 @@ def swept_parameters(config: ExperimentConfig) -> list[SweptParameter]:
         except ValueError as error:
             raise ConfigurationError(f"sweep.{parameter.path}: {error}") from None
     return found
+
+
+def _listed(value: Any) -> Any:
+    """A loop model's tuple of per-entry values as the list a file gives."""
+    return list(value) if isinstance(value, tuple) else value
 
 
 def _widest(distribution: Any) -> int:
@@ -130,7 +148,7 @@ class Study:
         if not self.parameters:
             raise ConfigurationError(
                 "[sweep] varies nothing: give a distribution in [sweep.system.x0], [sweep.system.parameters.NAME], "
-                "[sweep.controller.NAME] or [sweep.network.NAME]"
+                "[sweep.controller.NAME], [sweep.network.NAME], [sweep.sensor.NAME] or [sweep.actuator.NAME]"
             )
         self.experiment = build_experiment(config, name)
         self.plant = self.experiment.plant
@@ -153,6 +171,7 @@ class Study:
         identity = f"{self.config_json}|{__version__}|{self.n_trajectories}|{self.chunk_size}"
         self.fingerprint = hashlib.sha256(identity.encode("utf-8")).hexdigest()
         self._parts_memo: dict[tuple[float, ...], LawParts | str] = {}
+        self._loop_memo: dict[tuple[str, tuple[float, ...]], np.ndarray | str] = {}
 
     def _count(self) -> int:
         points = grid_size(self.parameters)
@@ -192,10 +211,57 @@ class Study:
                 value = parameter.plain(bound)
                 with located(f"sweep.{parameter.path}: at {name} = {value} (the {end} end of its distribution)"):
                     self._parts_for({name: value})
+        for parameter in self._loop_parameters():
+            for end, bound in zip(("low", "high"), sample_range(parameter), strict=True):
+                section, name = parameter.path.split(".", 1)
+                value = parameter.plain(bound)
+                with located(f"sweep.{parameter.path}: at {name} = {value} (the {end} end of its distribution)"):
+                    self._loop_row(section, {name: value})
         self.batch.execute(self.experiment.x0)
 
     def _controller_parameters(self) -> list[SweptParameter]:
         return [p for p in self.parameters if p.path.startswith(CONTROLLER_SECTIONS)]
+
+    def _loop_parameters(self) -> list[SweptParameter]:
+        return [p for p in self.parameters if p.path.startswith(LOOP_SECTIONS)]
+
+    def _loop_row(self, section: str, overrides: dict[str, Any]) -> np.ndarray:
+        """The packed sensor or actuator of the file with some fields replaced."""
+        if section == "sensor":
+            return sensor_model(self.config, overrides).packed(self.plant.n_states)
+        return actuator_model(self.config, overrides).packed(self.plant.n_inputs, self.experiment.Ts)
+
+    def _loop_rows(self, values: np.ndarray, valid: np.ndarray) -> dict[str, np.ndarray]:
+        """The batch kernel's rows of sensor and actuator parameters; rows refused turn invalid."""
+        rows: dict[str, np.ndarray] = {}
+        for section in ("sensor", "actuator"):
+            swept = [(p, c) for p, c in self._columns() if p.path.startswith(section + ".")]
+            if not swept:
+                continue
+            matrix = []
+            for j in range(values.shape[0]):
+                key = (section, tuple(v for _, c in swept for v in values[j, c]))
+                if key not in self._loop_memo:
+                    overrides = {p.path.split(".", 1)[1]: p.plain(values[j, c]) for p, c in swept}
+                    try:
+                        self._loop_memo[key] = self._loop_row(section, overrides)
+                    except ConfigurationError as error:
+                        self._loop_memo[key] = str(error)
+                packed = self._loop_memo[key]
+                if isinstance(packed, str):
+                    valid[j] = False
+                    packed = self._loop_row(section, {})
+                matrix.append(packed)
+            rows[f"{section}_params"] = np.array(matrix)
+        return rows
+
+    def _columns(self) -> list[tuple[SweptParameter, slice]]:
+        """Each swept parameter with its columns in the sampled values."""
+        found, column = [], 0
+        for parameter in self.parameters:
+            found.append((parameter, slice(column, column + len(parameter.columns))))
+            column += len(parameter.columns)
+        return found
 
     def _parts_for(self, overrides: dict[str, Any]) -> LawParts:
         with warnings.catch_warnings():
@@ -227,10 +293,9 @@ class Study:
         x0s = np.tile(self.experiment.x0, (rows, 1))
         plant_params = self.plant.params[None, :]
         controller: list[tuple[SweptParameter, slice]] = []
-        column = 0
-        for parameter in self.parameters:
-            columns = slice(column, column + len(parameter.columns))
-            column = columns.stop
+        for parameter, columns in self._columns():
+            if parameter.path.startswith(LOOP_SECTIONS):
+                continue
             if parameter.path == "system.x0":
                 x0s[:] = values[:, columns]
             elif parameter.path.startswith("system.parameters."):
@@ -254,7 +319,8 @@ class Study:
                 law["law_params"][j], law["initial_states"][j], law["prepare_params"][j] = (
                     parts.params, parts.initial_state, parts.prepare_params,
                 )
-        return {"x0s": x0s, "plant_params": np.ascontiguousarray(plant_params), **law}, valid
+        loop = self._loop_rows(values, valid)
+        return {"x0s": x0s, "plant_params": np.ascontiguousarray(plant_params), **law, **loop}, valid
 
     def run_chunk(self, index: int) -> ChunkResult:
         """Sample, build and run chunk `index`; invalid rows get status `INVALID`."""
@@ -266,7 +332,8 @@ class Study:
         metrics[:, T_CONV] = metrics[:, BAND] = np.inf
         if valid.any():
             picked = {key: matrix if matrix.shape[0] == 1 else matrix[valid] for key, matrix in arrays.items()}
-            metrics[valid] = self.batch.execute(**picked)
+            trajectories = np.arange(start, stop, dtype=np.int64)[valid]  # the noise of trajectory i is keyed by i
+            metrics[valid] = self.batch.execute(**picked, trajectories=trajectories)
         return ChunkResult(index, start, values, metrics)
 
 
