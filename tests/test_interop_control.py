@@ -147,3 +147,21 @@ def test_mismatched_or_clashing_systems_are_refused() -> None:
     clashing = fotsm.Plant(rhs=chain.rhs, params=chain.params, state_names=["s", "x2"], input_names=["u"], name="clash")
     with pytest.raises(ConfigurationError, match="'s' stand twice"):
         sampled_loop_system(clashing, fotsm.paper_case(2).controller)
+
+
+def test_the_loop_system_runs_the_engines_sensor_and_actuator() -> None:
+    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(
+        T=0.5,
+        sensor=fotsm.SensorModel(noise_std=1e-3, resolution=1e-3, delay=2, seed=5),
+        actuator=fotsm.ActuatorModel(u_max=4.0, rate_limit=3e3, time_constant=2e-3, computation_delay=True),
+    )
+    engine = fotsm.simulate(experiment)
+    loop = sampled_loop_system(experiment.plant, experiment.controller, sensor=experiment.sensor, actuator=experiment.actuator)
+    extra = loop.nstates - 2 - experiment.controller.state.size
+    assert extra == 1 + 1 + 3 * 2 + 3 and loop.state_labels[-1] == "actuator2"
+    start = [experiment.x0, experiment.controller.state, np.zeros(extra)]
+    response = control.input_output_response(loop, engine.t, 0.0, start)
+    outputs = dict(zip(loop.output_labels, response.outputs, strict=True))
+    np.testing.assert_allclose(outputs["u"], engine.u, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(response.outputs[:2].T, engine.x, rtol=0, atol=1e-12)
+    assert np.max(np.abs(outputs["u"])) <= 4.0

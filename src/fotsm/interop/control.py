@@ -12,9 +12,10 @@ and `outfcn(t, x, u, params)` with named states, inputs and outputs, and `dt` it
   (`controller.state_names`) as states, the measured state as inputs named as the plant's
   states, u as outputs named as the plant's inputs, so that `control.interconnect` joins the
   two by name.
-- `sampled_loop_system(plant, controller)`: the whole sampled loop as one discrete-time
-  system, which python-control's `input_output_response` runs sample by sample exactly as
-  the engine does.
+- `sampled_loop_system(plant, controller, sensor=..., actuator=...)`: the whole sampled loop
+  as one discrete-time system, with the loop's sensor and actuator models (`fotsm.SensorModel`,
+  `fotsm.ActuatorModel`) if given, which python-control's `input_output_response` runs sample
+  by sample exactly as the engine does.
 
 The law updates its state in place; here every update and output function runs it on copies
 (`SampledController.evaluate`), so that they are pure, as python-control requires: it calls
@@ -33,6 +34,7 @@ from .._validation import positive, positive_int
 from ..controllers.base import SampledController
 from ..errors import ConfigurationError
 from ..simulation.experiment import check_plant_and_controller
+from ..simulation.loop_models import ACTUATOR_STATE_BLOCKS, ActuatorModel, SensorModel, actuate, measure
 from ..systems.base import Plant
 
 #: Prefix of the loop's inputs added to the plant's inputs (input disturbances).
@@ -91,37 +93,78 @@ def controller_system(
 
 
 def sampled_loop_system(
-    plant: Plant, controller: SampledController, *, substeps: int = 1, name: str = "sampled loop"
+    plant: Plant,
+    controller: SampledController,
+    *,
+    substeps: int = 1,
+    sensor: SensorModel | None = None,
+    actuator: ActuatorModel | None = None,
+    trajectory: int = 0,
+    name: str = "sampled loop",
 ) -> control.NonlinearIOSystem:
     """The sampled closed loop as one discrete-time python-control system, dt = Ts.
 
-    At each sample $t_k$: the controller reads $x_k + n_k$ and gives $u_k$; the plant is
-    advanced over the sample with $u_k + d_k$ held, by its compiled RK4 sample integrator in
-    `substeps` steps: the engine's loop, one call per sample. With n = d = 0 and the engine's
-    sample times $t_0 + k T_s$ it follows `fotsm.simulate` sample for sample.
+    At each sample $t_k$: the sensor measures $x_k + n_k$ and the controller reads its
+    measurement (exactly $x_k + n_k$ for the ideal sensor) and gives $u_k$; the plant is
+    advanced over the sample with the actuator's output for $u_k$ (exactly $u_k$ for the
+    ideal actuator) plus $d_k$ held, by its compiled RK4 sample integrator in `substeps`
+    steps: the engine's loop and its loop models' kernels, one call per sample. With
+    n = d = 0 and the engine's sample times $t_0 + k T_s$ it follows `fotsm.simulate` sample
+    for sample (the sensor's noise is that of the engine's trajectory `trajectory`).
 
-    States: the plant's, then the controller's (named `controller_<name>`); start it from
-    `[x0, controller.state]` (python-control stacks a list). Inputs: `d_<u>` added to each
-    plant input, then `n_<x>` added to each measured state. Outputs: the plant's states, its
-    inputs u (the controller's output, without d) and the controller's logged signals (s, ...).
+    States: the plant's, then the controller's (named `controller_<name>`), then, when the
+    sensor or the actuator is not ideal, theirs (`sensor_sample`, the delay line
+    `sensor_line<i>`, `actuator<i>`), which start at 0; start it from
+    `[x0, controller.state, zeros]` (python-control stacks a list). Inputs: `d_<u>` added to
+    each plant input, then `n_<x>` added to each measured state. Outputs: the plant's states,
+    its inputs (the actuator's output, without d) and the controller's logged signals (s, ...).
     """
     check_plant_and_controller(plant, controller)
     steps = positive_int("substeps", substeps)
-    n, m = plant.n_states, plant.n_inputs
+    sensor = SensorModel() if sensor is None else sensor
+    actuator = ActuatorModel() if actuator is None else actuator
+    n, m, n_c = plant.n_states, plant.n_inputs, controller.state.size
+    sensor_params, actuator_params = sensor.packed(n), actuator.packed(m, controller.Ts)
+    n_line = sensor.buffer_size(n)
+    sensor_states = [] if sensor.ideal else ["sensor_sample", *(f"sensor_line{i}" for i in range(n_line))]
+    actuator_states = [] if actuator.ideal else [f"actuator{i}" for i in range(ACTUATOR_STATE_BLOCKS * m)]
     delimiter = control.config.defaults["iosys.state_name_delim"]
-    states = [*plant.state_names, *(f"controller{delimiter}{entry}" for entry in controller.state_names)]
+    states = [
+        *plant.state_names, *(f"controller{delimiter}{entry}" for entry in controller.state_names),
+        *sensor_states, *actuator_states,
+    ]
     inputs = [*(DISTURBANCE_PREFIX + u for u in plant.input_names), *(NOISE_PREFIX + x for x in plant.state_names)]
     outputs = [*plant.state_names, *plant.input_names, *controller.log_names]
     _require_distinct("outputs", outputs)
+    n_sensor = len(sensor_states)
+
+    def sample(t: float, state: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(the plant's input, the next controller and loop-model states, the logs), on copies."""
+        x, loop_state = state[:n], state[n + n_c :].copy()
+        measured, ready = x + w[m:], True
+        if not sensor.ideal:
+            k, line = int(loop_state[0]), loop_state[1:n_sensor]
+            ready = measure(k, int(trajectory), x + w[m:], sensor_params, line, measured)
+            loop_state[0] = k + 1
+        if ready:
+            evaluation = controller.evaluate(t, measured, state[n : n + n_c])
+            u, following, log = evaluation.u, evaluation.state, evaluation.log
+        else:
+            u, following, log = np.zeros(m), state[n : n + n_c], np.full(len(controller.log_names), np.nan)
+        applied = u
+        if not actuator.ideal:
+            applied = np.zeros(m)
+            actuate(np.ascontiguousarray(u, dtype=np.float64), actuator_params, loop_state[n_sensor:], applied)
+        return applied, following, loop_state, log
 
     def next_state(t: float, state: np.ndarray, w: np.ndarray, params: dict[str, Any]) -> np.ndarray:
-        x = state[:n]
-        sample = controller.evaluate(t, x + w[m:], state[n:])
-        return np.concatenate([plant.integrate(t, x, sample.u + w[:m], controller.Ts, steps), sample.state])
+        applied, following, loop_state, _ = sample(t, state, w)
+        advanced = plant.integrate(t, state[:n], applied + w[:m], controller.Ts, steps)
+        return np.concatenate([advanced, following, loop_state])
 
     def output(t: float, state: np.ndarray, w: np.ndarray, params: dict[str, Any]) -> np.ndarray:
-        sample = controller.evaluate(t, state[:n] + w[m:], state[n:])
-        return np.concatenate([state[:n], sample.u, sample.log])
+        applied, _, _, log = sample(t, state, w)
+        return np.concatenate([state[:n], applied, log])
 
     return control.nlsys(
         next_state, output, states=states, inputs=inputs, outputs=outputs, dt=controller.Ts, name=name

@@ -25,7 +25,7 @@ from ..errors import ConfigurationError
 from ..signals import SignalVector, signal_derivative
 from .engine import DEFAULT_DIVERGENCE_BOUND, PreparedRun, closed_loop, hold_and_advance, loop_control
 from .experiment import Experiment
-from .loop_models import A_ACTIVE, S_ACTIVE, S_DELAY
+from .loop_models import A_ACTIVE, S_ACTIVE, S_DELAY, delay_line_size
 from .rk4 import max_abs
 
 #: The columns of `BatchRun.execute`'s result.
@@ -233,7 +233,7 @@ class BatchRun:
         if keys.shape != (starts.shape[0],):
             raise ConfigurationError(f"trajectories must have one index per row of x0s ({starts.shape[0]}); got shape {keys.shape}")
         longest = int(sensor[:, S_DELAY].max()) if np.any(sensor[:, S_ACTIVE]) else 0
-        buffer = np.zeros((longest + 1) * run.plant.n_states if longest else 0)
+        buffer = np.zeros(delay_line_size(longest, run.plant.n_states))
         out = np.empty((starts.shape[0], len(METRICS)))
         x, u, log, stages = self.prepared.scratch
         self.loop(

@@ -25,8 +25,11 @@ Noise is drawn by the counter-based generator Philox4x32-10 (Salmon, Moraes, Dro
 "Parallel random numbers: as easy as 1, 2, 3", SC 2011), keyed by the seed, with the counter
 (sample index, state pair, trajectory index): the draw of sample k, state i, trajectory j is a
 pure function of (seed, j, k, i). The same seed gives the same run; trajectories of a sweep
-get independent streams, whatever the chunks they are run in. Gaussians come in pairs by the
-Box-Muller transform of two 53-bit uniforms.
+get independent streams, whatever the chunks they are run in. A Gaussian is the inverse normal
+distribution function of a 53-bit uniform, by P. J. Acklam's rational approximation ("An
+algorithm for computing the inverse normal cumulative distribution function", 2003; relative
+error below 1.2e-9): a ratio of polynomials for the central 95%, one logarithm and one square
+root in the tails, three times cheaper than Box-Muller's logarithm, root, sine and cosine.
 
 Each model packs into a flat float64 vector (`packed`) read by the kernels `measure` and
 `actuate`, which the engine, the batch kernel, python-control's loop system and the
@@ -53,8 +56,8 @@ SENSOR_HEADER = 6
 #: The actuator's packed header: active, computation delay, quantizing, rate limiting, saturating, lag.
 A_ACTIVE, A_DELAY, A_QUANTIZE, A_RATE, A_SATURATE, A_LAG = range(6)
 ACTUATOR_HEADER = 6
-#: Per input, the actuator's packed blocks: resolution, R Ts, u_min, u_max, a (after the header).
-ACTUATOR_BLOCKS = 5
+#: Per input, the actuator's packed blocks: resolution, 1/resolution, R Ts, u_min, u_max, a (after the header).
+ACTUATOR_BLOCKS = 6
 #: Per input, the actuator's state: the held command, the last output before the lag, the lag.
 ACTUATOR_STATE_BLOCKS = 3
 MAX_SEED = 2**53
@@ -134,7 +137,8 @@ class SensorModel:
         return self.noise_kind == NOISE_NONE and self.resolution is None and self.delay == 0
 
     def packed(self, n_states: int) -> np.ndarray:
-        """The kernel's parameters: the header, then the noise level and the resolution per state."""
+        """The kernel's parameters: the header, then per state the noise level, the resolution
+        and its reciprocal."""
         kind = self.noise_kind
         level = self.noise_std if kind == NOISE_GAUSSIAN else self.noise_half_width
         header = np.zeros(SENSOR_HEADER)
@@ -144,14 +148,12 @@ class SensorModel:
         header[S_SEED_LOW], header[S_SEED_HIGH] = self.seed % 2**32, self.seed // 2**32
         header[S_QUANTIZE] = 0.0 if self.resolution is None else 1.0
         name = "sensor.noise_std" if kind == NOISE_GAUSSIAN else "sensor.noise_half_width"
-        return np.concatenate([
-            header, _broadcast(name, level, n_states, "states"),
-            _broadcast("sensor.resolution", self.resolution, n_states, "states"),
-        ])
+        resolution = _broadcast("sensor.resolution", self.resolution, n_states, "states")
+        return np.concatenate([header, _broadcast(name, level, n_states, "states"), resolution, _reciprocal(resolution)])
 
     def buffer_size(self, n_states: int) -> int:
-        """The entries of the delay line: d + 1 measurements of n states."""
-        return (self.delay + 1) * n_states if self.delay else 0
+        """The entries of the delay line: its write slot, then d + 1 measurements of n states."""
+        return delay_line_size(self.delay, n_states)
 
     def describe(self) -> str:
         """One line for reports and loop systems."""
@@ -167,6 +169,16 @@ class SensorModel:
         if self.delay:
             parts.append(f"delay {self.delay} samples")
         return "sensor: " + ", ".join(parts) + (f" (seed {self.seed})" if self.noise_kind else "")
+
+
+def delay_line_size(delay: int, n_states: int) -> int:
+    """The entries of a delay line of `delay` samples: its write slot, then d + 1 measurements."""
+    return 1 + (delay + 1) * n_states if delay else 0
+
+
+def _reciprocal(values: np.ndarray) -> np.ndarray:
+    """1 / v where v > 0, else 0."""
+    return np.divide(1.0, values, out=np.zeros_like(values), where=values > 0)
 
 
 def _any_positive(value: Values) -> bool:
@@ -227,7 +239,7 @@ class ActuatorModel:
 
     def packed(self, n_inputs: int, Ts: float) -> np.ndarray:
         """The kernel's parameters at sample period Ts: the header, then per input the
-        resolution, R Ts, u_min, u_max and the lag's pole a."""
+        resolution, its reciprocal, R Ts, u_min, u_max and the lag's pole a."""
         period = positive("Ts", Ts)
         header = np.zeros(ACTUATOR_HEADER)
         header[A_ACTIVE] = 0.0 if self.ideal else 1.0
@@ -239,8 +251,9 @@ class ActuatorModel:
         header[A_LAG] = float(bool(np.any(tau > 0)))
         low, high = self.limits(n_inputs)
         pole = np.array([math.exp(-period / value) if value > 0 else 0.0 for value in tau])
+        resolution = _broadcast("actuator.resolution", self.resolution, n_inputs, "inputs")
         return np.concatenate([
-            header, _broadcast("actuator.resolution", self.resolution, n_inputs, "inputs"),
+            header, resolution, _reciprocal(resolution),
             period * _broadcast("actuator.rate_limit", self.rate_limit, n_inputs, "inputs"), low, high, pole,
         ])
 
@@ -301,17 +314,47 @@ def uniform_pair(params, trajectory, k, pair):  # type: ignore[no-untyped-def]
     return first, second
 
 
+ACKLAM_A = (-3.969683028665376e01, 2.209460984245205e02, -2.759285104469687e02, 1.383577518672690e02, -3.066479806614716e01, 2.506628277459239e00)
+ACKLAM_B = (-5.447609879822406e01, 1.615858368580409e02, -1.556989798598866e02, 6.680131188771972e01, -1.328068155288572e01)
+ACKLAM_C = (-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e00, -2.549732539343734e00, 4.374664141464968e00, 2.938163982698783e00)
+ACKLAM_D = (7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e00, 3.754408661907416e00)
+ACKLAM_LOW = 0.02425
+
+
+@kernel
+def acklam_tail(q):  # type: ignore[no-untyped-def]
+    """Acklam's tail ratio in q = sqrt(-2 log p)."""
+    c, d = ACKLAM_C, ACKLAM_D
+    return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) / (
+        (((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0
+    )
+
+
+@kernel
+def standard_normal(p):  # type: ignore[no-untyped-def]
+    """The standard normal quantile of p in (0, 1), by Acklam's approximation."""
+    if p < ACKLAM_LOW:
+        return acklam_tail(np.sqrt(-2.0 * np.log(p)))
+    if p > 1.0 - ACKLAM_LOW:
+        return -acklam_tail(np.sqrt(-2.0 * np.log(1.0 - p)))
+    a, b = ACKLAM_A, ACKLAM_B
+    q = p - 0.5
+    r = q * q
+    return (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q / (
+        ((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0
+    )
+
+
 @kernel
 def add_noise(params, trajectory, k, y):  # type: ignore[no-untyped-def]
-    """y_i += w_{k,i}: Gaussian of std level_i (Box-Muller, two per draw) or uniform on
-    [-level_i, level_i] (two per draw)."""
+    """y_i += w_{k,i}: Gaussian of std level_i, or uniform on [-level_i, level_i]; two draws
+    per Philox block."""
     n = y.size
     gaussian = params[S_NOISE] == NOISE_GAUSSIAN
     for pair in range((n + 1) // 2):
         a, b = uniform_pair(params, trajectory, k, pair)
         if gaussian:
-            radius = np.sqrt(-2.0 * np.log(a))
-            first, second = radius * np.cos(2.0 * np.pi * b), radius * np.sin(2.0 * np.pi * b)
+            first, second = standard_normal(a), standard_normal(b)
         else:
             first, second = 2.0 * a - 1.0, 2.0 * b - 1.0
         i = 2 * pair
@@ -321,9 +364,10 @@ def add_noise(params, trajectory, k, y):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def quantize(value, resolution):  # type: ignore[no-untyped-def]
-    """The mid-tread quantizer: resolution * floor(value / resolution + 1/2)."""
-    return resolution * np.floor(value / resolution + 0.5)
+def quantize(value, resolution, reciprocal):  # type: ignore[no-untyped-def]
+    """The mid-tread quantizer: resolution * floor(value / resolution + 1/2), the division
+    made by the packed reciprocal."""
+    return resolution * np.floor(value * reciprocal + 0.5)
 
 
 @kernel
@@ -337,18 +381,19 @@ def measure(k, trajectory, x, params, buffer, y):  # type: ignore[no-untyped-def
         add_noise(params, trajectory, k, y)
     if params[S_QUANTIZE] != 0.0:
         for i in range(n):
-            y[i] = quantize(y[i], params[SENSOR_HEADER + n + i])
+            y[i] = quantize(y[i], params[SENSOR_HEADER + n + i], params[SENSOR_HEADER + 2 * n + i])
     d = int(params[S_DELAY])
     if d == 0:
         return True
-    slot = (k % (d + 1)) * n
+    slot = 0 if k == 0 else int(buffer[0])  # k mod (d + 1), kept in buffer[0]
     for i in range(n):
-        buffer[slot + i] = y[i]
+        buffer[1 + slot * n + i] = y[i]
+    slot = 0 if slot == d else slot + 1  # (k - d) mod (d + 1), and k + 1 mod (d + 1)
+    buffer[0] = slot
     if k < d:
         return False
-    slot = ((k - d) % (d + 1)) * n
     for i in range(n):
-        y[i] = buffer[slot + i]
+        y[i] = buffer[1 + slot * n + i]
     return True
 
 
@@ -364,15 +409,15 @@ def actuate(command, params, state, v):  # type: ignore[no-untyped-def]
         if params[A_DELAY] != 0.0:
             c, state[j] = state[j], c
         if params[A_QUANTIZE] != 0.0:
-            c = quantize(c, params[base + j])
+            c = quantize(c, params[base + j], params[base + m + j])
         if params[A_RATE] != 0.0:
-            previous, step = state[m + j], params[base + m + j]
+            previous, step = state[m + j], params[base + 2 * m + j]
             c = min(max(c, previous - step), previous + step)
         if params[A_SATURATE] != 0.0:
-            c = min(max(c, params[base + 2 * m + j]), params[base + 3 * m + j])
+            c = min(max(c, params[base + 3 * m + j]), params[base + 4 * m + j])
         state[m + j] = c
         if params[A_LAG] != 0.0:
-            a = params[base + 4 * m + j]
+            a = params[base + 5 * m + j]
             c = a * state[2 * m + j] + (1.0 - a) * c
             state[2 * m + j] = c
         v[j] = c
