@@ -14,12 +14,12 @@ import time
 
 from engine import best_of  # benchmarks/engine.py, beside this script
 
-from fotsm.controllers.registry import build_controller
-from fotsm.experiments.compare import compare, comparison_plant, matched_design
-from fotsm.experiments.disturbance_sweep import disturbance_sweep
-from fotsm.experiments.paper import INITIAL_STATES
+from fotsm.catalog.controllers import build_controller
+from fotsm.catalog.paper import INITIAL_STATES
 from fotsm.simulation.engine import PreparedRun
 from fotsm.simulation.experiment import Experiment
+from fotsm.studies.compare.disturbance_sweep import disturbance_sweep
+from fotsm.studies.compare.study import compare, comparison_plant, matched_design
 
 REPEATS = 20
 TS = 1e-4

@@ -20,9 +20,9 @@ from engine import best_of  # benchmarks/engine.py: best wall time of repeated c
 from numba import types
 
 import fotsm
-from fotsm._jit import ADVANCE_TYPE, I8, MATRIX, VECTOR, compiled
-from fotsm.experiments.manipulator import CONTROLLERS, manipulator_experiment
+from fotsm.kernels.jit import ADVANCE_TYPE, I8, MATRIX, VECTOR, compiled
 from fotsm.simulation.engine import PreparedRun
+from fotsm.studies.manipulator import CONTROLLERS, manipulator_experiment
 
 
 @compiled(types.void(ADVANCE_TYPE, VECTOR, VECTOR, VECTOR, types.float64, I8, I8, MATRIX))

@@ -21,10 +21,10 @@ from collections.abc import Callable
 import numpy as np
 
 import fotsm
-from fotsm.controllers.registry import build_controller
-from fotsm.experiments.compare import comparison_plant, matched_design
-from fotsm.experiments.manipulator import CONTROLLERS as MANIPULATOR_CONTROLLERS
-from fotsm.experiments.manipulator import manipulator_experiment
+from fotsm.catalog.controllers import build_controller
+from fotsm.studies.compare.study import comparison_plant, matched_design
+from fotsm.studies.manipulator import CONTROLLERS as MANIPULATOR_CONTROLLERS
+from fotsm.studies.manipulator import manipulator_experiment
 
 
 def trajectory(n_calls: int) -> tuple[np.ndarray, np.ndarray]:

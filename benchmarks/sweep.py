@@ -35,9 +35,9 @@ from engine import c_reference
 
 import fotsm
 from fotsm.simulation.batch import BatchRun
-from fotsm.sweeps.execution import DaskExecutor, InlineExecutor
-from fotsm.sweeps.study import study_for
-from fotsm.sweeps.sweep import prepare_sweep, run_sweep
+from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
+from fotsm.studies.sweep.run import prepare_sweep, run_sweep
+from fotsm.studies.sweep.study import study_for
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "paper_case2.toml"
 SWEEP_TABLE = """

@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 import fotsm
+from fotsm.catalog.controllers import REGISTRY, build_controller
+from fotsm.catalog.plants import builtin_plant
 from fotsm.controllers import (
     FengFOTSMController,
     LinearSlidingModeController,
@@ -15,10 +17,13 @@ from fotsm.controllers import (
     linear_manifold,
     with_linear_manifold,
 )
-from fotsm.controllers.registry import REGISTRY, build_controller
-from fotsm.errors import ConfigurationError, NonFiniteError, NotHurwitzError, SingularInputGainError
+from fotsm.errors import (
+    ConfigurationError,
+    NonFiniteError,
+    NotHurwitzError,
+    SingularInputGainError,
+)
 from fotsm.manifold import sig_power
-from fotsm.systems.registry import builtin_plant
 
 MANIFOLD = fotsm.FOTSMManifold([10, 7], 9 / 16)
 TS = 1e-3

@@ -4,16 +4,24 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm import _status
 from fotsm.errors import ConfigurationError, DivergenceError
+from fotsm.kernels.status import Status
 from fotsm.metrics import summarize
-from fotsm.simulation.batch import BAND, CHATTERING, MAX_U, STATUS, T_CONV, T_END, BatchRun
+from fotsm.simulation.batch import (
+    BAND,
+    CHATTERING,
+    MAX_U,
+    STATUS,
+    T_CONV,
+    T_END,
+    BatchRun,
+)
 
 
 def reference_row(experiment: fotsm.Experiment, tol: float) -> list[float]:
     result = fotsm.simulate(experiment)
     metrics = summarize(result, (tol,))
-    return [_status.OK, metrics.convergence_time(tol), metrics.residual_band, metrics.total_variation_rate, metrics.max_abs_u, result.t[-1]]
+    return [Status.OK, metrics.convergence_time(tol), metrics.residual_band, metrics.total_variation_rate, metrics.max_abs_u, result.t[-1]]
 
 
 def test_batch_rows_are_the_metrics_of_single_runs() -> None:
@@ -29,9 +37,9 @@ def test_a_diverging_trajectory_is_flagged_where_simulate_stops() -> None:
     rows = BatchRun(experiment).execute(np.array([[0.2, 2.2], [1.0, 0.0]]))
     with pytest.raises(DivergenceError) as stopped:
         fotsm.simulate(experiment.with_changes(x0=[0.2, 2.2]))
-    assert rows[0, STATUS] == _status.DIVERGED and rows[0, T_END] == pytest.approx(stopped.value.t)
+    assert rows[0, STATUS] == Status.DIVERGED and rows[0, T_END] == pytest.approx(stopped.value.t)
     assert rows[0, T_CONV] == np.inf and rows[0, BAND] == np.inf
-    assert rows[1, STATUS] == _status.OK and rows[1, T_CONV] < 2.0  # the next trajectory starts afresh
+    assert rows[1, STATUS] == Status.OK and rows[1, T_CONV] < 2.0  # the next trajectory starts afresh
 
 
 def test_per_trajectory_law_parameters_of_a_model_based_controller() -> None:
@@ -57,7 +65,7 @@ def test_rows_of_the_wrong_size_are_refused() -> None:
 
 
 def test_a_tracking_experiment_is_measured_on_its_tracking_errors() -> None:
-    from fotsm.experiments.manipulator import manipulator_experiment
+    from fotsm.studies.manipulator import manipulator_experiment
 
     experiment = manipulator_experiment("decentralised-model-free", T=3.0)
     controller = experiment.controller

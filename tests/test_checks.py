@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm.checks import check_controller, check_plant
 from fotsm.controllers.base import LawParts, SampledController
 from fotsm.errors import ConfigurationError
+from fotsm.simulation.checks import check_controller, check_plant
 from fotsm.systems.base import Plant
 
 

@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm.errors import ConfigurationError, DivergenceError, NonFiniteError, PerformanceWarning
+from fotsm.errors import (
+    ConfigurationError,
+    DivergenceError,
+    NonFiniteError,
+    PerformanceWarning,
+)
 from fotsm.metrics import convergence_time
 
 

@@ -10,12 +10,12 @@ import pytest
 from helpers import CASE2_FILE, fotsm_cli
 
 import fotsm
-from fotsm import _toml
 from fotsm.errors import ConfigurationError
-from fotsm.experiments.files import build_experiment, parse_config
-from fotsm.experiments.reproduce import TOLERANCES
-from fotsm.experiments.run_file import run_experiment_file
+from fotsm.files import toml_text as _toml
+from fotsm.files.experiment_file import build_experiment, parse_config
 from fotsm.metrics import summarize
+from fotsm.studies.reproduce import TOLERANCES
+from fotsm.studies.run_file import run_experiment_file
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 

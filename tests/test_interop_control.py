@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm._jit import kernel
 from fotsm.controllers.base import LawParts, SampledController
 from fotsm.errors import ConfigurationError
 from fotsm.interop.control import controller_system, plant_system, sampled_loop_system
+from fotsm.kernels.jit import kernel
 from fotsm.systems.paper import paper_disturbance
 
 

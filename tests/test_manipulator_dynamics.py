@@ -223,7 +223,7 @@ def test_bad_parameters_are_named(build: object, message: str) -> None:
 
 
 def test_the_builtin_benchmark_is_registered() -> None:
-    from fotsm.systems.registry import builtin_plant
+    from fotsm.catalog.plants import builtin_plant
 
     arm = builtin_plant("manipulator-2link")
     assert isinstance(arm, PlanarManipulator) and arm.n_states == 4 and arm.input_names == ("tau1", "tau2")

@@ -13,11 +13,15 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm.controllers.registry import REGISTRY, build_controller
+from fotsm.catalog.controllers import REGISTRY, build_controller
 from fotsm.errors import ConfigurationError
-from fotsm.experiments.manipulator import PayloadChange, joint_metrics, manipulator_experiment
 from fotsm.metrics import max_jump
 from fotsm.signals import Signal, SignalVector, feng_reference
+from fotsm.studies.manipulator import (
+    PayloadChange,
+    joint_metrics,
+    manipulator_experiment,
+)
 from fotsm.systems.manipulator import uniform_arm
 
 HALF_OF_M2 = PayloadChange(0.75, 5.0)  # 50% of m2 = 1.5 kg, at t = 5 s
@@ -125,7 +129,7 @@ def test_decentralised_model_free_on_third_order_joints() -> None:
 
 class TwoTripleIntegrators(fotsm.Plant):
     def __init__(self) -> None:
-        from fotsm._jit import RHS_SIGNATURE, try_compile
+        from fotsm.kernels.jit import RHS_SIGNATURE, try_compile
 
         def rhs(t, x, u, params, dx):  # type: ignore[no-untyped-def]
             for i in range(4):
@@ -178,7 +182,7 @@ def test_the_joint_controllers_are_registered_with_what_they_need() -> None:
      "the reference has 3 components but the plant has 2 joints"),
 ])
 def test_bad_joint_controller_parameters_are_named(name: str, params: dict, message: str) -> None:
-    from fotsm.systems.registry import builtin_plant
+    from fotsm.catalog.plants import builtin_plant
 
     with pytest.raises(ConfigurationError, match=message):
         build_controller(name, builtin_plant("manipulator-2link"), 1e-3, **params)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm.controllers.persistence import load_controller, save_controller
 from fotsm.errors import ControllerFileError
+from fotsm.files.controller_file import load_controller, load_controller_state, save_controller
 
 SAMPLES = 300
 
@@ -41,7 +41,7 @@ CONTINUE_IN_ANOTHER_PROCESS = """
 import json, sys
 import numpy as np
 import fotsm
-from fotsm.controllers.persistence import load_controller
+from fotsm.files.controller_file import load_controller
 sys.path.insert(0, {tests!r})
 from test_persistence import closed_loop
 experiment = fotsm.paper_case({case}, Ts=1e-3)
@@ -54,7 +54,7 @@ print(json.dumps(closed_loop(experiment, controller, {start}, np.array({x!r}))))
 def test_a_restored_controller_continues_bit_identically_in_another_process(case: int, tmp_path: Path) -> None:
     experiment, x = learned(case)
     path = tmp_path / "controller.json"
-    experiment.controller.save(path)
+    save_controller(experiment.controller, path)
     script = CONTINUE_IN_ANOTHER_PROCESS.format(
         tests=str(Path(__file__).parent), case=case, path=str(path), start=SAMPLES, x=x.tolist()
     )
@@ -80,7 +80,7 @@ def test_model_functions_are_given_again_and_checked(tmp_path: Path) -> None:
         load_controller(path, f=lambda t, x: 1.01 * x[1] ** 3, b=lambda x, t: 2.0 + np.cos(x[0]))
     with pytest.raises(ControllerFileError, match="no model function g to give for this controller; it asks for: b, f"):
         load_controller(path, g=np.sin)
-    restored = fotsm.ModelBasedController.load(path, f=lambda t, x: x[1] ** 3, b=lambda x, t: 2.0 + np.cos(x[0]))
+    restored = load_controller(path, fotsm.ModelBasedController, f=lambda t, x: x[1] ** 3, b=lambda x, t: 2.0 + np.cos(x[0]))
     np.testing.assert_array_equal(restored.state, original.state)
     for k in range(50, 100):
         x = [1.0 - k * 1e-3, -0.1 + k * 1e-4]
@@ -93,27 +93,27 @@ def test_model_functions_are_given_again_and_checked(tmp_path: Path) -> None:
 def test_load_state_refuses_another_controller_network_size_or_tuning(tmp_path: Path) -> None:
     experiment, _ = learned(2)
     path = tmp_path / "model_free.json"
-    experiment.controller.save(path)
+    save_controller(experiment.controller, path)
     manifold = experiment.controller.manifold
     with pytest.raises(ControllerFileError, match="holds a ModelFreeController, not a ModelBasedController"):
-        fotsm.ModelBasedController.load(path)
+        load_controller(path, fotsm.ModelBasedController)
     with pytest.raises(ControllerFileError, match="holds a ModelFreeController, not a ModelBasedController"):
-        fotsm.paper_case(1, Ts=1e-3).controller.load_state(path)
+        load_controller_state(fotsm.paper_case(1, Ts=1e-3).controller, path)
     bigger = fotsm.ModelFreeController(manifold, fotsm.RBFNetwork.evenly_spaced(3, 7), k_eta=40, gamma=50, chi=5, Ts=1e-3)
     with pytest.raises(ControllerFileError, match=r"saved state \(9 entries: .*W5\) does not fit .*\(11 entries: .*W7\); .*another network size"):
-        bigger.load_state(path)
+        load_controller_state(bigger, path)
     retuned = experiment.controller.replace(gamma=20.0)
     with pytest.raises(ControllerFileError, match="gamma: 50.0 in the file, 20.0 here"):
-        retuned.load_state(path)
+        load_controller_state(retuned, path)
     fresh = experiment.controller.replace()
-    fresh.load_state(path)
+    load_controller_state(fresh, path)
     np.testing.assert_array_equal(fresh.state, experiment.controller.state)
 
 
 def test_corrupt_edited_newer_and_foreign_files_are_refused(tmp_path: Path) -> None:
     experiment, _ = learned(2)
     path = tmp_path / "controller.json"
-    experiment.controller.save(path)
+    save_controller(experiment.controller, path)
     text = path.read_text()
     document = json.loads(text)
 
@@ -142,13 +142,13 @@ class Opaque(fotsm.SampledController):
 def test_a_parameter_that_no_file_can_hold_is_named(tmp_path: Path) -> None:
     opaque = Opaque(fotsm.paper_case(2, Ts=1e-3).controller, object())
     with pytest.raises(ControllerFileError, match="Opaque: its parameter 'tag' is a object, which a controller file cannot hold"):
-        opaque.save(tmp_path / "opaque.json")
+        save_controller(opaque, tmp_path / "opaque.json")
     assert not (tmp_path / "opaque.json").exists()
 
 
 def test_a_learned_joint_space_controller_round_trips(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """References and the nominal manipulator model are saved as numbers and rebuilt."""
-    from fotsm.experiments.manipulator import manipulator_experiment
+    from fotsm.studies.manipulator import manipulator_experiment
 
     experiment = manipulator_experiment("multi-joint-model-based", model_scale=0.7)
     controller, plant, x = experiment.controller, experiment.plant, experiment.x0.copy()
@@ -156,7 +156,7 @@ def test_a_learned_joint_space_controller_round_trips(tmp_path) -> None:  # type
         u = np.array(controller.step(k * controller.Ts, x)).copy()
         x = plant.integrate(k * controller.Ts, x, u, controller.Ts)
     path = tmp_path / "arm.json"
-    controller.save(path)
+    save_controller(controller, path)
     restored = fotsm.load_controller(path)
     np.testing.assert_array_equal(restored.state, controller.state)
     np.testing.assert_array_equal(np.array(restored.step(0.1, x)), np.array(controller.step(0.1, x)))

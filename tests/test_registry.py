@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm.controllers.registry import REGISTRY, build_controller
+from fotsm.catalog.controllers import REGISTRY, build_controller
+from fotsm.catalog.plants import builtin_plant
 from fotsm.errors import ConfigurationError
-from fotsm.systems.registry import builtin_plant
 
 
 def test_registry_builds_the_papers_case_2() -> None:

@@ -11,15 +11,19 @@ import pytest
 from helpers import CASE2_FILE, fotsm_cli
 
 import fotsm
-from fotsm import _status
 from fotsm.errors import ConfigurationError
-from fotsm.experiments.files import build_experiment, parse_config, read_experiment_file
+from fotsm.files.experiment_file import (
+    build_experiment,
+    parse_config,
+    read_experiment_file,
+)
+from fotsm.kernels.status import Status
 from fotsm.metrics import convergence_time
-from fotsm.sweeps.execution import DaskExecutor, InlineExecutor
-from fotsm.sweeps.sampling import sample
-from fotsm.sweeps.store import read_results
-from fotsm.sweeps.study import Study
-from fotsm.sweeps.sweep import prepare_sweep, run_sweep
+from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
+from fotsm.studies.sweep.run import prepare_sweep, run_sweep
+from fotsm.studies.sweep.sampling import sample
+from fotsm.studies.sweep.store import read_results
+from fotsm.studies.sweep.study import Study
 
 SWEEP = CASE2_FILE.replace("T = 3.0", "T = 2.0").replace('name = "small"', 'name = "small sweep"') + """
 [sweep]
@@ -234,7 +238,7 @@ def test_fotsm_sweep_without_dask_prints_a_summary(tmp_path: Path, capsys, monke
     assert code == 0 and summary["trajectories"] == 100 and summary["run"]["where"] == "in this process"
     assert summary["converged"] + summary["stopped_early"] + (100 - summary["converged"] - summary["stopped_early"]) == 100
     assert summary["t_conv"]["median"] < 2.0 and summary["worst_cases"][0]["file"].startswith("worst/")
-    assert _status.OK == 0
+    assert Status.OK == 0
 
 
 def test_the_example_sweep_file_is_valid(tmp_path: Path) -> None:

@@ -9,54 +9,59 @@ Network", Symmetry 10 (2018) 726. Equation numbers in docstrings are the paper's
     True
 """
 
-from . import metrics as metrics
-from . import signals as signals
-from .checks import check_controller as check_controller
-from .checks import check_plant as check_plant
-from .controllers import BackwardDifference as BackwardDifference
-from .controllers import ComputedTorquePD as ComputedTorquePD
-from .controllers import DecentralisedModelFreeController as DecentralisedModelFreeController
-from .controllers import FengFOTSMController as FengFOTSMController
-from .controllers import FilteredDifference as FilteredDifference
-from .controllers import JointLinearSMC as JointLinearSMC
-from .controllers import LinearSlidingModeController as LinearSlidingModeController
-from .controllers import ModelBasedController as ModelBasedController
-from .controllers import ModelFreeController as ModelFreeController
-from .controllers import MultiJointModelBasedController as MultiJointModelBasedController
-from .controllers import NonsingularTSMController as NonsingularTSMController
-from .controllers import SampledController as SampledController
-from .controllers import SuperTwistingController as SuperTwistingController
-from .controllers.persistence import load_controller as load_controller
-from .controllers.persistence import save_controller as save_controller
-from .errors import ConfigurationError as ConfigurationError
-from .errors import ControllerFileError as ControllerFileError
-from .errors import DivergenceError as DivergenceError
-from .errors import FotsmError as FotsmError
-from .errors import NonFiniteError as NonFiniteError
-from .errors import NotHurwitzError as NotHurwitzError
-from .errors import SimulationError as SimulationError
-from .experiments import load_experiment as load_experiment
-from .experiments import manipulator_experiment as manipulator_experiment
-from .experiments import paper_case as paper_case
-from .experiments import paper_claim as paper_claim
-from .manifold import FOTSMManifold as FOTSMManifold
-from .manifold import admissible_alpha_range as admissible_alpha_range
-from .manifold import beta_from_poles as beta_from_poles
-from .manifold import exponents as exponents
-from .networks import RBFNetwork as RBFNetwork
-from .signals import Signal as Signal
-from .signals import SignalVector as SignalVector
-from .simulation import Experiment as Experiment
-from .simulation import SimulationResult as SimulationResult
-from .simulation import simulate as simulate
-from .systems import ChainSystem as ChainSystem
-from .systems import ExpressionSystem as ExpressionSystem
-from .systems import Link as Link
-from .systems import PlanarManipulator as PlanarManipulator
-from .systems import Plant as Plant
-from .systems import SinusoidallyDisturbedChain as SinusoidallyDisturbedChain
-from .systems import feng_two_link_arm as feng_two_link_arm
-from .systems import paper_second_order as paper_second_order
-from .systems import paper_third_order as paper_third_order
+from fotsm import metrics as metrics
+from fotsm import signals as signals
+from fotsm._version import __version__ as __version__
+from fotsm.catalog.paper import paper_case as paper_case
+from fotsm.catalog.paper import paper_claim as paper_claim
+from fotsm.controllers import BackwardDifference as BackwardDifference
+from fotsm.controllers import ComputedTorquePD as ComputedTorquePD
+from fotsm.controllers import (
+    DecentralisedModelFreeController as DecentralisedModelFreeController,
+)
+from fotsm.controllers import FengFOTSMController as FengFOTSMController
+from fotsm.controllers import FilteredDifference as FilteredDifference
+from fotsm.controllers import JointLinearSMC as JointLinearSMC
+from fotsm.controllers import LinearSlidingModeController as LinearSlidingModeController
+from fotsm.controllers import ModelBasedController as ModelBasedController
+from fotsm.controllers import ModelFreeController as ModelFreeController
+from fotsm.controllers import (
+    MultiJointModelBasedController as MultiJointModelBasedController,
+)
+from fotsm.controllers import NonsingularTSMController as NonsingularTSMController
+from fotsm.controllers import SampledController as SampledController
+from fotsm.controllers import SuperTwistingController as SuperTwistingController
+from fotsm.errors import ConfigurationError as ConfigurationError
+from fotsm.errors import ControllerFileError as ControllerFileError
+from fotsm.errors import DivergenceError as DivergenceError
+from fotsm.errors import FotsmError as FotsmError
+from fotsm.errors import NonFiniteError as NonFiniteError
+from fotsm.errors import NotHurwitzError as NotHurwitzError
+from fotsm.errors import SimulationError as SimulationError
+from fotsm.files.controller_file import load_controller as load_controller
+from fotsm.files.controller_file import load_controller_state as load_controller_state
+from fotsm.files.controller_file import save_controller as save_controller
+from fotsm.files.experiment_file import load_experiment as load_experiment
+from fotsm.manifold import FOTSMManifold as FOTSMManifold
+from fotsm.manifold import admissible_alpha_range as admissible_alpha_range
+from fotsm.manifold import beta_from_poles as beta_from_poles
+from fotsm.manifold import exponents as exponents
+from fotsm.networks import RBFNetwork as RBFNetwork
+from fotsm.signals import Signal as Signal
+from fotsm.signals import SignalVector as SignalVector
+from fotsm.simulation import Experiment as Experiment
+from fotsm.simulation import SimulationResult as SimulationResult
+from fotsm.simulation import simulate as simulate
+from fotsm.simulation.checks import check_controller as check_controller
+from fotsm.simulation.checks import check_plant as check_plant
+from fotsm.studies.manipulator import manipulator_experiment as manipulator_experiment
+from fotsm.systems import ChainSystem as ChainSystem
+from fotsm.systems import ExpressionSystem as ExpressionSystem
+from fotsm.systems import Link as Link
+from fotsm.systems import PlanarManipulator as PlanarManipulator
+from fotsm.systems import Plant as Plant
+from fotsm.systems import SinusoidallyDisturbedChain as SinusoidallyDisturbedChain
+from fotsm.systems import feng_two_link_arm as feng_two_link_arm
+from fotsm.systems import paper_second_order as paper_second_order
+from fotsm.systems import paper_third_order as paper_third_order
 
-__version__ = "0.1.0"

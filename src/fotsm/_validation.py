@@ -8,7 +8,7 @@ from numbers import Real
 
 import numpy as np
 
-from .errors import ConfigurationError
+from fotsm.errors import ConfigurationError
 
 
 def format_array(values: object) -> str:

@@ -29,9 +29,9 @@ from numbers import Real
 import numpy as np
 from numba import types
 
-from ._jit import I8, VECTOR, compiled, kernel
-from ._validation import non_negative, positive, positive_int, real_number, vector
-from .errors import ConfigurationError
+from fotsm._validation import non_negative, positive, positive_int, real_number, vector
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import I8, VECTOR, compiled, kernel
 
 CONSTANT, EXPONENTIAL, SINUSOID, MOVE = 0, 1, 2, 3
 TERM_SIZE = 4  # kind and three coefficients

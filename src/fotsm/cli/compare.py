@@ -9,10 +9,12 @@ from typing import Annotated
 
 import typer
 
-from .._validation import positive
-from ..errors import ConfigurationError
-from ..experiments.compare import PAPER_PLANT, Comparison, compare, comparison_plant, render_table, write_comparison
-from ..experiments.disturbance_sweep import (
+from fotsm._validation import positive
+from fotsm.catalog.paper import DEFAULT_TS, HORIZON
+from fotsm.cli.app import app
+from fotsm.cli.progress import progress_bar, stderr
+from fotsm.errors import ConfigurationError
+from fotsm.studies.compare.disturbance_sweep import (
     DEFAULT_AMPLITUDES,
     DEFAULT_FREQUENCIES,
     SWEEP_TOL,
@@ -22,9 +24,14 @@ from ..experiments.disturbance_sweep import (
     render_sweep_report,
     write_sweep,
 )
-from ..experiments.paper import DEFAULT_TS, HORIZON
-from .app import app
-from .progress import progress_bar, stderr
+from fotsm.studies.compare.study import (
+    PAPER_PLANT,
+    Comparison,
+    compare,
+    comparison_plant,
+    render_table,
+    write_comparison,
+)
 
 
 def parse_numbers(option: str, text: str) -> list[float]:

@@ -8,7 +8,7 @@ from typing import Any
 
 import typer
 
-from ..errors import FotsmError
+from fotsm.errors import FotsmError
 
 USAGE_ERROR = 2
 

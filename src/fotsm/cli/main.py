@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from . import compare as compare  # noqa: F401  (registers its command)
-from . import reproduce as reproduce  # noqa: F401  (registers its command)
-from . import run as run  # noqa: F401  (registers its command)
-from . import sweep as sweep  # noqa: F401  (registers its command)
-from .app import app
-from .errors import run_command_line
+from fotsm.cli import compare as compare  # noqa: F401  (registers its command)
+from fotsm.cli import reproduce as reproduce  # noqa: F401  (registers its command)
+from fotsm.cli import run as run  # noqa: F401  (registers its command)
+from fotsm.cli import sweep as sweep  # noqa: F401  (registers its command)
+from fotsm.cli.app import app
+from fotsm.cli.errors import run_command_line
 
 
 def main() -> None:

@@ -8,11 +8,11 @@ from typing import Annotated
 
 import typer
 
-from .._validation import positive
-from ..experiments.paper import CASES, DEFAULT_TS
-from ..experiments.reproduce import CaseOutcome, reproduce
-from .app import app
-from .progress import progress_bar, stderr
+from fotsm._validation import positive
+from fotsm.catalog.paper import CASES, DEFAULT_TS
+from fotsm.cli.app import app
+from fotsm.cli.progress import progress_bar, stderr
+from fotsm.studies.reproduce import CaseOutcome, reproduce
 
 
 @app.command("reproduce")

@@ -8,9 +8,12 @@ from typing import Annotated
 
 import typer
 
-from .._validation import positive
-from ..errors import ConfigurationError
-from ..experiments.manipulator import (
+from fotsm._validation import positive
+from fotsm.cli.app import app
+from fotsm.cli.options import JsonFlag, OutFolder
+from fotsm.cli.progress import progress_bar, say
+from fotsm.errors import ConfigurationError
+from fotsm.studies.manipulator import (
     CONTROLLERS,
     DEFAULT_TS,
     HORIZON,
@@ -18,10 +21,7 @@ from ..experiments.manipulator import (
     PayloadChange,
     run_manipulator,
 )
-from ..experiments.run_file import run_experiment_file
-from .app import app
-from .options import JsonFlag, OutFolder
-from .progress import progress_bar, say
+from fotsm.studies.run_file import run_experiment_file
 
 BUILTIN_TARGETS = ("manipulator",)
 

@@ -7,11 +7,11 @@ from typing import Annotated
 
 import typer
 
-from ..sweeps.study import ChunkResult
-from ..sweeps.sweep import executor_for, prepare_sweep, run_sweep
-from .app import app
-from .options import ExperimentFileArgument, JsonFlag, OutFolder
-from .progress import progress_bar, say
+from fotsm.cli.app import app
+from fotsm.cli.options import ExperimentFileArgument, JsonFlag, OutFolder
+from fotsm.cli.progress import progress_bar, say
+from fotsm.studies.sweep.run import executor_for, prepare_sweep, run_sweep
+from fotsm.studies.sweep.study import ChunkResult
 
 
 @app.command("sweep")

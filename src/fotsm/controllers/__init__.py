@@ -1,24 +1,37 @@
-"""Controllers: the paper's two adaptive FOTSM laws and the baselines, on a common discrete-time
-base, and their multi-joint forms for manipulators (Remark 7) with two joint-space baselines.
+"""Controllers on one discrete-time base (`base.SampledController`): the paper's two adaptive
+FOTSM laws and its linear case (`paper/`), the baselines (`baselines/`), and the joint-space
+laws for manipulators of Remark 7 (`joint/`). `fotsm.catalog` knows them by name."""
 
-Importing this package registers every controller kind (`registry.REGISTRY`).
-"""
-
-from . import joint_registry as joint_registry  # noqa: E402  (registers the joint-space controllers)
-from .base import LawParts as LawParts
-from .base import SampledController as SampledController
-from .derivative import BackwardDifference as BackwardDifference
-from .derivative import FilteredDifference as FilteredDifference
-from .feng import FengFOTSMController as FengFOTSMController
-from .joint_baselines import ComputedTorquePD as ComputedTorquePD
-from .joint_baselines import JointLinearSMC as JointLinearSMC
-from .linear_full_order import linear_manifold as linear_manifold
-from .linear_full_order import with_linear_manifold as with_linear_manifold
-from .linear_smc import LinearSlidingModeController as LinearSlidingModeController
-from .model_based import ModelBasedController as ModelBasedController
-from .model_free import ModelFreeController as ModelFreeController
-from .multi_joint import DecentralisedModelFreeController as DecentralisedModelFreeController
-from .multi_joint import MultiJointModelBasedController as MultiJointModelBasedController
-from .ntsm import NonsingularTSMController as NonsingularTSMController
-from .super_twisting import SuperTwistingController as SuperTwistingController
-from .super_twisting import levant_gains as levant_gains
+from fotsm.controllers.base import LawParts as LawParts
+from fotsm.controllers.base import SampledController as SampledController
+from fotsm.controllers.baselines.feng import FengFOTSMController as FengFOTSMController
+from fotsm.controllers.baselines.linear_smc import (
+    LinearSlidingModeController as LinearSlidingModeController,
+)
+from fotsm.controllers.baselines.ntsm import (
+    NonsingularTSMController as NonsingularTSMController,
+)
+from fotsm.controllers.baselines.super_twisting import (
+    SuperTwistingController as SuperTwistingController,
+)
+from fotsm.controllers.baselines.super_twisting import levant_gains as levant_gains
+from fotsm.controllers.derivative import BackwardDifference as BackwardDifference
+from fotsm.controllers.derivative import FilteredDifference as FilteredDifference
+from fotsm.controllers.joint.baselines import ComputedTorquePD as ComputedTorquePD
+from fotsm.controllers.joint.baselines import JointLinearSMC as JointLinearSMC
+from fotsm.controllers.joint.multi_joint import (
+    DecentralisedModelFreeController as DecentralisedModelFreeController,
+)
+from fotsm.controllers.joint.multi_joint import (
+    MultiJointModelBasedController as MultiJointModelBasedController,
+)
+from fotsm.controllers.paper.linear_case import linear_manifold as linear_manifold
+from fotsm.controllers.paper.linear_case import (
+    with_linear_manifold as with_linear_manifold,
+)
+from fotsm.controllers.paper.model_based import (
+    ModelBasedController as ModelBasedController,
+)
+from fotsm.controllers.paper.model_free import (
+    ModelFreeController as ModelFreeController,
+)

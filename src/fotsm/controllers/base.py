@@ -13,16 +13,20 @@ it (its model f and b, a reference), which its `prepare(t, x, params, z)` functi
 from __future__ import annotations
 
 import copy
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar, NamedTuple, TypeVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from .. import _status
-from .._validation import format_array, positive, vector
-from ..errors import ConfigurationError, FotsmError, NonFiniteError, SingularInputGainError
+from fotsm._validation import format_array, positive, vector
+from fotsm.errors import (
+    ConfigurationError,
+    FotsmError,
+    NonFiniteError,
+    SingularInputGainError,
+)
+from fotsm.kernels.status import Status
 
 
 @dataclass(frozen=True)
@@ -44,9 +48,6 @@ class LawParts:
     prepare_params: np.ndarray
     z_size: int
     state_names: tuple[str, ...] = ()
-
-
-Controller = TypeVar("Controller", bound="SampledController")
 
 
 class Evaluation(NamedTuple):
@@ -159,28 +160,6 @@ class SampledController:
         detached.step(t, x)
         return Evaluation(detached._u, detached._state, detached._log)
 
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the tuned parameters and the learned state to `path` (JSON, atomically); see
-        `fotsm.controllers.persistence`."""
-        from .persistence import save_controller
-
-        save_controller(self, path)
-
-    @classmethod
-    def load(cls: type[Controller], path: str | os.PathLike[str], **functions: Callable[..., float]) -> Controller:
-        """The controller saved in `path`, which must be one of this class; give the model
-        functions (`f=..., b=...`) that the file names but cannot hold."""
-        from .persistence import load_as
-
-        return load_as(cls, path, functions)
-
-    def load_state(self, path: str | os.PathLike[str]) -> None:
-        """Continue from the state saved in `path` by a controller of this class, network size
-        and parameters."""
-        from .persistence import load_state
-
-        load_state(self, path)
-
     def signal(self, name: str) -> float:
         """The last logged value of the signal `name` (see `log_names`); NaN before any step."""
         if name not in self.log_names:
@@ -214,12 +193,12 @@ class SampledController:
     def explain(self, status: int, t: float, x: np.ndarray, z: np.ndarray) -> FotsmError:
         """The error for a status returned by the law at time t with measured state x."""
         where = f"at t = {t:.6g} s, x = {format_array(x)}"
-        if status == _status.NONFINITE_INPUT:
+        if status == Status.NONFINITE_INPUT:
             extra = self._describe_knowledge(z)
             return NonFiniteError(
                 f"the controller's input is not finite {where}{extra}", t=t, x=x.copy()
             )
-        if status == _status.SINGULAR_INPUT_GAIN:
+        if status == Status.SINGULAR_INPUT_GAIN:
             return SingularInputGainError(
                 f"b(t, x) = 0 {where}: {self.law_name} divides by b, which must not vanish",
                 t=t,

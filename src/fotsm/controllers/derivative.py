@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .._jit import kernel
-from .._validation import positive, real_number
+from fotsm._validation import positive, real_number
+from fotsm.kernels.jit import kernel
 
 BACKWARD = 0
 FILTERED = 1

@@ -29,11 +29,11 @@ from typing import Any
 import control
 import numpy as np
 
-from .._validation import positive, positive_int
-from ..controllers.base import SampledController
-from ..errors import ConfigurationError
-from ..simulation.experiment import check_plant_and_controller
-from ..systems.base import Plant
+from fotsm._validation import positive, positive_int
+from fotsm.controllers.base import SampledController
+from fotsm.errors import ConfigurationError
+from fotsm.simulation.experiment import check_plant_and_controller
+from fotsm.systems.base import Plant
 
 #: Prefix of the loop's inputs added to the plant's inputs (input disturbances).
 DISTURBANCE_PREFIX = "d_"

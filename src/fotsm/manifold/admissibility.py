@@ -20,12 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 from numba import types
 
-from .._jit import F8, I8, MATRIX, RHS_TYPE, VECTOR, compiled, kernel
-from .._validation import one_of, positive
-from ..simulation.rk4 import max_abs, rk4_step
-from .exponents import exponents
-from .hurwitz import closed_loop_poles, require_hurwitz
-from .kernels import manifold_terms
+from fotsm._validation import one_of, positive
+from fotsm.kernels.jit import F8, I8, MATRIX, RHS_TYPE, VECTOR, compiled, kernel
+from fotsm.kernels.rk4 import max_abs, rk4_step
+from fotsm.manifold.exponents import exponents
+from fotsm.manifold.hurwitz import closed_loop_poles, require_hurwitz
+from fotsm.manifold.kernels import manifold_terms
 
 #: An initial state counts as converged when max|x_i| ends below this, from |x(0)| = 1.
 CONVERGED_BELOW = 1e-2

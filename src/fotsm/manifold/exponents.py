@@ -15,8 +15,8 @@ from __future__ import annotations
 from fractions import Fraction
 from numbers import Rational, Real
 
-from .._validation import positive_int
-from ..errors import ConfigurationError
+from fotsm._validation import positive_int
+from fotsm.errors import ConfigurationError
 
 AlphaLike = Fraction | int | float | str
 

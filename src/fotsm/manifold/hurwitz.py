@@ -14,8 +14,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .._validation import vector
-from ..errors import ConfigurationError, NotHurwitzError
+from fotsm._validation import vector
+from fotsm.errors import ConfigurationError, NotHurwitzError
 
 
 def characteristic_polynomial(beta: Sequence[float] | np.ndarray) -> np.ndarray:

@@ -18,12 +18,12 @@ from fractions import Fraction
 
 import numpy as np
 
-from .._validation import vector
-from ..errors import AdmissibilityWarning, ConfigurationError
-from .admissibility import AlphaRange, admissible_alpha_range
-from .exponents import AlphaLike, exponent_in_unit_interval, exponents
-from .hurwitz import beta_from_poles, closed_loop_poles, require_hurwitz
-from .kernels import manifold_terms, sliding_variable
+from fotsm._validation import vector
+from fotsm.errors import AdmissibilityWarning, ConfigurationError
+from fotsm.manifold.admissibility import AlphaRange, admissible_alpha_range
+from fotsm.manifold.exponents import AlphaLike, exponent_in_unit_interval, exponents
+from fotsm.manifold.hurwitz import beta_from_poles, closed_loop_poles, require_hurwitz
+from fotsm.manifold.kernels import manifold_terms, sliding_variable
 
 
 class FOTSMManifold:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import positive
+from fotsm._validation import positive
 
 
 def total_variation_rate(t: np.ndarray, u: np.ndarray) -> float:

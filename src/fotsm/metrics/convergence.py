@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import positive
+from fotsm._validation import positive
 
 
 def last_time_outside(t: np.ndarray, magnitude: np.ndarray, tol: float) -> float:

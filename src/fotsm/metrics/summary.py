@@ -5,10 +5,19 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
-from ..simulation.result import SimulationResult
-from .chattering import control_energy, high_frequency_share, max_abs_control, max_jump, total_variation_rate
-from .convergence import convergence_time, reaching_time, residual_band
+from fotsm.metrics.chattering import (
+    control_energy,
+    high_frequency_share,
+    max_abs_control,
+    max_jump,
+    total_variation_rate,
+)
+from fotsm.metrics.convergence import convergence_time, reaching_time, residual_band
+
+if TYPE_CHECKING:
+    from fotsm.simulation.result import SimulationResult
 
 
 @dataclass(frozen=True)

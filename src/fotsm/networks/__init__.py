@@ -1,3 +1,3 @@
 """Neural networks that estimate the unknown part of the dynamics online."""
 
-from .rbf import RBFNetwork as RBFNetwork
+from fotsm.networks.rbf import RBFNetwork as RBFNetwork

@@ -16,9 +16,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .._jit import kernel
-from .._validation import positive, positive_int, vector
-from ..errors import ConfigurationError
+from fotsm._validation import positive, positive_int, vector
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import kernel
 
 
 @kernel

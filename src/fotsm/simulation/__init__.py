@@ -1,5 +1,5 @@
 """The simulation engine: experiments, the compiled sampled-data loop, results."""
 
-from .engine import simulate as simulate
-from .experiment import Experiment as Experiment
-from .result import SimulationResult as SimulationResult
+from fotsm.simulation.engine import simulate as simulate
+from fotsm.simulation.experiment import Experiment as Experiment
+from fotsm.simulation.result import SimulationResult as SimulationResult

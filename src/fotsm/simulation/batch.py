@@ -16,13 +16,30 @@ from __future__ import annotations
 import numpy as np
 from numba import types
 
-from .. import _status
-from .._jit import ADVANCE_TYPE, F8, I8, LAW_TYPE, MATRIX, PREPARE_TYPE, VECTOR, compiled, interpreted, kernel
-from ..errors import ConfigurationError
-from ..signals import SignalVector, signal_derivative
-from .engine import DEFAULT_DIVERGENCE_BOUND, PreparedRun, closed_loop, control_sample, hold_and_advance
-from .experiment import Experiment
-from .rk4 import max_abs
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import (
+    ADVANCE_TYPE,
+    F8,
+    I8,
+    LAW_TYPE,
+    MATRIX,
+    PREPARE_TYPE,
+    VECTOR,
+    compiled,
+    interpreted,
+    kernel,
+)
+from fotsm.kernels.rk4 import max_abs
+from fotsm.kernels.status import Status
+from fotsm.signals import SignalVector, signal_derivative
+from fotsm.simulation.engine import (
+    DEFAULT_DIVERGENCE_BOUND,
+    PreparedRun,
+    closed_loop,
+    control_sample,
+    hold_and_advance,
+)
+from fotsm.simulation.experiment import Experiment
 
 #: The columns of `BatchRun.execute`'s result.
 METRICS = ("status", "t_conv", "residual_band", "chattering", "max_abs_u", "t_end")
@@ -76,7 +93,7 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     band = 0.0
     variation = 0.0
     peak_u = 0.0
-    status = _status.OK
+    status = Status.OK
     k_end = n_samples - 1
     for k in range(n_samples):
         t = t0 + k * Ts
@@ -86,7 +103,7 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
         if t >= tail_start and magnitude > band:
             band = magnitude
         status = control_sample(t, x, z, uses_prepare, prepare, prepare_params, law, law_params, law_state, work, u, log)
-        if status != _status.OK:
+        if status != Status.OK:
             k_end = k
             break
         for i in range(u.size):
@@ -97,12 +114,12 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
         if k + 1 == n_samples:
             break
         status = hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound)
-        if status != _status.OK:
+        if status != Status.OK:
             k_end = k + 1
             break
     t_end = t0 + k_end * Ts
     out[STATUS] = status
-    if status != _status.OK:
+    if status != Status.OK:
         out[T_CONV] = np.inf
         out[BAND] = np.inf
     elif last_outside == n_samples - 1:

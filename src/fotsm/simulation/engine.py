@@ -5,9 +5,9 @@ $x(t_k)$, holds $u_k$ over $[t_k, t_{k+1})$ and integrates the plant over the sa
 `substeps` RK4 steps. It stops at the first non-finite or diverging state, or at a law's error
 status, and returns (status, sample index); `simulate` turns those into errors.
 
-The loop is compiled once, for the function types of `fotsm._jit`, whatever the plant and the
+The loop is compiled once, for the function types of `fotsm.kernels.jit`, whatever the plant and the
 controller: they are passed in as compiled functions. When a user function cannot be compiled,
-the loop runs as its interpreted twin (`fotsm._jit.interpreted`): the same code, in Python.
+the loop runs as its interpreted twin (`fotsm.kernels.jit.interpreted`): the same code, in Python.
 """
 
 from __future__ import annotations
@@ -17,8 +17,9 @@ import time
 import numpy as np
 from numba import types
 
-from .. import _status
-from .._jit import (
+from fotsm._validation import format_array, one_of, positive, positive_int
+from fotsm.errors import ConfigurationError, DivergenceError, FotsmError, NonFiniteError
+from fotsm.kernels.jit import (
     ADVANCE_TYPE,
     F8,
     I8,
@@ -31,11 +32,10 @@ from .._jit import (
     is_compiled,
     kernel,
 )
-from .._validation import format_array, one_of, positive, positive_int
-from ..errors import ConfigurationError, DivergenceError, FotsmError, NonFiniteError
-from .experiment import Experiment
-from .result import SimulationResult
-from .rk4 import max_abs
+from fotsm.kernels.rk4 import max_abs
+from fotsm.kernels.status import Status
+from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.result import SimulationResult
 
 DEFAULT_DIVERGENCE_BOUND = 1e6
 ENGINES = ("auto", "compiled", "python")
@@ -71,10 +71,10 @@ def hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound
     advance(t, x, u, plant_params, Ts, substeps, stages)
     peak = max_abs(x)
     if not np.isfinite(peak):
-        return _status.NONFINITE_STATE
+        return Status.NONFINITE_STATE
     if peak > bound:
-        return _status.DIVERGED
-    return _status.OK
+        return Status.DIVERGED
+    return Status.OK
 
 
 @compiled(
@@ -98,16 +98,16 @@ def closed_loop(  # type: ignore[no-untyped-def]
         status = control_sample(t, x, z, uses_prepare, prepare, prepare_params, law, law_params, law_state, work, u, log)
         store_row(u_out, k, u)
         store_row(log_out, k, log)
-        if status != _status.OK:
+        if status != Status.OK:
             return status, k
         if k + 1 == n_samples:
             break
         status = hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound)
-        if status != _status.OK:
+        if status != Status.OK:
             t_out[k + 1] = t0 + (k + 1) * Ts
             store_row(x_out, k + 1, x)
             return status, k + 1
-    return _status.OK, n_samples
+    return Status.OK, n_samples
 
 
 class PreparedRun:
@@ -189,7 +189,7 @@ def simulate(
     started = time.perf_counter()
     status, k = prepared.execute()
     result = prepared.result(time.perf_counter() - started)
-    if status != _status.OK:
+    if status != Status.OK:
         z = prepared.z if prepared.parts.prepare is not None else result.x[k]
         raise _stopped(run, result, status, k, prepared.bound, z)
     return result
@@ -201,13 +201,13 @@ def _stopped(
     """The error for a run that stopped with `status` at sample k; it carries the partial result."""
     x_text = format_array(result.x[k])
     t = float(result.t[k])
-    if status == _status.DIVERGED:
+    if status == Status.DIVERGED:
         error: FotsmError = DivergenceError(
             f"the state diverged: max|x_i| = {np.max(np.abs(result.x[k])):.3g} exceeds the divergence bound "
             f"{bound:g} at t = {t:.6g} s (x = {x_text}); the closed loop is unstable for these parameters",
             t=t, x=result.x[k].copy(),
         )
-    elif status == _status.NONFINITE_STATE:
+    elif status == Status.NONFINITE_STATE:
         last = k - 1
         culprit = ""
         try:  # the RK4 stages evaluate the plant at t, t + h/2 and t + h

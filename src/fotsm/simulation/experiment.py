@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import positive, positive_int, real_number, vector
-from ..errors import ConfigurationError
+from fotsm._validation import positive, positive_int, real_number, vector
+from fotsm.errors import ConfigurationError
 
 
 @dataclass(frozen=True, eq=False)

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigurationError
+from fotsm.errors import ConfigurationError
 
 
 @dataclass(frozen=True, eq=False)

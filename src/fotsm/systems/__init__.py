@@ -2,12 +2,14 @@
 paper's second- and third-order systems, the chain with a sinusoidal disturbance the
 comparisons sweep, and n-link planar manipulators (Remark 7)."""
 
-from .base import Plant as Plant
-from .chain import ChainSystem as ChainSystem
-from .expression_system import ExpressionSystem as ExpressionSystem
-from .manipulator import Link as Link
-from .manipulator import PlanarManipulator as PlanarManipulator
-from .manipulator import feng_two_link_arm as feng_two_link_arm
-from .paper import paper_second_order as paper_second_order
-from .paper import paper_third_order as paper_third_order
-from .sinusoidal import SinusoidallyDisturbedChain as SinusoidallyDisturbedChain
+from fotsm.systems.base import Plant as Plant
+from fotsm.systems.chain import ChainSystem as ChainSystem
+from fotsm.systems.expression_system import ExpressionSystem as ExpressionSystem
+from fotsm.systems.manipulator import Link as Link
+from fotsm.systems.manipulator import PlanarManipulator as PlanarManipulator
+from fotsm.systems.manipulator import feng_two_link_arm as feng_two_link_arm
+from fotsm.systems.paper import paper_second_order as paper_second_order
+from fotsm.systems.paper import paper_third_order as paper_third_order
+from fotsm.systems.sinusoidal import (
+    SinusoidallyDisturbedChain as SinusoidallyDisturbedChain,
+)

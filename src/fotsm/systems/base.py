@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from .._jit import ADVANCE_SIGNATURE, interpreted, is_compiled, try_compile
-from .._validation import format_array, positive, positive_int, vector
-from ..errors import NonFiniteError
-from ..simulation.rk4 import rk4_sample
+from fotsm._validation import format_array, positive, positive_int, vector
+from fotsm.errors import NonFiniteError
+from fotsm.kernels.jit import ADVANCE_SIGNATURE, interpreted, is_compiled, try_compile
+from fotsm.kernels.rk4 import rk4_sample
 
 
 @functools.lru_cache(maxsize=256)

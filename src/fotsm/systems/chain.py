@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from .._functions import ScalarFunction, ScalarLike, scalar_function
-from .._jit import RHS_SIGNATURE, try_compile
-from .._validation import positive_int
-from .base import Plant
+from fotsm._validation import positive_int
+from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
+from fotsm.kernels.jit import RHS_SIGNATURE, try_compile
+from fotsm.systems.base import Plant
 
 
 @functools.lru_cache(maxsize=256)
@@ -35,7 +35,7 @@ def chain_rhs(f: ScalarFunction, d: ScalarFunction, b: ScalarFunction) -> Any:
 class ChainSystem(Plant):
     """Eq. (1) of order n with f, d and b given as numbers or functions of (t, x).
 
-    A function of (x, t), named so, is called in that order (see `fotsm._functions`).
+    A function of (x, t), named so, is called in that order (see `fotsm.kernels.functions`).
     Assumption 1 asks d' continuous and bounded; the model-free law also asks b > 0 and
     bounded away from 0 (Assumption 2).
     """

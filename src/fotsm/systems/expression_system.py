@@ -14,12 +14,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._functions import scalar_function
-from .._validation import format_array, positive_int, real_number
-from ..errors import ConfigurationError
-from .base import Plant
-from .expressions import Expression, check_parameter_name, parse_expression
-from .generated import compile_chain, compile_scalar
+from fotsm._validation import format_array, positive_int, real_number
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.functions import scalar_function
+from fotsm.systems.base import Plant
+from fotsm.systems.expressions import Expression, check_parameter_name, parse_expression
+from fotsm.systems.generated import compile_chain, compile_scalar
 
 PARTS = ("f", "d", "b")
 

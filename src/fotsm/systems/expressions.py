@@ -18,7 +18,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..errors import ConfigurationError
+from fotsm.errors import ConfigurationError
 
 MAX_LENGTH = 2000
 MAX_DEPTH = 40

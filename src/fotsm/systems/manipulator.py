@@ -22,12 +22,19 @@ from typing import Any
 
 import numpy as np
 
-from .._jit import RHS_SIGNATURE, compile_cached
-from .._validation import format_array, non_negative, positive, positive_int, real_number, vector
-from ..errors import ConfigurationError
-from ..signals import SignalVector, feng_disturbance
-from .base import Plant
-from .manipulator_kernels import (
+from fotsm._validation import (
+    format_array,
+    non_negative,
+    positive,
+    positive_int,
+    real_number,
+    vector,
+)
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import RHS_SIGNATURE, compile_cached
+from fotsm.signals import SignalVector, feng_disturbance
+from fotsm.systems.base import Plant
+from fotsm.systems.manipulator_kernels import (
     HEADER,
     NO_DISTURBANCE,
     P_COULOMB_VELOCITY,

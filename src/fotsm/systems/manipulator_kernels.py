@@ -32,8 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import kernel
-from ..signals import signal_derivative
+from fotsm.kernels.jit import kernel
+from fotsm.signals import signal_derivative
 
 P_JOINTS, P_GRAVITY, P_COULOMB_VELOCITY, P_PAYLOAD_ENTRIES, P_DISTURBANCE = range(5)
 HEADER = 5
@@ -213,7 +213,7 @@ def manipulator_rhs(t, x, u, params, dx):  # type: ignore[no-untyped-def]
     """`rhs(t, x, u, params, dx)` of the manipulator (RHS_SIGNATURE).
 
     Not a kernel: it allocates the n*n scratch of the Cholesky factor at each call, so it is
-    compiled by `_jit.compile_cached` (reference counting on, cached on disk). Measured against a scratch area in the
+    compiled by `kernels.jit.compile_cached` (reference counting on, cached on disk). Measured against a scratch area in the
     parameter vector (a kernel): the same run time (34 ms against 32 ms for 10 s of the two-link
     arm at Ts = 1e-3 with 4 RK4 substeps), a seventh of the compile time (3 s against 22 s: a
     kernel is inlined into each of the four RK4 stages), and no mutable scratch shared by the

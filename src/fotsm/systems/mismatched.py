@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import kernel
-from .sinusoidal import SinusoidallyDisturbedChain
+from fotsm.kernels.jit import kernel
+from fotsm.systems.sinusoidal import SinusoidallyDisturbedChain
 
 
 @kernel

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import kernel
-from .chain import ChainSystem
+from fotsm.kernels.jit import kernel
+from fotsm.systems.chain import ChainSystem
 
 
 @kernel

@@ -15,12 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from .._functions import ScalarFunction, ScalarLike, scalar_function
-from .._jit import RHS_SIGNATURE, try_compile
-from .._validation import non_negative, positive_int
-from ..errors import ConfigurationError
-from .base import Plant
-from .paper import cubic_velocity, fifth_of_cubic_velocity
+from fotsm._validation import non_negative, positive_int
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
+from fotsm.kernels.jit import RHS_SIGNATURE, try_compile
+from fotsm.systems.base import Plant
+from fotsm.systems.paper import cubic_velocity, fifth_of_cubic_velocity
 
 P_AMPLITUDE, P_FREQUENCY = range(2)
 PAPER_AMPLITUDE = 0.1

@@ -1,0 +1,89 @@
+"""The conventional linear sliding mode controller, with sgn switching or a boundary layer.
+
+On the relative-degree-one surface $s = x_n + \\sum_{i<n} c_i x_i$ (Utkin 1977; Slotine and Li,
+*Applied Nonlinear Control*, 1991, Ch. 7), with the exponential reaching law
+$\\dot s = -q s - K\\operatorname{sw}(s)$ of Gao and Hung (IEEE TIE 40, 1993):
+
+$$u = b^{-1}\\Big(-f - \\sum_{i<n} c_i x_{i+1} - q s - K \\operatorname{sw}(s)\\Big),$$
+
+so that $\\dot s = d - q s - K\\operatorname{sw}(s)$: with $K > \\sup|d|$, s reaches 0 in finite
+time and x then decays exponentially with the poles of $p^{n-1} + c_{n-1}p^{n-2} + \\dots + c_1$
+(asymptotically, not in finite time). $\\operatorname{sw} = \\operatorname{sgn}$ switches u at
+every sample in sliding mode (chattering); the boundary layer $\\operatorname{sw}(s) =
+\\operatorname{sat}(s/\\phi)$ (Slotine and Sastry 1983) makes u continuous but keeps s only within
+about $\\phi \\sup|d| / K$ of 0. With q equal to the remaining pole, the linearised closed loop
+has the poles of a full-order manifold's $\\beta$. The law has no state: each sample uses its own
+measurement.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from fotsm.kernels.status import Status
+from fotsm._validation import non_negative, positive
+from fotsm.controllers.baselines.known_model import (
+    DISTURBANCE_BOUND,
+    MODEL,
+    KnownModelController,
+    read_linear_surface,
+    set_cancelling_control,
+    surface_gains,
+    switching,
+)
+from fotsm.kernels.functions import ScalarLike
+from fotsm.kernels.jit import kernel
+
+P_GAIN, P_REACHING, P_LAYER = range(3)
+HEADER = 3
+
+
+@kernel
+def linear_smc_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+    """One sample of the conventional law; z = [x_1..x_n, f(t, x), b(t, x)]."""
+    status, s, drift = read_linear_surface(z, params[HEADER:])
+    if status != Status.OK:
+        return status
+    log[0] = s
+    return set_cancelling_control(u, z, drift, -params[P_REACHING] * s - params[P_GAIN] * switching(s, params[P_LAYER]))
+
+
+class LinearSlidingModeController(KnownModelController):
+    """The conventional sliding mode controller at sample period Ts.
+
+    Parameters: the surface gains `c` = [c_1, ..., c_{n-1}] (empty for n = 1), the switching
+    gain `K` > 0 (> sup|d| for sliding), the reaching gain `q` >= 0, the `boundary_layer`
+    width phi > 0 (None: sgn switching), and the model `f` and `b`.
+    """
+
+    needs = (MODEL, DISTURBANCE_BOUND)
+    law_name = "the linear sliding mode law"
+
+    def __init__(
+        self,
+        c: Sequence[float] | np.ndarray,
+        *,
+        K: float,
+        q: float = 0.0,
+        boundary_layer: float | None = None,
+        f: ScalarLike,
+        b: ScalarLike = 1.0,
+        Ts: float,
+    ) -> None:
+        gains = surface_gains(c)
+        self.c = gains
+        self.boundary_layer = None if boundary_layer is None else positive("boundary_layer", boundary_layer)
+        header = [positive("K", K), non_negative("q", q), self.boundary_layer or 0.0]
+        super().__init__(
+            law=linear_smc_law,
+            params=np.concatenate([header, gains]),
+            initial_state=np.zeros(0),
+            log_names=("s",),
+            f=f,
+            b=b,
+            Ts=Ts,
+            n_states=gains.size + 1,
+            config=dict(c=c, K=K, q=q, boundary_layer=boundary_layer, f=f, b=b, Ts=Ts),
+        )

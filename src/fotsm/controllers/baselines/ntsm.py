@@ -1,0 +1,79 @@
+"""The nonsingular terminal sliding mode controller of Feng, Yu and Man, "Non-singular terminal
+sliding mode control of rigid manipulators", Automatica 38 (2002) 2159-2167, for the
+second-order plant $\\dot x_1 = x_2$, $\\dot x_2 = f + d + b u$ with $|d| \\le l_g$:
+
+$$s = x_1 + \\frac{1}{\\beta}\\operatorname{sig}^{p/q}(x_2),\\qquad
+u = -b^{-1}\\Big(f + \\beta\\frac{q}{p}\\operatorname{sig}^{2 - p/q}(x_2) + K\\operatorname{sgn}(s)\\Big),
+\\qquad K = l_g + \\eta,$$
+
+with $\\beta > 0$ and $1 < p/q < 2$. Then $\\dot s = \\frac{p}{\\beta q}|x_2|^{p/q - 1}(d - K
+\\operatorname{sgn}(s))$: s reaches 0 in finite time, and on s = 0,
+$\\dot x_1 = -\\operatorname{sig}^{q/p}(\\beta x_1)$ reaches 0 in finite time. The exponent
+$2 - p/q$ is positive, so u stays bounded where the earlier TSM $s = x_2 + \\beta\\operatorname{sig}^{q/p}(x_1)$
+needs $|x_1|^{q/p - 1}$ (the singularity this law removes). The paper asks p and q odd so that
+$x_2^{p/q}$ is real; the sign-preserving power $\\operatorname{sig}$ that it means allows any
+positive integers. u switches with sgn: it chatters. No state: each sample uses its own
+measurement.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+from fotsm.kernels.status import Status
+from fotsm._validation import positive, positive_int
+from fotsm.controllers.baselines.known_model import (
+    DISTURBANCE_BOUND,
+    MODEL,
+    KnownModelController,
+    model_input_status,
+    set_control,
+)
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.functions import ScalarLike
+from fotsm.kernels.jit import kernel
+from fotsm.manifold.kernels import sig_power
+
+P_BETA, P_RATIO, P_GAIN = range(3)
+
+
+@kernel
+def ntsm_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+    """One sample of the NTSM law; z = [x_1, x_2, f(t, x), b(t, x)]."""
+    status = model_input_status(z, 2)
+    if status != Status.OK:
+        return status
+    beta, ratio = params[P_BETA], params[P_RATIO]
+    s = z[0] + sig_power(z[1], ratio) / beta
+    log[0] = s
+    return set_control(u, -(z[2] + beta / ratio * sig_power(z[1], 2.0 - ratio) + params[P_GAIN] * np.sign(s)) / z[3])
+
+
+class NonsingularTSMController(KnownModelController):
+    """Feng, Yu and Man's NTSM controller for second-order plants, at sample period Ts.
+
+    Parameters: `beta` > 0, the integers `p` > `q` > 0 with p/q < 2, the switching gain `K`
+    (= l_g + eta > sup|d|), and the model `f` and `b`.
+    """
+
+    needs = (MODEL, DISTURBANCE_BOUND)
+    law_name = "the nonsingular terminal sliding mode law"
+
+    def __init__(self, beta: float, *, p: int, q: int, K: float, f: ScalarLike, b: ScalarLike = 1.0, Ts: float) -> None:
+        ratio = Fraction(positive_int("p", p), positive_int("q", q))
+        if not 1 < ratio < 2:
+            raise ConfigurationError(f"p/q must lie in (1, 2) for a nonsingular terminal sliding mode; got p/q = {p}/{q}")
+        self.ratio = ratio
+        super().__init__(
+            law=ntsm_law,
+            params=np.array([positive("beta", beta), float(ratio), positive("K", K)]),
+            initial_state=np.zeros(0),
+            log_names=("s",),
+            f=f,
+            b=b,
+            Ts=Ts,
+            n_states=2,
+            config=dict(beta=beta, p=p, q=q, K=K, f=f, b=b, Ts=Ts),
+        )

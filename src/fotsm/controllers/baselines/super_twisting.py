@@ -1,0 +1,95 @@
+"""The super-twisting algorithm of Levant, "Sliding order and sliding accuracy in sliding mode
+control", Int. J. Control 58 (1993) 1247-1263, on the surface $s = x_n + \\sum_{i<n} c_i x_i$.
+
+With the model f, b cancelling the known part of $\\dot s$:
+
+$$u = b^{-1}\\Big(-f - \\sum_{i<n} c_i x_{i+1} + v\\Big),\\qquad
+v = -k_1 \\operatorname{sig}^{1/2}(s) + w,\\qquad \\dot w = -k_2 \\operatorname{sgn}(s),$$
+
+so that $\\dot s = d + v$: a second-order sliding mode, $s = \\dot s = 0$ in finite time when
+$|\\dot d| \\le L$ and the gains are large enough; the usual tuning is $k_1 = 1.5\\sqrt{L}$,
+$k_2 = 1.1 L$ (Levant 1998, 2003; `levant_gains`). u is continuous (w integrates the sgn).
+The issue asks it for second-order plants; nothing in it depends on n, so it runs on any chain.
+
+Discretisation, as the paper's model-based law: at each sample form s, step w by Euler with
+the sample's own sgn(s), then output u.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from fotsm.kernels.status import Status
+from fotsm._validation import positive, real_number
+from fotsm.controllers.baselines.known_model import (
+    DISTURBANCE_RATE_BOUND,
+    MODEL,
+    KnownModelController,
+    read_linear_surface,
+    set_cancelling_control,
+    surface_gains,
+)
+from fotsm.kernels.functions import ScalarLike
+from fotsm.kernels.jit import kernel
+from fotsm.manifold.kernels import sig_power
+
+P_TS, P_K1, P_K2 = range(3)
+HEADER = 3
+
+
+@kernel
+def super_twisting_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+    """One sample of the super-twisting law; z = [x_1..x_n, f(t, x), b(t, x)]; state = [w]."""
+    status, s, drift = read_linear_surface(z, params[HEADER:])
+    if status != Status.OK:
+        return status
+    state[0] -= params[P_TS] * params[P_K2] * np.sign(s)
+    log[0] = s
+    log[1] = state[0]
+    return set_cancelling_control(u, z, drift, -params[P_K1] * sig_power(s, 0.5) + state[0])
+
+
+def levant_gains(rate_bound: float) -> tuple[float, float]:
+    """$(k_1, k_2) = (1.5\\sqrt{L}, 1.1 L)$ for $|\\dot d| \\le L$, the usual super-twisting tuning."""
+    bound = positive("rate_bound", rate_bound)
+    return 1.5 * math.sqrt(bound), 1.1 * bound
+
+
+class SuperTwistingController(KnownModelController):
+    """Levant's super-twisting controller at sample period Ts.
+
+    Parameters: the surface gains `c` = [c_1, ..., c_{n-1}], the gains `k1` > 0 and `k2` > 0,
+    the model `f` and `b`, and `initial_w` (w(0)).
+    """
+
+    needs = (MODEL, DISTURBANCE_RATE_BOUND)
+    law_name = "the super-twisting law"
+
+    def __init__(
+        self,
+        c: Sequence[float] | np.ndarray,
+        *,
+        k1: float,
+        k2: float,
+        f: ScalarLike,
+        b: ScalarLike = 1.0,
+        Ts: float,
+        initial_w: float = 0.0,
+    ) -> None:
+        gains = surface_gains(c)
+        self.c = gains
+        header = [positive("Ts", Ts), positive("k1", k1), positive("k2", k2)]
+        super().__init__(
+            law=super_twisting_law,
+            params=np.concatenate([header, gains]),
+            initial_state=np.array([real_number("initial_w", initial_w)]),
+            log_names=("s", "w"),
+            f=f,
+            b=b,
+            Ts=Ts,
+            n_states=gains.size + 1,
+            config=dict(c=c, k1=k1, k2=k2, f=f, b=b, Ts=Ts, initial_w=initial_w),
+        )

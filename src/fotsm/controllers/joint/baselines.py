@@ -1,0 +1,130 @@
+"""Baselines for manipulator tracking, with the same nominal model as the model-based FOTSM:
+
+- `ComputedTorquePD`: $\\tau = \\hat M(q)(\\ddot q_d - K_d\\dot e - K_p e) + \\hat C\\dot q + \\hat G + \\hat F$
+  (inverse dynamics with PD feedback; Spong, Hutchinson, Vidyasagar, Robot Modeling and
+  Control, Section 8.3);
+- `JointLinearSMC`: the classical sliding mode on $s_i = \\dot e_i + \\lambda_i e_i$,
+  $\\tau = \\hat M(\\ddot q_d - \\Lambda\\dot e - K\\operatorname{sgn}(s)) + \\hat C\\dot q + \\hat G + \\hat F$
+  (Slotine and Li, Applied Nonlinear Control, Section 7.2), with an optional boundary layer
+  $\\phi$ (sgn replaced by sat(s / phi)). With phi = 0 its torque switches at every sample once
+  on s = 0: the chattering the paper's integrator and filter are there to remove.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from fotsm._validation import non_negative, positive
+from fotsm.controllers.base import LawParts
+from fotsm.controllers.joint.tracking import (
+    TrackingController,
+    model_z_size,
+    per_joint,
+    require_reference,
+    torque_from_virtual_control,
+    track_with_model,
+    tracking_params,
+)
+from fotsm.controllers.paper.adaptive import all_finite
+from fotsm.kernels.jit import kernel
+from fotsm.kernels.status import Status
+from fotsm.signals import SignalVector
+from fotsm.systems.manipulator import PlanarManipulator
+
+B_JOINTS = 0
+B_HEADER = 1
+
+
+@kernel
+def finish_with_model(z, virtual, u):  # type: ignore[no-untyped-def]
+    """tau = g + M v, and the status of the torque."""
+    torque_from_virtual_control(z, virtual, u)
+    for i in range(u.size):
+        if not np.isfinite(u[i]):
+            return Status.NONFINITE_CONTROL
+    return Status.OK
+
+
+@kernel
+def computed_torque_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+    """v_i = -kp_i e_i - kd_i e_i'; params = [m, kp (m), kd (m)]."""
+    if not all_finite(z):
+        return Status.NONFINITE_INPUT
+    m = int(params[B_JOINTS])
+    for i in range(m):
+        work[i] = -params[B_HEADER + i] * z[2 * i] - params[B_HEADER + m + i] * z[2 * i + 1]
+    return finish_with_model(z, work[:m], u)
+
+
+@kernel
+def linear_smc_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+    """s_i = e_i' + lambda_i e_i, v_i = -lambda_i e_i' - K_i sat(s_i / phi_i) (sgn for phi_i = 0);
+    params = [m, lambda (m), K (m), phi (m)]; logs s_i."""
+    if not all_finite(z):
+        return Status.NONFINITE_INPUT
+    m = int(params[B_JOINTS])
+    for i in range(m):
+        slope = params[B_HEADER + i]
+        gain = params[B_HEADER + m + i]
+        layer = params[B_HEADER + 2 * m + i]
+        s = z[2 * i + 1] + slope * z[2 * i]
+        switching = np.sign(s) if layer == 0.0 else min(1.0, max(-1.0, s / layer))
+        work[i] = -slope * z[2 * i + 1] - gain * switching
+        log[i] = s
+    return finish_with_model(z, work[:m], u)
+
+
+class _ModelBaseline(TrackingController):
+    """A baseline with a nominal manipulator model: its parts from per-joint gains."""
+
+    needs = ("reference q_d and its derivatives", "nominal model M, C, G, F")
+
+    def _build(
+        self, law: object, reference: SignalVector, model: PlanarManipulator, gains: list[list[float]],
+        log_names: tuple[str, ...], Ts: float, config: dict[str, object],
+    ) -> None:
+        prepare_params = tracking_params(reference, 2, model)
+        m = reference.size
+        params = np.concatenate([[float(m)], *[np.asarray(g, dtype=np.float64) for g in gains]])
+        parts = LawParts(
+            law=law, params=params, initial_state=np.zeros(0), work_size=m, log_names=log_names,  # type: ignore[arg-type]
+            n_inputs=m, prepare=track_with_model, prepare_params=prepare_params, z_size=model_z_size(m),
+        )
+        self.model = model
+        self._set_tracking(reference, 2)
+        super().__init__(Ts=Ts, n_states=2 * m, parts=parts, config=config)
+
+
+class ComputedTorquePD(_ModelBaseline):
+    """Computed torque with PD feedback on the tracking errors; `kp`, `kd` > 0 (numbers or one
+    per joint): the error dynamics of an exact model are e'' + kd e' + kp e = 0 per joint."""
+
+    def __init__(
+        self, reference: SignalVector, model: PlanarManipulator, *, kp: float | Sequence[float],
+        kd: float | Sequence[float], Ts: float,
+    ) -> None:
+        m = require_reference(reference).size
+        kps = [positive("kp", v) for v in per_joint("kp", kp, m)]
+        kds = [positive("kd", v) for v in per_joint("kd", kd, m)]
+        self._build(computed_torque_law, reference, model, [kps, kds], (), Ts, dict(reference=reference, model=model, kp=kp, kd=kd, Ts=Ts))
+
+
+class JointLinearSMC(_ModelBaseline):
+    """The linear sliding mode controller: slope `lam` > 0, switching gain `k` > 0 and boundary
+    layer `boundary_layer` >= 0 (numbers or one per joint; 0 is the discontinuous sgn)."""
+
+    def __init__(
+        self, reference: SignalVector, model: PlanarManipulator, *, lam: float | Sequence[float],
+        k: float | Sequence[float], Ts: float, boundary_layer: float | Sequence[float] = 0.0,
+    ) -> None:
+        m = require_reference(reference).size
+        slopes = [positive("lam", v) for v in per_joint("lam", lam, m)]
+        gains = [positive("k", v) for v in per_joint("k", k, m)]
+        layers = [non_negative("boundary_layer", v) for v in per_joint("boundary_layer", boundary_layer, m)]
+        log_names = tuple(f"s{i}" for i in range(1, m + 1))
+        self._build(
+            linear_smc_law, reference, model, [slopes, gains, layers], log_names, Ts,
+            dict(reference=reference, model=model, lam=lam, k=k, Ts=Ts, boundary_layer=boundary_layer),
+        )

@@ -1,0 +1,284 @@
+"""The paper's two controllers on a multi-joint plant (Remark 7), one FOTSM loop per joint.
+
+Each joint i has its own manifold (Eq. 2) on its tracking errors $e_i, \\dot e_i, \\dots$, its own
+RBF network (Eq. 5) and adapted weights (Eqs. 9, 29), and runs the paper's law kernel itself,
+`model_free_law` or `model_based_law`, on its block of the arrays: the same compiled code as
+the single-input controllers, not a copy.
+
+- `DecentralisedModelFreeController` (Eqs. 23, 28, 29 per joint): torque i comes from joint i's
+  measured angle and velocity (and the reference) only; the coupling between joints, gravity and
+  the payload are left to each joint's network and its switching gain.
+- `MultiJointModelBasedController` (Eqs. 6-9 vectorised): per joint the law of Eqs. (7)-(9) for
+  the decoupled chain $\\ddot e_i = v_i$ (f = 0, b = 1) gives the virtual control
+  $v_i = -\\sum_k \\beta_k \\operatorname{sig}^{\\alpha_k}(e_i^{(k-1)}) + u_{2,i}$, and the nominal
+  model maps it to the torque $\\tau = \\hat M(q)(\\ddot q_d + v) + \\hat C\\dot q + \\hat G + \\hat F$:
+  Eq. (6), $u = b^{-1}(u_1 + u_2)$, with $b^{-1} = \\hat M$ and $f = -\\hat M^{-1}\\hat h - \\ddot q_d$.
+  The networks estimate the derivative of what the model misses (Eq. 8).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from fotsm._validation import real_number
+from fotsm.controllers.base import LawParts
+from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
+from fotsm.controllers.joint.tracking import (
+    TrackingController,
+    model_z_size,
+    per_joint,
+    require_reference,
+    torque_from_virtual_control,
+    track_errors,
+    track_with_model,
+    tracking_params,
+)
+from fotsm.controllers.paper.adaptive import (
+    LOG_NAMES,
+    S_WEIGHTS,
+    adaptive_law_parts,
+    all_finite,
+)
+from fotsm.controllers.paper.model_based import model_based_law
+from fotsm.controllers.paper.model_free import model_free_law
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import kernel
+from fotsm.kernels.status import Status
+from fotsm.manifold.surface import FOTSMManifold
+from fotsm.networks.rbf import RBFNetwork
+from fotsm.signals import SignalVector
+from fotsm.systems.manipulator import PlanarManipulator
+
+J_JOINTS, J_ORDER = range(2)
+J_HEADER = 2
+JOINT_LOGS = len(LOG_NAMES)
+
+
+@kernel
+def joint_views(params, state, work, i):  # type: ignore[no-untyped-def]
+    """Joint i's blocks of the stacked law parameters, state and work arrays."""
+    m = int(params[J_JOINTS])
+    table = J_HEADER + i
+    p0, p1 = int(params[table]), int(params[table + 1])
+    s0, s1 = int(params[table + m + 1]), int(params[table + m + 2])
+    w0, w1 = int(params[table + 2 * m + 2]), int(params[table + 2 * m + 3])
+    return params[p0:p1], state[s0:s1], work[w0:w1]
+
+
+@kernel
+def decentralised_model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+    """Eqs. (23), (28), (29) for each joint i on its errors z[r i : r i + r], giving tau_i."""
+    m = int(params[J_JOINTS])
+    r = int(params[J_ORDER])
+    for i in range(m):
+        joint_params, joint_state, joint_work = joint_views(params, state, work, i)
+        status = model_free_law(
+            t, z[r * i : r * (i + 1)], joint_params, joint_state, joint_work, u[i : i + 1],
+            log[JOINT_LOGS * i : JOINT_LOGS * (i + 1)],
+        )
+        if status != Status.OK:
+            return status
+    return Status.OK
+
+
+@kernel
+def multi_joint_model_based_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+    """Eqs. (7)-(9) for each joint on the chain e_i'' = v_i, then Eq. (6): tau = g + M v.
+
+    work holds v (m), then each joint's law input [e_i, e_i', 0, 1] (f = 0, b = 1), then the
+    joints' own work blocks."""
+    if not all_finite(z):
+        return Status.NONFINITE_INPUT
+    m = int(params[J_JOINTS])
+    r = int(params[J_ORDER])
+    virtual = work[:m]
+    for i in range(m):
+        chain = work[m + (r + 2) * i : m + (r + 2) * (i + 1)]
+        for k in range(r):
+            chain[k] = z[r * i + k]
+        chain[r] = 0.0
+        chain[r + 1] = 1.0
+        joint_params, joint_state, joint_work = joint_views(params, state, work, i)
+        status = model_based_law(
+            t, chain, joint_params, joint_state, joint_work, virtual[i : i + 1],
+            log[JOINT_LOGS * i : JOINT_LOGS * (i + 1)],
+        )
+        if status != Status.OK:
+            return status
+    torque_from_virtual_control(z, virtual, u)
+    for i in range(m):
+        if not np.isfinite(u[i]):
+            return Status.NONFINITE_CONTROL
+    return Status.OK
+
+
+def stack_joint_laws(
+    joints: Sequence[LawParts], order: int, leading_work: int
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """The stacked law parameters, initial state and work size of per-joint law parts: a
+    header, the tables of each joint's block offsets, then the blocks in joint order."""
+    m = len(joints)
+    header_size = J_HEADER + 3 * (m + 1)
+
+    def offsets(sizes: list[int], start: int) -> np.ndarray:
+        return start + np.concatenate([[0], np.cumsum(sizes)])
+
+    params_table = offsets([p.params.size for p in joints], header_size)
+    state_table = offsets([p.initial_state.size for p in joints], 0)
+    work_table = offsets([p.work_size for p in joints], leading_work)
+    header = np.array([m, order], dtype=np.float64)
+    params = np.concatenate([header, params_table, state_table, work_table, *(p.params for p in joints)])
+    state = np.concatenate([p.initial_state for p in joints])
+    return np.ascontiguousarray(params, dtype=np.float64), state, int(work_table[-1])
+
+
+def _joint_parts(
+    law: object,
+    n_joints: int,
+    manifold: FOTSMManifold | Sequence[FOTSMManifold],
+    network: RBFNetwork | Sequence[RBFNetwork] | None,
+    **design: Any,
+) -> tuple[list[LawParts], list[FOTSMManifold], list[RBFNetwork]]:
+    """The paper's law parts of every joint; each design value is one for all or one per joint."""
+    manifolds = per_joint("manifold", manifold, n_joints)
+    networks = per_joint("network", network, n_joints)
+    orders = {m.order for m in manifolds if isinstance(m, FOTSMManifold)}
+    if len(orders) > 1:
+        raise ConfigurationError(f"every joint's manifold must have the same order; got orders {sorted(orders)}")
+    values = {name: per_joint(name, value, n_joints) for name, value in design.items()}
+    parts, nets = [], []
+    for i in range(n_joints):
+        joint, net = adaptive_law_parts(law, manifolds[i], networks[i], **{k: v[i] for k, v in values.items()})
+        parts.append(joint)
+        nets.append(net)
+    return parts, manifolds, nets
+
+
+def joint_state_names(joints: list[LawParts]) -> tuple[str, ...]:
+    """Each joint's state names with the joint's number: xn_seen1, ..., W51, xn_seen2, ..."""
+    return tuple(f"{name}{i}" for i, joint in enumerate(joints, start=1) for name in joint.state_names)
+
+
+def adaptive_log_names(n_joints: int) -> tuple[str, ...]:
+    """s, W^T phi and |W| of each joint: s1, network_output1, weight_norm1, s2, ..."""
+    return tuple(f"{name}{i}" for i in range(1, n_joints + 1) for name in LOG_NAMES)
+
+
+class MultiJointFOTSM(TrackingController):
+    """What the two multi-joint FOTSM controllers share: per-joint manifolds and networks."""
+
+    manifolds: list[FOTSMManifold]
+    networks: list[RBFNetwork]
+
+    def weights(self, joint: int) -> np.ndarray:
+        """A copy of joint `joint`'s weights W (joints numbered from 1)."""
+        if not 1 <= joint <= self.n_joints:
+            raise ConfigurationError(f"joint must be in 1..{self.n_joints}; got {joint!r}")
+        table = J_HEADER + self.n_joints + 1
+        start = int(self._parts.params[table + joint - 1]) + S_WEIGHTS
+        return self._state[start : start + self.networks[joint - 1].n_nodes].copy()
+
+
+class DecentralisedModelFreeController(MultiJointFOTSM):
+    """The paper's model-free controller (Eqs. 23, 28, 29) on each joint of a multi-joint
+    plant: tau_i from joint i's tracking errors only (decentralised).
+
+    Parameters: the `reference` q_d (a `SignalVector`, one component per joint), the
+    `manifold` of each joint's errors (one for all joints, or one per joint; its order r is the
+    plant's order per joint, 2 for a manipulator), the `network` (likewise; by default
+    `RBFNetwork.evenly_spaced(r + 1)`), and `k_eta`, `gamma`, `chi`, `initial_u` (numbers or one
+    per joint) as in `ModelFreeController`. The plant's state must be [q, q', ...] (blocks).
+    """
+
+    needs = ("reference q_d and its derivatives",)
+
+    def __init__(
+        self,
+        reference: SignalVector,
+        manifold: FOTSMManifold | Sequence[FOTSMManifold],
+        network: RBFNetwork | Sequence[RBFNetwork] | None = None,
+        *,
+        k_eta: float | Sequence[float],
+        gamma: float | Sequence[float],
+        chi: float | Sequence[float],
+        Ts: float,
+        derivative: DerivativeEstimator = BackwardDifference(),
+        initial_u: float | Sequence[float] = 0.0,
+    ) -> None:
+        m = require_reference(reference).size
+        joints, manifolds, networks = _joint_parts(
+            model_free_law, m, manifold, network, Ts=Ts, k_eta=k_eta, gamma=gamma, chi=chi,
+            derivative=derivative, initial_integral=[real_number("initial_u", v) for v in per_joint("initial_u", initial_u, m)],
+            initial_weights=None, integral_name="u_filter",
+        )
+        order = manifolds[0].order
+        params, state, work_size = stack_joint_laws(joints, order, 0)
+        parts = LawParts(
+            law=decentralised_model_free_law, params=params, initial_state=state, work_size=work_size,
+            log_names=adaptive_log_names(m), n_inputs=m, prepare=track_errors,
+            prepare_params=tracking_params(reference, order), z_size=m * order, state_names=joint_state_names(joints),
+        )
+        self.manifolds, self.networks = manifolds, networks
+        self._set_tracking(reference, order)
+        super().__init__(
+            Ts=Ts, n_states=m * order, parts=parts,
+            config=dict(
+                reference=reference, manifold=manifold, network=network, k_eta=k_eta, gamma=gamma, chi=chi,
+                Ts=Ts, derivative=derivative, initial_u=initial_u,
+            ),
+        )
+
+
+class MultiJointModelBasedController(MultiJointFOTSM):
+    """The paper's model-based controller (Eqs. 6-9) vectorised over the joints of a
+    manipulator, with a nominal `model` (a `PlanarManipulator`, which may be wrong) in place of
+    f and b: tau = M(q)(q_d'' + v) + C q' + G + F of the model, v from Eqs. (7)-(9) per joint.
+
+    Parameters: the `reference`, the `model`, the `manifold` of order 2 and the `network` (one
+    for all joints or one per joint), `k_eta`, `gamma`, `initial_u2` (numbers or one per joint)
+    as in `ModelBasedController`.
+    """
+
+    needs = ("reference q_d and its derivatives", "nominal model M, C, G, F")
+
+    def __init__(
+        self,
+        reference: SignalVector,
+        model: PlanarManipulator,
+        manifold: FOTSMManifold | Sequence[FOTSMManifold],
+        network: RBFNetwork | Sequence[RBFNetwork] | None = None,
+        *,
+        k_eta: float | Sequence[float],
+        gamma: float | Sequence[float],
+        Ts: float,
+        derivative: DerivativeEstimator = BackwardDifference(),
+        initial_u2: float | Sequence[float] = 0.0,
+    ) -> None:
+        prepare_params = tracking_params(reference, 2, model)
+        m = reference.size
+        joints, manifolds, networks = _joint_parts(
+            model_based_law, m, manifold, network, Ts=Ts, k_eta=k_eta, gamma=gamma, chi=0.0,
+            derivative=derivative, initial_integral=[real_number("initial_u2", v) for v in per_joint("initial_u2", initial_u2, m)],
+            initial_weights=None, integral_name="u2",
+        )
+        if manifolds[0].order != 2:
+            raise ConfigurationError(f"a manipulator's joints have order 2; the manifold has order {manifolds[0].order}")
+        leading = m + 4 * m  # v, then each joint's [e, e', f = 0, b = 1]
+        params, state, work_size = stack_joint_laws(joints, 2, leading)
+        parts = LawParts(
+            law=multi_joint_model_based_law, params=params, initial_state=state, work_size=work_size,
+            log_names=adaptive_log_names(m), n_inputs=m, prepare=track_with_model,
+            prepare_params=prepare_params, z_size=model_z_size(m), state_names=joint_state_names(joints),
+        )
+        self.manifolds, self.networks, self.model = manifolds, networks, model
+        self._set_tracking(reference, 2)
+        super().__init__(
+            Ts=Ts, n_states=2 * m, parts=parts,
+            config=dict(
+                reference=reference, model=model, manifold=manifold, network=network, k_eta=k_eta,
+                gamma=gamma, Ts=Ts, derivative=derivative, initial_u2=initial_u2,
+            ),
+        )

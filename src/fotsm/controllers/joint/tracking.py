@@ -1,0 +1,165 @@
+"""Joint-space tracking (Remark 7): the controllers act on the tracking errors of every joint.
+
+A plant of m joints and order r per joint has the state $x = [q, \\dot q, \\dots, q^{(r-1)}]$
+(blocks of m; a manipulator has r = 2). A reference $q_d(t)$ (`fotsm.signals.SignalVector`)
+gives its derivatives exactly. The controllers' `prepare` writes the errors joint by joint,
+
+$$z_{r i + k} = e_i^{(k)} = q_i^{(k)} - q_{d,i}^{(k)}(t),\\qquad k = 0..r-1,$$
+
+so that $z_{[ri, ri + r)}$ is joint i's chain state, the x of the paper's Eq. (1). A controller
+with a nominal model $\\hat M, \\hat h = \\hat C\\dot q + \\hat G + \\hat F$ of a manipulator (a
+`PlanarManipulator`, possibly wrong) also gets, after the 2m errors,
+
+$$\\ddot q_d\\ (m),\\qquad \\hat g = \\hat h + \\hat M \\ddot q_d\\ (m),\\qquad \\hat M\\ (m^2,\\ \\text{row major}),$$
+
+and maps a virtual control v (the errors' acceleration it asks for) to the torque
+$\\tau = \\hat g + \\hat M v$: the error dynamics $\\ddot e = f + B\\tau$ of the model have
+$B = \\hat M^{-1}$ and $f = -\\hat M^{-1}\\hat h - \\ddot q_d$, so $\\tau = B^{-1}(v - f)$.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from fotsm._validation import format_array, positive_int
+from fotsm.controllers.base import SampledController
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import kernel
+from fotsm.signals import SignalVector, signal_derivative
+from fotsm.systems.manipulator import PlanarManipulator
+from fotsm.systems.manipulator_kernels import bias_torques, mass_matrix
+
+if TYPE_CHECKING:
+    from fotsm.simulation.result import SimulationResult
+
+T_JOINTS, T_ORDER, T_MODEL = range(3)
+T_HEADER = 3
+NO_MODEL = -1.0
+
+
+@kernel
+def write_tracking_errors(t, x, params, z):  # type: ignore[no-untyped-def]
+    """z[r i + k] = x[k m + i] - q_d,i^(k)(t) for every joint i and order k < r."""
+    m = int(params[T_JOINTS])
+    r = int(params[T_ORDER])
+    reference = params[T_HEADER:]
+    for i in range(m):
+        for k in range(r):
+            z[r * i + k] = x[k * m + i] - signal_derivative(t, reference, i, k)
+
+
+@kernel
+def track_errors(t, x, params, z):  # type: ignore[no-untyped-def]
+    """`prepare` of the controllers that know only the measured state and the reference."""
+    write_tracking_errors(t, x, params, z)
+
+
+@kernel
+def track_with_model(t, x, params, z):  # type: ignore[no-untyped-def]
+    """`prepare` of the controllers with a nominal manipulator model: the errors, then
+    q_d'', g = h + M q_d'' and M of the model at the measured state (see the module doc)."""
+    write_tracking_errors(t, x, params, z)
+    m = int(params[T_JOINTS])
+    model = params[int(params[T_MODEL]) :]
+    reference = params[T_HEADER:]
+    acceleration = z[2 * m : 3 * m]
+    feedforward = z[3 * m : 4 * m]
+    inertia = z[4 * m : 4 * m + m * m]
+    for i in range(m):
+        acceleration[i] = signal_derivative(t, reference, i, 2)
+    mass_matrix(model, t, x[:m], inertia)
+    bias_torques(model, t, x[:m], x[m : 2 * m], feedforward)
+    for i in range(m):
+        for j in range(m):
+            feedforward[i] += inertia[i * m + j] * acceleration[j]
+
+
+@kernel
+def torque_from_virtual_control(z, v, u):  # type: ignore[no-untyped-def]
+    """$\\tau = \\hat g + \\hat M v$ with g and M as prepared in z (m = v.size joints)."""
+    m = v.size
+    for i in range(m):
+        total = z[3 * m + i]
+        for j in range(m):
+            total += z[4 * m + i * m + j] * v[j]
+        u[i] = total
+
+
+def model_z_size(n_joints: int) -> int:
+    """The size of z prepared by `track_with_model`."""
+    return 4 * n_joints + n_joints * n_joints
+
+
+def require_reference(reference: object) -> SignalVector:
+    """`reference` if it is a `SignalVector`."""
+    if not isinstance(reference, SignalVector):
+        raise ConfigurationError(f"reference must be a SignalVector (one signal per joint); got {reference!r}")
+    return reference
+
+
+def tracking_params(reference: SignalVector, order: int, model: PlanarManipulator | None = None) -> np.ndarray:
+    """The `prepare` parameters: header, the packed reference, then the model's parameters."""
+    require_reference(reference)
+    header = np.zeros(T_HEADER)
+    header[T_JOINTS] = reference.size
+    header[T_ORDER] = positive_int("order", order)
+    packed = reference.packed()
+    if model is None:
+        header[T_MODEL] = NO_MODEL
+        return np.concatenate([header, packed])
+    if not isinstance(model, PlanarManipulator):
+        raise ConfigurationError(f"model must be a PlanarManipulator (the nominal model); got {model!r}")
+    if model.n_joints != reference.size:
+        raise ConfigurationError(
+            f"the model has {model.n_joints} joints but the reference has {reference.size} components"
+        )
+    header[T_MODEL] = T_HEADER + packed.size
+    return np.concatenate([header, packed, model.params])
+
+
+def per_joint(name: str, value: Any, n_joints: int) -> list[Any]:
+    """`value` for every joint: a sequence of n_joints values, or one value for all."""
+    if isinstance(value, list | tuple | np.ndarray):
+        values = list(value)
+        if len(values) != n_joints:
+            raise ConfigurationError(f"{name} must be one value or {n_joints} (one per joint); got {len(values)}")
+        return values
+    return [value] * n_joints
+
+
+class TrackingController(SampledController):
+    """Base of the joint-space controllers: a reference of m joints, an order r per joint."""
+
+    reference: SignalVector
+    n_joints: int
+    order: int
+
+    def _set_tracking(self, reference: SignalVector, order: int) -> None:
+        self.reference = reference
+        self.n_joints = reference.size
+        self.order = order
+
+    @property
+    def s(self) -> np.ndarray:  # type: ignore[override]
+        """Each joint's sliding variable s1, s2, ... at the last sample."""
+        return np.array([self.signal(f"s{i}") for i in range(1, self.n_joints + 1)])
+
+    def tracking_errors(self, t: float, x: Any) -> np.ndarray:
+        """e = q - q_d (the first error of each joint) at time t for the state x."""
+        state = np.asarray(x, dtype=np.float64)
+        return state[: self.n_joints] - self.reference.evaluate(t)
+
+    def tracking_result(self, result: SimulationResult) -> SimulationResult:
+        """`result` with its states replaced by the tracking errors e = q - q_d, e' = q' - q_d', ...
+        (the state is [q, q', ...], `order` blocks of n_joints), for metrics and figures."""
+        m = self.n_joints
+        blocks = [result.x[:, k * m : (k + 1) * m] - self.reference.sample(result.t, k) for k in range(self.order)]
+        names = tuple(f"e_{name}" for name in result.state_names[: m * self.order])
+        return dataclasses.replace(result, x=np.hstack(blocks), state_names=names)
+
+    def _describe_knowledge(self, z: np.ndarray) -> str:
+        errors = z[: self.n_joints * self.order]
+        return f", tracking errors (per joint: e, e', ...) = {format_array(errors)}"

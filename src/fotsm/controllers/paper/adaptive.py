@@ -1,0 +1,163 @@
+"""What the paper's two controllers share: at each sample, estimate $\\dot x_n$, evaluate s
+(Eq. 2) and the features phi(y) (Eq. 5), and adapt the weights (Eq. 9 / Eq. 29).
+
+The law's parameters are one flat float64 array: a header (the indices `P_*` below), then
+beta, the exponents, the flat centres and 1 / (2 omega_i^2). Its state holds the derivative
+estimator's memory, the integrator (u2 of Eq. 8) or filter (u of Eq. 23) value, then W.
+The work array holds y = [x, x_n'] and phi.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fotsm._validation import positive, real_number, vector
+from fotsm.controllers.base import LawParts, SampledController
+from fotsm.controllers.derivative import (
+    MEMORY_NAMES,
+    MEMORY_SIZE,
+    BackwardDifference,
+    DerivativeEstimator,
+    FilteredDifference,
+    estimate_derivative,
+)
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import kernel
+from fotsm.kernels.status import Status
+from fotsm.manifold.kernels import manifold_terms
+from fotsm.manifold.surface import FOTSMManifold
+from fotsm.networks.rbf import RBFNetwork, adapt_weights, gaussian_features
+
+P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER, P_DERIV_MODE, P_DERIV_COEF, P_DERIV_INITIAL = range(10)
+HEADER = 10
+S_INTEGRAL = MEMORY_SIZE
+S_WEIGHTS = MEMORY_SIZE + 1
+LOG_NAMES = ("s", "network_output", "weight_norm")
+
+
+@kernel
+def adaptive_fotsm_update(z, params, state, work):  # type: ignore[no-untyped-def]
+    """One sample of the shared part; returns (s, sum_i beta_i sig^alpha_i(x_i), W^T phi)."""
+    n = int(params[P_ORDER])
+    l = int(params[P_NODES])
+    beta = params[HEADER : HEADER + n]
+    alphas = params[HEADER + n : HEADER + 2 * n]
+    start = HEADER + 2 * n
+    centres = params[start : start + l * (n + 1)]
+    inv_two_width_sq = params[start + l * (n + 1) : start + l * (n + 2)]
+    x = z[:n]
+    xn_dot = estimate_derivative(
+        x[n - 1], state[:MEMORY_SIZE], params[P_TS], params[P_DERIV_MODE], params[P_DERIV_COEF], params[P_DERIV_INITIAL]
+    )
+    terms = manifold_terms(x, beta, alphas)
+    s = xn_dot + terms  # Eq. (2)
+    y = work[: n + 1]
+    for i in range(n):
+        y[i] = x[i]
+    y[n] = xn_dot
+    phi = work[n + 1 : n + 1 + l]
+    gaussian_features(y, centres, inv_two_width_sq, phi)  # Eq. (5)
+    output = adapt_weights(state[S_WEIGHTS : S_WEIGHTS + l], phi, s, params[P_ADAPT_RATE])  # Eq. (9), (29)
+    return s, terms, output
+
+
+@kernel
+def all_finite(values):  # type: ignore[no-untyped-def]
+    """Whether every entry is finite."""
+    for value in values:
+        if not np.isfinite(value):
+            return False
+    return True
+
+
+@kernel
+def finish_sample(s, output, params, state, u, log):  # type: ignore[no-untyped-def]
+    """Log s, W^T phi and |W|; the status of the control just written to u."""
+    norm_sq = 0.0
+    for i in range(S_WEIGHTS, S_WEIGHTS + int(params[P_NODES])):
+        norm_sq += state[i] * state[i]
+    log[0] = s
+    log[1] = output
+    log[2] = np.sqrt(norm_sq)
+    return Status.OK if np.isfinite(u[0]) else Status.NONFINITE_CONTROL
+
+
+def adaptive_law_parts(
+    law: object,
+    manifold: FOTSMManifold,
+    network: RBFNetwork | None,
+    *,
+    Ts: float,
+    k_eta: float,
+    gamma: float,
+    chi: float,
+    derivative: DerivativeEstimator,
+    initial_integral: float,
+    initial_weights: object,
+    integral_name: str,
+    prepare: object = None,
+    prepare_params: np.ndarray | None = None,
+    z_size: int | None = None,
+) -> tuple[LawParts, RBFNetwork]:
+    """Validate the shared design parameters and pack them for `law`; `integral_name` names
+    the integrator or filter entry of the state."""
+    if not isinstance(manifold, FOTSMManifold):
+        raise ConfigurationError(f"manifold must be a FOTSMManifold; got {manifold!r}")
+    n = manifold.order
+    net = RBFNetwork.evenly_spaced(n + 1) if network is None else network
+    if not isinstance(net, RBFNetwork):
+        raise ConfigurationError(f"network must be an RBFNetwork; got {net!r}")
+    if net.dim != n + 1:
+        raise ConfigurationError(
+            f"the network's input y = [x_1..x_{n}, x_{n}'] has {n + 1} entries, but the network has dim {net.dim}"
+        )
+    if not isinstance(derivative, BackwardDifference | FilteredDifference):
+        raise ConfigurationError(f"derivative must be BackwardDifference or FilteredDifference; got {derivative!r}")
+    period = positive("Ts", Ts)
+    l = net.n_nodes
+    weights = np.zeros(l) if initial_weights is None else vector("initial_weights", initial_weights, l)
+    mode, coefficient, initial_estimate = derivative.packed(period)
+    header = np.zeros(HEADER)
+    header[P_ORDER] = n
+    header[P_NODES] = l
+    header[P_TS] = period
+    header[P_GAIN] = positive("k_eta", k_eta)
+    header[P_ADAPT_RATE] = period / positive("gamma", gamma)
+    header[P_CHI] = chi
+    header[P_FILTER] = np.exp(-chi * period)
+    header[P_DERIV_MODE] = mode
+    header[P_DERIV_COEF] = coefficient
+    header[P_DERIV_INITIAL] = initial_estimate
+    centres, inv_two_width_sq = net.packed()
+    params = np.concatenate([header, manifold.beta, manifold.alphas, centres, inv_two_width_sq])
+    state = np.concatenate([np.zeros(MEMORY_SIZE), [real_number("initial value", initial_integral)], weights])
+    parts = LawParts(
+        law=law,  # type: ignore[arg-type]
+        params=np.ascontiguousarray(params),
+        initial_state=state,
+        work_size=n + 1 + l,
+        log_names=LOG_NAMES,
+        n_inputs=1,
+        prepare=prepare,  # type: ignore[arg-type]
+        prepare_params=np.zeros(0) if prepare_params is None else prepare_params,
+        z_size=n if z_size is None else z_size,
+        state_names=(*MEMORY_NAMES, integral_name, *(f"W{i}" for i in range(1, l + 1))),
+    )
+    return parts, net
+
+
+class AdaptiveFOTSMController(SampledController):
+    """Base of the paper's two controllers: a manifold, a network and its adapted weights."""
+
+    manifold: FOTSMManifold
+    network: RBFNetwork
+
+    @property
+    def network_output(self) -> float:
+        """$\\hat W^T\\varphi(y)$ at the last sample: the network's estimate of rho."""
+        return self.signal("network_output")
+
+    @property
+    def weights(self) -> np.ndarray:
+        """A copy of the current weights W."""
+        return self._state[S_WEIGHTS : S_WEIGHTS + self.network.n_nodes].copy()

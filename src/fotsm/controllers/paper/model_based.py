@@ -1,0 +1,135 @@
+"""The model-based adaptive FOTSM controller, Eqs. (6)-(9): f and b known, d and its bounds not.
+
+$$u = b(x,t)^{-1}(u_1 + u_2),\\qquad
+u_1 = -f(x,t) - \\sum_i \\beta_i \\operatorname{sig}^{\\alpha_i}(x_i),$$
+$$\\dot u_2 = -\\hat W^T\\varphi(y) - (k + \\eta)\\operatorname{sgn}(s),\\qquad
+\\dot{\\hat W} = s\\,\\varphi(y)/\\gamma_1.$$
+
+The network estimates $\\rho_1 = \\dot d$; the integrator makes u continuous (Remark 2).
+
+Discretisation at sample period Ts, at each sample $t_k$ in this order: estimate $\\dot x_n$,
+form s (Eq. 2) and phi (Eq. 5), step W by Euler (Eq. 9), then u2 by Euler with the new W
+(Eq. 8), and output u (Eq. 6): the control uses the current sample, with no extra delay.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+
+from fotsm._validation import real_number
+from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
+from fotsm.controllers.paper.adaptive import (
+    P_GAIN,
+    P_ORDER,
+    P_TS,
+    S_INTEGRAL,
+    AdaptiveFOTSMController,
+    adaptive_fotsm_update,
+    adaptive_law_parts,
+    all_finite,
+    finish_sample,
+)
+from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
+from fotsm.kernels.jit import PREPARE_SIGNATURE, kernel, try_compile
+from fotsm.kernels.status import Status
+from fotsm.manifold.surface import FOTSMManifold
+from fotsm.networks.rbf import RBFNetwork
+
+
+@kernel
+def model_based_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+    """One sample of Eqs. (6)-(9); z = [x_1..x_n, f(t, x), b(t, x)]."""
+    if not all_finite(z):
+        return Status.NONFINITE_INPUT
+    n = int(params[P_ORDER])
+    f = z[n]
+    b = z[n + 1]
+    if b == 0.0:
+        return Status.SINGULAR_INPUT_GAIN
+    s, terms, output = adaptive_fotsm_update(z, params, state, work)
+    state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * np.sign(s))  # Eq. (8)
+    u1 = -f - terms  # Eq. (7)
+    u[0] = (u1 + state[S_INTEGRAL]) / b  # Eq. (6)
+    return finish_sample(s, output, params, state, u, log)
+
+
+@functools.lru_cache(maxsize=256)
+def model_prepare(f: ScalarFunction, b: ScalarFunction) -> Any:
+    """`prepare(t, x, params, z)` writing z = [x, f(t, x), b(t, x)], compiled when f, b are."""
+    f_call, b_call = f.call, b.call
+
+    def prepare(t: float, x: np.ndarray, params: np.ndarray, z: np.ndarray) -> None:
+        n = x.size
+        for i in range(n):
+            z[i] = x[i]
+        z[n] = f_call(t, x)
+        z[n + 1] = b_call(t, x)
+
+    if f.compiled and b.compiled:
+        return try_compile(prepare, PREPARE_SIGNATURE, "the model-based controller's model", glue=True)
+    return prepare
+
+
+class ModelBasedController(AdaptiveFOTSMController):
+    """The model-based controller of Section 3 (Eqs. 6-9), at sample period Ts.
+
+    Parameters: the `manifold` (Eq. 2), the `network` (Eq. 5; `RBFNetwork.evenly_spaced(n + 1)`
+    by default), the model `f` and `b` (numbers or functions of (t, x); they may differ from
+    the plant's), `k_eta` = k + eta > 0 (the paper's tables give only the sum; Theorem 2 asks
+    k > |W~^T phi| + eps_N), `gamma` = gamma1 > 0, the `derivative` estimator of x_n',
+    `initial_u2` (u2(0)) and `initial_weights` (W(0), zeros by default).
+    """
+
+    needs = ("model f, b",)
+
+    def __init__(
+        self,
+        manifold: FOTSMManifold,
+        network: RBFNetwork | None = None,
+        *,
+        f: ScalarLike,
+        b: ScalarLike = 1.0,
+        k_eta: float,
+        gamma: float,
+        Ts: float,
+        derivative: DerivativeEstimator = BackwardDifference(),
+        initial_u2: float = 0.0,
+        initial_weights: Any = None,
+    ) -> None:
+        model_f = scalar_function("f", f)
+        model_b = scalar_function("b", b)
+        parts, net = adaptive_law_parts(
+            model_based_law,
+            manifold,
+            network,
+            Ts=Ts,
+            k_eta=k_eta,
+            gamma=gamma,
+            chi=0.0,
+            derivative=derivative,
+            initial_integral=real_number("initial_u2", initial_u2),
+            initial_weights=initial_weights,
+            integral_name="u2",
+            prepare=model_prepare(model_f, model_b),
+            z_size=manifold.order + 2,
+        )
+        self.manifold = manifold
+        self.network = net
+        self.model_f = model_f
+        self.model_b = model_b
+        super().__init__(
+            Ts=Ts,
+            n_states=manifold.order,
+            parts=parts,
+            config=dict(
+                manifold=manifold, network=net, f=f, b=b, k_eta=k_eta, gamma=gamma, Ts=Ts,
+                derivative=derivative, initial_u2=initial_u2, initial_weights=initial_weights,
+            ),
+        )
+
+    def _describe_knowledge(self, z: np.ndarray) -> str:
+        n = self.n_states
+        return f", model f(t, x) = {z[n]:g}, b(t, x) = {z[n + 1]:g}"

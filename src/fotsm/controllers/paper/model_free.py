@@ -1,0 +1,99 @@
+"""The model-free adaptive FOTSM controller, Eqs. (23), (28), (29): only the state is measured.
+
+$$\\dot u + \\chi u = \\chi\\tau,\\qquad
+\\tau = -(k + \\eta)\\operatorname{sgn}(s) - \\hat W^T\\varphi(y)/\\chi,\\qquad
+\\dot{\\hat W} = s\\,\\varphi(y)/\\gamma_2.$$
+
+The network estimates the lumped unknown $\\rho_2$ of Eq. (26); the low-pass filter smooths u
+(Remark 5). Discretisation at sample period Ts, at each sample $t_k$: estimate $\\dot x_n$,
+form s and phi, step W by Euler (Eq. 29), form tau with the new W (Eq. 28), and advance the
+filter exactly over one sample with tau held, $u_k = a u_{k-1} + (1 - a)\\tau_k$,
+$a = e^{-\\chi T_s}$ (Eq. 23): stable for any Ts.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from fotsm._validation import positive, real_number
+from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
+from fotsm.controllers.paper.adaptive import (
+    P_CHI,
+    P_FILTER,
+    P_GAIN,
+    S_INTEGRAL,
+    AdaptiveFOTSMController,
+    adaptive_fotsm_update,
+    adaptive_law_parts,
+    all_finite,
+    finish_sample,
+)
+from fotsm.kernels.jit import kernel
+from fotsm.kernels.status import Status
+from fotsm.manifold.surface import FOTSMManifold
+from fotsm.networks.rbf import RBFNetwork
+
+
+@kernel
+def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+    """One sample of Eqs. (23), (28), (29); z is the measured state."""
+    if not all_finite(z):
+        return Status.NONFINITE_INPUT
+    s, terms, output = adaptive_fotsm_update(z, params, state, work)
+    tau = -params[P_GAIN] * np.sign(s) - output / params[P_CHI]  # Eq. (28)
+    a = params[P_FILTER]
+    state[S_INTEGRAL] = a * state[S_INTEGRAL] + (1.0 - a) * tau  # Eq. (23)
+    u[0] = state[S_INTEGRAL]
+    return finish_sample(s, output, params, state, u, log)
+
+
+class ModelFreeController(AdaptiveFOTSMController):
+    """The model-free controller of Section 4 (Eqs. 23, 28, 29), at sample period Ts.
+
+    Parameters: the `manifold` (Eq. 2), the `network` (Eq. 5; `RBFNetwork.evenly_spaced(n + 1)`
+    by default), `k_eta` = k + eta > 0 (Theorem 4 asks k > (|W~^T phi| + eps_N)/chi),
+    `gamma` = gamma2 > 0, the filter pole `chi` > 0, the `derivative` estimator of x_n',
+    `initial_u` (u(0)) and `initial_weights` (W(0), zeros by default). It needs neither f nor b.
+    """
+
+    needs = ()
+
+    def __init__(
+        self,
+        manifold: FOTSMManifold,
+        network: RBFNetwork | None = None,
+        *,
+        k_eta: float,
+        gamma: float,
+        chi: float,
+        Ts: float,
+        derivative: DerivativeEstimator = BackwardDifference(),
+        initial_u: float = 0.0,
+        initial_weights: Any = None,
+    ) -> None:
+        parts, net = adaptive_law_parts(
+            model_free_law,
+            manifold,
+            network,
+            Ts=Ts,
+            k_eta=k_eta,
+            gamma=gamma,
+            chi=positive("chi", chi),
+            derivative=derivative,
+            initial_integral=real_number("initial_u", initial_u),
+            initial_weights=initial_weights,
+            integral_name="u_filter",
+        )
+        self.manifold = manifold
+        self.network = net
+        super().__init__(
+            Ts=Ts,
+            n_states=manifold.order,
+            parts=parts,
+            config=dict(
+                manifold=manifold, network=net, k_eta=k_eta, gamma=gamma, chi=chi, Ts=Ts,
+                derivative=derivative, initial_u=initial_u, initial_weights=initial_weights,
+            ),
+        )

@@ -1,0 +1,162 @@
+"""Experiment files: read the TOML, validate it, and build the experiment it describes.
+
+The plant is a chain of integrators whose f, d, b are checked expressions
+(`fotsm.systems.expression_system`), or a built-in plant of `fotsm.catalog.plants`; the
+controller comes from `fotsm.catalog.controllers` by its `kind`, so every controller the
+library registers can be used in a file. Errors name the file and the field.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import tomllib
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from fotsm.catalog.controllers import build_controller
+from fotsm.catalog.plants import builtin_plant
+from fotsm.controllers.base import SampledController
+from fotsm.errors import ConfigurationError
+from fotsm.files import toml_text as _toml
+from fotsm.files.experiment_schema import (
+    ExperimentConfig,
+    SystemTable,
+    describe_validation_error,
+)
+from fotsm.simulation.experiment import Experiment
+from fotsm.systems.expression_system import ExpressionSystem
+from fotsm.systems.expressions import parse_expression
+from fotsm.systems.generated import compile_scalar
+
+#: Controller parameters that are models of the plant: given as text, they are expressions.
+MODEL_PARAMETERS = ("f", "b")
+#: Names the file gives elsewhere, not in [controller].
+NOT_CONTROLLER_PARAMETERS = {
+    "Ts": "the sample period is [simulation] Ts",
+    "plant": "the plant is [system]",
+    "name": "the experiment's name is the top-level name",
+}
+
+
+@dataclass(frozen=True)
+class ExperimentFile:
+    """A validated experiment file."""
+
+    path: Path
+    config: ExperimentConfig
+
+    @property
+    def name(self) -> str:
+        """The file's `name`, else the file name without its suffix."""
+        return self.config.name or self.path.stem
+
+
+@contextlib.contextmanager
+def located(where: str) -> Iterator[None]:
+    """Prefix any `ConfigurationError` raised inside with `where` (a file, a field)."""
+    try:
+        yield
+    except ConfigurationError as error:
+        raise ConfigurationError(f"{where}: {error}") from None
+
+
+def parse_config(text: str) -> ExperimentConfig:
+    """The validated configuration of an experiment file's text."""
+    try:
+        document = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigurationError(f"not valid TOML: {error}") from None
+    try:
+        return ExperimentConfig.model_validate(document)
+    except ValidationError as error:
+        raise ConfigurationError(describe_validation_error(error)) from None
+
+
+def read_experiment_file(path: str | Path) -> ExperimentFile:
+    """Read and validate the experiment file at `path`."""
+    source = Path(path)
+    if source.suffix != ".toml":
+        raise ConfigurationError(f"an experiment file must be a .toml file; got {str(path)!r}")
+    try:
+        text = source.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigurationError(f"no experiment file {str(path)!r}") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigurationError(f"cannot read {str(path)!r}: {error}") from None
+    with located(str(path)):
+        return ExperimentFile(source, parse_config(text))
+
+
+def build_plant(system: SystemTable) -> Any:
+    """The plant of [system]: a chain of expressions, or the built-in plant it names."""
+    if system.builtin is not None:
+        with located("system.builtin"):
+            return builtin_plant(system.builtin)
+    return ExpressionSystem(
+        system.order,  # type: ignore[arg-type]
+        f=0.0 if system.f is None else system.f,
+        d=0.0 if system.d is None else system.d,
+        b=1.0 if system.b is None else system.b,
+        parameters=system.parameters,
+    )
+
+
+def controller_parameters(config: ExperimentConfig, plant: Any) -> dict[str, Any]:
+    """The controller's parameters: [controller] besides `kind`, then [network]; a model f or b
+    given as text is compiled as an expression of the plant's states (and parameters, at their
+    nominal values)."""
+    params = config.controller.parameters()
+    if config.network is not None:
+        params.update(config.network.parameters())
+    names = tuple(getattr(plant, "parameter_names", ()))
+    values = [float(v) for v in getattr(plant, "params", ())] if names else []
+    for key in MODEL_PARAMETERS:
+        if isinstance(params.get(key), str):
+            expression = parse_expression(f"controller.{key}", params[key], plant.n_states, names)
+            params[key] = compile_scalar(expression, values)
+    return params
+
+
+def make_controller(
+    config: ExperimentConfig, plant: Any, params: Mapping[str, Any], overrides: Mapping[str, Any] | None = None
+) -> SampledController:
+    """The controller of `kind` for `plant` from `params`, with some of them replaced."""
+    merged = {**params, **(overrides or {})}
+    for key, where in NOT_CONTROLLER_PARAMETERS.items():
+        if key in merged:
+            raise ConfigurationError(f"controller.{key} is not a controller parameter: {where}")
+    with located("controller"):
+        return build_controller(config.controller.kind, plant, config.simulation.Ts, **merged)
+
+
+def build_experiment(config: ExperimentConfig, name: str = "experiment") -> Experiment:
+    """The experiment a validated configuration describes."""
+    plant = build_plant(config.system)
+    controller = make_controller(config, plant, controller_parameters(config, plant))
+    with located("system"):
+        return Experiment(
+            plant, controller, config.system.x0, config.simulation.T,
+            t0=config.simulation.t0, substeps=config.simulation.substeps,
+            name=name, description=config.description,
+        )
+
+
+def load_experiment(path: str | Path) -> tuple[ExperimentFile, Experiment]:
+    """Read, validate and build the experiment file at `path`; errors name the file."""
+    loaded = read_experiment_file(path)
+    with located(str(path)):
+        return loaded, build_experiment(loaded.config, loaded.name)
+
+
+def config_document(config: ExperimentConfig) -> dict[str, Any]:
+    """The configuration as plain TOML values, without its [sweep] table."""
+    return config.model_dump(exclude_none=True, exclude={"sweep"})
+
+
+def config_toml(document: Mapping[str, Any]) -> str:
+    """An experiment file's text for a configuration document (see `config_document`)."""
+    return _toml.dumps(document)

@@ -1,0 +1,282 @@
+"""The experiment file (TOML), validated: what `fotsm run` and `fotsm sweep` read.
+
+```toml
+name = "case 2"                  # optional, as is description
+[system]                         # Eq. (1): x_n' = f + d + b u, expressions of x1..xn and t
+order = 2
+f = "x2**3"
+d = "amplitude*sin(frequency*t)"
+b = 1
+x0 = [1.0, 0.0]
+[system.parameters]              # optional named constants for f, d, b (a sweep can vary them)
+amplitude = 0.1
+frequency = 20.0
+# or: builtin = "paper-2nd-order" (any plant of fotsm.catalog.plants) and x0 only
+[controller]
+kind = "model-free"              # any kind of fotsm.catalog.controllers
+alpha = 0.5625                   # then the kind's own parameters
+beta = [10, 7]
+k_eta = 40
+gamma = 50
+chi = 5
+[network]                        # optional: n_nodes, node_range, width (the default layout otherwise)
+[simulation]
+Ts = 1e-4
+T = 10.0
+[metrics]                        # optional: the tolerances of the convergence times
+[sweep]                          # for fotsm sweep: see SweepTable
+```
+
+Every table refuses unknown fields, and a bad value is reported in one line that names the
+field, the value and what is allowed (`describe_validation_error`).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_validator,
+)
+
+MAX_ORDER = 50
+DISTRIBUTIONS = ("uniform", "normal", "grid")
+
+
+class Table(BaseModel):
+    """A TOML table: strict types, finite numbers, unknown fields refused with the allowed ones."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _refuse_unknown_fields(cls, data: Any) -> Any:
+        if isinstance(data, dict) and cls.model_config.get("extra") == "forbid":
+            unknown = [key for key in data if key not in cls.model_fields]
+            if unknown:
+                raise ValueError(f"unknown field {unknown[0]!r}; allowed: {', '.join(cls.model_fields)}")
+        return data
+
+
+def _as_list(value: Any) -> Any:
+    """A number stands for a list of one (broadcast to every component)."""
+    return [value] if isinstance(value, int | float) and not isinstance(value, bool) else value
+
+
+def _as_rows(value: Any) -> Any:
+    """A flat list of grid values stands for one row (the same grid for every component)."""
+    if isinstance(value, list) and value and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+        return [value]
+    return value
+
+
+Numbers = Annotated[list[float], BeforeValidator(_as_list), Field(min_length=1)]
+Expression = str | float
+
+
+class SystemTable(Table):
+    """[system]: a chain of integrators by its expressions, or a built-in plant by name."""
+
+    builtin: str | None = None
+    order: int | None = Field(None, ge=1, le=MAX_ORDER)
+    f: Expression | None = None
+    d: Expression | None = None
+    b: Expression | None = None
+    x0: list[float] = Field(min_length=1)
+    parameters: dict[str, float] = {}
+
+    @model_validator(mode="after")
+    def _one_description(self) -> SystemTable:
+        if self.builtin is None:
+            if self.order is None:
+                raise ValueError("give order (with f, d, b) for a chain of integrators, or builtin = a plant's name")
+            if len(self.x0) != self.order:
+                raise ValueError(f"x0 = {self.x0} has {len(self.x0)} entries; order = {self.order} needs {self.order}")
+            return self
+        given = [name for name in ("order", "f", "d", "b") if getattr(self, name) is not None]
+        if self.parameters:
+            given.append("parameters")
+        if given:
+            raise ValueError(f"builtin = {self.builtin!r} takes only x0; remove {', '.join(given)}")
+        return self
+
+
+class ControllerTable(Table):
+    """[controller]: `kind` and the kind's own parameters (checked by its builder)."""
+
+    model_config = ConfigDict(extra="allow", strict=True, frozen=True, allow_inf_nan=False)
+
+    kind: str
+
+    def parameters(self) -> dict[str, Any]:
+        """The parameters besides `kind`, as the file gives them."""
+        return dict(self.model_extra or {})
+
+
+class NetworkTable(Table):
+    """[network]: the default RBF layout's size, range and width (Eq. 5)."""
+
+    n_nodes: int | None = Field(None, ge=1, le=10_000)
+    node_range: list[float] | list[list[float]] | None = None
+    width: float | None = Field(None, gt=0)
+
+    def parameters(self) -> dict[str, Any]:
+        """The fields given, as controller parameters."""
+        return self.model_dump(exclude_none=True)
+
+
+class SimulationTable(Table):
+    """[simulation]: sample period, horizon, start time, RK4 steps per sample, divergence bound."""
+
+    Ts: float = Field(gt=0)
+    T: float = Field(gt=0)
+    t0: float = 0.0
+    substeps: int = Field(1, ge=1, le=1000)
+    divergence_bound: float = Field(1e6, gt=0)
+
+
+class MetricsTable(Table):
+    """[metrics]: the tolerances of the convergence times that `fotsm run` reports."""
+
+    tolerances: list[Annotated[float, Field(gt=0)]] = Field([1e-2, 1e-3], min_length=1)
+
+
+class Uniform(Table):
+    """Uniform on [low, high] (per component for a vector)."""
+
+    distribution: Literal["uniform"]
+    low: Numbers
+    high: Numbers
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Uniform:
+        _same_length("low", self.low, "high", self.high)
+        for low, high in zip(_broadcast(self.low, self.high), _broadcast(self.high, self.low), strict=True):
+            if low > high:
+                raise ValueError(f"cannot sample uniform on [{low:g}, {high:g}]: low must not exceed high")
+        return self
+
+
+class Normal(Table):
+    """Normal with mean and standard deviation (per component for a vector)."""
+
+    distribution: Literal["normal"]
+    mean: Numbers
+    std: Annotated[list[Annotated[float, Field(ge=0)]], BeforeValidator(_as_list), Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _matching(self) -> Normal:
+        _same_length("mean", self.mean, "std", self.std)
+        return self
+
+
+class Grid(Table):
+    """Every value of a grid: `values` (a list, or one list per component), or `start`, `stop`
+    and `num` (evenly spaced, ends included). Grids of several parameters are crossed."""
+
+    distribution: Literal["grid"]
+    values: Annotated[list[list[float]], BeforeValidator(_as_rows)] | None = None
+    start: Numbers | None = None
+    stop: Numbers | None = None
+    num: int | None = Field(None, ge=1, le=100_000)
+
+    @model_validator(mode="after")
+    def _one_form(self) -> Grid:
+        spaced = (self.start, self.stop, self.num)
+        if (self.values is None) == all(v is None for v in spaced):
+            raise ValueError("give either values, or start, stop and num")
+        if self.values is None and any(v is None for v in spaced):
+            raise ValueError("an evenly spaced grid needs all of start, stop and num")
+        if self.values is not None and (not self.values or any(len(row) == 0 for row in self.values)):
+            raise ValueError("cannot sample an empty grid: values must not be empty")
+        if self.start is not None and self.stop is not None:
+            _same_length("start", self.start, "stop", self.stop)
+        return self
+
+
+Distribution = Annotated[Uniform | Normal | Grid, Field(discriminator="distribution")]
+
+
+class SweepSystemTable(Table):
+    """[sweep.system]: distributions of x0 and of the system's named parameters."""
+
+    x0: Distribution | None = None
+    parameters: dict[str, Distribution] = {}
+
+
+class SweepTable(Table):
+    """[sweep]: how many trajectories, the seed, and what varies (`[sweep.system.x0]`,
+    `[sweep.system.parameters.NAME]`, `[sweep.controller.NAME]`, `[sweep.network.NAME]`,
+    each a distribution), with the convergence tolerance and optional deadline that decide
+    success, how many worst cases to write, and which one or two columns the heat map shows."""
+
+    trajectories: int | None = Field(None, ge=1, le=100_000_000)
+    seed: int = Field(0, ge=0)
+    chunk_size: int | None = Field(None, ge=1, le=1_000_000)
+    tolerance: float = Field(1e-3, gt=0)
+    deadline: float | None = Field(None, gt=0)
+    worst_cases: int = Field(5, ge=0, le=1000)
+    heatmap: list[str] | None = Field(None, min_length=1, max_length=2)
+    system: SweepSystemTable = SweepSystemTable()
+    controller: dict[str, Distribution] = {}
+    network: dict[str, Distribution] = {}
+
+
+class ExperimentConfig(Table):
+    """A whole experiment file."""
+
+    name: str | None = None
+    description: str = ""
+    system: SystemTable
+    controller: ControllerTable
+    network: NetworkTable | None = None
+    simulation: SimulationTable
+    metrics: MetricsTable = MetricsTable()
+    sweep: SweepTable | None = None
+
+
+def _same_length(name_a: str, a: list[float], name_b: str, b: list[float]) -> None:
+    if len(a) != len(b) and 1 not in (len(a), len(b)):
+        raise ValueError(f"{name_a} has {len(a)} entries and {name_b} {len(b)}: give one number, or as many as each other")
+
+
+def _broadcast(values: list[float], other: list[float]) -> list[float]:
+    return values * len(other) if len(values) == 1 else values
+
+
+def _is_label(part: object) -> bool:
+    """Whether a location part is pydantic's label of a union member, not a field or key."""
+    text = str(part)
+    return "[" in text or text in {"str", "float", "int", "list", "dict", "bool"} or text in DISTRIBUTIONS
+
+
+def describe_validation_error(error: ValidationError) -> str:
+    """The first problem of `error` in one line: the field, what it must be, the bad value."""
+    problems = error.errors(include_url=False)
+    located = [(".".join(str(p) for p in problem["loc"] if not _is_label(p)), problem) for problem in problems]
+    field, first = located[0]
+    same = [problem for where, problem in located if where == field]
+    others = len({where for where, _ in located} - {field})
+    message = _describe(field, same)
+    return message + (f" (and {others} more problem{'s' if others > 1 else ''})" if others else "")
+
+
+def _describe(field: str, problems: list[dict[str, Any]]) -> str:
+    first = problems[0]
+    if first["type"] == "missing":
+        return f"{field} is required"
+    if first["type"] in ("union_tag_invalid", "union_tag_not_found"):
+        got = first["ctx"].get("tag", "nothing")
+        return f"{field}.distribution must be one of {', '.join(map(repr, DISTRIBUTIONS))}; got {got!r}"
+    messages = [str(p["msg"]).removeprefix("Value error, ") for p in problems]
+    if all(m.startswith("Input should be ") for m in messages):
+        wanted = " or ".join(dict.fromkeys(m.removeprefix("Input should be ") for m in messages))
+        shown = repr(first["input"])
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        return f"{field} must be {wanted}; got {shown}"
+    return f"{field}: {messages[0]}" if field else messages[0]

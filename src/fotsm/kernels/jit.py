@@ -1,0 +1,164 @@
+"""The numba options of every kernel, in one place, and the compiled-function signatures.
+
+Kernels are pure `@kernel` functions over float64 arrays. They compile lazily, on first call,
+and are cached on disk (`cache=True`), so a new process loads them instead of recompiling.
+`error_model="numpy"` makes a division by zero give inf (caught by the finiteness checks and
+reported) instead of raising from inside compiled code; `nogil=True` lets Dask threads run
+kernels side by side.
+
+Functions that the engine receives as arguments (a plant's right-hand side, a controller's
+prepare step and law) are typed by the signatures below: the engine is compiled once for these
+function types and calls whichever function it is given through a pointer.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+import types as pytypes
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+from numba import njit, types
+from numba.extending import is_jitted
+
+from fotsm.errors import PerformanceWarning
+
+#: Compiled code never allocates: Python owns every array and passes it in. So it runs
+#: without numba's reference counting (`_nrt=False`), which would otherwise cost an atomic
+#: increment and decrement for every array view and every array passed to a function
+#: argument: it made a control law 2x slower (180 ns against 84 ns per sample) and the
+#: engine 3x. User functions, which may allocate, are compiled with the defaults.
+JIT_OPTIONS: dict[str, Any] = {"cache": True, "error_model": "numpy", "nogil": True, "_nrt": False}
+#: Kernels are also inlined into their callers at numba-IR level.
+KERNEL_OPTIONS: dict[str, Any] = {**JIT_OPTIONS, "inline": "always"}
+
+F8 = types.float64
+I8 = types.int64
+VECTOR = types.float64[::1]
+MATRIX = types.float64[:, ::1]
+
+#: `f(t, x) -> float`: a scalar function of time and state (f, d, b of Eq. 1).
+SCALAR_SIGNATURE = F8(F8, VECTOR)
+#: `f(x, t) -> float`: the same, in the paper's order of arguments.
+SWAPPED_SCALAR_SIGNATURE = F8(VECTOR, F8)
+#: `rhs(t, x, u, params, dx)`: a plant's continuous-time right-hand side, written into dx.
+RHS_SIGNATURE = types.void(F8, VECTOR, VECTOR, VECTOR, VECTOR)
+#: `advance(t, x, u, params, Ts, substeps, stages)`: a plant's state moved in place over one
+#: sample, u held; its RK4 steps are compiled around the plant's own rhs (see `systems.base`).
+ADVANCE_SIGNATURE = types.void(F8, VECTOR, VECTOR, VECTOR, F8, I8, MATRIX)
+#: `prepare(t, x, params, z)`: what a controller knows besides x (its model, its reference),
+#: written into z, the input of its law.
+PREPARE_SIGNATURE = types.void(F8, VECTOR, VECTOR, VECTOR)
+#: `law(t, z, params, state, work, u, log) -> status`: one sample of a discrete control law;
+#: it updates `state`, writes u and the logged signals, and returns 0 or an error status.
+LAW_SIGNATURE = I8(F8, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR)
+
+RHS_TYPE = types.FunctionType(RHS_SIGNATURE)
+ADVANCE_TYPE = types.FunctionType(ADVANCE_SIGNATURE)
+PREPARE_TYPE = types.FunctionType(PREPARE_SIGNATURE)
+LAW_TYPE = types.FunctionType(LAW_SIGNATURE)
+
+
+def kernel(function: Callable[..., Any]) -> Any:
+    """Compile `function` with the library's numba options (lazily, cached on disk)."""
+    return njit(**KERNEL_OPTIONS)(function)
+
+
+def compiled(signature: Any) -> Callable[[Callable[..., Any]], Any]:
+    """Compile for one explicit `signature`, on first call: for the entry points (engines) that
+    take functions as arguments.
+
+    Such kernels must have an explicit signature: numba would otherwise specialise them for
+    each function passed in, and could not cache them. They are called from Python only.
+    """
+
+    def decorate(function: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.cache
+        def dispatcher() -> Any:
+            return njit(signature, **JIT_OPTIONS)(function)
+
+        @functools.wraps(function)
+        def call(*args: Any) -> Any:
+            return dispatcher()(*args)
+
+        call.py_func = function  # type: ignore[attr-defined]
+        return call
+
+    return decorate
+
+
+def compile_cached(function: Callable[..., Any], signature: Any) -> Any:
+    """Compile a library function that allocates (reference counting on) for one signature,
+    cached on disk: for the few callees of compiled code that need scratch of their own, such
+    as a manipulator's mass-matrix factor. Call it lazily (it compiles, or loads, at once)."""
+    return njit(signature, cache=True, error_model="numpy", nogil=True)(function)
+
+
+def try_compile(
+    function: Callable[..., Any], signature: Any, what: str, *, glue: bool = False
+) -> Callable[..., Any]:
+    """Return `function` compiled for `signature`, or, if numba cannot, `function` itself.
+
+    A user function that numba cannot compile still works, through the Python engine; the
+    warning says why the fast path was refused. Functions made here are not cached on disk:
+    they are the user's own closures, compiled once per process.
+
+    `glue` marks the library's own closures around user functions (a model's `prepare`, a
+    plant's rhs and sample integrator), which allocate nothing themselves: they are compiled
+    without reference counting, so that a call from Python allocates nothing either (numba
+    otherwise wraps each array argument in a reference-counted record at every call, 144 bytes
+    for a `prepare`). The user functions they call keep the defaults, and may allocate.
+    """
+    options = {"error_model": "numpy", "_nrt": False} if glue else {"error_model": "numpy"}
+    dispatcher = function if is_jitted(function) else njit(**options)(function)
+    try:
+        dispatcher.compile(signature)
+    except Exception as error:  # numba raises many kinds; any of them means "not compilable"
+        warnings.warn(
+            f"{what} could not be compiled by numba ({_first_reason(error)}); the Python engine runs it, "
+            "about 100x slower",
+            PerformanceWarning,
+            stacklevel=3,
+        )
+        return function.py_func if is_jitted(function) else function
+    return dispatcher
+
+
+def _first_reason(error: Exception) -> str:
+    """The informative line of a numba error: not its "Failed in ... pipeline" header."""
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", line).strip() for line in str(error).splitlines()]
+    useful = [line for line in lines if line and not line.startswith(("Failed in", "During:"))]
+    return useful[0] if useful else type(error).__name__
+
+
+def is_compiled(function: object) -> bool:
+    """Whether `function` is a numba dispatcher that compiled code can call."""
+    return bool(is_jitted(function))
+
+
+def interpreted(function: Any, _memo: dict[int, Any] | None = None) -> Callable[..., Any]:
+    """The pure-Python twin of a kernel: the same code, with the kernels it calls as twins too.
+
+    Compiled code cannot call a Python function, so when a user's function does not compile the
+    engine runs as its twin. It is the very same source, interpreted: not a second
+    implementation. Kernels passed in as arguments (a compiled law) stay compiled.
+    """
+    source = getattr(function, "py_func", None)
+    if source is None:
+        return function
+    memo = {} if _memo is None else _memo
+    key = id(function)
+    if key in memo:
+        return memo[key]
+    namespace = dict(source.__globals__)
+    twin = pytypes.FunctionType(
+        source.__code__, namespace, source.__name__, source.__defaults__, source.__closure__
+    )
+    memo[key] = twin
+    for name in source.__code__.co_names:
+        value = namespace.get(name)
+        if hasattr(value, "py_func"):
+            namespace[name] = interpreted(value, memo)
+    return twin

@@ -1,0 +1,93 @@
+"""Conformance checks for users' own plants and controllers (after gymnasium's `check_env`).
+
+`check_plant` and `check_controller` run a part through what the engine relies on and raise a
+`ConfigurationError` that says what is wrong, or return None.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from fotsm._validation import format_array, vector
+from fotsm.errors import ConfigurationError, FotsmError
+from fotsm.simulation.engine import simulate
+from fotsm.simulation.experiment import Experiment
+from fotsm.systems.chain import ChainSystem
+
+
+def _problem(what: str, detail: str) -> ConfigurationError:
+    return ConfigurationError(f"{what}: {detail}")
+
+
+def check_plant(plant: Any, x: Any = None, u: Any = None, t: float = 0.0) -> None:
+    """Check a plant at (t, x, u) (zeros by default): sizes, a finite rhs that writes every
+    entry of dx, determinism, and one RK4 sample that agrees with the rhs to first order."""
+    name = f"plant {getattr(plant, 'name', plant)!r}"
+    for attribute in ("rhs", "advance", "params", "state_names", "input_names", "dynamics", "integrate", "check"):
+        if not hasattr(plant, attribute):
+            raise _problem(name, f"has no {attribute!r}; subclass fotsm.Plant")
+    if not isinstance(plant.params, np.ndarray) or plant.params.dtype != np.float64 or not plant.params.flags.c_contiguous:
+        raise _problem(name, "params must be a C-contiguous float64 array")
+    state = np.zeros(plant.n_states) if x is None else vector("x", x, plant.n_states)
+    inputs = np.zeros(plant.n_inputs) if u is None else vector("u", np.atleast_1d(u), plant.n_inputs)
+    plant.check(t, state)
+    dx = np.full(plant.n_states, np.nan)
+    plant.rhs(float(t), state, inputs, plant.params, dx)
+    if not np.all(np.isfinite(dx)):
+        raise _problem(name, f"rhs left non-finite or unwritten entries in dx = {format_array(dx)} at x = {format_array(state)}")
+    if not np.array_equal(plant.dynamics(t, state, inputs), dx):
+        raise _problem(name, "rhs is not deterministic: two calls at the same (t, x, u) differ")
+    h = 1e-6
+    moved = plant.integrate(t, state, inputs, h)
+    scale = max(1.0, float(np.max(np.abs(dx))))
+    if not np.allclose((moved - state) / h, dx, rtol=1e-3, atol=1e-3 * scale):
+        raise _problem(name, "integrate() over a short sample does not follow the rhs")
+
+
+def check_controller(controller: Any, x: Any = None, t: float = 0.0, n_steps: int = 10) -> None:
+    """Check a controller from the state x (ones by default): finite controls of the right size,
+    the same sequence after `reset()`, x left unchanged, and the compiled engine agreeing with
+    `step()` over `n_steps` samples on a chain of integrators."""
+    name = f"controller {type(controller).__name__}"
+    for attribute in ("step", "reset", "law_parts", "Ts", "n_states", "n_inputs", "replace", "explain"):
+        if not hasattr(controller, attribute):
+            raise _problem(name, f"has no {attribute!r}; subclass fotsm.SampledController")
+    parts = controller.law_parts()
+    if parts.initial_state.dtype != np.float64 or parts.params.dtype != np.float64:
+        raise _problem(name, "its law's params and state must be float64 arrays")
+    if not parts.log_names or parts.log_names[0] != "s":
+        raise _problem(name, f"its logged signals must start with 's'; got {parts.log_names}")
+    state = np.ones(controller.n_states) if x is None else vector("x", x, controller.n_states)
+    given = state.copy()
+
+    def run() -> list[np.ndarray]:
+        controller.reset()
+        controls = []
+        for k in range(n_steps):
+            u = np.atleast_1d(np.array(controller.step(t + k * controller.Ts, state), dtype=np.float64))
+            if u.shape != (controller.n_inputs,) or not np.all(np.isfinite(u)):
+                raise _problem(name, f"step() returned {format_array(u)}; expected {controller.n_inputs} finite value(s)")
+            controls.append(u)
+        return controls
+
+    first, second = run(), run()
+    if not all(np.array_equal(a, b) for a, b in zip(first, second, strict=True)):
+        raise _problem(name, "reset() does not restore the initial state: a second run gives other controls")
+    if not np.array_equal(state, given):
+        raise _problem(name, "step() modified the measured state it was given")
+    if controller.n_inputs == 1:
+        plant = ChainSystem(controller.n_states)
+        experiment = Experiment(plant, controller, state, T=(n_steps - 1) * controller.Ts)
+        try:
+            engine = simulate(experiment)
+        except FotsmError as error:
+            raise _problem(name, f"the engine could not run it on a chain of integrators: {error}") from None
+        controller.reset()
+        current = state.copy()
+        for k in range(engine.t.size):
+            u = controller.step(engine.t[k], current)
+            if not np.allclose(u, engine.u[k], rtol=1e-12, atol=1e-14):
+                raise _problem(name, f"the engine and step() disagree at sample {k}: {engine.u[k]} against {u}")
+            current = plant.integrate(engine.t[k], current, u, controller.Ts)

@@ -1,0 +1,2 @@
+"""The application layer: the paper's reproduction, controller comparisons, the manipulator
+study, Monte Carlo sweeps of experiment files, and `fotsm run` of a file."""

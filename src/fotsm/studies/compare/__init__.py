@@ -1,0 +1,1 @@
+"""Controllers compared on the paper's cases with matched designs, and the disturbance sweep."""

@@ -1,0 +1,317 @@
+"""The manipulator experiment (Remark 7): the two-link benchmark arm tracking its reference
+under the paper's two controllers and two baselines, optionally with a payload change.
+
+The arm, its reference, disturbance and initial state are those of Feng, Yu, Man (2002) (see
+`fotsm.systems.manipulator.feng_two_link_arm`). The FOTSM controllers use the paper's own
+gains: Case 2's for the model-free law (beta = [10, 7], alpha = 9/16, k + eta = 40,
+gamma2 = 50, chi = 5) and Case 1's for the model-based law (k + eta = 3, gamma1 = 50), on each
+joint's errors; the computed-torque PD has the same poles (-2, -5) as the manifold's linear
+part; the linear SMC has slope 5 and switching gain 5 (rad/s^2) with the exact sgn.
+
+Metrics per joint, with e_i = q_i - q_d,i: the RMS and max of |e_i| after the transient (2 s),
+the convergence time (the last time |e_i| >= 1e-3 before any payload change), the recovery
+time after a payload change (from the change to the last time |e_i| >= 1e-3; 0 if it never
+left), both "not reached" unless the error then stays within 1e-3 for 1 s, the chattering index of tau_i (its total variation per second after the transient, in
+N m/s: a torque switching by 2K at every sample scores 2K / Ts) and max |tau_i|.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from fotsm import _io
+from fotsm._validation import non_negative, positive, positive_int
+from fotsm.catalog.controllers import build_controller
+from fotsm.errors import ConfigurationError
+from fotsm.metrics.chattering import high_frequency_share, total_variation_rate
+from fotsm.metrics.convergence import last_time_outside
+from fotsm.signals import SignalVector
+from fotsm.simulation.engine import simulate
+from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.result import SimulationResult
+from fotsm.systems.manipulator import FENG_INITIAL_STATE, feng_two_link_arm
+
+DEFAULT_TS = 1e-3
+HORIZON = 10.0
+#: RK4 steps per sample: the arm's integration error over 2 s with a held torque is 2e-9 rad
+#: with 1, 1e-10 with 2 and 7e-12 with 4 (against 64), far below the tracking tolerances.
+SUBSTEPS = 2
+TRANSIENT = 2.0
+TOLERANCE = 1e-3
+#: An error counts as settled only if it then stays within the tolerance this long (s) before the
+#: window ends: an error that oscillates through the tolerance has not converged.
+DWELL = 1.0
+
+#: Each controller's design, as plain registry parameters (the reference is added).
+CONTROLLERS: dict[str, dict[str, object]] = {
+    "decentralised-model-free": dict(alpha="9/16", beta=[10.0, 7.0], k_eta=40.0, gamma=50.0, chi=5.0),
+    "multi-joint-model-based": dict(alpha="9/16", beta=[10.0, 7.0], k_eta=3.0, gamma=50.0),
+    "computed-torque-pd": dict(kp=10.0, kd=7.0),
+    "joint-linear-smc": dict(lam=5.0, k=5.0),
+}
+#: The controllers with a nominal model, which `model_scale` makes wrong.
+WITH_MODEL = ("multi-joint-model-based", "computed-torque-pd", "joint-linear-smc")
+
+
+@dataclass(frozen=True)
+class PayloadChange:
+    """The tip payload steps from 0 to `mass` (kg) at time `at` (s)."""
+
+    mass: float
+    at: float
+
+    def __post_init__(self) -> None:
+        non_negative("payload mass", self.mass)
+        non_negative("payload change time", self.at)
+
+    @classmethod
+    def parse(cls, text: str) -> PayloadChange:
+        """From "KG@T", e.g. "0.75@5"."""
+        match = re.fullmatch(r"\s*([0-9.eE+-]+)\s*@\s*([0-9.eE+-]+)\s*", str(text))
+        try:
+            if match is None:
+                raise ValueError
+            return cls(float(match.group(1)), float(match.group(2)))
+        except (ValueError, ConfigurationError):
+            raise ConfigurationError(
+                f"--payload-change must be KG@T with KG >= 0 (kg) and T >= 0 (s), e.g. 0.75@5; got {text!r}"
+            ) from None
+
+    def __str__(self) -> str:
+        return f"{self.mass:g} kg at t = {self.at:g} s"
+
+
+def _controller_name(name: str) -> str:
+    if name not in CONTROLLERS:
+        raise ConfigurationError(f"controller must be one of {', '.join(CONTROLLERS)}; got {name!r}")
+    return name
+
+
+def manipulator_experiment(
+    controller: str = "decentralised-model-free",
+    *,
+    payload_change: PayloadChange | None = None,
+    model_scale: float = 1.0,
+    Ts: float = DEFAULT_TS,
+    T: float = HORIZON,
+    substeps: int = SUBSTEPS,
+) -> Experiment:
+    """The benchmark arm from Feng et al.'s initial state under `controller` (a name of
+    `CONTROLLERS`); the nominal model of the model-based ones has every mass, inertia and
+    friction coefficient times `model_scale` (0.7: 30% too light)."""
+    name = _controller_name(controller)
+    arm = feng_two_link_arm()
+    plant = arm if payload_change is None else arm.with_payload_change(payload_change.mass, payload_change.at)
+    params = dict(CONTROLLERS[name], reference="feng-2002")
+    scale = positive("model_scale", model_scale)
+    if name in WITH_MODEL and scale != 1.0:
+        params["model_scale"] = scale
+    law = build_controller(name, arm, positive("Ts", Ts), **params)  # the model knows no payload change
+    return Experiment(
+        plant, law, FENG_INITIAL_STATE, positive("T", T), substeps=positive_int("substeps", substeps),
+        name=name, description=f"{name} on the {plant.name}",
+    )
+
+
+@dataclass(frozen=True)
+class JointMetrics:
+    """The tracking of one joint (errors in rad, times in s, torques in N m); times are inf
+    when the error had not settled by the end of the window."""
+
+    joint: int
+    rms_error: float
+    max_error: float
+    convergence_time: float
+    recovery_time: float | None
+    chattering: float
+    high_frequency_share: float
+    max_torque: float
+
+    def as_json(self) -> dict[str, object]:
+        """JSON-ready: inf ("not reached") and NaN (no samples after the transient) become None."""
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
+
+
+def settling_time(t: np.ndarray, error: np.ndarray, tol: float, dwell: float = DWELL) -> float:
+    """The last time |error| >= tol in the window t, or inf unless it then stays within tol for
+    at least `dwell` before the window ends."""
+    if t.size == 0:
+        return math.inf
+    time = last_time_outside(t, error, tol)
+    return time if t[-1] - time >= dwell else math.inf
+
+
+def joint_metrics(
+    result: SimulationResult, reference: SignalVector, payload_change: PayloadChange | None = None,
+    transient: float = TRANSIENT, tol: float = TOLERANCE,
+) -> tuple[JointMetrics, ...]:
+    """The metrics of every joint of a manipulator run (see the module doc)."""
+    n = reference.size
+    t = result.t
+    errors = np.abs(result.x[:, :n] - reference.sample(t))
+    steady = t >= transient
+    change = math.inf if payload_change is None else payload_change.at
+    before, after = t < change, t >= change
+    records = []
+    for i in range(n):
+        torque = result.inputs[:, i]
+        recovery = None
+        if payload_change is not None and np.any(after):
+            recovery = max(0.0, settling_time(t[after], errors[after, i], tol) - change)
+        records.append(JointMetrics(
+            joint=i + 1,
+            rms_error=float(np.sqrt(np.mean(errors[steady, i] ** 2))) if np.any(steady) else math.nan,
+            max_error=float(np.max(errors[steady, i])) if np.any(steady) else math.nan,
+            convergence_time=settling_time(t[before], errors[before, i], tol),
+            recovery_time=recovery,
+            chattering=total_variation_rate(t[steady], torque[steady]) if np.count_nonzero(steady) > 1 else math.nan,
+            high_frequency_share=high_frequency_share(torque[steady], result.Ts) if np.any(steady) else math.nan,
+            max_torque=float(np.max(np.abs(torque))),
+        ))
+    return tuple(records)
+
+
+def tracking_figure(
+    result: SimulationResult, reference: SignalVector, title: str,
+    payload_change: PayloadChange | None = None, tol: float = TOLERANCE,
+) -> Figure:
+    """Joint angles against the reference, |tracking errors| on a log scale, and the torques."""
+    n = reference.size
+    figure = Figure(figsize=(7.5, 7.2), layout="constrained")
+    angles, errors, torques = figure.subplots(3, 1, sharex=True, height_ratios=(3, 3, 2))
+    desired = reference.sample(result.t)
+    colours = [f"C{i}" for i in range(n)]
+    for i in range(n):
+        angles.plot(result.t, result.x[:, i], color=colours[i], linewidth=1.4, label=f"$q_{i + 1}$")
+        angles.plot(result.t, desired[:, i], color=colours[i], linestyle="--", linewidth=1.0, label=f"$q_{{d{i + 1}}}$")
+        magnitude = np.maximum(np.abs(result.x[:, i] - desired[:, i]), 1e-12)
+        errors.semilogy(result.t, magnitude, color=colours[i], linewidth=1.0, label=f"$|e_{i + 1}|$")
+        torques.plot(result.t, result.inputs[:, i], color=colours[i], linewidth=1.0, label=f"$\\tau_{i + 1}$")
+    errors.axhline(tol, color="tab:red", linestyle=":", linewidth=0.9, label=f"{tol:g} rad")
+    for axis in (angles, errors, torques):
+        if payload_change is not None:
+            axis.axvline(payload_change.at, color="0.4", linestyle="-.", linewidth=0.8)
+        axis.grid(True, alpha=0.3)
+        axis.legend(loc="upper right", fontsize="small", ncols=2)
+    angles.set_ylabel("joint angle (rad)")
+    angles.set_title(title)
+    errors.set_ylabel("tracking error (rad)")
+    errors.set_ylim(1e-9, None)
+    torques.set_ylabel("torque (N m)")
+    torques.set_xlabel("time (s)" + ("" if payload_change is None else f"   (dash-dot: payload {payload_change})"))
+    return figure
+
+
+@dataclass(frozen=True)
+class ManipulatorOutcome:
+    """One controller's run of the experiment: its metrics per joint and its figure."""
+
+    controller: str
+    joints: tuple[JointMetrics, ...]
+    figure: str
+    wall_time: float
+
+    def as_json(self) -> dict[str, object]:
+        """The record of `fotsm run manipulator --json`."""
+        return {"controller": self.controller, "wall_time_s": self.wall_time, "joints": [j.as_json() for j in self.joints]}
+
+
+def run_one(
+    controller: str, out_dir: Path, *, payload_change: PayloadChange | None, model_scale: float, Ts: float, T: float,
+) -> ManipulatorOutcome:
+    """Simulate one controller, measure it and write its figure."""
+    experiment = manipulator_experiment(controller, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T)
+    result = simulate(experiment)
+    reference = experiment.controller.reference
+    figure_name = f"manipulator_{controller}.png"
+    scale_note = f", nominal model x {model_scale:g}" if controller in WITH_MODEL and model_scale != 1.0 else ""
+    _io.save_figure(
+        tracking_figure(result, reference, f"{controller} on the two-link arm{scale_note}", payload_change),
+        out_dir / figure_name, dpi=100,
+    )
+    return ManipulatorOutcome(controller, joint_metrics(result, reference, payload_change), figure_name, result.wall_time)
+
+
+def _number(value: float | None, unit: str = "", digits: int = 3) -> str:
+    if value is None:
+        return "-"
+    if math.isinf(value):
+        return "not reached"
+    return f"{value:.{digits}g}{unit}"
+
+
+def render_table(outcomes: Iterable[ManipulatorOutcome], payload_change: PayloadChange | None) -> list[str]:
+    """The markdown table: one row per controller and joint."""
+    lines = [
+        f"| controller | joint | RMS error after {TRANSIENT:g} s (rad) | max error after {TRANSIENT:g} s (rad) | "
+        f"convergence time ({TOLERANCE:g} rad) | recovery after the payload change | chattering: TV of tau (N m/s) | max abs tau (N m) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for o in outcomes:
+        for j in o.joints:
+            recovery = "-" if payload_change is None else _number(j.recovery_time, " s")
+            lines.append(
+                f"| {o.controller} | {j.joint} | {_number(j.rms_error)} | {_number(j.max_error)} | "
+                f"{_number(j.convergence_time, ' s')} | {recovery} | {_number(j.chattering)} | {_number(j.max_torque)} |"
+            )
+    return lines
+
+
+def render_report(
+    outcomes: Sequence[ManipulatorOutcome], *, payload_change: PayloadChange | None, model_scale: float, Ts: float, T: float,
+) -> str:
+    """report.md: the setting, the table and the figures."""
+    setting = [
+        "# Two-link manipulator tracking (Remark 7)",
+        "",
+        "The benchmark arm of Feng, Yu, Man (2002): r1 = 1 m, r2 = 0.8 m, J1 = J2 = 5 kg m^2, m1 = 0.5 kg,",
+        "m2 = 1.5 kg (point masses at the link ends), g = 9.81 m/s^2, q(0) = (1, 1.5) rad at rest, reference",
+        "q_d1 = 1.25 - 1.4 e^-t + 0.35 e^-4t, q_d2 = 1.25 + e^-t - 0.25 e^-4t, disturbance",
+        "[2 sin t + 0.5 sin 200t, cos 2t + 0.5 sin 200t] N m.",
+        f"Ts = {Ts:g} s (zero-order hold), RK4 with {SUBSTEPS} substeps, {T:g} s.",
+        f"Payload: {'none' if payload_change is None else payload_change} (unknown to every controller).",
+        f"Nominal model of the model-based controllers: the arm's parameters x {model_scale:g}.",
+        "",
+        *render_table(outcomes, payload_change),
+        "",
+        "Convergence time: the last time |e_i| >= the tolerance before the payload change. Recovery: from the",
+        "change to the last time |e_i| >= the tolerance (0: the error never left it). Both need the error to stay",
+        f"within the tolerance for {DWELL:g} s after them (else: not reached). Chattering: the total",
+        f"variation of tau_i per second after {TRANSIENT:g} s; a torque switching by 2K at each sample scores 2K/Ts.",
+        "",
+        "## Figures",
+        "",
+    ]
+    return "\n".join(setting + [f"![{o.controller}]({o.figure})" for o in outcomes]) + "\n"
+
+
+def run_manipulator(
+    controllers: Sequence[str] = tuple(CONTROLLERS),
+    out_dir: str | Path = "results/manipulator",
+    *,
+    payload_change: PayloadChange | None = None,
+    model_scale: float = 1.0,
+    Ts: float = DEFAULT_TS,
+    T: float = HORIZON,
+    on_done: Callable[[ManipulatorOutcome], None] | None = None,
+) -> list[ManipulatorOutcome]:
+    """Run each controller; write its figure and `report.md` under `out_dir`; the outcomes."""
+    names = [_controller_name(name) for name in controllers]
+    folder = Path(out_dir)
+    outcomes = []
+    for name in names:
+        outcome = run_one(name, folder, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T)
+        outcomes.append(outcome)
+        if on_done is not None:
+            on_done(outcome)
+    report = render_report(outcomes, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T)
+    _io.write_text(folder / "report.md", report)
+    return outcomes
+

@@ -1,0 +1,114 @@
+"""Where a sweep's chunks run: in this process, or on Dask (an embedded local cluster of one
+process per core, or an existing cluster given by its scheduler's address).
+
+Each task is `run_chunk(config_json, index)`: the worker rebuilds the sweep from the validated
+configuration (once per process) and returns the chunk's parameters and metrics, which this
+process writes. A worker that dies loses only its tasks in flight, which Dask runs again on
+another worker; each chunk's result comes back once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+from collections.abc import Iterable, Iterator
+from types import TracebackType
+from typing import Any
+
+from fotsm.errors import ConfigurationError
+from fotsm.studies.sweep.study import ChunkResult, run_chunk
+
+CONNECT_TIMEOUT = "5s"
+SCHEMES = ("tcp", "tls", "ws", "wss")
+
+
+def scheduler_address(address: str) -> str:
+    """`address` if it is a scheduler address Dask can connect to (scheme://host:port)."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        if scheme not in SCHEMES:
+            raise ValueError(f"the scheme {scheme!r} is not one of {', '.join(SCHEMES)}")
+        parse_host_port(location)
+    except ValueError as error:
+        raise ConfigurationError(f"--scheduler {address!r} is not a scheduler address such as tcp://host:8786: {error}") from None
+    return address
+
+
+class InlineExecutor:
+    """Runs the chunks one after the other in this process (no Dask): one core."""
+
+    description = "in this process"
+
+    def __enter__(self) -> InlineExecutor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def run(self, config_json: str, indices: Iterable[int]) -> Iterator[ChunkResult]:
+        """Each chunk's result, in order."""
+        for index in indices:
+            yield run_chunk(config_json, index)
+
+
+class DaskExecutor:
+    """Runs the chunks as Dask tasks, yielding results as they finish.
+
+    With `scheduler` (an address such as tcp://host:8786) it connects to that cluster, whose
+    workers must have fotsm installed; otherwise it starts a local cluster of `workers`
+    processes (all cores by default) with one thread each, and stops it afterwards.
+    """
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
+        if scheduler is not None and workers is not None:
+            raise ConfigurationError("give --scheduler (an existing cluster) or --workers (a local one), not both")
+        if workers is not None and workers < 1:
+            raise ConfigurationError(f"--workers must be >= 1 for Dask (0 runs in this process); got {workers}")
+        self.scheduler = None if scheduler is None else scheduler_address(scheduler)
+        self.workers = workers or os.cpu_count() or 1
+        self.client: Any = None
+        self.cluster: Any = None
+
+    @property
+    def description(self) -> str:
+        """Where the tasks run, in words."""
+        if self.scheduler is not None:
+            return f"on the Dask cluster at {self.scheduler}"
+        return f"on a local Dask cluster of {self.workers} worker process(es)"
+
+    def __enter__(self) -> DaskExecutor:
+        from distributed import Client, LocalCluster
+
+        if self.scheduler is not None:
+            try:
+                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+            except (OSError, TimeoutError, ValueError, TypeError) as error:
+                raise ConfigurationError(f"cannot reach the Dask scheduler at {self.scheduler!r}: {error}") from None
+            return self
+        self.cluster = LocalCluster(
+            n_workers=self.workers, threads_per_worker=1, processes=True,
+            dashboard_address=":0", silence_logs=logging.ERROR,
+        )
+        self.client = Client(self.cluster, set_as_default=False)
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+    def run(self, config_json: str, indices: Iterable[int]) -> Iterator[ChunkResult]:
+        """Submit every chunk, then yield each result as it finishes."""
+        from distributed import as_completed
+
+        key = "fotsm-chunk-" + hashlib.sha256(config_json.encode("utf-8")).hexdigest()[:16]
+        futures = [self.client.submit(run_chunk, config_json, index, key=f"{key}-{index}", pure=False) for index in indices]
+        try:
+            for future in as_completed(futures, loop=self.client.loop):
+                yield future.result()
+        finally:
+            self.client.cancel(futures)

@@ -1,0 +1,95 @@
+"""`fotsm sweep`: an experiment file's [sweep], run in chunks, resumable, summarised.
+
+Everything that can be wrong with the input is found before anything is written: the file,
+its distributions, the controller at the ends of each swept range, the results folder, and
+the scheduler (the cluster is reached before the folder is created).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from fotsm.files.experiment_file import ExperimentFile, located, read_experiment_file
+from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
+from fotsm.studies.sweep.store import ResultStore, read_results
+from fotsm.studies.sweep.study import ChunkResult, Study
+from fotsm.studies.sweep.summary import summarize_sweep
+
+
+@dataclass
+class PreparedSweep:
+    """A checked sweep and its results folder, ready to run."""
+
+    file: ExperimentFile
+    study: Study
+    store: ResultStore
+
+    @property
+    def folder(self) -> Path:
+        """Where the results go."""
+        return self.store.folder
+
+
+def default_folder(path: str | Path) -> Path:
+    """results/<file name>-sweep."""
+    return Path("results") / f"{Path(path).stem}-sweep"
+
+
+def prepare_sweep(path: str | Path, out_dir: str | Path | None = None) -> PreparedSweep:
+    """Read and check the file's sweep and open its results folder (writing nothing)."""
+    loaded = read_experiment_file(path)
+    with located(str(path)):
+        study = Study(loaded.config, loaded.name)
+        study.check()
+    store = ResultStore.open(default_folder(path) if out_dir is None else out_dir, study)
+    return PreparedSweep(loaded, study, store)
+
+
+def executor_for(scheduler: str | None, workers: int | None) -> InlineExecutor | DaskExecutor:
+    """Inline for `workers == 0`, else Dask (a local cluster, or the one at `scheduler`)."""
+    if workers == 0 and scheduler is None:
+        return InlineExecutor()
+    return DaskExecutor(scheduler, workers)
+
+
+def run_sweep(
+    sweep: PreparedSweep,
+    executor: InlineExecutor | DaskExecutor,
+    on_chunk: Callable[[ChunkResult], None] | None = None,
+    on_start: Callable[[], None] | None = None,
+) -> dict[str, Any]:
+    """Run the chunks not yet done, write the results and the summary; the summary.
+
+    `on_start` is called once the executor is ready (the cluster reached), before the first
+    chunk; `on_chunk` after each chunk is written.
+
+    Interrupted (KeyboardInterrupt or a failed task), the folder keeps every chunk finished
+    so far: running the same sweep again resumes from there.
+    """
+    store, study = sweep.store, sweep.study
+    pending, started = store.pending, time.perf_counter()
+    if pending:
+        with executor:
+            store.begin(sweep.file.path.read_text(encoding="utf-8"))
+            if on_start is not None:
+                on_start()
+            for result in executor.run(study.config_json, pending):
+                store.write_chunk(result)
+                if on_chunk is not None:
+                    on_chunk(result)
+    elapsed = time.perf_counter() - started
+    results = store.finish()
+    summary = summarize_sweep(study, read_results(results), store.folder, sweep.file.name)
+    ran = study.trajectories_in(pending)
+    summary["run"] = {
+        "where": executor.description if pending else "nothing left to run",
+        "trajectories_run_now": ran,
+        "resumed_from": study.n_trajectories - ran,
+        "wall_time": elapsed,
+        "trajectories_per_second": ran / elapsed if ran and elapsed > 0 else None,
+    }
+    return summary

@@ -1,0 +1,283 @@
+"""A sweep of an experiment file: its trajectories, their parameters, and chunks of them run by
+the batch kernel.
+
+A `Study` is built from the file's validated configuration alone, so a Dask worker rebuilds it
+from that configuration (`run_chunk`) rather than receiving compiled functions, which do not
+pickle. What a trajectory varies lands where the batch kernel reads it: x0 in its row of x0s,
+a system parameter in its row of the plant's parameters, a controller or network parameter in
+the law's parameters and initial state of a controller built for that row (by the registry,
+memoised per distinct value). The controller's model (model-based) stays at the file's
+nominal parameters: a sweep of the plant's parameters studies robustness to model error.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import hashlib
+import math
+import warnings
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from fotsm._version import __version__
+from fotsm.controllers.base import LawParts
+from fotsm.controllers.joint.tracking import TrackingController
+from fotsm.errors import AdmissibilityWarning, ConfigurationError
+from fotsm.files.experiment_file import (
+    MODEL_PARAMETERS,
+    build_experiment,
+    controller_parameters,
+    located,
+    make_controller,
+)
+from fotsm.files.experiment_schema import ExperimentConfig, Grid
+from fotsm.kernels.status import Status
+from fotsm.simulation.batch import BAND, METRICS, STATUS, T_CONV, BatchRun
+from fotsm.studies.sweep.sampling import (
+    SweptParameter,
+    check_samplable,
+    grid_size,
+    sample,
+    sample_range,
+)
+
+#: About this many samples per task (0.3 s at 150 ns a sample): far more than scheduling costs.
+SAMPLES_PER_CHUNK = 2_000_000
+MAX_CHUNK = 10_000
+CONTROLLER_SECTIONS = ("controller.", "network.")
+
+
+@dataclass(frozen=True)
+class ChunkResult:
+    """Trajectories start .. start + len(values) - 1: their parameters and metrics (`METRICS`)."""
+
+    index: int
+    start: int
+    values: np.ndarray
+    metrics: np.ndarray
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _numeric_base(section: str, name: str, value: Any) -> Any:
+    """The file's value of a swept controller parameter, as a number or a list of numbers."""
+    if isinstance(value, str) and name not in MODEL_PARAMETERS:
+        with contextlib.suppress(ValueError, ZeroDivisionError):
+            return float(Fraction(value))
+    if value is None or _is_number(value) or (isinstance(value, list) and all(_is_number(v) for v in value)):
+        return value
+    raise ConfigurationError(f"sweep.{section}.{name}: the file's {section}.{name} = {value!r} is not a number or a list of numbers")
+
+
+def swept_parameters(config: ExperimentConfig) -> list[SweptParameter]:
+    """What the [sweep] table varies, in the file's order, each checked against the file."""
+    spec, system = config.sweep, config.system
+    assert spec is not None
+    found: list[SweptParameter] = []
+    if spec.system.x0 is not None:
+        found.append(SweptParameter("system.x0", list(system.x0), len(system.x0), spec.system.x0))
+    for name, distribution in spec.system.parameters.items():
+        if system.builtin is not None:
+            raise ConfigurationError(
+                f"sweep.system.parameters.{name}: the builtin plant {system.builtin!r} has no named parameters; "
+                "describe the plant by order, f, d, b and [system.parameters] to vary them"
+            )
+        if name not in system.parameters:
+            known = ", ".join(system.parameters) or "none"
+            raise ConfigurationError(f"sweep.system.parameters.{name}: [system.parameters] has no {name!r} (it has: {known})")
+        found.append(SweptParameter(f"system.parameters.{name}", system.parameters[name], 1, distribution))
+    sections = (
+        ("controller", spec.controller, config.controller.parameters()),
+        ("network", spec.network, config.network.parameters() if config.network else {}),
+    )
+    for section, table, given in sections:
+        for name, distribution in table.items():
+            base = _numeric_base(section, name, given.get(name))
+            size = len(base) if isinstance(base, list) else 1 if base is not None else _widest(distribution)
+            found.append(SweptParameter(f"{section}.{name}", base, size, distribution))
+    for parameter in found:
+        try:
+            check_samplable(parameter)
+        except ValueError as error:
+            raise ConfigurationError(f"sweep.{parameter.path}: {error}") from None
+    return found
+
+
+def _widest(distribution: Any) -> int:
+    """The number of components a distribution gives when the file has no value to follow."""
+    if isinstance(distribution, Grid) and distribution.values is not None:
+        return len(distribution.values)
+    return max((len(v) for v in distribution.model_dump().values() if isinstance(v, list)), default=1)
+
+
+def _chunk_size(spec_size: int | None, n_samples: int, n_trajectories: int) -> int:
+    size = spec_size or max(1, min(MAX_CHUNK, math.ceil(SAMPLES_PER_CHUNK / n_samples)))
+    return min(size, n_trajectories)
+
+
+class Study:
+    """The sweep of a validated configuration (which must have a [sweep] table)."""
+
+    def __init__(self, config: ExperimentConfig, name: str = "sweep") -> None:
+        if config.sweep is None:
+            raise ConfigurationError("the file has no [sweep] table: add one (trajectories, seed, distributions) to sweep it")
+        self.config, self.spec = config, config.sweep
+        self.parameters = swept_parameters(config)
+        if not self.parameters:
+            raise ConfigurationError(
+                "[sweep] varies nothing: give a distribution in [sweep.system.x0], [sweep.system.parameters.NAME], "
+                "[sweep.controller.NAME] or [sweep.network.NAME]"
+            )
+        self.experiment = build_experiment(config, name)
+        self.plant = self.experiment.plant
+        self.base_params = controller_parameters(config, self.plant)
+        self.base_parts = self.experiment.controller.law_parts()
+        self.n_trajectories = self._count()
+        tracking = isinstance(self.experiment.controller, TrackingController)
+        self.batch = BatchRun(
+            self.experiment, self.spec.tolerance, divergence_bound=config.simulation.divergence_bound,
+            reference=self.experiment.controller.reference if tracking else None,
+            reference_order=self.experiment.controller.order if tracking else 0,
+        )
+        self.chunk_size = _chunk_size(self.spec.chunk_size, self.batch.n_samples, self.n_trajectories)
+        self.n_chunks = math.ceil(self.n_trajectories / self.chunk_size)
+        self.columns = tuple(column for parameter in self.parameters for column in parameter.columns)
+        for column in self.spec.heatmap or ():
+            if column not in self.columns:
+                raise ConfigurationError(f"sweep.heatmap: {column!r} is not a swept column; the swept columns are {', '.join(self.columns)}")
+        self.config_json = config.model_dump_json()
+        identity = f"{self.config_json}|{__version__}|{self.n_trajectories}|{self.chunk_size}"
+        self.fingerprint = hashlib.sha256(identity.encode("utf-8")).hexdigest()
+        self._parts_memo: dict[tuple[float, ...], LawParts | str] = {}
+
+    def _count(self) -> int:
+        points = grid_size(self.parameters)
+        randomised = any(p.distribution.distribution != "grid" for p in self.parameters)
+        given = self.spec.trajectories
+        if given is None:
+            if randomised:
+                raise ConfigurationError("sweep.trajectories is required when a distribution is random (uniform, normal)")
+            return points
+        if given % points:
+            raise ConfigurationError(
+                f"sweep.trajectories = {given} is not a multiple of the {points} grid points; give a multiple of {points}"
+            )
+        return given
+
+    def bounds(self, index: int) -> tuple[int, int]:
+        """The trajectories of chunk `index`: start, stop."""
+        start = index * self.chunk_size
+        return start, min(start + self.chunk_size, self.n_trajectories)
+
+    def trajectories_in(self, indices: list[int]) -> int:
+        """How many trajectories these chunks hold."""
+        return sum(stop - start for start, stop in map(self.bounds, indices))
+
+    def succeeded(self, metrics: np.ndarray) -> np.ndarray:
+        """Converged: ran to the end, and within the tolerance by the deadline (else the end) for good."""
+        deadline = math.inf if self.spec.deadline is None else self.spec.deadline
+        t_conv = metrics[:, T_CONV]
+        return (metrics[:, STATUS] == Status.OK) & np.isfinite(t_conv) & (t_conv <= deadline)
+
+    def check(self) -> None:
+        """Build the controller at both ends of each swept controller parameter's range, and run
+        one trajectory: a value the controller refuses is reported now, before any result."""
+        for parameter in self._controller_parameters():
+            for end, bound in zip(("low", "high"), sample_range(parameter), strict=True):
+                name = parameter.path.split(".", 1)[1]
+                value = parameter.plain(bound)
+                with located(f"sweep.{parameter.path}: at {name} = {value} (the {end} end of its distribution)"):
+                    self._parts_for({name: value})
+        self.batch.execute(self.experiment.x0)
+
+    def _controller_parameters(self) -> list[SweptParameter]:
+        return [p for p in self.parameters if p.path.startswith(CONTROLLER_SECTIONS)]
+
+    def _parts_for(self, overrides: dict[str, Any]) -> LawParts:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AdmissibilityWarning)
+            parts = make_controller(self.config, self.plant, self.base_params, overrides).law_parts()
+        base = self.base_parts
+        if parts.law is not base.law or parts.prepare is not base.prepare:
+            raise ConfigurationError(f"varying {', '.join(overrides)} changes the controller's law; a sweep can only vary its values")
+        for name in ("params", "initial_state", "prepare_params"):
+            if getattr(parts, name).size != getattr(base, name).size:
+                raise ConfigurationError(
+                    f"varying {', '.join(overrides)} changes the size of the controller's {name} "
+                    f"({getattr(base, name).size} -> {getattr(parts, name).size}); a sweep can only vary values that keep it"
+                )
+        return parts
+
+    def _row_parts(self, overrides: dict[str, Any], key: tuple[float, ...]) -> LawParts | str:
+        """The law's parts for one trajectory, or the reason the controller refused its values."""
+        if key not in self._parts_memo:
+            try:
+                self._parts_memo[key] = self._parts_for(overrides)
+            except ConfigurationError as error:
+                self._parts_memo[key] = str(error)
+        return self._parts_memo[key]
+
+    def arrays(self, values: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """The batch kernel's per-trajectory rows for these values, and which rows are valid."""
+        rows = values.shape[0]
+        x0s = np.tile(self.experiment.x0, (rows, 1))
+        plant_params = self.plant.params[None, :]
+        controller: list[tuple[SweptParameter, slice]] = []
+        column = 0
+        for parameter in self.parameters:
+            columns = slice(column, column + len(parameter.columns))
+            column = columns.stop
+            if parameter.path == "system.x0":
+                x0s[:] = values[:, columns]
+            elif parameter.path.startswith("system.parameters."):
+                if plant_params.shape[0] == 1:
+                    plant_params = np.tile(plant_params, (rows, 1))
+                index = self.plant.parameter_names.index(parameter.path.rsplit(".", 1)[1])
+                plant_params[:, index] = values[:, columns.start]
+            else:
+                controller.append((parameter, columns))
+        valid = np.ones(rows, dtype=bool)
+        base = self.base_parts
+        law = {"law_params": base.params[None, :], "initial_states": base.initial_state[None, :], "prepare_params": base.prepare_params[None, :]}
+        if controller:
+            law = {key: np.empty((rows, matrix.shape[1])) for key, matrix in law.items()}
+            for j in range(rows):
+                overrides = {p.path.split(".", 1)[1]: p.plain(values[j, c]) for p, c in controller}
+                parts = self._row_parts(overrides, tuple(v for _, c in controller for v in values[j, c]))
+                if isinstance(parts, str):
+                    valid[j] = False
+                    parts = base
+                law["law_params"][j], law["initial_states"][j], law["prepare_params"][j] = (
+                    parts.params, parts.initial_state, parts.prepare_params,
+                )
+        return {"x0s": x0s, "plant_params": np.ascontiguousarray(plant_params), **law}, valid
+
+    def run_chunk(self, index: int) -> ChunkResult:
+        """Sample, build and run chunk `index`; invalid rows get status `Status.INVALID_PARAMETERS`."""
+        start, stop = self.bounds(index)
+        values = sample(self.parameters, self.spec.seed, start, stop)
+        arrays, valid = self.arrays(values)
+        metrics = np.full((stop - start, len(METRICS)), np.nan)
+        metrics[:, STATUS] = Status.INVALID_PARAMETERS
+        metrics[:, T_CONV] = metrics[:, BAND] = np.inf
+        if valid.any():
+            picked = {key: matrix if matrix.shape[0] == 1 else matrix[valid] for key, matrix in arrays.items()}
+            metrics[valid] = self.batch.execute(**picked)
+        return ChunkResult(index, start, values, metrics)
+
+
+@functools.lru_cache(maxsize=4)
+def study_for(config_json: str) -> Study:
+    """The study of a configuration, built once per process (a worker's cache)."""
+    return Study(ExperimentConfig.model_validate_json(config_json))
+
+
+def run_chunk(config_json: str, index: int) -> ChunkResult:
+    """Chunk `index` of the sweep of `config_json`: the task a Dask worker runs."""
+    return study_for(config_json).run_chunk(index)
