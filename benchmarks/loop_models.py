@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 import fotsm
-from fotsm.experiments.manipulator import manipulator_experiment
+from fotsm.studies.manipulator import manipulator_experiment
 from fotsm.simulation.batch import BatchRun
 from fotsm.simulation.engine import PreparedRun
 

@@ -182,7 +182,7 @@ def test_the_residual_band_grows_with_the_noise() -> None:
 
 
 def test_the_manipulator_takes_models_per_joint() -> None:
-    from fotsm.experiments.manipulator import manipulator_experiment
+    from fotsm.studies.manipulator import manipulator_experiment
 
     experiment = manipulator_experiment(T=0.5)
     limits = [60.0, 20.0]
@@ -239,8 +239,8 @@ def test_bad_tables_exit_2_with_one_line(table: str, message: str, tmp_path: Pat
 
 
 def test_a_file_with_loop_models_runs_and_sweeps_them(tmp_path: Path) -> None:
-    from fotsm.experiments.files import parse_config
-    from fotsm.sweeps.study import Study
+    from fotsm.files.experiment_file import parse_config
+    from fotsm.studies.sweep.study import Study
 
     text = CASE2_FILE + (
         "[sensor]\nnoise_std = 1e-4\nseed = 3\n[actuator]\nu_max = 8.0\n"

@@ -19,14 +19,31 @@ from __future__ import annotations
 import numpy as np
 from numba import types
 
-from .. import _status
-from .._jit import ADVANCE_TYPE, F8, I8, LAW_TYPE, MATRIX, PREPARE_TYPE, VECTOR, compiled, interpreted, kernel
-from ..errors import ConfigurationError
-from ..signals import SignalVector, signal_derivative
-from .engine import DEFAULT_DIVERGENCE_BOUND, PreparedRun, closed_loop, hold_and_advance, loop_control
-from .experiment import Experiment
-from .loop_models import A_ACTIVE, S_ACTIVE, S_DELAY, delay_line_size
-from .rk4 import max_abs
+from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import (
+    ADVANCE_TYPE,
+    F8,
+    I8,
+    LAW_TYPE,
+    MATRIX,
+    PREPARE_TYPE,
+    VECTOR,
+    compiled,
+    interpreted,
+    kernel,
+)
+from fotsm.kernels.rk4 import max_abs
+from fotsm.kernels.status import Status
+from fotsm.signals import SignalVector, signal_derivative
+from fotsm.simulation.engine import (
+    DEFAULT_DIVERGENCE_BOUND,
+    PreparedRun,
+    closed_loop,
+    hold_and_advance,
+    loop_control,
+)
+from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.loop_models import A_ACTIVE, S_ACTIVE, S_DELAY, delay_line_size
 
 #: The columns of `BatchRun.execute`'s result.
 METRICS = ("status", "t_conv", "residual_band", "chattering", "max_abs_u", "t_end")
@@ -83,7 +100,7 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     band = 0.0
     variation = 0.0
     peak_u = 0.0
-    status = _status.OK
+    status = Status.OK
     k_end = n_samples - 1
     seen = x if sensor_params[S_ACTIVE] == 0.0 else measured
     held = u if actuator_params[A_ACTIVE] == 0.0 else applied
@@ -100,7 +117,7 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
             k, t, trajectory, x, seen, sensor_params, sensor_buffer, uses_prepare, prepare, prepare_params, law,
             law_params, law_state, work, z, u, log, actuator_params, actuator_state, held,
         )
-        if status != _status.OK:
+        if status != Status.OK:
             k_end = k
             break
         for i in range(held.size):
@@ -111,12 +128,12 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
         if k + 1 == n_samples:
             break
         status = hold_and_advance(advance, t, x, held, plant_params, Ts, substeps, stages, bound)
-        if status != _status.OK:
+        if status != Status.OK:
             k_end = k + 1
             break
     t_end = t0 + k_end * Ts
     out[STATUS] = status
-    if status != _status.OK:
+    if status != Status.OK:
         out[T_CONV] = np.inf
         out[BAND] = np.inf
     elif last_outside == n_samples - 1:

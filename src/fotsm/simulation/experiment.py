@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import positive, positive_int, real_number, vector
-from ..errors import ConfigurationError
-from .loop_models import ActuatorModel, SensorModel
+from fotsm._validation import positive, positive_int, real_number, vector
+from fotsm.errors import ConfigurationError
+from fotsm.simulation.loop_models import ActuatorModel, SensorModel
 
 
 @dataclass(frozen=True, eq=False)
