@@ -76,7 +76,7 @@ def test_toml_written_by_fotsm_reads_back() -> None:
 BAD_FILES = [
     ("", "system is required"),
     ("[system\norder = 2", "not valid TOML"),
-    (SMALL + "\n[bogus]\nx = 1\n", "unknown field 'bogus'; allowed: name, description, system, controller, network, simulation, metrics, sweep"),
+    (SMALL + "\n[bogus]\nx = 1\n", "unknown field 'bogus'; allowed: name, description, system, controller, network, simulation, metrics, sensor, actuator, sweep"),
     (SMALL.replace("order = 2", "order = 2\nmass = 3"), "system: unknown field 'mass'; allowed: builtin, order, f, d, b, x0, parameters"),
     (SMALL.replace("Ts = 1e-3", "Ts = -1e-3"), "simulation.Ts must be greater than 0; got -0.001"),
     (SMALL.replace("Ts = 1e-3", 'Ts = "fast"'), "simulation.Ts must be a valid number; got 'fast'"),

@@ -14,6 +14,7 @@ from fotsm import signals as signals
 from fotsm._version import __version__ as __version__
 from fotsm.catalog.paper import paper_case as paper_case
 from fotsm.catalog.paper import paper_claim as paper_claim
+from fotsm.controllers import AntiWindup as AntiWindup
 from fotsm.controllers import BackwardDifference as BackwardDifference
 from fotsm.controllers import ComputedTorquePD as ComputedTorquePD
 from fotsm.controllers import (
@@ -22,6 +23,7 @@ from fotsm.controllers import (
 from fotsm.controllers import FengFOTSMController as FengFOTSMController
 from fotsm.controllers import FilteredDifference as FilteredDifference
 from fotsm.controllers import JointLinearSMC as JointLinearSMC
+from fotsm.controllers import LevantDifferentiator as LevantDifferentiator
 from fotsm.controllers import LinearSlidingModeController as LinearSlidingModeController
 from fotsm.controllers import ModelBasedController as ModelBasedController
 from fotsm.controllers import ModelFreeController as ModelFreeController

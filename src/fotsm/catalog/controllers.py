@@ -14,10 +14,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from fotsm.catalog.params import (
+    LOOP_OPTION_PARAMS,
     MANIFOLD_PARAMS,
     MODEL_PARAMS,
     NETWORK_PARAMS,
     joint_manifold,
+    loop_options,
     manifold_from_params,
     model_from_params,
     network_from_params,
@@ -55,19 +57,21 @@ class ControllerKind:
 
 
 def _model_based(plant: Any, Ts: float, **given: Any) -> SampledController:
-    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | {"k_eta", "gamma", "f", "b", "initial_u2"}
+    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | LOOP_OPTION_PARAMS | {"k_eta", "gamma", "f", "b", "initial_u2"}
     params = take(given, allowed, {"k_eta", "gamma"}, "model-based")
     manifold = manifold_from_params(params, plant.n_states)
     network = network_from_params(params, plant.n_states + 1)
-    return ModelBasedController(manifold, network, Ts=Ts, **model_from_params(plant, params), **params)
+    options = loop_options(params)
+    return ModelBasedController(manifold, network, Ts=Ts, **model_from_params(plant, params), **options, **params)
 
 
 def _model_free(plant: Any, Ts: float, **given: Any) -> SampledController:
-    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | {"k_eta", "gamma", "chi", "initial_u"}
+    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | LOOP_OPTION_PARAMS | {"k_eta", "gamma", "chi", "initial_u"}
     params = take(given, allowed, {"k_eta", "gamma", "chi"}, "model-free")
     manifold = manifold_from_params(params, plant.n_states)
     network = network_from_params(params, plant.n_states + 1)
-    return ModelFreeController(manifold, network, Ts=Ts, **params)
+    options = loop_options(params)
+    return ModelFreeController(manifold, network, Ts=Ts, **options, **params)
 
 
 def _on_linear_manifold(kind: str, build: Builder) -> Builder:

@@ -13,7 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.baselines.known_model import surface_gains
+from fotsm.controllers.derivative import FilteredDifference, LevantDifferentiator
 from fotsm.errors import ConfigurationError
 from fotsm.manifold.hurwitz import beta_from_poles
 from fotsm.manifold.surface import FOTSMManifold
@@ -21,6 +23,12 @@ from fotsm.networks.rbf import RBFNetwork
 from fotsm.systems.manipulator import PlanarManipulator
 
 MANIFOLD_PARAMS = frozenset({"alpha", "alphas", "beta", "poles"})
+#: The paper's laws' real-loop options, as plain numbers and names (see `loop_options`).
+LOOP_OPTION_PARAMS = frozenset({
+    "regularization", "derivative", "derivative_time_constant", "levant_lipschitz", "levant_order",
+    "anti_windup", "u_max", "u_min", "tracking_time",
+})
+DERIVATIVE_KINDS = ("backward", "filtered", "levant")
 NETWORK_PARAMS = frozenset({"n_nodes", "node_range", "width"})
 MODEL_PARAMS = frozenset({"model", "model_scale"})
 
@@ -47,7 +55,9 @@ def manifold_from_params(params: dict[str, Any], order: int, what: str | None = 
     if ("beta" in params) == ("poles" in params):
         raise ConfigurationError("give exactly one of beta or poles for the manifold")
     beta = params.pop("beta") if "beta" in params else beta_from_poles(params.pop("poles"))
-    manifold = FOTSMManifold(beta, params.pop("alpha", None), alphas=params.pop("alphas", None))
+    manifold = FOTSMManifold(
+        beta, params.pop("alpha", None), alphas=params.pop("alphas", None), regularization=params.pop("regularization", None)
+    )
     if manifold.order != order:
         if what is None:
             raise ConfigurationError(f"the manifold has order {manifold.order} but the plant has {order} states")
@@ -55,6 +65,40 @@ def manifold_from_params(params: dict[str, Any], order: int, what: str | None = 
             f"{what} need a manifold of order {order} (give {order} beta or poles); got order {manifold.order}"
         )
     return manifold
+
+
+def loop_options(params: dict[str, Any]) -> dict[str, Any]:
+    """The estimator of x_n' and the anti-windup of the paper's laws from plain parameters:
+    `derivative` = "backward" (default), "filtered" (with `derivative_time_constant`) or
+    "levant" (with `levant_lipschitz` and `levant_order`, 2 by default); `anti_windup` =
+    "clamping" or "back-calculation" (with `u_max`, optional `u_min`, and `tracking_time`)."""
+    options: dict[str, Any] = {}
+    kind = params.pop("derivative", "backward")
+    if kind not in DERIVATIVE_KINDS:
+        raise ConfigurationError(f"derivative must be one of {', '.join(map(repr, DERIVATIVE_KINDS))}; got {kind!r}")
+    constant, lipschitz, order = (params.pop(name, None) for name in ("derivative_time_constant", "levant_lipschitz", "levant_order"))
+    given = {"derivative_time_constant": constant, "levant_lipschitz": lipschitz, "levant_order": order}
+    needed = {"backward": (), "filtered": ("derivative_time_constant",), "levant": ("levant_lipschitz",)}[kind]
+    optional = {"levant": ("levant_order",)}.get(kind, ())
+    stray = [name for name, value in given.items() if value is not None and name not in needed + optional]
+    if stray:
+        raise ConfigurationError(f"{', '.join(stray)} is not a parameter of derivative = {kind!r}")
+    missing = [name for name in needed if given[name] is None]
+    if missing:
+        raise ConfigurationError(f"derivative = {kind!r} needs {', '.join(missing)}")
+    if kind == "filtered":
+        options["derivative"] = FilteredDifference(constant)
+    elif kind == "levant":
+        options["derivative"] = LevantDifferentiator(lipschitz, 2 if order is None else order)
+    limits = {name: params.pop(name) for name in ("u_max", "u_min", "tracking_time") if name in params}
+    scheme = params.pop("anti_windup", None)
+    if scheme is None and limits:
+        raise ConfigurationError(f"{', '.join(limits)} need anti_windup = 'clamping' or 'back-calculation'")
+    if scheme is not None:
+        if "u_max" not in limits:
+            raise ConfigurationError(f"anti_windup = {scheme!r} needs u_max (the actuator's limit)")
+        options["anti_windup"] = AntiWindup(method=scheme, **limits)
+    return options
 
 
 def network_from_params(params: dict[str, Any], dim: int) -> RBFNetwork:

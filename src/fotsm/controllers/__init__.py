@@ -2,6 +2,7 @@
 FOTSM laws and its linear case (`paper/`), the baselines (`baselines/`), and the joint-space
 laws for manipulators of Remark 7 (`joint/`). `fotsm.catalog` knows them by name."""
 
+from fotsm.controllers.anti_windup import AntiWindup as AntiWindup
 from fotsm.controllers.base import LawParts as LawParts
 from fotsm.controllers.base import SampledController as SampledController
 from fotsm.controllers.baselines.feng import FengFOTSMController as FengFOTSMController
@@ -17,6 +18,7 @@ from fotsm.controllers.baselines.super_twisting import (
 from fotsm.controllers.baselines.super_twisting import levant_gains as levant_gains
 from fotsm.controllers.derivative import BackwardDifference as BackwardDifference
 from fotsm.controllers.derivative import FilteredDifference as FilteredDifference
+from fotsm.controllers.derivative import LevantDifferentiator as LevantDifferentiator
 from fotsm.controllers.joint.baselines import ComputedTorquePD as ComputedTorquePD
 from fotsm.controllers.joint.baselines import JointLinearSMC as JointLinearSMC
 from fotsm.controllers.joint.multi_joint import (

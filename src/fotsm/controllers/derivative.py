@@ -1,5 +1,7 @@
 """Estimates of $\\dot x_n$ from samples of $x_n$: the paper takes "the difference of $x_n$ in
-consecutive sample times" (Section 3), which is `BackwardDifference`, the default.
+consecutive sample times" (Section 3), which is `BackwardDifference`, the default;
+`FilteredDifference` low-passes it, and `LevantDifferentiator` is Levant's robust exact
+differentiator of any order.
 
 Each estimator keeps three numbers of controller state: whether a sample has been seen, the
 previous $x_n$, and the previous estimate. At the first sample there is no previous one, and
@@ -11,11 +13,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from fotsm._validation import positive, real_number
+import numpy as np
+
+from fotsm._validation import positive, positive_int, real_number
+from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 
 BACKWARD = 0
 FILTERED = 1
+LEVANT = 2
+#: Levant's gains lambda_0 .. lambda_5 of the recursive form, for orders up to 5 (Levant 2003).
+LEVANT_GAINS = (1.1, 1.5, 3.0, 5.0, 8.0, 12.0)
 #: The estimator's state slots: whether a sample has been seen, the previous x_n, the previous estimate.
 MEMORY_NAMES = ("xn_seen", "xn_previous", "xn_dot_previous")
 MEMORY_SIZE = len(MEMORY_NAMES)
@@ -55,7 +63,102 @@ class FilteredDifference:
         return float(FILTERED), math.exp(-Ts / self.time_constant), float(self.initial)
 
 
-DerivativeEstimator = BackwardDifference | FilteredDifference
+@dataclass(frozen=True)
+class LevantDifferentiator:
+    """Levant's robust exact differentiator of order r (`order`) on $f = x_n$, in its
+    recursive form, with $|f^{(r+1)}| \\le L$ (`lipschitz`):
+
+    $$\\dot z_0 = v_0,\\quad v_0 = -\\lambda_r L^{1/(r+1)} |z_0 - f|^{r/(r+1)} \\operatorname{sgn}(z_0 - f) + z_1,$$
+    $$\\dot z_i = v_i,\\quad v_i = -\\lambda_{r-i} L^{1/(r-i+1)} |z_i - v_{i-1}|^{(r-i)/(r-i+1)}
+      \\operatorname{sgn}(z_i - v_{i-1}) + z_{i+1},\\quad i = 1..r-1,$$
+    $$\\dot z_r = -\\lambda_0 L \\operatorname{sgn}(z_r - v_{r-1}),$$
+
+    run in the discrete-time form Levant analyses for sampled measurements, the Euler step
+    $z(t_{k+1}) = z(t_k) + T_s v(t_k)$ with $f(t_k)$ the sample (the accuracy is then
+    $|z_i - f^{(i)}| \\le \\mu_i L T_s^{r + 1 - i}$ without noise, and of order
+    $\\varepsilon^{(r+1-i)/(r+1)}$ with noise of magnitude $\\varepsilon$). The estimate of
+    $\\dot x_n$ is $z_1$ after the step. `gains` are $\\lambda_0..\\lambda_r$; by default Levant's
+    1.1, 1.5, 3, 5, 8, 12 (orders up to 5; give them for a higher order). At the first sample
+    $z_0 = x_n$, $z_1$ = `initial` and the higher $z_i$ = 0.
+
+    Reference: A. Levant, "Higher-order sliding modes, differentiation and output-feedback
+    control", Int. J. Control 76 (2003) 924-941 (the differentiator, its gains, and its accuracy
+    under sampling and under noise).
+    """
+
+    lipschitz: float
+    order: int = 2
+    gains: tuple[float, ...] | None = None
+    initial: float = 0.0
+
+    def __post_init__(self) -> None:
+        positive("derivative.lipschitz", self.lipschitz)
+        order = positive_int("derivative.order", self.order)
+        real_number("initial", self.initial)
+        if self.gains is None:
+            if order >= len(LEVANT_GAINS):
+                raise ConfigurationError(
+                    f"derivative.order = {order} has no default gains (Levant's go to order {len(LEVANT_GAINS) - 1}); "
+                    f"give gains = [lambda_0, ..., lambda_{order}]"
+                )
+            return
+        gains = tuple(positive(f"derivative.gains[{i}]", g) for i, g in enumerate(self.gains))
+        if len(gains) != order + 1:
+            raise ConfigurationError(f"derivative.gains must have order + 1 = {order + 1} entries (lambda_0..lambda_{order}); got {len(gains)}")
+        object.__setattr__(self, "gains", gains)
+
+    def packed(self, Ts: float) -> tuple[float, float, float]:
+        """(mode, coefficient (unused), initial) for the kernel."""
+        return float(LEVANT), 0.0, float(self.initial)
+
+    def stages(self) -> np.ndarray:
+        """The kernel's stage constants: $c_i = \\lambda_{r-i} L^{1/(r-i+1)}$ for i = 0..r-1,
+        $c_r = \\lambda_0 L$, then the exponents $(r-i)/(r-i+1)$ for i = 0..r-1."""
+        r = self.order
+        gains = LEVANT_GAINS[: r + 1] if self.gains is None else self.gains
+        coefficients = [gains[r - i] * self.lipschitz ** (1.0 / (r - i + 1)) for i in range(r)] + [gains[0] * self.lipschitz]
+        return np.array(coefficients + [(r - i) / (r - i + 1) for i in range(r)])
+
+
+DerivativeEstimator = BackwardDifference | FilteredDifference | LevantDifferentiator
+
+
+def estimator_arrays(derivative: DerivativeEstimator) -> tuple[np.ndarray, int]:
+    """(the stage constants a Levant differentiator adds to the law's parameters, the state
+    entries z_0..z_r it adds); nothing for the differences."""
+    if isinstance(derivative, LevantDifferentiator):
+        return derivative.stages(), derivative.order + 1
+    return np.zeros(0), 0
+
+
+@kernel
+def levant_step(f, z, stages, Ts):  # type: ignore[no-untyped-def]
+    """One Euler step of the recursive differentiator (see `LevantDifferentiator`) on the
+    sample f; z = [z_0..z_r] in place."""
+    r = z.size - 1
+    v = f
+    for i in range(r):
+        e = z[i] - v
+        v = -stages[i] * np.abs(e) ** stages[r + 1 + i] * np.sign(e) + z[i + 1]
+        z[i] += Ts * v
+    z[r] -= Ts * stages[r] * np.sign(z[r] - v)
+
+
+@kernel
+def differentiate(xn, memory, Ts, mode, coefficient, initial, stages, z):  # type: ignore[no-untyped-def]
+    """The estimate of $\\dot x_n$ by any of the three estimators: the differences through
+    `estimate_derivative`, Levant's through `levant_step` on its state z."""
+    if mode != LEVANT:
+        return estimate_derivative(xn, memory, Ts, mode, coefficient, initial)
+    if memory[0] == 0.0:
+        memory[0] = 1.0
+        z[0] = xn
+        z[1] = initial
+        for i in range(2, z.size):
+            z[i] = 0.0
+        return initial
+    levant_step(xn, z, stages, Ts)
+    return z[1]
 
 
 @kernel

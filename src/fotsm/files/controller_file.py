@@ -40,8 +40,13 @@ from typing import Any, TypeVar
 import numpy as np
 
 from fotsm import _io
+from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.base import SampledController
-from fotsm.controllers.derivative import BackwardDifference, FilteredDifference
+from fotsm.controllers.derivative import (
+    BackwardDifference,
+    FilteredDifference,
+    LevantDifferentiator,
+)
 from fotsm.errors import ControllerFileError, FotsmError
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
@@ -53,7 +58,8 @@ Controller = TypeVar("Controller", bound=SampledController)
 FORMAT = "fotsm controller"
 FORMAT_VERSION = 1
 FIELDS = ("class", "config", "law", "state_names", "state", "probes")
-DERIVATIVES = {kind.__name__: kind for kind in (BackwardDifference, FilteredDifference)}
+#: The frozen dataclasses a file holds as their fields: the estimators of x_n', anti-windup.
+DERIVATIVES = {kind.__name__: kind for kind in (BackwardDifference, FilteredDifference, LevantDifferentiator, AntiWindup)}
 #: Sample times and measured states at which the saved outputs are checked at load.
 PROBE_TIMES = (0.0, 0.37, 1.9)
 PROBE_RELATIVE_TOLERANCE = 1e-12
@@ -245,7 +251,8 @@ def _encode(key: str, value: Any, controller: SampledController) -> Any:
         return float(value)
     if isinstance(value, FOTSMManifold):
         exponents = {"alpha": str(value.alpha)} if value.alpha is not None else {"alphas": [str(a) for a in value.exponents]}
-        return {"type": "manifold", "beta": value.beta.tolist(), **exponents}
+        regularised = {} if value.regularization is None else {"regularization": value.regularization}
+        return {"type": "manifold", "beta": value.beta.tolist(), **exponents, **regularised}
     if isinstance(value, RBFNetwork):
         return {"type": "rbf network", "centres": value.centres.tolist(), "widths": value.widths.tolist()}
     if type(value) in DERIVATIVES.values():
@@ -281,13 +288,14 @@ def _decode(key: str, value: Any, functions: dict[str, Any], path: object) -> An
     if kind == "fraction":
         return Fraction(fields["value"])
     if kind == "manifold":
+        width = fields.get("regularization")
         if "alpha" in fields:
-            return FOTSMManifold(fields["beta"], Fraction(fields["alpha"]), check_alpha=False)
-        return FOTSMManifold(fields["beta"], alphas=[Fraction(a) for a in fields["alphas"]], check_alpha=False)
+            return FOTSMManifold(fields["beta"], Fraction(fields["alpha"]), check_alpha=False, regularization=width)
+        return FOTSMManifold(fields["beta"], alphas=[Fraction(a) for a in fields["alphas"]], check_alpha=False, regularization=width)
     if kind == "rbf network":
         return RBFNetwork(fields["centres"], fields["widths"])
     if kind in DERIVATIVES:
-        return DERIVATIVES[kind](**fields)
+        return DERIVATIVES[kind](**{name: tuple(v) if isinstance(v, list) else v for name, v in fields.items()})
     if kind == "signal":
         return Signal(tuple(tuple(term) for term in fields["terms"]))
     if kind == "signal vector":

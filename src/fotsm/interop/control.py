@@ -34,7 +34,13 @@ from fotsm._validation import positive, positive_int
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
 from fotsm.simulation.experiment import check_plant_and_controller
-from fotsm.simulation.loop_models import ACTUATOR_STATE_BLOCKS, ActuatorModel, SensorModel, actuate, measure
+from fotsm.simulation.loop_models import (
+    ACTUATOR_STATE_BLOCKS,
+    ActuatorModel,
+    SensorModel,
+    actuate,
+    measure,
+)
 from fotsm.systems.base import Plant
 
 #: Prefix of the loop's inputs added to the plant's inputs (input disturbances).

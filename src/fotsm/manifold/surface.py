@@ -18,12 +18,12 @@ from fractions import Fraction
 
 import numpy as np
 
-from fotsm._validation import vector
+from fotsm._validation import positive, vector
 from fotsm.errors import AdmissibilityWarning, ConfigurationError
 from fotsm.manifold.admissibility import AlphaRange, admissible_alpha_range
 from fotsm.manifold.exponents import AlphaLike, exponent_in_unit_interval, exponents
 from fotsm.manifold.hurwitz import beta_from_poles, closed_loop_poles, require_hurwitz
-from fotsm.manifold.kernels import manifold_terms, sliding_variable
+from fotsm.manifold.kernels import regularised_terms, sliding_variable
 
 
 class FOTSMManifold:
@@ -33,7 +33,9 @@ class FOTSMManifold:
     directly (each in (0, 1]; the finite-time results then no longer apply). When
     `check_alpha` is true and n >= 3, the admissible range of alpha for this beta is found by
     simulating the reduced dynamics (cached per beta) and an `AdmissibilityWarning` names the
-    range if alpha lies below it.
+    range if alpha lies below it. `regularization` > 0 is the width within which each
+    $\\operatorname{sig}^{\\alpha_i}$ is replaced by a finite-slope C1 cubic
+    (`fotsm.manifold.kernels`); None keeps the exact powers.
     """
 
     def __init__(
@@ -43,8 +45,10 @@ class FOTSMManifold:
         *,
         alphas: Sequence[AlphaLike] | None = None,
         check_alpha: bool = True,
+        regularization: float | None = None,
     ) -> None:
         gains = require_hurwitz(beta)
+        self.regularization = None if regularization is None else positive("regularization", regularization)
         n = gains.size
         if (alpha is None) == (alphas is None):
             raise ConfigurationError("give exactly one of alpha (Eq. 3 recursion) or alphas (all n exponents)")
@@ -73,9 +77,15 @@ class FOTSMManifold:
         *,
         alphas: Sequence[AlphaLike] | None = None,
         check_alpha: bool = True,
+        regularization: float | None = None,
     ) -> FOTSMManifold:
         """The manifold whose linear part has the given poles (see `beta_from_poles`)."""
-        return cls(beta_from_poles(poles), alpha, alphas=alphas, check_alpha=check_alpha)
+        return cls(beta_from_poles(poles), alpha, alphas=alphas, check_alpha=check_alpha, regularization=regularization)
+
+    @property
+    def width(self) -> float:
+        """The regularisation width for the kernels (0: the exact powers)."""
+        return 0.0 if self.regularization is None else self.regularization
 
     @property
     def order(self) -> int:
@@ -95,12 +105,12 @@ class FOTSMManifold:
     def value(self, x: Sequence[float] | np.ndarray, xn_dot: float) -> float:
         """s of Eq. (2)."""
         state = vector("x", x, self.order)
-        return float(sliding_variable(state, float(xn_dot), self._beta, self._alphas))
+        return float(sliding_variable(state, float(xn_dot), self._beta, self._alphas, self.width))
 
     def reduced_dynamics(self, x: Sequence[float] | np.ndarray) -> float:
         """$\\dot x_n$ on s = 0: $-\\sum_i \\beta_i \\operatorname{sig}^{\\alpha_i}(x_i)$."""
         state = vector("x", x, self.order)
-        return -float(manifold_terms(state, self._beta, self._alphas))
+        return -float(regularised_terms(state, self._beta, self._alphas, self.width))
 
     def admissible_alpha_range(self) -> AlphaRange:
         """The alphas for which the reduced dynamics of this beta reach the origin."""
@@ -119,7 +129,8 @@ class FOTSMManifold:
 
     def __repr__(self) -> str:
         shown = ", ".join(str(a) for a in self.exponents)
-        return f"FOTSMManifold(beta={self.beta.tolist()}, alphas=[{shown}])"
+        regularised = "" if self.regularization is None else f", regularization={self.regularization:g}"
+        return f"FOTSMManifold(beta={self.beta.tolist()}, alphas=[{shown}]{regularised})"
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:

@@ -37,7 +37,13 @@ from fotsm.kernels.jit import (
 from fotsm.kernels.rk4 import max_abs
 from fotsm.kernels.status import Status
 from fotsm.simulation.experiment import Experiment
-from fotsm.simulation.loop_models import A_ACTIVE, ACTUATOR_STATE_BLOCKS, S_ACTIVE, actuate, measure
+from fotsm.simulation.loop_models import (
+    A_ACTIVE,
+    ACTUATOR_STATE_BLOCKS,
+    S_ACTIVE,
+    actuate,
+    measure,
+)
 from fotsm.simulation.result import SimulationResult
 
 DEFAULT_DIVERGENCE_BOUND = 1e6

@@ -45,9 +45,9 @@ from typing import Any
 
 import numpy as np
 
-from fotsm.kernels.jit import kernel
 from fotsm._validation import format_array, non_negative, positive, real_number
 from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import kernel
 
 NOISE_NONE, NOISE_GAUSSIAN, NOISE_UNIFORM = 0, 1, 2
 #: The sensor's packed header: active, noise kind, delay, seed (two 32-bit halves), quantizing.

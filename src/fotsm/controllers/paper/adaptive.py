@@ -2,9 +2,12 @@
 (Eq. 2) and the features phi(y) (Eq. 5), and adapt the weights (Eq. 9 / Eq. 29).
 
 The law's parameters are one flat float64 array: a header (the indices `P_*` below), then
-beta, the exponents, the flat centres and 1 / (2 omega_i^2). Its state holds the derivative
-estimator's memory, the integrator (u2 of Eq. 8) or filter (u of Eq. 23) value, then W.
-The work array holds y = [x, x_n'] and phi.
+beta, the exponents, the flat centres and 1 / (2 omega_i^2), then a Levant differentiator's
+stage constants (if it is the estimator). Its state holds the derivative estimator's memory,
+the integrator (u2 of Eq. 8) or filter (u of Eq. 23) value, W, then a Levant differentiator's
+z_0..z_r. The work array holds y = [x, x_n'] and phi. The header also holds the options of a
+real loop: the regularisation width of the manifold's powers (`fotsm.manifold.kernels`) and
+the anti-windup of the integrator (`fotsm.controllers.anti_windup`).
 """
 
 from __future__ import annotations
@@ -12,6 +15,11 @@ from __future__ import annotations
 import numpy as np
 
 from fotsm._validation import positive, real_number, vector
+from fotsm.controllers.anti_windup import (
+    AntiWindup,
+    limit_integrator,
+    packed_anti_windup,
+)
 from fotsm.controllers.base import LawParts, SampledController
 from fotsm.controllers.derivative import (
     MEMORY_NAMES,
@@ -19,17 +27,21 @@ from fotsm.controllers.derivative import (
     BackwardDifference,
     DerivativeEstimator,
     FilteredDifference,
-    estimate_derivative,
+    LevantDifferentiator,
+    differentiate,
+    estimator_arrays,
 )
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.status import Status
-from fotsm.manifold.kernels import manifold_terms
+from fotsm.manifold.kernels import regularised_terms
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork, adapt_weights, gaussian_features
 
 P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER, P_DERIV_MODE, P_DERIV_COEF, P_DERIV_INITIAL = range(10)
-HEADER = 10
+#: The real-loop options: regularisation width, anti-windup mode, Ts / T_t, u_min, u_max.
+P_WIDTH, P_SAT_MODE, P_SAT_RATE, P_U_MIN, P_U_MAX = range(10, 15)
+HEADER = 15
 S_INTEGRAL = MEMORY_SIZE
 S_WEIGHTS = MEMORY_SIZE + 1
 LOG_NAMES = ("s", "network_output", "weight_norm")
@@ -46,10 +58,11 @@ def adaptive_fotsm_update(z, params, state, work):  # type: ignore[no-untyped-de
     centres = params[start : start + l * (n + 1)]
     inv_two_width_sq = params[start + l * (n + 1) : start + l * (n + 2)]
     x = z[:n]
-    xn_dot = estimate_derivative(
-        x[n - 1], state[:MEMORY_SIZE], params[P_TS], params[P_DERIV_MODE], params[P_DERIV_COEF], params[P_DERIV_INITIAL]
+    xn_dot = differentiate(
+        x[n - 1], state[:MEMORY_SIZE], params[P_TS], params[P_DERIV_MODE], params[P_DERIV_COEF], params[P_DERIV_INITIAL],
+        params[start + l * (n + 2) :], state[S_WEIGHTS + l :],
     )
-    terms = manifold_terms(x, beta, alphas)
+    terms = regularised_terms(x, beta, alphas, params[P_WIDTH])
     s = xn_dot + terms  # Eq. (2)
     y = work[: n + 1]
     for i in range(n):
@@ -68,6 +81,18 @@ def all_finite(values):  # type: ignore[no-untyped-def]
         if not np.isfinite(value):
             return False
     return True
+
+
+@kernel
+def output_with_anti_windup(previous, offset, slope, params, state, u):  # type: ignore[no-untyped-def]
+    """u = offset + slope I from the integrator I that the law has just updated (from
+    `previous`), or, with anti-windup on, the limited output and integrator (`limit_integrator`)."""
+    if params[P_SAT_MODE] == 0.0:
+        u[0] = offset + slope * state[S_INTEGRAL]
+        return
+    state[S_INTEGRAL], u[0] = limit_integrator(
+        previous, state[S_INTEGRAL], offset, slope, params[P_SAT_MODE], params[P_SAT_RATE], params[P_U_MIN], params[P_U_MAX]
+    )
 
 
 @kernel
@@ -95,6 +120,7 @@ def adaptive_law_parts(
     initial_integral: float,
     initial_weights: object,
     integral_name: str,
+    anti_windup: AntiWindup | None = None,
     prepare: object = None,
     prepare_params: np.ndarray | None = None,
     z_size: int | None = None,
@@ -111,8 +137,10 @@ def adaptive_law_parts(
         raise ConfigurationError(
             f"the network's input y = [x_1..x_{n}, x_{n}'] has {n + 1} entries, but the network has dim {net.dim}"
         )
-    if not isinstance(derivative, BackwardDifference | FilteredDifference):
-        raise ConfigurationError(f"derivative must be BackwardDifference or FilteredDifference; got {derivative!r}")
+    if not isinstance(derivative, BackwardDifference | FilteredDifference | LevantDifferentiator):
+        raise ConfigurationError(
+            f"derivative must be BackwardDifference, FilteredDifference or LevantDifferentiator; got {derivative!r}"
+        )
     period = positive("Ts", Ts)
     l = net.n_nodes
     weights = np.zeros(l) if initial_weights is None else vector("initial_weights", initial_weights, l)
@@ -128,9 +156,14 @@ def adaptive_law_parts(
     header[P_DERIV_MODE] = mode
     header[P_DERIV_COEF] = coefficient
     header[P_DERIV_INITIAL] = initial_estimate
+    header[P_WIDTH] = manifold.width
+    header[P_SAT_MODE], header[P_SAT_RATE], header[P_U_MIN], header[P_U_MAX] = packed_anti_windup(anti_windup, period)
     centres, inv_two_width_sq = net.packed()
-    params = np.concatenate([header, manifold.beta, manifold.alphas, centres, inv_two_width_sq])
-    state = np.concatenate([np.zeros(MEMORY_SIZE), [real_number("initial value", initial_integral)], weights])
+    stages, levant_size = estimator_arrays(derivative)
+    params = np.concatenate([header, manifold.beta, manifold.alphas, centres, inv_two_width_sq, stages])
+    state = np.concatenate(
+        [np.zeros(MEMORY_SIZE), [real_number("initial value", initial_integral)], weights, np.zeros(levant_size)]
+    )
     parts = LawParts(
         law=law,  # type: ignore[arg-type]
         params=np.ascontiguousarray(params),
@@ -141,7 +174,9 @@ def adaptive_law_parts(
         prepare=prepare,  # type: ignore[arg-type]
         prepare_params=np.zeros(0) if prepare_params is None else prepare_params,
         z_size=n if z_size is None else z_size,
-        state_names=(*MEMORY_NAMES, integral_name, *(f"W{i}" for i in range(1, l + 1))),
+        state_names=(
+            *MEMORY_NAMES, integral_name, *(f"W{i}" for i in range(1, l + 1)), *(f"levant_z{i}" for i in range(levant_size))
+        ),
     )
     return parts, net
 

@@ -17,7 +17,7 @@ from fotsm.manifold.surface import FOTSMManifold
 
 def linear_manifold(manifold: FOTSMManifold) -> FOTSMManifold:
     """The manifold with the same beta and every exponent 1 (Remark 6)."""
-    return FOTSMManifold(manifold.beta, 1)
+    return FOTSMManifold(manifold.beta, 1, regularization=manifold.regularization)
 
 
 def with_linear_manifold(controller: SampledController) -> SampledController:

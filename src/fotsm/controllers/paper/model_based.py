@@ -20,10 +20,12 @@ from typing import Any
 import numpy as np
 
 from fotsm._validation import real_number
+from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
 from fotsm.controllers.paper.adaptive import (
     P_GAIN,
     P_ORDER,
+    P_SAT_MODE,
     P_TS,
     S_INTEGRAL,
     AdaptiveFOTSMController,
@@ -31,6 +33,7 @@ from fotsm.controllers.paper.adaptive import (
     adaptive_law_parts,
     all_finite,
     finish_sample,
+    output_with_anti_windup,
 )
 from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
 from fotsm.kernels.jit import PREPARE_SIGNATURE, kernel, try_compile
@@ -50,9 +53,13 @@ def model_based_law(t, z, params, state, work, u, log):  # type: ignore[no-untyp
     if b == 0.0:
         return Status.SINGULAR_INPUT_GAIN
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
+    previous = state[S_INTEGRAL]
     state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * np.sign(s))  # Eq. (8)
     u1 = -f - terms  # Eq. (7)
-    u[0] = (u1 + state[S_INTEGRAL]) / b  # Eq. (6)
+    if params[P_SAT_MODE] == 0.0:
+        u[0] = (u1 + state[S_INTEGRAL]) / b  # Eq. (6)
+    else:
+        output_with_anti_windup(previous, u1 / b, 1.0 / b, params, state, u)  # Eq. (6), limited
     return finish_sample(s, output, params, state, u, log)
 
 
@@ -79,8 +86,11 @@ class ModelBasedController(AdaptiveFOTSMController):
     Parameters: the `manifold` (Eq. 2), the `network` (Eq. 5; `RBFNetwork.evenly_spaced(n + 1)`
     by default), the model `f` and `b` (numbers or functions of (t, x); they may differ from
     the plant's), `k_eta` = k + eta > 0 (the paper's tables give only the sum; Theorem 2 asks
-    k > |W~^T phi| + eps_N), `gamma` = gamma1 > 0, the `derivative` estimator of x_n',
-    `initial_u2` (u2(0)) and `initial_weights` (W(0), zeros by default).
+    k > |W~^T phi| + eps_N), `gamma` = gamma1 > 0, the `derivative` estimator of x_n'
+    (`BackwardDifference`, `FilteredDifference` or `LevantDifferentiator`), `initial_u2`
+    (u2(0)), `initial_weights` (W(0), zeros by default), and `anti_windup` (an `AntiWindup`:
+    the actuator's limits and how the u2 integrator of Eq. 8 is kept from winding up against
+    them; the output is then limited to them).
     """
 
     needs = ("model f, b",)
@@ -98,6 +108,7 @@ class ModelBasedController(AdaptiveFOTSMController):
         derivative: DerivativeEstimator = BackwardDifference(),
         initial_u2: float = 0.0,
         initial_weights: Any = None,
+        anti_windup: AntiWindup | None = None,
     ) -> None:
         model_f = scalar_function("f", f)
         model_b = scalar_function("b", b)
@@ -113,6 +124,7 @@ class ModelBasedController(AdaptiveFOTSMController):
             initial_integral=real_number("initial_u2", initial_u2),
             initial_weights=initial_weights,
             integral_name="u2",
+            anti_windup=anti_windup,
             prepare=model_prepare(model_f, model_b),
             z_size=manifold.order + 2,
         )
@@ -126,7 +138,7 @@ class ModelBasedController(AdaptiveFOTSMController):
             parts=parts,
             config=dict(
                 manifold=manifold, network=net, f=f, b=b, k_eta=k_eta, gamma=gamma, Ts=Ts,
-                derivative=derivative, initial_u2=initial_u2, initial_weights=initial_weights,
+                derivative=derivative, initial_u2=initial_u2, initial_weights=initial_weights, anti_windup=anti_windup,
             ),
         )
 

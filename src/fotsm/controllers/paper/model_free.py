@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from fotsm._validation import positive, real_number
+from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
 from fotsm.controllers.paper.adaptive import (
     P_CHI,
@@ -29,6 +30,7 @@ from fotsm.controllers.paper.adaptive import (
     adaptive_law_parts,
     all_finite,
     finish_sample,
+    output_with_anti_windup,
 )
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.status import Status
@@ -44,8 +46,9 @@ def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
     tau = -params[P_GAIN] * np.sign(s) - output / params[P_CHI]  # Eq. (28)
     a = params[P_FILTER]
-    state[S_INTEGRAL] = a * state[S_INTEGRAL] + (1.0 - a) * tau  # Eq. (23)
-    u[0] = state[S_INTEGRAL]
+    previous = state[S_INTEGRAL]
+    state[S_INTEGRAL] = a * previous + (1.0 - a) * tau  # Eq. (23)
+    output_with_anti_windup(previous, 0.0, 1.0, params, state, u)
     return finish_sample(s, output, params, state, u, log)
 
 
@@ -54,8 +57,11 @@ class ModelFreeController(AdaptiveFOTSMController):
 
     Parameters: the `manifold` (Eq. 2), the `network` (Eq. 5; `RBFNetwork.evenly_spaced(n + 1)`
     by default), `k_eta` = k + eta > 0 (Theorem 4 asks k > (|W~^T phi| + eps_N)/chi),
-    `gamma` = gamma2 > 0, the filter pole `chi` > 0, the `derivative` estimator of x_n',
-    `initial_u` (u(0)) and `initial_weights` (W(0), zeros by default). It needs neither f nor b.
+    `gamma` = gamma2 > 0, the filter pole `chi` > 0, the `derivative` estimator of x_n'
+    (`BackwardDifference`, `FilteredDifference` or `LevantDifferentiator`), `initial_u` (u(0)),
+    `initial_weights` (W(0), zeros by default), and `anti_windup` (an `AntiWindup`: the
+    actuator's limits and how the filter state u of Eq. 23 is kept from winding up against
+    them; the output is then limited to them). It needs neither f nor b.
     """
 
     needs = ()
@@ -72,6 +78,7 @@ class ModelFreeController(AdaptiveFOTSMController):
         derivative: DerivativeEstimator = BackwardDifference(),
         initial_u: float = 0.0,
         initial_weights: Any = None,
+        anti_windup: AntiWindup | None = None,
     ) -> None:
         parts, net = adaptive_law_parts(
             model_free_law,
@@ -85,6 +92,7 @@ class ModelFreeController(AdaptiveFOTSMController):
             initial_integral=real_number("initial_u", initial_u),
             initial_weights=initial_weights,
             integral_name="u_filter",
+            anti_windup=anti_windup,
         )
         self.manifold = manifold
         self.network = net
@@ -94,6 +102,6 @@ class ModelFreeController(AdaptiveFOTSMController):
             parts=parts,
             config=dict(
                 manifold=manifold, network=net, k_eta=k_eta, gamma=gamma, chi=chi, Ts=Ts,
-                derivative=derivative, initial_u=initial_u, initial_weights=initial_weights,
+                derivative=derivative, initial_u=initial_u, initial_weights=initial_weights, anti_windup=anti_windup,
             ),
         )
