@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fotsm.cli import compare as compare  # noqa: F401  (registers its command)
 from fotsm.cli import reproduce as reproduce  # noqa: F401  (registers its command)
+from fotsm.cli import robustness as robustness  # noqa: F401  (registers its command)
 from fotsm.cli import run as run  # noqa: F401  (registers its command)
 from fotsm.cli import sweep as sweep  # noqa: F401  (registers its command)
 from fotsm.cli.app import app

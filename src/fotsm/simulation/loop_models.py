@@ -88,6 +88,14 @@ def _broadcast(name: str, value: Values, size: int, what: str) -> np.ndarray:
     return np.full(size, float(value))
 
 
+def _resolution(name: str, value: Any) -> float:
+    """One state's quantization step in a list: > 0, or 0 for a state that is not quantized."""
+    step = real_number(name, value)
+    if step < 0.0:
+        raise ConfigurationError(f"{name} must be > 0, or 0 for a state that is not quantized; got {step:g}")
+    return step
+
+
 def _delay(name: str, value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer | float | np.floating):
         raise ConfigurationError(f"{name} must be a whole number of samples >= 0; got {value!r}")
@@ -100,8 +108,9 @@ def _delay(name: str, value: Any) -> int:
 class SensorModel:
     """The sensor of a real loop (see the module): additive noise of standard deviation
     `noise_std` (Gaussian) or half-width `noise_half_width` (uniform), per state or one number
-    for all; quantization of step `resolution` per state; a measurement `delay` in samples;
-    the noise's `seed`. Everything off by default (the ideal sensor)."""
+    for all; quantization of step `resolution` (one number for every state, or one per state,
+    0 for a state that is not quantized); a measurement `delay` in samples; the noise's
+    `seed`. Everything off by default (the ideal sensor)."""
 
     noise_std: Values = 0.0
     noise_half_width: Values = 0.0
@@ -113,7 +122,10 @@ class SensorModel:
         set_field = object.__setattr__
         set_field(self, "noise_std", _per_entry("sensor.noise_std", self.noise_std, non_negative))
         set_field(self, "noise_half_width", _per_entry("sensor.noise_half_width", self.noise_half_width, non_negative))
-        set_field(self, "resolution", _per_entry("sensor.resolution", self.resolution, positive))
+        per_state = isinstance(self.resolution, list | tuple | np.ndarray)
+        set_field(self, "resolution", _per_entry("sensor.resolution", self.resolution, _resolution if per_state else positive))
+        if per_state and not _any_positive(self.resolution):
+            set_field(self, "resolution", None)
         set_field(self, "delay", _delay("sensor.delay", self.delay))
         seed = self.seed
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < MAX_SEED:
@@ -381,7 +393,8 @@ def measure(k, trajectory, x, params, buffer, y):  # type: ignore[no-untyped-def
         add_noise(params, trajectory, k, y)
     if params[S_QUANTIZE] != 0.0:
         for i in range(n):
-            y[i] = quantize(y[i], params[SENSOR_HEADER + n + i], params[SENSOR_HEADER + 2 * n + i])
+            if params[SENSOR_HEADER + n + i] > 0.0:
+                y[i] = quantize(y[i], params[SENSOR_HEADER + n + i], params[SENSOR_HEADER + 2 * n + i])
     d = int(params[S_DELAY])
     if d == 0:
         return True
