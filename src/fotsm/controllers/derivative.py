@@ -12,13 +12,22 @@ import math
 from dataclasses import dataclass
 
 from fotsm._validation import positive, real_number
+from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Layout
+from fotsm.manifold.kernels import manifold_terms
 
 BACKWARD = 0
 FILTERED = 1
 #: The estimator's state slots: whether a sample has been seen, the previous x_n, the previous estimate.
-MEMORY_NAMES = ("xn_seen", "xn_previous", "xn_dot_previous")
-MEMORY_SIZE = len(MEMORY_NAMES)
+MEMORY = Layout("xn_seen", "xn_previous", "xn_dot_previous")
+M_SEEN, M_PREVIOUS, M_ESTIMATE = MEMORY.offsets("xn_seen", "xn_previous", "xn_dot_previous")
+MEMORY_NAMES = MEMORY.fields
+MEMORY_SIZE = MEMORY.size
+#: The estimator's fields in a law's parameters, consecutive: (mode, coefficient, initial) of `packed`.
+ESTIMATOR = Layout("deriv_mode", "deriv_coef", "deriv_initial")
+E_MODE, E_COEFFICIENT, E_INITIAL = ESTIMATOR.offsets("deriv_mode", "deriv_coef", "deriv_initial")
+ESTIMATOR_SIZE = ESTIMATOR.size
 
 
 @dataclass(frozen=True)
@@ -58,18 +67,35 @@ class FilteredDifference:
 DerivativeEstimator = BackwardDifference | FilteredDifference
 
 
+def estimator_fields(derivative: object, Ts: float) -> dict[str, float]:
+    """The `ESTIMATOR` fields of `derivative` at sample period Ts, for a law's `Layout.pack`."""
+    if not isinstance(derivative, BackwardDifference | FilteredDifference):
+        raise ConfigurationError(f"derivative must be BackwardDifference or FilteredDifference; got {derivative!r}")
+    return dict(zip(ESTIMATOR.fields, derivative.packed(Ts), strict=True))
+
+
 @kernel
 def estimate_derivative(xn, memory, Ts, mode, coefficient, initial):  # type: ignore[no-untyped-def]
     """The estimate of $\\dot x_n$ at this sample; `memory` is the estimator's 3 state slots."""
-    if memory[0] == 0.0:
-        memory[0] = 1.0
-        memory[1] = xn
-        memory[2] = initial
+    if memory[M_SEEN] == 0.0:
+        memory[M_SEEN] = 1.0
+        memory[M_PREVIOUS] = xn
+        memory[M_ESTIMATE] = initial
         return initial
-    raw = (xn - memory[1]) / Ts
-    memory[1] = xn
+    raw = (xn - memory[M_PREVIOUS]) / Ts
+    memory[M_PREVIOUS] = xn
     estimate = raw
     if mode == FILTERED:
-        estimate = coefficient * memory[2] + (1.0 - coefficient) * raw
-    memory[2] = estimate
+        estimate = coefficient * memory[M_ESTIMATE] + (1.0 - coefficient) * raw
+    memory[M_ESTIMATE] = estimate
     return estimate
+
+
+@kernel
+def measured_sliding_variable(x, memory, Ts, estimator, beta, alphas):  # type: ignore[no-untyped-def]
+    """$(\\hat{\\dot x}_n, \\sum_i \\beta_i \\operatorname{sig}^{\\alpha_i}(x_i), s)$ at this sample: s
+    of Eq. (2) from the measured x and the estimate of $\\dot x_n$; `estimator` is the law's
+    `ESTIMATOR` fields, `memory` the estimator's state slots."""
+    xn_dot = estimate_derivative(x[x.size - 1], memory, Ts, estimator[E_MODE], estimator[E_COEFFICIENT], estimator[E_INITIAL])
+    terms = manifold_terms(x, beta, alphas)
+    return xn_dot, terms, xn_dot + terms  # Eq. (2)

@@ -30,7 +30,6 @@ import math
 
 import numpy as np
 
-from fotsm.kernels.status import Status
 from fotsm._validation import non_negative, positive, real_number
 from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_BOUND,
@@ -41,21 +40,35 @@ from fotsm.controllers.baselines.known_model import (
     set_control,
 )
 from fotsm.controllers.derivative import (
+    ESTIMATOR,
+    ESTIMATOR_SIZE,
+    MEMORY,
     MEMORY_SIZE,
     BackwardDifference,
     DerivativeEstimator,
-    FilteredDifference,
-    estimate_derivative,
+    estimator_fields,
+    measured_sliding_variable,
 )
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
-from fotsm.manifold.kernels import manifold_terms
+from fotsm.kernels.layout import Block, Layout
+from fotsm.kernels.status import Status
 from fotsm.manifold.surface import FOTSMManifold
 
-P_ORDER, P_TS, P_GAIN, P_FILTER, P_FILTER_GAIN, P_DERIV_MODE, P_DERIV_COEF, P_DERIV_INITIAL = range(8)
-HEADER = 8
-S_FILTER = MEMORY_SIZE
+#: The law's parameters: n, Ts, the switching gain k_d + k_T + eta, the filter's e^{-T Ts} and
+#: input gain, the derivative estimator's (mode, coefficient, initial), then the manifold.
+PARAMS = Layout(
+    "order", "Ts", "gain", "filter", "filter_gain", *ESTIMATOR.fields,
+    blocks=(Block("beta", "order"), Block("alphas", "order")),
+)
+P_ORDER, P_TS, P_GAIN, P_FILTER, P_FILTER_GAIN, P_ESTIMATOR = PARAMS.offsets(
+    "order", "Ts", "gain", "filter", "filter_gain", ESTIMATOR.fields[0]
+)
+HEADER = PARAMS.size
+#: The law's state: the derivative estimator's memory, then u_n.
+STATE = Layout(*MEMORY.fields, "u_n")
+S_FILTER = STATE.offset("u_n")
 
 
 @kernel
@@ -65,12 +78,9 @@ def feng_fotsm_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     status = model_input_status(z, n)
     if status != Status.OK:
         return status
-    x = z[:n]
-    xn_dot = estimate_derivative(
-        x[n - 1], state[:MEMORY_SIZE], params[P_TS], params[P_DERIV_MODE], params[P_DERIV_COEF], params[P_DERIV_INITIAL]
-    )
-    terms = manifold_terms(x, params[HEADER : HEADER + n], params[HEADER + n : HEADER + 2 * n])
-    s = xn_dot + terms  # Eq. (2)
+    estimator = params[P_ESTIMATOR : P_ESTIMATOR + ESTIMATOR_SIZE]
+    beta, alphas = params[HEADER : HEADER + n], params[HEADER + n : HEADER + 2 * n]
+    _, terms, s = measured_sliding_variable(z[:n], state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas)
     v = -params[P_GAIN] * np.sign(s)
     state[S_FILTER] = params[P_FILTER] * state[S_FILTER] + params[P_FILTER_GAIN] * v  # u_n' + T u_n = v
     log[0] = s
@@ -106,24 +116,19 @@ class FengFOTSMController(KnownModelController):
     ) -> None:
         if not isinstance(manifold, FOTSMManifold):
             raise ConfigurationError(f"manifold must be a FOTSMManifold; got {manifold!r}")
-        if not isinstance(derivative, BackwardDifference | FilteredDifference):
-            raise ConfigurationError(f"derivative must be BackwardDifference or FilteredDifference; got {derivative!r}")
         period = positive("Ts", Ts)
         pole = non_negative("T", T)
         self.switching_gain = non_negative("k_d", k_d) + non_negative("k_T", k_T) + positive("eta", eta)
-        decay = math.exp(-pole * period)
-        header = np.zeros(HEADER)
-        header[P_ORDER] = manifold.order
-        header[P_TS] = period
-        header[P_GAIN] = self.switching_gain
-        header[P_FILTER] = decay
-        header[P_FILTER_GAIN] = -math.expm1(-pole * period) / pole if pole > 0 else period
-        header[P_DERIV_MODE], header[P_DERIV_COEF], header[P_DERIV_INITIAL] = derivative.packed(period)
+        params = PARAMS.pack(
+            order=manifold.order, Ts=period, gain=self.switching_gain, filter=math.exp(-pole * period),
+            filter_gain=-math.expm1(-pole * period) / pole if pole > 0 else period,
+            **estimator_fields(derivative, period), beta=manifold.beta, alphas=manifold.alphas,
+        )
         self.manifold = manifold
         super().__init__(
             law=feng_fotsm_law,
-            params=np.concatenate([header, manifold.beta, manifold.alphas]),
-            initial_state=np.concatenate([np.zeros(MEMORY_SIZE), [real_number("initial_un", initial_un)]]),
+            params=params,
+            initial_state=STATE.pack(**dict.fromkeys(MEMORY.fields, 0.0), u_n=real_number("initial_un", initial_un)),
             log_names=("s", "u_n"),
             f=f,
             b=b,

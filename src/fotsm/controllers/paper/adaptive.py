@@ -1,8 +1,8 @@
 """What the paper's two controllers share: at each sample, estimate $\\dot x_n$, evaluate s
 (Eq. 2) and the features phi(y) (Eq. 5), and adapt the weights (Eq. 9 / Eq. 29).
 
-The law's parameters are one flat float64 array: a header (the indices `P_*` below), then
-beta, the exponents, the flat centres and 1 / (2 omega_i^2). Its state holds the derivative
+The law's parameters are one flat float64 array, `PARAMS`: a header of scalars, then beta, the
+exponents, the flat centres and 1 / (2 omega_i^2). Its state holds the derivative
 estimator's memory, the integrator (u2 of Eq. 8) or filter (u of Eq. 23) value, then W.
 The work array holds y = [x, x_n'] and phi.
 """
@@ -14,24 +14,42 @@ import numpy as np
 from fotsm._validation import positive, real_number, vector
 from fotsm.controllers.base import LawParts, SampledController
 from fotsm.controllers.derivative import (
+    ESTIMATOR,
+    ESTIMATOR_SIZE,
     MEMORY_NAMES,
     MEMORY_SIZE,
-    BackwardDifference,
     DerivativeEstimator,
-    FilteredDifference,
-    estimate_derivative,
+    estimator_fields,
+    measured_sliding_variable,
 )
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Block, Layout
 from fotsm.kernels.status import Status
-from fotsm.manifold.kernels import manifold_terms
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork, adapt_weights, gaussian_features
 
-P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER, P_DERIV_MODE, P_DERIV_COEF, P_DERIV_INITIAL = range(10)
-HEADER = 10
-S_INTEGRAL = MEMORY_SIZE
-S_WEIGHTS = MEMORY_SIZE + 1
+#: The law's parameters: n, l, Ts, k + eta, Ts / gamma, chi, e^{-chi Ts}, the derivative
+#: estimator's (mode, coefficient, initial), then the manifold's and the network's blocks.
+PARAMS = Layout(
+    "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter", *ESTIMATOR.fields,
+    blocks=(
+        Block("beta", "order"),
+        Block("alphas", "order"),
+        Block("centres", lambda h: int(h["nodes"]) * (int(h["order"]) + 1)),
+        Block("inv_two_width_sq", "nodes"),
+    ),
+)
+P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER = PARAMS.offsets(
+    "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter"
+)
+P_ESTIMATOR = PARAMS.offset(ESTIMATOR.fields[0])
+HEADER = PARAMS.size
+#: The law's state: the derivative estimator's memory, the integrator (u2 of Eq. 8) or filter
+#: (u of Eq. 23) value, then the weights W.
+STATE = Layout(*MEMORY_NAMES, "integral", blocks=(Block("weights"),))
+S_INTEGRAL = STATE.offset("integral")
+S_WEIGHTS = STATE.size
 LOG_NAMES = ("s", "network_output", "weight_norm")
 
 
@@ -46,11 +64,8 @@ def adaptive_fotsm_update(z, params, state, work):  # type: ignore[no-untyped-de
     centres = params[start : start + l * (n + 1)]
     inv_two_width_sq = params[start + l * (n + 1) : start + l * (n + 2)]
     x = z[:n]
-    xn_dot = estimate_derivative(
-        x[n - 1], state[:MEMORY_SIZE], params[P_TS], params[P_DERIV_MODE], params[P_DERIV_COEF], params[P_DERIV_INITIAL]
-    )
-    terms = manifold_terms(x, beta, alphas)
-    s = xn_dot + terms  # Eq. (2)
+    estimator = params[P_ESTIMATOR : P_ESTIMATOR + ESTIMATOR_SIZE]
+    xn_dot, terms, s = measured_sliding_variable(x, state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas)
     y = work[: n + 1]
     for i in range(n):
         y[i] = x[i]
@@ -111,29 +126,21 @@ def adaptive_law_parts(
         raise ConfigurationError(
             f"the network's input y = [x_1..x_{n}, x_{n}'] has {n + 1} entries, but the network has dim {net.dim}"
         )
-    if not isinstance(derivative, BackwardDifference | FilteredDifference):
-        raise ConfigurationError(f"derivative must be BackwardDifference or FilteredDifference; got {derivative!r}")
     period = positive("Ts", Ts)
     l = net.n_nodes
     weights = np.zeros(l) if initial_weights is None else vector("initial_weights", initial_weights, l)
-    mode, coefficient, initial_estimate = derivative.packed(period)
-    header = np.zeros(HEADER)
-    header[P_ORDER] = n
-    header[P_NODES] = l
-    header[P_TS] = period
-    header[P_GAIN] = positive("k_eta", k_eta)
-    header[P_ADAPT_RATE] = period / positive("gamma", gamma)
-    header[P_CHI] = chi
-    header[P_FILTER] = np.exp(-chi * period)
-    header[P_DERIV_MODE] = mode
-    header[P_DERIV_COEF] = coefficient
-    header[P_DERIV_INITIAL] = initial_estimate
     centres, inv_two_width_sq = net.packed()
-    params = np.concatenate([header, manifold.beta, manifold.alphas, centres, inv_two_width_sq])
-    state = np.concatenate([np.zeros(MEMORY_SIZE), [real_number("initial value", initial_integral)], weights])
+    params = PARAMS.pack(
+        order=n, nodes=l, Ts=period, gain=positive("k_eta", k_eta), adapt_rate=period / positive("gamma", gamma),
+        chi=chi, filter=np.exp(-chi * period), **estimator_fields(derivative, period),
+        beta=manifold.beta, alphas=manifold.alphas, centres=centres, inv_two_width_sq=inv_two_width_sq,
+    )
+    state = STATE.pack(
+        **dict.fromkeys(MEMORY_NAMES, 0.0), integral=real_number("initial value", initial_integral), weights=weights
+    )
     parts = LawParts(
         law=law,  # type: ignore[arg-type]
-        params=np.ascontiguousarray(params),
+        params=params,
         initial_state=state,
         work_size=n + 1 + l,
         log_names=LOG_NAMES,

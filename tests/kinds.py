@@ -1,0 +1,32 @@
+"""One example of every registered controller kind, with a built-in plant it suits: for the
+conformance checks of every kind (`test_checks.py`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+#: kind -> (built-in plant, parameters of `build_controller`)
+KIND_EXAMPLES: dict[str, tuple[str, dict[str, Any]]] = {
+    "model-based": ("paper-2nd-order", {"alpha": "9/16", "beta": [10, 7], "k_eta": 3, "gamma": 50}),
+    "model-free": ("paper-2nd-order", {"alpha": "9/16", "beta": [10, 7], "k_eta": 40, "gamma": 50, "chi": 5}),
+    "model-based-linear": ("paper-3rd-order", {"poles": [-2, -5, -8], "k_eta": 3, "gamma": 50}),
+    "model-free-linear": ("paper-2nd-order", {"beta": [10, 7], "k_eta": 40, "gamma": 50, "chi": 5}),
+    "feng-2014": ("paper-3rd-order", {"alpha": 0.8, "poles": [-2, -5, -8], "T": 1.0, "k_d": 2.0, "k_T": 0.1, "eta": 0.5}),
+    "linear-smc": ("paper-2nd-order", {"poles": [-3], "K": 1.0, "q": 2.0}),
+    "linear-smc-sat": ("paper-3rd-order", {"c": [6, 5], "K": 1.0, "boundary_layer": 0.05}),
+    "ntsm": ("paper-2nd-order", {"beta": 2.0, "p": 5, "q": 3, "K": 1.0}),
+    "super-twisting": ("mismatch-2nd-order", {"poles": [-3], "k1": 3.0, "k2": 4.4}),
+    "decentralised-model-free": (
+        "manipulator-2link",
+        {"reference": "feng-2002", "alpha": "9/16", "beta": [10, 7], "k_eta": 40, "gamma": 50, "chi": 5},
+    ),
+    "multi-joint-model-based": (
+        "manipulator-2link",
+        {"reference": "feng-2002", "alpha": "9/16", "beta": [10, 7], "k_eta": [20, 10], "gamma": 50},
+    ),
+    "computed-torque-pd": ("manipulator-2link", {"reference": "feng-2002", "kp": 100, "kd": [20, 25]}),
+    "joint-linear-smc": (
+        "manipulator-2link",
+        {"reference": {"kind": "sinusoids", "offset": 1.0, "amplitude": 0.2, "omega": 2.0}, "lam": 5, "k": 10, "boundary_layer": 0.1},
+    ),
+}
