@@ -77,6 +77,18 @@ class Layout:
         """The offsets of the header fields `names`, in that order (for a tuple unpack)."""
         return tuple(self.offset(name) for name in names)
 
+    def start(self, name: str, **header: float) -> int:
+        """The offset of the block `name` in a vector with these header values."""
+        at = self.size
+        for block in self.blocks:
+            if block.name == name:
+                return at
+            length = block.length(header)
+            if length is None:
+                break
+            at += length
+        raise KeyError(f"no block {name!r} at a known offset; the blocks are {', '.join(b.name for b in self.blocks)}")
+
     def pack(self, **values: Any) -> np.ndarray:
         """The vector of these values: a number for each header field, a 1-D sequence for each
         block, of the size its rule gives. A missing, unknown or wrongly sized value is refused."""

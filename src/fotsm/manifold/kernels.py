@@ -1,18 +1,10 @@
-"""Compiled kernels of Eq. (2): the sign-preserving power and the sliding variable."""
+"""Compiled kernels of Eq. (2): the state part of the manifold and the sliding variable, on the
+sign-preserving power `fotsm.kernels.power.sig_power`."""
 
 from __future__ import annotations
 
-import numpy as np
-
 from fotsm.kernels.jit import kernel
-
-
-@kernel
-def sig_power(v, a):  # type: ignore[no-untyped-def]
-    """The sign-preserving power $\\operatorname{sig}^a(v) = |v|^a \\operatorname{sgn}(v)$."""
-    if a == 1.0:
-        return v
-    return np.sign(v) * np.abs(v) ** a
+from fotsm.kernels.power import sig_power
 
 
 @kernel

@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 
 from fotsm.kernels.jit import JIT_OPTIONS, kernel
-from fotsm.manifold.kernels import sig_power
+from fotsm.kernels.power import sig_power
 from fotsm.kernels.rk4 import rk4_sample
 '''
 

@@ -28,8 +28,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from fotsm._validation import non_negative, positive, real_number
 from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_BOUND,
@@ -54,6 +52,7 @@ from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
 from fotsm.kernels.status import Status
+from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 
 #: The law's parameters: n, Ts, the switching gain k_d + k_T + eta, the filter's e^{-T Ts} and
@@ -81,7 +80,7 @@ def feng_fotsm_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     estimator = params[P_ESTIMATOR : P_ESTIMATOR + ESTIMATOR_SIZE]
     beta, alphas = params[HEADER : HEADER + n], params[HEADER + n : HEADER + 2 * n]
     _, terms, s = measured_sliding_variable(z[:n], state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas)
-    v = -params[P_GAIN] * np.sign(s)
+    v = -params[P_GAIN] * sgn(s)
     state[S_FILTER] = params[P_FILTER] * state[S_FILTER] + params[P_FILTER_GAIN] * v  # u_n' + T u_n = v
     log[0] = s
     log[1] = state[S_FILTER]

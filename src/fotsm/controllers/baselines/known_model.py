@@ -2,8 +2,7 @@
 
 Their law reads $z = [x_1, \\dots, x_n, f(t, x), b(t, x)]$, written by the model-based
 controller's own `prepare` step (`model_based.model_prepare`), so every controller given a
-model sees it the same way, right or wrong. Here: the checks of that input, the switching
-functions, the relative-degree-one surface $s = x_n + \\sum_{i<n} c_i x_i$ of the conventional
+model sees it the same way, right or wrong. Here: the checks of that input, the relative-degree-one surface $s = x_n + \\sum_{i<n} c_i x_i$ of the conventional
 laws, and their common base class.
 """
 
@@ -17,10 +16,11 @@ import numpy as np
 from fotsm._validation import vector
 from fotsm.controllers.base import LawParts, SampledController
 from fotsm.controllers.paper.adaptive import all_finite
-from fotsm.controllers.paper.model_based import model_prepare
+from fotsm.controllers.paper.model_based import GivenModel
 from fotsm.errors import ConfigurationError
-from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
+from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Layout
 from fotsm.kernels.status import Status
 from fotsm.manifold.hurwitz import closed_loop_poles, is_hurwitz
 
@@ -47,14 +47,6 @@ def set_control(u, value):  # type: ignore[no-untyped-def]
     if not np.isfinite(value):
         return Status.NONFINITE_CONTROL
     return Status.OK
-
-
-@kernel
-def switching(s, width):  # type: ignore[no-untyped-def]
-    """sgn(s) for width 0, else the saturation sat(s / width) of a boundary layer |s| <= width."""
-    if width == 0.0:
-        return np.sign(s)
-    return min(1.0, max(-1.0, s / width))
 
 
 @kernel
@@ -103,13 +95,11 @@ def surface_gains(c: Sequence[float] | np.ndarray) -> np.ndarray:
     return gains
 
 
-class KnownModelController(SampledController):
+class KnownModelController(GivenModel, SampledController):
     """Base of the baselines given the model f, b (numbers or functions of (t, x), which may
     differ from the plant's): they read z = [x, f, b] and refuse b(t, x) = 0."""
 
     needs = (MODEL,)
-    model_f: ScalarFunction
-    model_b: ScalarFunction
 
     def __init__(
         self,
@@ -124,8 +114,7 @@ class KnownModelController(SampledController):
         n_states: int,
         config: dict[str, Any],
     ) -> None:
-        self.model_f = scalar_function("f", f)
-        self.model_b = scalar_function("b", b)
+        prepare = self._take_model(f, b)
         parts = LawParts(
             law=law,
             params=np.ascontiguousarray(params, dtype=np.float64),
@@ -133,12 +122,35 @@ class KnownModelController(SampledController):
             work_size=0,
             log_names=log_names,
             n_inputs=1,
-            prepare=model_prepare(self.model_f, self.model_b),
+            prepare=prepare,
             prepare_params=np.zeros(0),
             z_size=n_states + 2,
         )
         super().__init__(Ts=Ts, n_states=n_states, parts=parts, config=config)
 
-    def _describe_knowledge(self, z: np.ndarray) -> str:
-        n = self.n_states
-        return f", model f(t, x) = {z[n]:g}, b(t, x) = {z[n + 1]:g}"
+
+class LinearSurfaceController(KnownModelController):
+    """Base of the baselines on the surface $s = x_n + \\sum_{i<n} c_i x_i$ (`read_linear_surface`):
+    their parameters are a `Layout` whose last block, "c", holds the checked surface gains."""
+
+    c: np.ndarray
+
+    def __init__(
+        self,
+        c: Sequence[float] | np.ndarray,
+        *,
+        layout: Layout,
+        header: dict[str, float],
+        law: Callable[..., int],
+        initial_state: np.ndarray,
+        log_names: tuple[str, ...],
+        f: ScalarLike,
+        b: ScalarLike,
+        Ts: float,
+        config: dict[str, Any],
+    ) -> None:
+        self.c = surface_gains(c)
+        super().__init__(
+            law=law, params=layout.pack(**header, c=self.c), initial_state=initial_state, log_names=log_names,
+            f=f, b=b, Ts=Ts, n_states=self.c.size + 1, config=config,
+        )

@@ -22,22 +22,24 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fotsm.kernels.status import Status
 from fotsm._validation import non_negative, positive
 from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_BOUND,
     MODEL,
-    KnownModelController,
+    LinearSurfaceController,
     read_linear_surface,
     set_cancelling_control,
-    surface_gains,
-    switching,
 )
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Block, Layout
+from fotsm.kernels.status import Status
+from fotsm.kernels.switching import switching
 
-P_GAIN, P_REACHING, P_LAYER = range(3)
-HEADER = 3
+#: The law's parameters: K, q, the boundary layer's width phi (0: sgn), then c.
+PARAMS = Layout("K", "q", "boundary_layer", blocks=(Block("c"),))
+P_GAIN, P_REACHING, P_LAYER = PARAMS.offsets("K", "q", "boundary_layer")
+HEADER = PARAMS.size
 
 
 @kernel
@@ -50,7 +52,7 @@ def linear_smc_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     return set_cancelling_control(u, z, drift, -params[P_REACHING] * s - params[P_GAIN] * switching(s, params[P_LAYER]))
 
 
-class LinearSlidingModeController(KnownModelController):
+class LinearSlidingModeController(LinearSurfaceController):
     """The conventional sliding mode controller at sample period Ts.
 
     Parameters: the surface gains `c` = [c_1, ..., c_{n-1}] (empty for n = 1), the switching
@@ -72,18 +74,9 @@ class LinearSlidingModeController(KnownModelController):
         b: ScalarLike = 1.0,
         Ts: float,
     ) -> None:
-        gains = surface_gains(c)
-        self.c = gains
         self.boundary_layer = None if boundary_layer is None else positive("boundary_layer", boundary_layer)
-        header = [positive("K", K), non_negative("q", q), self.boundary_layer or 0.0]
         super().__init__(
-            law=linear_smc_law,
-            params=np.concatenate([header, gains]),
-            initial_state=np.zeros(0),
-            log_names=("s",),
-            f=f,
-            b=b,
-            Ts=Ts,
-            n_states=gains.size + 1,
+            c, layout=PARAMS, header=dict(K=positive("K", K), q=non_negative("q", q), boundary_layer=self.boundary_layer or 0.0),
+            law=linear_smc_law, initial_state=np.zeros(0), log_names=("s",), f=f, b=b, Ts=Ts,
             config=dict(c=c, K=K, q=q, boundary_layer=boundary_layer, f=f, b=b, Ts=Ts),
         )

@@ -22,7 +22,6 @@ from fractions import Fraction
 
 import numpy as np
 
-from fotsm.kernels.status import Status
 from fotsm._validation import positive, positive_int
 from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_BOUND,
@@ -34,9 +33,14 @@ from fotsm.controllers.baselines.known_model import (
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
-from fotsm.manifold.kernels import sig_power
+from fotsm.kernels.layout import Layout
+from fotsm.kernels.power import sig_power
+from fotsm.kernels.status import Status
+from fotsm.kernels.switching import sgn
 
-P_BETA, P_RATIO, P_GAIN = range(3)
+#: The law's parameters: beta, p/q, K.
+PARAMS = Layout("beta", "ratio", "K")
+P_BETA, P_RATIO, P_GAIN = PARAMS.offsets("beta", "ratio", "K")
 
 
 @kernel
@@ -48,7 +52,7 @@ def ntsm_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
     beta, ratio = params[P_BETA], params[P_RATIO]
     s = z[0] + sig_power(z[1], ratio) / beta
     log[0] = s
-    return set_control(u, -(z[2] + beta / ratio * sig_power(z[1], 2.0 - ratio) + params[P_GAIN] * np.sign(s)) / z[3])
+    return set_control(u, -(z[2] + beta / ratio * sig_power(z[1], 2.0 - ratio) + params[P_GAIN] * sgn(s)) / z[3])
 
 
 class NonsingularTSMController(KnownModelController):
@@ -68,7 +72,7 @@ class NonsingularTSMController(KnownModelController):
         self.ratio = ratio
         super().__init__(
             law=ntsm_law,
-            params=np.array([positive("beta", beta), float(ratio), positive("K", K)]),
+            params=PARAMS.pack(beta=positive("beta", beta), ratio=float(ratio), K=positive("K", K)),
             initial_state=np.zeros(0),
             log_names=("s",),
             f=f,

@@ -22,22 +22,28 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fotsm.kernels.status import Status
 from fotsm._validation import positive, real_number
 from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_RATE_BOUND,
     MODEL,
-    KnownModelController,
+    LinearSurfaceController,
     read_linear_surface,
     set_cancelling_control,
-    surface_gains,
 )
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
-from fotsm.manifold.kernels import sig_power
+from fotsm.kernels.layout import Block, Layout
+from fotsm.kernels.power import sig_power
+from fotsm.kernels.status import Status
+from fotsm.kernels.switching import sgn
 
-P_TS, P_K1, P_K2 = range(3)
-HEADER = 3
+#: The law's parameters: Ts, k1, k2, then c.
+PARAMS = Layout("Ts", "k1", "k2", blocks=(Block("c"),))
+P_TS, P_K1, P_K2 = PARAMS.offsets("Ts", "k1", "k2")
+HEADER = PARAMS.size
+#: The law's state: w, the integral of -k2 sgn(s).
+STATE = Layout("w")
+S_W = STATE.offset("w")
 
 
 @kernel
@@ -46,10 +52,10 @@ def super_twisting_law(t, z, params, state, work, u, log):  # type: ignore[no-un
     status, s, drift = read_linear_surface(z, params[HEADER:])
     if status != Status.OK:
         return status
-    state[0] -= params[P_TS] * params[P_K2] * np.sign(s)
+    state[S_W] -= params[P_TS] * params[P_K2] * sgn(s)
     log[0] = s
-    log[1] = state[0]
-    return set_cancelling_control(u, z, drift, -params[P_K1] * sig_power(s, 0.5) + state[0])
+    log[1] = state[S_W]
+    return set_cancelling_control(u, z, drift, -params[P_K1] * sig_power(s, 0.5) + state[S_W])
 
 
 def levant_gains(rate_bound: float) -> tuple[float, float]:
@@ -58,7 +64,7 @@ def levant_gains(rate_bound: float) -> tuple[float, float]:
     return 1.5 * math.sqrt(bound), 1.1 * bound
 
 
-class SuperTwistingController(KnownModelController):
+class SuperTwistingController(LinearSurfaceController):
     """Levant's super-twisting controller at sample period Ts.
 
     Parameters: the surface gains `c` = [c_1, ..., c_{n-1}], the gains `k1` > 0 and `k2` > 0,
@@ -79,17 +85,9 @@ class SuperTwistingController(KnownModelController):
         Ts: float,
         initial_w: float = 0.0,
     ) -> None:
-        gains = surface_gains(c)
-        self.c = gains
-        header = [positive("Ts", Ts), positive("k1", k1), positive("k2", k2)]
         super().__init__(
-            law=super_twisting_law,
-            params=np.concatenate([header, gains]),
-            initial_state=np.array([real_number("initial_w", initial_w)]),
-            log_names=("s", "w"),
-            f=f,
-            b=b,
-            Ts=Ts,
-            n_states=gains.size + 1,
+            c, layout=PARAMS, header=dict(Ts=positive("Ts", Ts), k1=positive("k1", k1), k2=positive("k2", k2)),
+            law=super_twisting_law, initial_state=STATE.pack(w=real_number("initial_w", initial_w)),
+            log_names=("s", "w"), f=f, b=b, Ts=Ts,
             config=dict(c=c, k1=k1, k2=k2, f=f, b=b, Ts=Ts, initial_w=initial_w),
         )

@@ -29,12 +29,19 @@ from fotsm.controllers.joint.tracking import (
 )
 from fotsm.controllers.paper.adaptive import all_finite
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Block, Layout
 from fotsm.kernels.status import Status
+from fotsm.kernels.switching import switching
 from fotsm.signals import SignalVector
 from fotsm.systems.manipulator import PlanarManipulator
 
-B_JOINTS = 0
-B_HEADER = 1
+#: The computed-torque law's parameters: m, then kp and kd (m each).
+PD_PARAMS = Layout("joints", blocks=(Block("kp", "joints"), Block("kd", "joints")))
+#: The linear SMC law's parameters: m, then lambda, K and phi (m each).
+SMC_PARAMS = Layout("joints", blocks=(Block("lam", "joints"), Block("k", "joints"), Block("boundary_layer", "joints")))
+#: The header both share, [m]; the gains' blocks start after it.
+B_JOINTS = PD_PARAMS.offset("joints")
+B_HEADER = PD_PARAMS.size
 
 
 @kernel
@@ -70,8 +77,7 @@ def linear_smc_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
         gain = params[B_HEADER + m + i]
         layer = params[B_HEADER + 2 * m + i]
         s = z[2 * i + 1] + slope * z[2 * i]
-        switching = np.sign(s) if layer == 0.0 else min(1.0, max(-1.0, s / layer))
-        work[i] = -slope * z[2 * i + 1] - gain * switching
+        work[i] = -slope * z[2 * i + 1] - gain * switching(s, layer)
         log[i] = s
     return finish_with_model(z, work[:m], u)
 
@@ -82,12 +88,12 @@ class _ModelBaseline(TrackingController):
     needs = ("reference q_d and its derivatives", "nominal model M, C, G, F")
 
     def _build(
-        self, law: object, reference: SignalVector, model: PlanarManipulator, gains: list[list[float]],
-        log_names: tuple[str, ...], Ts: float, config: dict[str, object],
+        self, law: object, reference: SignalVector, model: PlanarManipulator, layout: Layout,
+        gains: dict[str, list[float]], log_names: tuple[str, ...], Ts: float, config: dict[str, object],
     ) -> None:
         prepare_params = tracking_params(reference, 2, model)
         m = reference.size
-        params = np.concatenate([[float(m)], *[np.asarray(g, dtype=np.float64) for g in gains]])
+        params = layout.pack(joints=m, **gains)
         parts = LawParts(
             law=law, params=params, initial_state=np.zeros(0), work_size=m, log_names=log_names,  # type: ignore[arg-type]
             n_inputs=m, prepare=track_with_model, prepare_params=prepare_params, z_size=model_z_size(m),
@@ -108,7 +114,10 @@ class ComputedTorquePD(_ModelBaseline):
         m = require_reference(reference).size
         kps = [positive("kp", v) for v in per_joint("kp", kp, m)]
         kds = [positive("kd", v) for v in per_joint("kd", kd, m)]
-        self._build(computed_torque_law, reference, model, [kps, kds], (), Ts, dict(reference=reference, model=model, kp=kp, kd=kd, Ts=Ts))
+        self._build(
+            computed_torque_law, reference, model, PD_PARAMS, dict(kp=kps, kd=kds), (), Ts,
+            dict(reference=reference, model=model, kp=kp, kd=kd, Ts=Ts),
+        )
 
 
 class JointLinearSMC(_ModelBaseline):
@@ -125,6 +134,6 @@ class JointLinearSMC(_ModelBaseline):
         layers = [non_negative("boundary_layer", v) for v in per_joint("boundary_layer", boundary_layer, m)]
         log_names = tuple(f"s{i}" for i in range(1, m + 1))
         self._build(
-            linear_smc_law, reference, model, [slopes, gains, layers], log_names, Ts,
+            linear_smc_law, reference, model, SMC_PARAMS, dict(lam=slopes, k=gains, boundary_layer=layers), log_names, Ts,
             dict(reference=reference, model=model, lam=lam, k=k, Ts=Ts, boundary_layer=boundary_layer),
         )

@@ -46,25 +46,46 @@ from fotsm.controllers.paper.model_based import model_based_law
 from fotsm.controllers.paper.model_free import model_free_law
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Block, Layout
 from fotsm.kernels.status import Status
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
 from fotsm.signals import SignalVector
 from fotsm.systems.manipulator import PlanarManipulator
 
-J_JOINTS, J_ORDER = range(2)
-J_HEADER = 2
+#: The stacked law parameters: m, the order r per joint, three tables of m + 1 offsets (where
+#: each joint's block starts in the parameters, the state and the work array, and where the
+#: last ends), then the joints' own law parameters.
+JOINTS = Layout(
+    "joints", "order",
+    blocks=(
+        Block("params_table", lambda h: int(h["joints"]) + 1),
+        Block("state_table", lambda h: int(h["joints"]) + 1),
+        Block("work_table", lambda h: int(h["joints"]) + 1),
+        Block("joint_params"),
+    ),
+)
+J_JOINTS, J_ORDER = JOINTS.offsets("joints", "order")
+J_HEADER = JOINTS.size
+#: The tables of `JOINTS`, in order (the index `joint_block` takes).
+PARAMS_TABLE, STATE_TABLE, WORK_TABLE = range(3)
 JOINT_LOGS = len(LOG_NAMES)
+
+
+@kernel
+def joint_block(params, table, i):  # type: ignore[no-untyped-def]
+    """(start, stop) of joint i's block of the parameters, state or work (`table`): the one
+    reading of the `JOINTS` tables, for the kernels and for Python."""
+    at = J_HEADER + table * (int(params[J_JOINTS]) + 1) + i
+    return int(params[at]), int(params[at + 1])
 
 
 @kernel
 def joint_views(params, state, work, i):  # type: ignore[no-untyped-def]
     """Joint i's blocks of the stacked law parameters, state and work arrays."""
-    m = int(params[J_JOINTS])
-    table = J_HEADER + i
-    p0, p1 = int(params[table]), int(params[table + 1])
-    s0, s1 = int(params[table + m + 1]), int(params[table + m + 2])
-    w0, w1 = int(params[table + 2 * m + 2]), int(params[table + 2 * m + 3])
+    p0, p1 = joint_block(params, PARAMS_TABLE, i)
+    s0, s1 = joint_block(params, STATE_TABLE, i)
+    w0, w1 = joint_block(params, WORK_TABLE, i)
     return params[p0:p1], state[s0:s1], work[w0:w1]
 
 
@@ -121,18 +142,20 @@ def stack_joint_laws(
     """The stacked law parameters, initial state and work size of per-joint law parts: a
     header, the tables of each joint's block offsets, then the blocks in joint order."""
     m = len(joints)
-    header_size = J_HEADER + 3 * (m + 1)
 
     def offsets(sizes: list[int], start: int) -> np.ndarray:
         return start + np.concatenate([[0], np.cumsum(sizes)])
 
-    params_table = offsets([p.params.size for p in joints], header_size)
-    state_table = offsets([p.initial_state.size for p in joints], 0)
     work_table = offsets([p.work_size for p in joints], leading_work)
-    header = np.array([m, order], dtype=np.float64)
-    params = np.concatenate([header, params_table, state_table, work_table, *(p.params for p in joints)])
+    params = JOINTS.pack(
+        joints=m, order=order,
+        params_table=offsets([p.params.size for p in joints], JOINTS.start("joint_params", joints=m, order=order)),
+        state_table=offsets([p.initial_state.size for p in joints], 0),
+        work_table=work_table,
+        joint_params=np.concatenate([p.params for p in joints]),
+    )
     state = np.concatenate([p.initial_state for p in joints])
-    return np.ascontiguousarray(params, dtype=np.float64), state, int(work_table[-1])
+    return params, state, int(work_table[-1])
 
 
 def _joint_parts(
@@ -140,15 +163,19 @@ def _joint_parts(
     n_joints: int,
     manifold: FOTSMManifold | Sequence[FOTSMManifold],
     network: RBFNetwork | Sequence[RBFNetwork] | None,
+    initial: tuple[str, float | Sequence[float]],
     **design: Any,
 ) -> tuple[list[LawParts], list[FOTSMManifold], list[RBFNetwork]]:
-    """The paper's law parts of every joint; each design value is one for all or one per joint."""
+    """The paper's law parts of every joint; each design value, and the `initial` integrator
+    or filter value (its name, its value), is one for all or one per joint."""
+    name, value = initial
+    design["initial_integral"] = [real_number(name, v) for v in per_joint(name, value, n_joints)]
     manifolds = per_joint("manifold", manifold, n_joints)
     networks = per_joint("network", network, n_joints)
     orders = {m.order for m in manifolds if isinstance(m, FOTSMManifold)}
     if len(orders) > 1:
         raise ConfigurationError(f"every joint's manifold must have the same order; got orders {sorted(orders)}")
-    values = {name: per_joint(name, value, n_joints) for name, value in design.items()}
+    values = {key: per_joint(key, given, n_joints) for key, given in design.items()}
     parts, nets = [], []
     for i in range(n_joints):
         joint, net = adaptive_law_parts(law, manifolds[i], networks[i], **{k: v[i] for k, v in values.items()})
@@ -173,12 +200,28 @@ class MultiJointFOTSM(TrackingController):
     manifolds: list[FOTSMManifold]
     networks: list[RBFNetwork]
 
+    def _build(
+        self, law: object, joints: tuple[list[LawParts], list[FOTSMManifold], list[RBFNetwork]], *,
+        reference: SignalVector, leading_work: int, prepare: object, prepare_params: np.ndarray, z_size: int,
+        Ts: float, config: dict[str, Any],
+    ) -> None:
+        """Stack the joints' law parts (`_joint_parts`) under `law`, and set up the controller."""
+        parts, self.manifolds, self.networks = joints
+        m, order = reference.size, self.manifolds[0].order
+        params, state, work_size = stack_joint_laws(parts, order, leading_work)
+        stacked = LawParts(
+            law=law, params=params, initial_state=state, work_size=work_size,  # type: ignore[arg-type]
+            log_names=adaptive_log_names(m), n_inputs=m, prepare=prepare, prepare_params=prepare_params,  # type: ignore[arg-type]
+            z_size=z_size, state_names=joint_state_names(parts),
+        )
+        self._set_tracking(reference, order)
+        super().__init__(Ts=Ts, n_states=m * order, parts=stacked, config=config)
+
     def weights(self, joint: int) -> np.ndarray:
         """A copy of joint `joint`'s weights W (joints numbered from 1)."""
         if not 1 <= joint <= self.n_joints:
             raise ConfigurationError(f"joint must be in 1..{self.n_joints}; got {joint!r}")
-        table = J_HEADER + self.n_joints + 1
-        start = int(self._parts.params[table + joint - 1]) + S_WEIGHTS
+        start = joint_block(self._parts.params, STATE_TABLE, joint - 1)[0] + S_WEIGHTS
         return self._state[start : start + self.networks[joint - 1].n_nodes].copy()
 
 
@@ -209,22 +252,14 @@ class DecentralisedModelFreeController(MultiJointFOTSM):
         initial_u: float | Sequence[float] = 0.0,
     ) -> None:
         m = require_reference(reference).size
-        joints, manifolds, networks = _joint_parts(
-            model_free_law, m, manifold, network, Ts=Ts, k_eta=k_eta, gamma=gamma, chi=chi,
-            derivative=derivative, initial_integral=[real_number("initial_u", v) for v in per_joint("initial_u", initial_u, m)],
-            initial_weights=None, integral_name="u_filter",
+        joints = _joint_parts(
+            model_free_law, m, manifold, network, ("initial_u", initial_u), Ts=Ts, k_eta=k_eta, gamma=gamma,
+            chi=chi, derivative=derivative, initial_weights=None, integral_name="u_filter",
         )
-        order = manifolds[0].order
-        params, state, work_size = stack_joint_laws(joints, order, 0)
-        parts = LawParts(
-            law=decentralised_model_free_law, params=params, initial_state=state, work_size=work_size,
-            log_names=adaptive_log_names(m), n_inputs=m, prepare=track_errors,
-            prepare_params=tracking_params(reference, order), z_size=m * order, state_names=joint_state_names(joints),
-        )
-        self.manifolds, self.networks = manifolds, networks
-        self._set_tracking(reference, order)
-        super().__init__(
-            Ts=Ts, n_states=m * order, parts=parts,
+        order = joints[1][0].order
+        self._build(
+            decentralised_model_free_law, joints, reference=reference, leading_work=0, prepare=track_errors,
+            prepare_params=tracking_params(reference, order), z_size=m * order, Ts=Ts,
             config=dict(
                 reference=reference, manifold=manifold, network=network, k_eta=k_eta, gamma=gamma, chi=chi,
                 Ts=Ts, derivative=derivative, initial_u=initial_u,
@@ -259,24 +294,16 @@ class MultiJointModelBasedController(MultiJointFOTSM):
     ) -> None:
         prepare_params = tracking_params(reference, 2, model)
         m = reference.size
-        joints, manifolds, networks = _joint_parts(
-            model_based_law, m, manifold, network, Ts=Ts, k_eta=k_eta, gamma=gamma, chi=0.0,
-            derivative=derivative, initial_integral=[real_number("initial_u2", v) for v in per_joint("initial_u2", initial_u2, m)],
-            initial_weights=None, integral_name="u2",
+        joints = _joint_parts(
+            model_based_law, m, manifold, network, ("initial_u2", initial_u2), Ts=Ts, k_eta=k_eta, gamma=gamma,
+            chi=0.0, derivative=derivative, initial_weights=None, integral_name="u2",
         )
-        if manifolds[0].order != 2:
-            raise ConfigurationError(f"a manipulator's joints have order 2; the manifold has order {manifolds[0].order}")
-        leading = m + 4 * m  # v, then each joint's [e, e', f = 0, b = 1]
-        params, state, work_size = stack_joint_laws(joints, 2, leading)
-        parts = LawParts(
-            law=multi_joint_model_based_law, params=params, initial_state=state, work_size=work_size,
-            log_names=adaptive_log_names(m), n_inputs=m, prepare=track_with_model,
-            prepare_params=prepare_params, z_size=model_z_size(m), state_names=joint_state_names(joints),
-        )
-        self.manifolds, self.networks, self.model = manifolds, networks, model
-        self._set_tracking(reference, 2)
-        super().__init__(
-            Ts=Ts, n_states=2 * m, parts=parts,
+        if joints[1][0].order != 2:
+            raise ConfigurationError(f"a manipulator's joints have order 2; the manifold has order {joints[1][0].order}")
+        self.model = model
+        self._build(
+            multi_joint_model_based_law, joints, reference=reference, leading_work=m + 4 * m,  # v, then each [e, e', 0, 1]
+            prepare=track_with_model, prepare_params=prepare_params, z_size=model_z_size(m), Ts=Ts,
             config=dict(
                 reference=reference, model=model, manifold=manifold, network=network, k_eta=k_eta,
                 gamma=gamma, Ts=Ts, derivative=derivative, initial_u2=initial_u2,

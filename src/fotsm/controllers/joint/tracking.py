@@ -28,6 +28,7 @@ from fotsm._validation import format_array, positive_int
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Block, Layout
 from fotsm.signals import SignalVector, signal_derivative
 from fotsm.systems.manipulator import PlanarManipulator
 from fotsm.systems.manipulator_kernels import bias_torques, mass_matrix
@@ -35,9 +36,18 @@ from fotsm.systems.manipulator_kernels import bias_torques, mass_matrix
 if TYPE_CHECKING:
     from fotsm.simulation.result import SimulationResult
 
-T_JOINTS, T_ORDER, T_MODEL = range(3)
-T_HEADER = 3
 NO_MODEL = -1.0
+#: The `prepare` parameters: m, the order r, the offset of the model's parameters (`NO_MODEL`
+#: without one), then the packed reference and, with a model, the model's parameters.
+TRACKING = Layout(
+    "joints", "order", "model",
+    blocks=(
+        Block("reference", lambda h: None if h["model"] == NO_MODEL else int(h["model"]) - TRACKING.size),
+        Block("model_params", lambda h: 0 if h["model"] == NO_MODEL else None),
+    ),
+)
+T_JOINTS, T_ORDER, T_MODEL = TRACKING.offsets("joints", "order", "model")
+T_HEADER = TRACKING.size
 
 
 @kernel
@@ -103,21 +113,19 @@ def require_reference(reference: object) -> SignalVector:
 def tracking_params(reference: SignalVector, order: int, model: PlanarManipulator | None = None) -> np.ndarray:
     """The `prepare` parameters: header, the packed reference, then the model's parameters."""
     require_reference(reference)
-    header = np.zeros(T_HEADER)
-    header[T_JOINTS] = reference.size
-    header[T_ORDER] = positive_int("order", order)
+    order = positive_int("order", order)
     packed = reference.packed()
     if model is None:
-        header[T_MODEL] = NO_MODEL
-        return np.concatenate([header, packed])
+        return TRACKING.pack(joints=reference.size, order=order, model=NO_MODEL, reference=packed, model_params=[])
     if not isinstance(model, PlanarManipulator):
         raise ConfigurationError(f"model must be a PlanarManipulator (the nominal model); got {model!r}")
     if model.n_joints != reference.size:
         raise ConfigurationError(
             f"the model has {model.n_joints} joints but the reference has {reference.size} components"
         )
-    header[T_MODEL] = T_HEADER + packed.size
-    return np.concatenate([header, packed, model.params])
+    return TRACKING.pack(
+        joints=reference.size, order=order, model=T_HEADER + packed.size, reference=packed, model_params=model.params
+    )
 
 
 def per_joint(name: str, value: Any, n_joints: int) -> list[Any]:

@@ -35,6 +35,7 @@ from fotsm.controllers.paper.adaptive import (
 from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
 from fotsm.kernels.jit import PREPARE_SIGNATURE, kernel, try_compile
 from fotsm.kernels.status import Status
+from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
 
@@ -50,7 +51,7 @@ def model_based_law(t, z, params, state, work, u, log):  # type: ignore[no-untyp
     if b == 0.0:
         return Status.SINGULAR_INPUT_GAIN
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
-    state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * np.sign(s))  # Eq. (8)
+    state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * sgn(s))  # Eq. (8)
     u1 = -f - terms  # Eq. (7)
     u[0] = (u1 + state[S_INTEGRAL]) / b  # Eq. (6)
     return finish_sample(s, output, params, state, u, log)
@@ -73,7 +74,27 @@ def model_prepare(f: ScalarFunction, b: ScalarFunction) -> Any:
     return prepare
 
 
-class ModelBasedController(AdaptiveFOTSMController):
+class GivenModel:
+    """What every controller given the model f, b shares (a mixin of `SampledController`s): the
+    model as `ScalarFunction`s, the `prepare` step writing z = [x, f, b], and the model's values
+    named in error messages."""
+
+    n_states: int
+    model_f: ScalarFunction
+    model_b: ScalarFunction
+
+    def _take_model(self, f: ScalarLike, b: ScalarLike) -> Any:
+        """Keep the model f, b (numbers or functions of (t, x)); its compiled `prepare` step."""
+        self.model_f = scalar_function("f", f)
+        self.model_b = scalar_function("b", b)
+        return model_prepare(self.model_f, self.model_b)
+
+    def _describe_knowledge(self, z: np.ndarray) -> str:
+        n = self.n_states
+        return f", model f(t, x) = {z[n]:g}, b(t, x) = {z[n + 1]:g}"
+
+
+class ModelBasedController(GivenModel, AdaptiveFOTSMController):
     """The model-based controller of Section 3 (Eqs. 6-9), at sample period Ts.
 
     Parameters: the `manifold` (Eq. 2), the `network` (Eq. 5; `RBFNetwork.evenly_spaced(n + 1)`
@@ -99,8 +120,7 @@ class ModelBasedController(AdaptiveFOTSMController):
         initial_u2: float = 0.0,
         initial_weights: Any = None,
     ) -> None:
-        model_f = scalar_function("f", f)
-        model_b = scalar_function("b", b)
+        prepare = self._take_model(f, b)
         parts, net = adaptive_law_parts(
             model_based_law,
             manifold,
@@ -113,13 +133,11 @@ class ModelBasedController(AdaptiveFOTSMController):
             initial_integral=real_number("initial_u2", initial_u2),
             initial_weights=initial_weights,
             integral_name="u2",
-            prepare=model_prepare(model_f, model_b),
+            prepare=prepare,
             z_size=manifold.order + 2,
         )
         self.manifold = manifold
         self.network = net
-        self.model_f = model_f
-        self.model_b = model_b
         super().__init__(
             Ts=Ts,
             n_states=manifold.order,
@@ -129,7 +147,3 @@ class ModelBasedController(AdaptiveFOTSMController):
                 derivative=derivative, initial_u2=initial_u2, initial_weights=initial_weights,
             ),
         )
-
-    def _describe_knowledge(self, z: np.ndarray) -> str:
-        n = self.n_states
-        return f", model f(t, x) = {z[n]:g}, b(t, x) = {z[n + 1]:g}"

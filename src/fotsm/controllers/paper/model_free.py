@@ -15,8 +15,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from fotsm._validation import positive, real_number
 from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
 from fotsm.controllers.paper.adaptive import (
@@ -32,6 +30,7 @@ from fotsm.controllers.paper.adaptive import (
 )
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.status import Status
+from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
 
@@ -42,7 +41,7 @@ def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     if not all_finite(z):
         return Status.NONFINITE_INPUT
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
-    tau = -params[P_GAIN] * np.sign(s) - output / params[P_CHI]  # Eq. (28)
+    tau = -params[P_GAIN] * sgn(s) - output / params[P_CHI]  # Eq. (28)
     a = params[P_FILTER]
     state[S_INTEGRAL] = a * state[S_INTEGRAL] + (1.0 - a) * tau  # Eq. (23)
     u[0] = state[S_INTEGRAL]
