@@ -56,5 +56,9 @@ class AdmissibilityWarning(FotsmWarning):
     """A manifold exponent alpha lies outside the admissible range found for its beta."""
 
 
+class NumbaVersionWarning(FotsmWarning):
+    """The installed numba is outside the versions fotsm's compile options were tested with."""
+
+
 class PerformanceWarning(FotsmWarning):
     """A user function could not be compiled: the slower Python engine runs it."""

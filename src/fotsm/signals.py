@@ -32,9 +32,18 @@ from numba import types
 from fotsm._validation import non_negative, positive, positive_int, real_number, vector
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import I8, VECTOR, compiled, kernel
+from fotsm.kernels.layout import Block, Layout
 
 CONSTANT, EXPONENTIAL, SINUSOID, MOVE = 0, 1, 2, 3
-TERM_SIZE = 4  # kind and three coefficients
+#: One packed term: its kind and three coefficients (as in `Signal`).
+TERM = Layout("kind", "a", "b", "c")
+TERM_KIND, TERM_A, TERM_B, TERM_C = TERM.offsets("kind", "a", "b", "c")
+TERM_SIZE = TERM.size
+#: A packed `SignalVector`: the number of components, where each component's terms start (and
+#: the last one's end), counted in terms, then the terms.
+PACKED = Layout("components", blocks=(Block("starts", lambda h: int(h["components"]) + 1), Block("terms")))
+V_COMPONENTS = PACKED.offset("components")
+V_STARTS = PACKED.size
 #: p(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, by power of tau
 QUINTIC = (0.0, 0.0, 0.0, 10.0, -15.0, 6.0)
 
@@ -71,14 +80,15 @@ def term_derivative(kind, a, b, c, t, order):  # type: ignore[no-untyped-def]
 @kernel
 def signal_derivative(t, packed, component, order):  # type: ignore[no-untyped-def]
     """The `order`-th derivative at t of component `component` of a packed `SignalVector`."""
-    n_components = int(packed[0])
-    first = int(packed[1 + component])
-    last = int(packed[2 + component])
-    base = 2 + n_components
+    first = int(packed[V_STARTS + component])
+    last = int(packed[V_STARTS + component + 1])
+    base = V_STARTS + int(packed[V_COMPONENTS]) + 1
     total = 0.0
     for j in range(first, last):
         at = base + TERM_SIZE * j
-        total += term_derivative(packed[at], packed[at + 1], packed[at + 2], packed[at + 3], t, order)
+        total += term_derivative(
+            packed[at + TERM_KIND], packed[at + TERM_A], packed[at + TERM_B], packed[at + TERM_C], t, order
+        )
     return total
 
 
@@ -176,8 +186,7 @@ class SignalVector:
         object.__setattr__(self, "components", signals)
         starts = np.cumsum([0] + [len(s.terms) for s in signals])
         terms = [float(value) for s in signals for term in s.terms for value in term]
-        packed = np.concatenate([[len(signals)], starts, terms]).astype(np.float64)
-        object.__setattr__(self, "_packed", np.ascontiguousarray(packed))
+        object.__setattr__(self, "_packed", PACKED.pack(components=len(signals), starts=starts, terms=terms))
 
     @classmethod
     def zeros(cls, size: int) -> SignalVector:
@@ -206,7 +215,7 @@ class SignalVector:
         return len(self.components)
 
     def packed(self) -> np.ndarray:
-        """The kernel form: [size, term starts (size + 1), terms (4 numbers each)]; read-only."""
+        """The kernel form (`PACKED`): [size, term starts (size + 1), terms (4 numbers each)]; read-only."""
         view = self._packed.view()  # type: ignore[attr-defined]
         view.setflags(write=False)
         return view

@@ -9,28 +9,75 @@ kernels side by side.
 Functions that the engine receives as arguments (a plant's right-hand side, a controller's
 prepare step and law) are typed by the signatures below: the engine is compiled once for these
 function types and calls whichever function it is given through a pointer.
+
+Kernels are compiled without numba's reference counting, through numba's private option
+`_nrt=False` (see `JIT_OPTIONS`). Two guards surround it: at import, a numba outside the
+versions it was tested with (`TESTED_NUMBA`) gives a `NumbaVersionWarning` that says what to do;
+and the environment variable `FOTSM_NUMBA_NRT=1` turns reference counting back on everywhere
+(numba's defaults; kernels 2-3x slower, and compiled afresh in each process: not cached, so
+that code compiled under one setting is never loaded under the other).
 """
 
 from __future__ import annotations
 
 import functools
+import os
 import re
 import types as pytypes
 import warnings
 from collections.abc import Callable
 from typing import Any
 
+import numba
 from numba import njit, types
 from numba.extending import is_jitted
 
-from fotsm.errors import PerformanceWarning
+from fotsm.errors import FotsmWarning, NumbaVersionWarning, PerformanceWarning
 
+#: The environment variable that turns numba's reference counting back on ("1"; "0" or unset: off).
+NRT_VARIABLE = "FOTSM_NUMBA_NRT"
+#: The oldest and newest (major, minor) numba versions the option `_nrt=False` was tested with.
+TESTED_NUMBA = ((0, 59), (0, 68))
+
+
+def reference_counting(value: str | None) -> bool:
+    """Whether `FOTSM_NUMBA_NRT` = `value` asks for reference counting; another value than
+    0 or 1 is named in a warning and leaves it off."""
+    setting = (value or "0").strip() or "0"
+    if setting not in ("0", "1"):
+        warnings.warn(
+            f"{NRT_VARIABLE} must be 0 or 1; got {value!r}: reference counting stays off", FotsmWarning, stacklevel=2
+        )
+    return setting == "1"
+
+
+def numba_version_problem(version: str) -> str | None:
+    """What to do when numba `version` is outside `TESTED_NUMBA`; None inside it."""
+    numbers = tuple(int(part) for part in re.findall(r"\d+", version)[:2])
+    (low_major, low_minor), (high_major, high_minor) = TESTED_NUMBA
+    if TESTED_NUMBA[0] <= numbers <= TESTED_NUMBA[1]:
+        return None
+    return (
+        f"numba {version} is untested with fotsm (tested: {low_major}.{low_minor} to {high_major}.{high_minor}), whose "
+        f"kernels use numba's private option _nrt=False; if they fail to compile or crash, set {NRT_VARIABLE}=1 "
+        f"(slower kernels) or install 'numba>={low_major}.{low_minor},<{high_major}.{high_minor + 1}'"
+    )
+
+
+#: Whether kernels are compiled with numba's reference counting (`FOTSM_NUMBA_NRT=1`).
+REFERENCE_COUNTING = reference_counting(os.environ.get(NRT_VARIABLE))
+if not REFERENCE_COUNTING and (problem := numba_version_problem(numba.__version__)):
+    warnings.warn(problem, NumbaVersionWarning, stacklevel=2)
+
+#: numba's private switch of reference counting, in one place: every kernel, entry point and
+#: library closure takes its options from here.
+NRT_OPTIONS: dict[str, Any] = {} if REFERENCE_COUNTING else {"_nrt": False}
 #: Compiled code never allocates: Python owns every array and passes it in. So it runs
 #: without numba's reference counting (`_nrt=False`), which would otherwise cost an atomic
 #: increment and decrement for every array view and every array passed to a function
 #: argument: it made a control law 2x slower (180 ns against 84 ns per sample) and the
 #: engine 3x. User functions, which may allocate, are compiled with the defaults.
-JIT_OPTIONS: dict[str, Any] = {"cache": True, "error_model": "numpy", "nogil": True, "_nrt": False}
+JIT_OPTIONS: dict[str, Any] = {"cache": not REFERENCE_COUNTING, "error_model": "numpy", "nogil": True, **NRT_OPTIONS}
 #: Kernels are also inlined into their callers at numba-IR level.
 KERNEL_OPTIONS: dict[str, Any] = {**JIT_OPTIONS, "inline": "always"}
 
@@ -111,7 +158,7 @@ def try_compile(
     otherwise wraps each array argument in a reference-counted record at every call, 144 bytes
     for a `prepare`). The user functions they call keep the defaults, and may allocate.
     """
-    options = {"error_model": "numpy", "_nrt": False} if glue else {"error_model": "numpy"}
+    options = {"error_model": "numpy", **NRT_OPTIONS} if glue else {"error_model": "numpy"}
     dispatcher = function if is_jitted(function) else njit(**options)(function)
     try:
         dispatcher.compile(signature)

@@ -35,13 +35,9 @@ from fotsm.kernels.jit import RHS_SIGNATURE, compile_cached
 from fotsm.signals import SignalVector, feng_disturbance
 from fotsm.systems.base import Plant
 from fotsm.systems.manipulator_kernels import (
-    HEADER,
+    LINK_FIELDS,
     NO_DISTURBANCE,
-    P_COULOMB_VELOCITY,
-    P_DISTURBANCE,
-    P_GRAVITY,
-    P_JOINTS,
-    P_PAYLOAD_ENTRIES,
+    PARAMS,
     bias_torques,
     coriolis_gravity_torques,
     manipulator_rhs,
@@ -167,20 +163,16 @@ class PlanarManipulator(Plant):
         self._require_positive_definite()
 
     def _pack(self) -> np.ndarray:
-        n = len(self.links)
-        header = np.zeros(HEADER)
-        header[P_JOINTS] = n
-        header[P_GRAVITY] = self.gravity
-        header[P_COULOMB_VELOCITY] = self.coulomb_velocity
-        header[P_PAYLOAD_ENTRIES] = len(self.payload)
-        blocks = np.array([link.values() for link in self.links]).T.ravel()
-        schedule = np.array(self.payload).T.ravel()
-        body = np.concatenate([header, blocks, schedule])
-        if self.disturbance is None:
-            body[P_DISTURBANCE] = NO_DISTURBANCE
-            return body
-        body[P_DISTURBANCE] = body.size
-        return np.concatenate([body, self.disturbance.packed()])
+        header = dict(
+            joints=len(self.links), gravity=self.gravity, coulomb_velocity=self.coulomb_velocity,
+            payload_entries=len(self.payload), disturbance=NO_DISTURBANCE,
+        )
+        if self.disturbance is not None:
+            header["disturbance"] = PARAMS.start("disturbance_signal", **header)
+        times, masses = np.array(self.payload).T
+        links = dict(zip(LINK_FIELDS, np.array([link.values() for link in self.links]).T, strict=True))
+        signal = np.zeros(0) if self.disturbance is None else self.disturbance.packed()
+        return PARAMS.pack(**header, **links, payload_times=times, payload_masses=masses, disturbance_signal=signal)
 
     def _require_positive_definite(self) -> None:
         matrix = self.mass_matrix(np.zeros(self.n_joints))

@@ -23,9 +23,9 @@ gives sgn). $L^T A L$ is a double suffix sum, done in place: O(n^2) without scra
 right-hand side factors M by Cholesky in a scratch area that its caller provides. C itself is
 not needed by the dynamics: `PlanarManipulator.coriolis_matrix` obtains it from $C\\dot q + G$.
 
-The parameter vector: a header (`P_*`), seven blocks of n link values (`link_blocks`),
-the payload schedule (times, then masses; the first mass holds before the second time) and,
-when there is one, the packed disturbance (`fotsm.signals.SignalVector`).
+The parameter vector, `PARAMS`: a header, seven blocks of n link values (`link_blocks`), the
+payload schedule (times, then masses; the first mass holds before the second time) and, when
+there is one, the packed disturbance (`fotsm.signals.SignalVector`) at the offset the header gives.
 """
 
 from __future__ import annotations
@@ -33,13 +33,26 @@ from __future__ import annotations
 import numpy as np
 
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Block, Layout
 from fotsm.signals import signal_derivative
 
-P_JOINTS, P_GRAVITY, P_COULOMB_VELOCITY, P_PAYLOAD_ENTRIES, P_DISTURBANCE = range(5)
-HEADER = 5
-#: mass, length, com, inertia, rotor inertia, viscous, coulomb: n values each (`Link.values()`)
-LINK_BLOCKS = 7
-NO_DISTURBANCE = -1.0  # P_DISTURBANCE when there is none
+#: The link blocks, n values each, in the order of `Link.values()`.
+LINK_FIELDS = ("mass", "length", "com", "inertia", "rotor_inertia", "viscous", "coulomb")
+LINK_BLOCKS = len(LINK_FIELDS)
+NO_DISTURBANCE = -1.0  # the "disturbance" field when there is none
+PARAMS = Layout(
+    "joints", "gravity", "coulomb_velocity", "payload_entries", "disturbance",
+    blocks=(
+        *(Block(name, "joints") for name in LINK_FIELDS),
+        Block("payload_times", "payload_entries"),
+        Block("payload_masses", "payload_entries"),
+        Block("disturbance_signal"),
+    ),
+)
+P_JOINTS, P_GRAVITY, P_COULOMB_VELOCITY, P_PAYLOAD_ENTRIES, P_DISTURBANCE = PARAMS.offsets(
+    "joints", "gravity", "coulomb_velocity", "payload_entries", "disturbance"
+)
+HEADER = PARAMS.size
 
 
 @kernel
