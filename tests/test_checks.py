@@ -2,12 +2,16 @@
 
 import numpy as np
 import pytest
+from kinds import KIND_EXAMPLES
 
 import fotsm
-from fotsm.controllers.base import LawParts, SampledController
+from fotsm.catalog.controllers import KINDS, build_controller
+from fotsm.catalog.plants import BUILTIN_PLANTS, builtin_plant
+from fotsm.controllers.base import ControllerLike, LawParts, SampledController
 from fotsm.errors import ConfigurationError
 from fotsm.simulation.checks import check_controller, check_plant
-from fotsm.systems.base import Plant
+from fotsm.simulation.experiment import Experiment
+from fotsm.systems.base import Plant, PlantLike
 
 
 @pytest.mark.parametrize("case", [1, 2, 3, 4])
@@ -15,6 +19,39 @@ def test_the_papers_parts_conform(case: int) -> None:
     experiment = fotsm.paper_case(case)
     check_plant(experiment.plant, experiment.x0, 0.5)
     check_controller(experiment.controller.with_sample_period(1e-3), experiment.x0)
+
+
+def test_every_registered_kind_has_an_example() -> None:
+    assert sorted(KIND_EXAMPLES) == sorted(kind.name for kind in KINDS)
+
+
+@pytest.mark.parametrize("kind", sorted(KIND_EXAMPLES))
+def test_every_registered_kind_conforms(kind: str) -> None:
+    """step(), reset() and the engine agree for every kind, on a plant it is made for (the
+    joint-space, multi-input kinds on the two-link arm)."""
+    plant_name, params = KIND_EXAMPLES[kind]
+    plant = builtin_plant(plant_name)
+    controller = build_controller(kind, plant, 1e-3, **params)
+    assert isinstance(controller, ControllerLike)
+    x0 = np.linspace(0.2, 0.5, plant.n_states)
+    check_controller(controller, x0, plant=plant)
+
+
+@pytest.mark.parametrize("name", sorted(BUILTIN_PLANTS))
+def test_every_builtin_plant_conforms(name: str) -> None:
+    plant = builtin_plant(name)
+    assert isinstance(plant, PlantLike)
+    check_plant(plant, np.linspace(0.2, 0.5, plant.n_states), 0.5 * np.ones(plant.n_inputs), t=0.3)
+
+
+def test_an_object_missing_a_member_is_named() -> None:
+    class NoDynamics:
+        rhs = advance = params = state_names = input_names = name = n_states = n_inputs = check = integrate = None
+
+    with pytest.raises(ConfigurationError, match="must subclass fotsm.Plant \\(it has no 'dynamics'\\)"):
+        check_plant(NoDynamics())
+    with pytest.raises(ConfigurationError, match="controller must be a fotsm SampledController \\(it has no 'Ts'\\)"):
+        Experiment(builtin_plant("paper-2nd-order"), object(), [0.0, 0.0], T=1.0)
 
 
 def test_a_plant_that_forgets_an_entry_of_dx_is_caught() -> None:

@@ -13,7 +13,13 @@ import pytest
 
 import fotsm
 from fotsm.errors import FotsmWarning
-from fotsm.kernels.jit import JIT_OPTIONS, NRT_VARIABLE, TESTED_NUMBA, numba_version_problem, reference_counting
+from fotsm.kernels.jit import (
+    JIT_OPTIONS,
+    NRT_VARIABLE,
+    TESTED_NUMBA,
+    numba_version_problem,
+    reference_counting,
+)
 
 SOURCE = Path(__file__).resolve().parents[1] / "src"
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Sequence
 from numbers import Real
@@ -81,3 +82,22 @@ def one_of(name: str, value: object, allowed: Sequence[str]) -> str:
     if value not in allowed:
         raise ConfigurationError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
     return str(value)
+
+
+def protocol_members(protocol: type) -> tuple[str, ...]:
+    """The public members a `typing.Protocol` declares: its annotated attributes, methods and
+    properties, in the order written."""
+    annotated = [name for name in getattr(protocol, "__annotations__", {}) if not name.startswith("_")]
+    defined = [
+        name for name, member in vars(protocol).items()
+        if not name.startswith("_") and (inspect.isfunction(member) or isinstance(member, property))
+    ]
+    return tuple(dict.fromkeys([*annotated, *defined]))
+
+
+def require_members(what: str, value: object, protocol: type) -> None:
+    """Refuse `value` unless it has every member of `protocol`, naming the first one missing:
+    "{what} (it has no 'rhs'); got ..."."""
+    for name in protocol_members(protocol):
+        if not hasattr(value, name):
+            raise ConfigurationError(f"{what} (it has no {name!r}); got {_describe(value)}")

@@ -18,6 +18,7 @@ from fotsm.errors import ConfigurationError
 from fotsm.manifold.hurwitz import beta_from_poles
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
+from fotsm.systems.chain import ModelledChain
 from fotsm.systems.manipulator import PlanarManipulator
 
 MANIFOLD_PARAMS = frozenset({"alpha", "alphas", "beta", "poles"})
@@ -68,7 +69,7 @@ def model_from_params(plant: Any, params: dict[str, Any]) -> dict[str, Any]:
     """The model f, b: as given, else the plant's own (a chain system's f and b)."""
     if "f" in params and "b" in params:
         return {"f": params.pop("f"), "b": params.pop("b")}
-    if not (hasattr(plant, "f") and hasattr(plant, "b")):
+    if not isinstance(plant, ModelledChain):
         raise ConfigurationError("a model-based controller needs f and b: give them, or use a chain system")
     return {"f": params.pop("f", plant.f.source), "b": params.pop("b", plant.b.source)}
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import copy
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -56,6 +56,28 @@ class Evaluation(NamedTuple):
     u: np.ndarray
     state: np.ndarray
     log: np.ndarray
+
+
+@runtime_checkable
+class ControllerLike(Protocol):
+    """What the engine, `simulate` and `check_controller` use of a controller;
+    `SampledController` has all of it."""
+
+    Ts: float
+    n_states: int
+
+    @property
+    def n_inputs(self) -> int: ...
+
+    def law_parts(self) -> LawParts: ...
+
+    def step(self, t: float, x: Any) -> Any: ...
+
+    def reset(self) -> None: ...
+
+    def replace(self, **changes: Any) -> ControllerLike: ...
+
+    def explain(self, status: int, t: float, x: np.ndarray, z: np.ndarray) -> FotsmError: ...
 
 
 class SampledController:

@@ -10,10 +10,12 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import format_array, vector
+from fotsm._validation import format_array, require_members, vector
+from fotsm.controllers.base import ControllerLike
 from fotsm.errors import ConfigurationError, FotsmError
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.experiment import Experiment
+from fotsm.systems.base import PlantLike
 from fotsm.systems.chain import ChainSystem
 
 
@@ -25,9 +27,7 @@ def check_plant(plant: Any, x: Any = None, u: Any = None, t: float = 0.0) -> Non
     """Check a plant at (t, x, u) (zeros by default): sizes, a finite rhs that writes every
     entry of dx, determinism, and one RK4 sample that agrees with the rhs to first order."""
     name = f"plant {getattr(plant, 'name', plant)!r}"
-    for attribute in ("rhs", "advance", "params", "state_names", "input_names", "dynamics", "integrate", "check"):
-        if not hasattr(plant, attribute):
-            raise _problem(name, f"has no {attribute!r}; subclass fotsm.Plant")
+    require_members(f"{name} must subclass fotsm.Plant", plant, PlantLike)
     if not isinstance(plant.params, np.ndarray) or plant.params.dtype != np.float64 or not plant.params.flags.c_contiguous:
         raise _problem(name, "params must be a C-contiguous float64 array")
     state = np.zeros(plant.n_states) if x is None else vector("x", x, plant.n_states)
@@ -46,19 +46,23 @@ def check_plant(plant: Any, x: Any = None, u: Any = None, t: float = 0.0) -> Non
         raise _problem(name, "integrate() over a short sample does not follow the rhs")
 
 
-def check_controller(controller: Any, x: Any = None, t: float = 0.0, n_steps: int = 10) -> None:
+def check_controller(
+    controller: Any, x: Any = None, t: float = 0.0, n_steps: int = 10, plant: PlantLike | None = None
+) -> None:
     """Check a controller from the state x (ones by default): finite controls of the right size,
     the same sequence after `reset()`, x left unchanged, and the compiled engine agreeing with
-    `step()` over `n_steps` samples on a chain of integrators."""
+    `step()` over `n_steps` samples on `plant` (by default a chain of integrators, for a
+    single-input controller; a multi-input one is run on the engine only with its plant)."""
     name = f"controller {type(controller).__name__}"
-    for attribute in ("step", "reset", "law_parts", "Ts", "n_states", "n_inputs", "replace", "explain"):
-        if not hasattr(controller, attribute):
-            raise _problem(name, f"has no {attribute!r}; subclass fotsm.SampledController")
+    require_members(f"{name} must subclass fotsm.SampledController", controller, ControllerLike)
     parts = controller.law_parts()
     if parts.initial_state.dtype != np.float64 or parts.params.dtype != np.float64:
         raise _problem(name, "its law's params and state must be float64 arrays")
-    if not parts.log_names or parts.log_names[0] != "s":
-        raise _problem(name, f"its logged signals must start with 's'; got {parts.log_names}")
+    if not _logs_sliding_variables(parts.log_names, controller.n_inputs):
+        raise _problem(
+            name, f"its logged signals must start with 's' (one input) or hold s1..s{controller.n_inputs} (one per "
+            f"input, or none for a law without a sliding variable); got {parts.log_names}",
+        )
     state = np.ones(controller.n_states) if x is None else vector("x", x, controller.n_states)
     given = state.copy()
 
@@ -77,17 +81,31 @@ def check_controller(controller: Any, x: Any = None, t: float = 0.0, n_steps: in
         raise _problem(name, "reset() does not restore the initial state: a second run gives other controls")
     if not np.array_equal(state, given):
         raise _problem(name, "step() modified the measured state it was given")
-    if controller.n_inputs == 1:
+    if plant is None and controller.n_inputs == 1:
         plant = ChainSystem(controller.n_states)
-        experiment = Experiment(plant, controller, state, T=(n_steps - 1) * controller.Ts)
-        try:
-            engine = simulate(experiment)
-        except FotsmError as error:
-            raise _problem(name, f"the engine could not run it on a chain of integrators: {error}") from None
-        controller.reset()
-        current = state.copy()
-        for k in range(engine.t.size):
-            u = controller.step(engine.t[k], current)
-            if not np.allclose(u, engine.u[k], rtol=1e-12, atol=1e-14):
-                raise _problem(name, f"the engine and step() disagree at sample {k}: {engine.u[k]} against {u}")
-            current = plant.integrate(engine.t[k], current, u, controller.Ts)
+    if plant is not None:
+        _check_engine_agrees(name, controller, plant, state, n_steps)
+
+
+def _logs_sliding_variables(log_names: tuple[str, ...], n_inputs: int) -> bool:
+    """Whether the logged signals give s as results and metrics read it: "s" first for one
+    input; s1..sm for m inputs (or nothing logged, for a law without s, such as computed torque)."""
+    if n_inputs == 1:
+        return bool(log_names) and log_names[0] == "s"
+    return not log_names or {f"s{i}" for i in range(1, n_inputs + 1)} <= set(log_names)
+
+
+def _check_engine_agrees(name: str, controller: Any, plant: PlantLike, state: np.ndarray, n_steps: int) -> None:
+    """The engine's controls over `n_steps` samples on `plant` are `step()`'s along its states."""
+    experiment = Experiment(plant, controller, state, T=(n_steps - 1) * controller.Ts)
+    try:
+        engine = simulate(experiment)
+    except FotsmError as error:
+        raise _problem(name, f"the engine could not run it on {plant.name}: {error}") from None
+    controller.reset()
+    current = state.copy()
+    for k in range(engine.t.size):
+        u = np.array(controller.step(engine.t[k], current), dtype=np.float64)
+        if not np.allclose(u, engine.u[k], rtol=1e-12, atol=1e-14):
+            raise _problem(name, f"the engine and step() disagree at sample {k}: {engine.u[k]} against {u}")
+        current = plant.integrate(engine.t[k], current, u, controller.Ts)

@@ -7,8 +7,16 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import positive, positive_int, real_number, vector
+from fotsm._validation import (
+    positive,
+    positive_int,
+    real_number,
+    require_members,
+    vector,
+)
+from fotsm.controllers.base import ControllerLike
 from fotsm.errors import ConfigurationError
+from fotsm.systems.base import PlantLike
 
 
 @dataclass(frozen=True, eq=False)
@@ -19,8 +27,8 @@ class Experiment:
     the number of RK4 steps per sample. `description` is free text for reports.
     """
 
-    plant: Any
-    controller: Any
+    plant: PlantLike
+    controller: ControllerLike
     x0: Any
     T: float
     t0: float = 0.0
@@ -58,14 +66,8 @@ class Experiment:
 def check_plant_and_controller(plant: Any, controller: Any) -> None:
     """Raise a `ConfigurationError` unless `plant` is a Plant and `controller` a
     SampledController for it (the same number of states and of inputs)."""
-    for attribute in ("rhs", "params", "n_states", "n_inputs", "check"):
-        if not hasattr(plant, attribute):
-            raise ConfigurationError(f"plant must be a fotsm Plant (it has no {attribute!r}); got {plant!r}")
-    for attribute in ("law_parts", "Ts", "n_states", "explain"):
-        if not hasattr(controller, attribute):
-            raise ConfigurationError(
-                f"controller must be a fotsm SampledController (it has no {attribute!r}); got {controller!r}"
-            )
+    require_members("plant must be a fotsm Plant", plant, PlantLike)
+    require_members("controller must be a fotsm SampledController", controller, ControllerLike)
     if controller.n_states != plant.n_states:
         raise ConfigurationError(
             f"the controller measures {controller.n_states} states but the plant has {plant.n_states}"

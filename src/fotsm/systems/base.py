@@ -10,7 +10,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -40,6 +40,31 @@ def sample_integrator(rhs: Callable[..., None]) -> Callable[..., None]:
         rk4_sample(rhs, t, x, u, params, Ts, substeps, stages)
 
     return try_compile(advance, ADVANCE_SIGNATURE, "the plant's sample integrator", glue=True)
+
+
+@runtime_checkable
+class PlantLike(Protocol):
+    """What the engine, `simulate` and `check_plant` use of a plant; `Plant` has all of it.
+    A plant of one's own subclasses `Plant`, or provides every member here."""
+
+    rhs: Callable[..., None]
+    advance: Callable[..., None]
+    params: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    name: str
+
+    @property
+    def n_states(self) -> int: ...
+
+    @property
+    def n_inputs(self) -> int: ...
+
+    def dynamics(self, t: float, x: Any, u: Any) -> np.ndarray: ...
+
+    def integrate(self, t: float, x: Any, u: Any, Ts: float, substeps: int = 1) -> np.ndarray: ...
+
+    def check(self, t: float, x: np.ndarray) -> None: ...
 
 
 class Plant:

@@ -6,7 +6,7 @@ $$\\dot x_i = x_{i+1}\\ (i < n),\\qquad \\dot x_n = f(x,t) + d(x,t) + b(x,t)\\,u
 from __future__ import annotations
 
 import functools
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -14,6 +14,15 @@ from fotsm._validation import positive_int
 from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
 from fotsm.kernels.jit import RHS_SIGNATURE, try_compile
 from fotsm.systems.base import Plant
+
+
+@runtime_checkable
+class ModelledChain(Protocol):
+    """A chain of Eq. (1) whose f and b are known (`ChainSystem`, the sinusoidally disturbed
+    chain): what a controller given "the plant's own model" reads."""
+
+    f: ScalarFunction
+    b: ScalarFunction
 
 
 @functools.lru_cache(maxsize=256)
