@@ -9,6 +9,8 @@ The work array holds y = [x, x_n'] and phi.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from fotsm._validation import positive, real_number, vector
@@ -112,10 +114,11 @@ def adaptive_law_parts(
     integral_name: str,
     prepare: object = None,
     prepare_params: np.ndarray | None = None,
-    z_size: int | None = None,
+    extra_inputs: int = 0,
 ) -> tuple[LawParts, RBFNetwork]:
     """Validate the shared design parameters and pack them for `law`; `integral_name` names
-    the integrator or filter entry of the state."""
+    the integrator or filter entry of the state, `extra_inputs` counts the entries of z after x
+    (the model's f and b)."""
     if not isinstance(manifold, FOTSMManifold):
         raise ConfigurationError(f"manifold must be a FOTSMManifold; got {manifold!r}")
     n = manifold.order
@@ -147,7 +150,7 @@ def adaptive_law_parts(
         n_inputs=1,
         prepare=prepare,  # type: ignore[arg-type]
         prepare_params=np.zeros(0) if prepare_params is None else prepare_params,
-        z_size=n if z_size is None else z_size,
+        z_size=n + extra_inputs,
         state_names=(*MEMORY_NAMES, integral_name, *(f"W{i}" for i in range(1, l + 1))),
     )
     return parts, net
@@ -158,6 +161,15 @@ class AdaptiveFOTSMController(SampledController):
 
     manifold: FOTSMManifold
     network: RBFNetwork
+
+    def _build(
+        self, law: object, manifold: FOTSMManifold, network: RBFNetwork | None, *, config: dict[str, Any], **design: Any
+    ) -> None:
+        """Pack the design for `law` (`adaptive_law_parts`) and set the controller up; `config`
+        holds the constructor's keyword arguments, its network becoming the one built."""
+        parts, net = adaptive_law_parts(law, manifold, network, **design)
+        self.manifold, self.network = manifold, net
+        super().__init__(Ts=design["Ts"], n_states=manifold.order, parts=parts, config={**config, "network": net})
 
     @property
     def network_output(self) -> float:

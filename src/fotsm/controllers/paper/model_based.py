@@ -28,7 +28,6 @@ from fotsm.controllers.paper.adaptive import (
     S_INTEGRAL,
     AdaptiveFOTSMController,
     adaptive_fotsm_update,
-    adaptive_law_parts,
     all_finite,
     finish_sample,
 )
@@ -120,30 +119,12 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController):
         initial_u2: float = 0.0,
         initial_weights: Any = None,
     ) -> None:
-        prepare = self._take_model(f, b)
-        parts, net = adaptive_law_parts(
-            model_based_law,
-            manifold,
-            network,
-            Ts=Ts,
-            k_eta=k_eta,
-            gamma=gamma,
-            chi=0.0,
-            derivative=derivative,
-            initial_integral=real_number("initial_u2", initial_u2),
-            initial_weights=initial_weights,
-            integral_name="u2",
-            prepare=prepare,
-            z_size=manifold.order + 2,
-        )
-        self.manifold = manifold
-        self.network = net
-        super().__init__(
-            Ts=Ts,
-            n_states=manifold.order,
-            parts=parts,
+        self._build(
+            model_based_law, manifold, network, Ts=Ts, k_eta=k_eta, gamma=gamma, chi=0.0, derivative=derivative,
+            initial_integral=real_number("initial_u2", initial_u2), initial_weights=initial_weights,
+            integral_name="u2", prepare=self._take_model(f, b), extra_inputs=2,
             config=dict(
-                manifold=manifold, network=net, f=f, b=b, k_eta=k_eta, gamma=gamma, Ts=Ts,
+                manifold=manifold, network=network, f=f, b=b, k_eta=k_eta, gamma=gamma, Ts=Ts,
                 derivative=derivative, initial_u2=initial_u2, initial_weights=initial_weights,
             ),
         )

@@ -24,7 +24,6 @@ from fotsm.controllers.paper.adaptive import (
     S_INTEGRAL,
     AdaptiveFOTSMController,
     adaptive_fotsm_update,
-    adaptive_law_parts,
     all_finite,
     finish_sample,
 )
@@ -72,27 +71,12 @@ class ModelFreeController(AdaptiveFOTSMController):
         initial_u: float = 0.0,
         initial_weights: Any = None,
     ) -> None:
-        parts, net = adaptive_law_parts(
-            model_free_law,
-            manifold,
-            network,
-            Ts=Ts,
-            k_eta=k_eta,
-            gamma=gamma,
-            chi=positive("chi", chi),
-            derivative=derivative,
-            initial_integral=real_number("initial_u", initial_u),
-            initial_weights=initial_weights,
-            integral_name="u_filter",
-        )
-        self.manifold = manifold
-        self.network = net
-        super().__init__(
-            Ts=Ts,
-            n_states=manifold.order,
-            parts=parts,
+        self._build(
+            model_free_law, manifold, network, Ts=Ts, k_eta=k_eta, gamma=gamma, chi=positive("chi", chi),
+            derivative=derivative, initial_integral=real_number("initial_u", initial_u),
+            initial_weights=initial_weights, integral_name="u_filter",
             config=dict(
-                manifold=manifold, network=net, k_eta=k_eta, gamma=gamma, chi=chi, Ts=Ts,
+                manifold=manifold, network=network, k_eta=k_eta, gamma=gamma, chi=chi, Ts=Ts,
                 derivative=derivative, initial_u=initial_u, initial_weights=initial_weights,
             ),
         )
