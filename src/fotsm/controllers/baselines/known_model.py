@@ -1,9 +1,9 @@
 """What the baseline controllers that know the plant's model share.
 
 Their law reads $z = [x_1, \\dots, x_n, f(t, x), b(t, x)]$, written by the model-based
-controller's own `prepare` step (`model_based.model_prepare`), so every controller given a
-model sees it the same way, right or wrong. Here: the checks of that input, the relative-degree-one surface $s = x_n + \\sum_{i<n} c_i x_i$ of the conventional
-laws, and their common base class.
+controller's own `prepare` step (`model_based.GivenModel`), so every controller given a model
+sees it the same way, right or wrong. Here: the checks of that input, the relative-degree-one
+surface $s = x_n + \\sum_{i<n} c_i x_i$ of the conventional laws, and their base classes.
 """
 
 from __future__ import annotations
