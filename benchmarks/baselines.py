@@ -18,8 +18,9 @@ from fotsm.catalog.controllers import build_controller
 from fotsm.catalog.paper import INITIAL_STATES
 from fotsm.simulation.engine import PreparedRun
 from fotsm.simulation.experiment import Experiment
+from fotsm.studies.compare.design import comparison_plant, matched_design
 from fotsm.studies.compare.disturbance_sweep import disturbance_sweep
-from fotsm.studies.compare.study import compare, comparison_plant, matched_design
+from fotsm.studies.compare.run import compare
 
 REPEATS = 20
 TS = 1e-4

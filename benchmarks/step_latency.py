@@ -22,7 +22,7 @@ import numpy as np
 
 import fotsm
 from fotsm.catalog.controllers import build_controller
-from fotsm.studies.compare.study import comparison_plant, matched_design
+from fotsm.studies.compare.design import comparison_plant, matched_design
 from fotsm.studies.manipulator import CONTROLLERS as MANIPULATOR_CONTROLLERS
 from fotsm.studies.manipulator import manipulator_experiment
 

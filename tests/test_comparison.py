@@ -8,8 +8,9 @@ from fotsm.catalog.paper import INITIAL_STATES
 from fotsm.controllers import with_linear_manifold
 from fotsm.errors import ConfigurationError
 from fotsm.metrics import convergence_time, total_variation_rate
+from fotsm.studies.compare.design import comparison_plant, matched_design
 from fotsm.studies.compare.disturbance_sweep import disturbance_sweep
-from fotsm.studies.compare.study import comparison_plant, matched_design, run_contender
+from fotsm.studies.compare.run import run_contender
 from fotsm.systems.sinusoidal import SinusoidallyDisturbedChain
 
 TS = 1e-4

@@ -9,7 +9,6 @@ from fotsm.controllers.base import LawParts, SampledController
 from fotsm.errors import ConfigurationError
 from fotsm.interop.control import controller_system, plant_system, sampled_loop_system
 from fotsm.kernels.jit import kernel
-from fotsm.systems.paper import paper_disturbance
 
 
 @pytest.mark.parametrize("case", [1, 2])
@@ -91,7 +90,7 @@ def test_the_loops_inputs_add_an_input_disturbance_and_measurement_noise() -> No
 def two_input_rhs(t, x, u, params, dx):  # type: ignore[no-untyped-def]
     """A coupled two-input plant: p' = v + u1, v' = -p + 0.1 sin(20 t) + u2."""
     dx[0] = x[1] + u[0]
-    dx[1] = -x[0] + paper_disturbance(t, x) + u[1]
+    dx[1] = -x[0] + 0.1 * np.sin(20.0 * t) + u[1]
 
 
 @kernel

@@ -13,7 +13,6 @@ from fotsm import metrics as metrics
 from fotsm import signals as signals
 from fotsm._version import __version__ as __version__
 from fotsm.catalog.paper import paper_case as paper_case
-from fotsm.catalog.paper import paper_claim as paper_claim
 from fotsm.controllers import BackwardDifference as BackwardDifference
 from fotsm.controllers import ComputedTorquePD as ComputedTorquePD
 from fotsm.controllers import (
@@ -54,6 +53,7 @@ from fotsm.simulation import SimulationResult as SimulationResult
 from fotsm.simulation import simulate as simulate
 from fotsm.simulation.checks import check_controller as check_controller
 from fotsm.simulation.checks import check_plant as check_plant
+from fotsm.studies.claims import paper_claim as paper_claim
 from fotsm.studies.manipulator import manipulator_experiment as manipulator_experiment
 from fotsm.systems import ChainSystem as ChainSystem
 from fotsm.systems import ExpressionSystem as ExpressionSystem

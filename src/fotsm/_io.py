@@ -1,8 +1,10 @@
-"""Atomic writes: a result file is either complete or absent, never half written."""
+"""Atomic writes: a result file is either complete or absent, never half written; and the one
+rule by which results become JSON numbers (`finite_or_none`)."""
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import tempfile
 from collections.abc import Callable, Iterator
@@ -50,3 +52,9 @@ def save_figure(figure: Any, path: str | os.PathLike[str], **options: Any) -> No
     target = Path(path)
     with atomic_path(target) as temporary:
         figure.savefig(temporary, format=target.suffix.lstrip(".") or "png", **options)
+
+
+def finite_or_none(value: float | None) -> float | None:
+    """A result as a JSON number: None (null) for a missing, infinite (never reached) or NaN
+    value, else the value as a float."""
+    return None if value is None or not math.isfinite(value) else float(value)

@@ -14,6 +14,7 @@ from fotsm.catalog.paper import DEFAULT_TS, HORIZON
 from fotsm.cli.app import app
 from fotsm.cli.progress import progress_bar, stderr
 from fotsm.errors import ConfigurationError
+from fotsm.studies.compare.design import PAPER_PLANT, comparison_plant
 from fotsm.studies.compare.disturbance_sweep import (
     DEFAULT_AMPLITUDES,
     DEFAULT_FREQUENCIES,
@@ -24,14 +25,8 @@ from fotsm.studies.compare.disturbance_sweep import (
     render_sweep_report,
     write_sweep,
 )
-from fotsm.studies.compare.study import (
-    PAPER_PLANT,
-    Comparison,
-    compare,
-    comparison_plant,
-    render_table,
-    write_comparison,
-)
+from fotsm.studies.compare.report import render_table, write_comparison
+from fotsm.studies.compare.run import Comparison, compare
 
 
 def parse_numbers(option: str, text: str) -> list[float]:

@@ -19,20 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from fotsm import _io
-from fotsm.catalog.paper import (
-    CASES,
-    CONTROLLER_KINDS,
-    DEFAULT_TS,
-    OPEN_CHOICES,
-    PaperClaim,
-    paper_case,
-    paper_claim,
-)
+from fotsm.catalog.paper import CASES, CONTROLLER_KINDS, DEFAULT_TS, paper_case
 from fotsm.controllers.paper.adaptive import P_GAIN
 from fotsm.metrics.convergence import convergence_time
 from fotsm.metrics.summary import RunMetrics, summarize
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.result import SimulationResult
+from fotsm.studies.claims import OPEN_CHOICES, PaperClaim, paper_claim
 from fotsm.studies.plotting import control_figure, states_figure
 
 TOLERANCES = (1e-2, 1e-3)

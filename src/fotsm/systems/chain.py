@@ -1,35 +1,58 @@
 """The chain of integrators of Eq. (1), the plant class the paper treats:
 
 $$\\dot x_i = x_{i+1}\\ (i < n),\\qquad \\dot x_n = f(x,t) + d(x,t) + b(x,t)\\,u.$$
+
+One right-hand side (`chain_rhs`) serves every chain: the disturbance is a function
+`d(t, x, params)` of the plant's parameter vector too, so that a chain whose disturbance is set
+by parameters (`systems.sinusoidal`) runs a whole grid of them on one compiled plant.
 """
 
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from fotsm._validation import positive_int
 from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
-from fotsm.kernels.jit import RHS_SIGNATURE, try_compile
+from fotsm.kernels.jit import F8, RHS_SIGNATURE, VECTOR, is_compiled, try_compile
 from fotsm.systems.base import Plant
+
+#: `d(t, x, params) -> float`: the disturbance of Eq. (1), given the plant's parameters.
+DISTURBANCE_SIGNATURE = F8(F8, VECTOR, VECTOR)
+
+Disturbance = Callable[[float, np.ndarray, np.ndarray], float]
 
 
 @functools.lru_cache(maxsize=256)
-def chain_rhs(f: ScalarFunction, d: ScalarFunction, b: ScalarFunction) -> Any:
-    """`rhs(t, x, u, params, dx)` of Eq. (1), compiled when f, d and b are."""
-    f_call, d_call, b_call = f.call, d.call, b.call
+def chain_rhs(f: ScalarFunction, b: ScalarFunction, disturbance: Disturbance) -> Any:
+    """`rhs(t, x, u, params, dx)` of Eq. (1), compiled when f, b and the disturbance are."""
+    f_call, b_call = f.call, b.call
 
     def rhs(t: float, x: np.ndarray, u: np.ndarray, params: np.ndarray, dx: np.ndarray) -> None:
         n = x.size
         for i in range(n - 1):
             dx[i] = x[i + 1]
-        dx[n - 1] = f_call(t, x) + d_call(t, x) + b_call(t, x) * u[0]  # Eq. (1)
+        dx[n - 1] = f_call(t, x) + disturbance(t, x, params) + b_call(t, x) * u[0]  # Eq. (1)
 
-    if f.compiled and d.compiled and b.compiled:
+    if f.compiled and b.compiled and is_compiled(disturbance):
         return try_compile(rhs, RHS_SIGNATURE, "the chain system", glue=True)
     return rhs
+
+
+@functools.lru_cache(maxsize=256)
+def function_disturbance(d: ScalarFunction) -> Disturbance:
+    """The disturbance d(t, x) as a `d(t, x, params)` that ignores the parameters."""
+    d_call = d.call
+
+    def disturbance(t: float, x: np.ndarray, params: np.ndarray) -> float:
+        return d_call(t, x)
+
+    if d.compiled:
+        return try_compile(disturbance, DISTURBANCE_SIGNATURE, "the disturbance", glue=True)
+    return disturbance
 
 
 class ChainSystem(Plant):
@@ -49,15 +72,14 @@ class ChainSystem(Plant):
         *,
         name: str = "chain of integrators",
     ) -> None:
-        n = positive_int("order", order)
-        self.order = n
+        self.order = positive_int("order", order)
         self.f = scalar_function("f", f)
         self.d = scalar_function("d", d)
         self.b = scalar_function("b", b)
         super().__init__(
-            rhs=chain_rhs(self.f, self.d, self.b),
+            rhs=chain_rhs(self.f, self.b, function_disturbance(self.d)),
             params=np.zeros(0),
-            state_names=[f"x{i}" for i in range(1, n + 1)],
+            state_names=chain_state_names(self.order),
             input_names=["u"],
             name=name,
         )
@@ -65,3 +87,8 @@ class ChainSystem(Plant):
     def check(self, t: float, x: np.ndarray) -> None:
         for part in (self.f, self.d, self.b):
             part.evaluate_checked(t, x)
+
+
+def chain_state_names(order: int) -> list[str]:
+    """x1, ..., xn."""
+    return [f"x{i}" for i in range(1, order + 1)]

@@ -1,4 +1,6 @@
-"""The paper's two plants (Section 5), both after Feng, Han and Yu (2014).
+"""The paper's two plants (Section 5), both after Feng, Han and Yu (2014), with d = 0.1 sin(20 t)
+(so $|\\dot d| \\le 2$): chains with a sinusoidal disturbance (`systems.sinusoidal`), whose
+amplitude and frequency the comparisons vary.
 
 Second order (Section 5.1): $\\dot x_1 = x_2$, $\\dot x_2 = x_2^3 + 0.1\\sin(20t) + u$.
 Third order (Section 5.2): $\\dot x_3 = 0.2 x_2^3 + 0.1\\sin(20t) + u$.
@@ -6,10 +8,9 @@ Third order (Section 5.2): $\\dot x_3 = 0.2 x_2^3 + 0.1\\sin(20t) + u$.
 
 from __future__ import annotations
 
-import numpy as np
-
+from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
-from fotsm.systems.chain import ChainSystem
+from fotsm.systems.sinusoidal import SinusoidallyDisturbedChain
 
 
 @kernel
@@ -24,19 +25,20 @@ def fifth_of_cubic_velocity(t, x):  # type: ignore[no-untyped-def]
     return 0.2 * x[1] ** 3
 
 
-@kernel
-def paper_disturbance(t, x):  # type: ignore[no-untyped-def]
-    """d of both systems: $0.1 \\sin(20 t)$, so $|\\dot d| \\le 2$."""
-    return 0.1 * np.sin(20.0 * t)
-
-
-def paper_second_order() -> ChainSystem:
+def paper_second_order() -> SinusoidallyDisturbedChain:
     """The second-order system of Section 5.1 (Cases 1 and 2)."""
-    return ChainSystem(2, f=cubic_velocity, d=paper_disturbance, b=1.0, name="second-order system (Section 5.1)")
+    return SinusoidallyDisturbedChain(2, cubic_velocity, 1.0, name="second-order system (Section 5.1)")
 
 
-def paper_third_order() -> ChainSystem:
+def paper_third_order() -> SinusoidallyDisturbedChain:
     """The third-order system of Section 5.2 (Cases 3 and 4)."""
-    return ChainSystem(
-        3, f=fifth_of_cubic_velocity, d=paper_disturbance, b=1.0, name="third-order system (Section 5.2)"
-    )
+    return SinusoidallyDisturbedChain(3, fifth_of_cubic_velocity, 1.0, name="third-order system (Section 5.2)")
+
+
+def paper_plant(order: int) -> SinusoidallyDisturbedChain:
+    """The paper's system of order 2 (Section 5.1) or 3 (Section 5.2)."""
+    if order == 2:
+        return paper_second_order()
+    if order == 3:
+        return paper_third_order()
+    raise ConfigurationError(f"the paper has plants of order 2 and 3 only; got {order!r}")

@@ -10,38 +10,23 @@ compiled right-hand side: a whole grid of disturbances runs on one compiled plan
 
 from __future__ import annotations
 
-import functools
-from typing import Any
-
 import numpy as np
 
 from fotsm._validation import non_negative, positive_int
-from fotsm.errors import ConfigurationError
-from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
-from fotsm.kernels.jit import RHS_SIGNATURE, try_compile
+from fotsm.kernels.functions import ScalarLike, scalar_function
+from fotsm.kernels.jit import kernel
 from fotsm.systems.base import Plant
-from fotsm.systems.paper import cubic_velocity, fifth_of_cubic_velocity
+from fotsm.systems.chain import chain_rhs, chain_state_names
 
 P_AMPLITUDE, P_FREQUENCY = range(2)
 PAPER_AMPLITUDE = 0.1
 PAPER_FREQUENCY = 20.0
 
 
-@functools.lru_cache(maxsize=256)
-def sinusoidal_chain_rhs(f: ScalarFunction, b: ScalarFunction) -> Any:
-    """`rhs(t, x, u, params, dx)` with d = params[0] sin(params[1] t), compiled when f, b are."""
-    f_call, b_call = f.call, b.call
-
-    def rhs(t: float, x: np.ndarray, u: np.ndarray, params: np.ndarray, dx: np.ndarray) -> None:
-        n = x.size
-        for i in range(n - 1):
-            dx[i] = x[i + 1]
-        disturbance = params[P_AMPLITUDE] * np.sin(params[P_FREQUENCY] * t)
-        dx[n - 1] = f_call(t, x) + disturbance + b_call(t, x) * u[0]
-
-    if f.compiled and b.compiled:
-        return try_compile(rhs, RHS_SIGNATURE, "the sinusoidally disturbed chain")
-    return rhs
+@kernel
+def sinusoid(t, x, params):  # type: ignore[no-untyped-def]
+    """d = params[0] sin(params[1] t): A sin(omega t)."""
+    return params[P_AMPLITUDE] * np.sin(params[P_FREQUENCY] * t)
 
 
 class SinusoidallyDisturbedChain(Plant):
@@ -64,9 +49,9 @@ class SinusoidallyDisturbedChain(Plant):
         self.amplitude = non_negative("amplitude", amplitude)
         self.frequency = non_negative("frequency", frequency)
         super().__init__(
-            rhs=sinusoidal_chain_rhs(self.f, self.b),
+            rhs=chain_rhs(self.f, self.b, sinusoid),
             params=np.array([self.amplitude, self.frequency]),
-            state_names=[f"x{i}" for i in range(1, self.order + 1)],
+            state_names=chain_state_names(self.order),
             input_names=["u"],
             name=name,
         )
@@ -98,12 +83,3 @@ class SinusoidallyDisturbedChain(Plant):
     def check(self, t: float, x: np.ndarray) -> None:
         for part in (self.f, self.b):
             part.evaluate_checked(t, x)
-
-
-def paper_plant(order: int) -> SinusoidallyDisturbedChain:
-    """The paper's second- (Section 5.1) or third-order (Section 5.2) system, d = 0.1 sin(20 t)."""
-    if order == 2:
-        return SinusoidallyDisturbedChain(2, cubic_velocity, 1.0, name="second-order system (Section 5.1)")
-    if order == 3:
-        return SinusoidallyDisturbedChain(3, fifth_of_cubic_velocity, 1.0, name="third-order system (Section 5.2)")
-    raise ConfigurationError(f"the paper has plants of order 2 and 3 only; got {order!r}")

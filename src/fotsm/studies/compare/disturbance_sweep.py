@@ -29,22 +29,21 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
 from fotsm import _io
+from fotsm._io import finite_or_none
 from fotsm._validation import positive
 from fotsm.catalog.controllers import build_controller
 from fotsm.catalog.paper import DEFAULT_TS, HORIZON, INITIAL_STATES
 from fotsm.errors import ConfigurationError
 from fotsm.metrics.convergence import residual_band
 from fotsm.simulation.result import SimulationResult
-from fotsm.studies.compare.study import (
+from fotsm.studies.compare.design import (
     PAPER_PLANT,
     Contender,
     comparison_plant,
-    finite_or_none,
     matched_design,
-    needs_text,
-    output_stem,
-    run_controller,
 )
+from fotsm.studies.compare.report import needs_text, output_stem
+from fotsm.studies.compare.run import run_controller
 from fotsm.systems.sinusoidal import SinusoidallyDisturbedChain
 
 DEFAULT_AMPLITUDES = (0.03, 0.1, 0.3, 1.0, 3.0)
