@@ -76,7 +76,7 @@ def python_loop(experiment: fotsm.Experiment, x0s: np.ndarray) -> int:
     converged = 0
     for x0 in x0s:
         try:
-            result = fotsm.simulate(experiment.with_changes(x0=x0))
+            result = fotsm.simulate(experiment.replace(x0=x0))
         except fotsm.SimulationError:
             continue
         converged += np.isfinite(fotsm.metrics.summarize(result, (1e-3,)).convergence_time(1e-3))

@@ -25,25 +25,25 @@ def reference_row(experiment: fotsm.Experiment, tol: float) -> list[float]:
 
 
 def test_batch_rows_are_the_metrics_of_single_runs() -> None:
-    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=3.0)
+    experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=3.0)
     x0s = np.array([[1.0, 0.0], [-1.5, 0.7], [0.3, -1.9], [1e-4, 0.0], [2.0, 2.0]])
     rows = BatchRun(experiment, tolerance=1e-3).execute(x0s)
     for x0, row in zip(x0s, rows, strict=True):
-        np.testing.assert_allclose(row, reference_row(experiment.with_changes(x0=x0), 1e-3), rtol=1e-12, atol=0)
+        np.testing.assert_allclose(row, reference_row(experiment.replace(x0=x0), 1e-3), rtol=1e-12, atol=0)
 
 
 def test_a_diverging_trajectory_is_flagged_where_simulate_stops() -> None:
-    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=3.0)
+    experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=3.0)
     rows = BatchRun(experiment).execute(np.array([[0.2, 2.2], [1.0, 0.0]]))
     with pytest.raises(DivergenceError) as stopped:
-        fotsm.simulate(experiment.with_changes(x0=[0.2, 2.2]))
+        fotsm.simulate(experiment.replace(x0=[0.2, 2.2]))
     assert rows[0, STATUS] == Status.DIVERGED and rows[0, T_END] == pytest.approx(stopped.value.t)
     assert rows[0, T_CONV] == np.inf and rows[0, BAND] == np.inf
     assert rows[1, STATUS] == Status.OK and rows[1, T_CONV] < 2.0  # the next trajectory starts afresh
 
 
 def test_per_trajectory_law_parameters_of_a_model_based_controller() -> None:
-    experiment = fotsm.paper_case(3, Ts=1e-3).with_changes(T=2.0)
+    experiment = fotsm.paper_case(3, Ts=1e-3).replace(T=2.0)
     controllers = [experiment.controller.replace(k_eta=k) for k in (1.0, 3.0, 8.0)]
     parts = [c.law_parts() for c in controllers]
     rows = BatchRun(experiment, tolerance=1e-2).execute(
@@ -52,12 +52,12 @@ def test_per_trajectory_law_parameters_of_a_model_based_controller() -> None:
         initial_states=np.array([p.initial_state for p in parts]),
     )
     for controller, row in zip(controllers, rows, strict=True):
-        np.testing.assert_allclose(row, reference_row(experiment.with_changes(controller=controller), 1e-2), rtol=1e-12)
+        np.testing.assert_allclose(row, reference_row(experiment.replace(controller=controller), 1e-2), rtol=1e-12)
     assert len({row[MAX_U] for row in rows}) == 3 and np.all(rows[:, CHATTERING] > 0)
 
 
 def test_rows_of_the_wrong_size_are_refused() -> None:
-    batch = BatchRun(fotsm.paper_case(2, Ts=1e-3).with_changes(T=0.1))
+    batch = BatchRun(fotsm.paper_case(2, Ts=1e-3).replace(T=0.1))
     with pytest.raises(ConfigurationError, match=r"x0s must have rows of 2 numbers; got shape \(1, 3\)"):
         batch.execute(np.zeros(3))
     with pytest.raises(ConfigurationError, match="law_params must have rows of"):

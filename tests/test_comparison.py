@@ -25,7 +25,7 @@ def run(case: int, label: str, plant_name: str = "paper") -> fotsm.metrics.RunMe
 def test_the_sinusoidal_plant_is_the_papers_plant() -> None:
     experiment = fotsm.paper_case(3)
     reference = fotsm.simulate(experiment, T=1.0)
-    ours = fotsm.simulate(experiment.with_changes(plant=comparison_plant(3)), T=1.0)
+    ours = fotsm.simulate(experiment.replace(plant=comparison_plant(3)), T=1.0)
     np.testing.assert_allclose(ours.x, reference.x, rtol=1e-12, atol=1e-14)
 
 
@@ -49,7 +49,7 @@ def test_the_linear_full_order_manifold_converges_only_asymptotically(case: int,
     """Each decade of tolerance costs the linear manifold ln(10)/2 = 1.15 s (slowest pole -2);
     the terminal manifold's cost per decade falls towards 0."""
     experiment = fotsm.paper_case(case)
-    linear = fotsm.simulate(experiment.with_changes(controller=with_linear_manifold(experiment.controller)))
+    linear = fotsm.simulate(experiment.replace(controller=with_linear_manifold(experiment.controller)))
     fotsm_times = np.diff([convergence_time(paper_results[case].t, paper_results[case].x, tol) for tol in (1e-2, 1e-3, 1e-4, 1e-5)])
     linear_times = np.diff([convergence_time(linear.t, linear.x, tol) for tol in (1e-2, 1e-3, 1e-4)])
     assert np.all((0.9 < linear_times) & (linear_times < 1.4))

@@ -122,7 +122,7 @@ def test_a_diverging_run_stops_with_its_time_and_state() -> None:
 )
 def test_bad_experiments_are_refused(fields: dict, message: str) -> None:
     with pytest.raises(ConfigurationError, match=message):
-        fotsm.paper_case(1).with_changes(**fields)
+        fotsm.paper_case(1).replace(**fields)
 
 
 def test_bad_simulate_arguments_are_refused() -> None:

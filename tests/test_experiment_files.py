@@ -25,9 +25,9 @@ SMALL = CASE2_FILE
 @pytest.mark.parametrize("case", [1, 2, 3, 4])
 def test_each_example_file_gives_the_numbers_of_fotsm_reproduce(case: int, paper_results: dict, tmp_path: Path) -> None:
     run = run_experiment_file(EXAMPLES / f"paper_case{case}.toml", tmp_path)
-    reproduced = summarize(paper_results[case], TOLERANCES).as_dict()  # what `fotsm reproduce` measures
+    reproduced = summarize(paper_results[case], TOLERANCES).as_json()  # what `fotsm reproduce` measures
     assert run.stopped is None and run.result.engine == "compiled"
-    assert run.metrics.as_dict() == pytest.approx(reproduced, rel=1e-12)
+    assert run.metrics.as_json() == pytest.approx(reproduced, rel=1e-12)
     written = json.loads((tmp_path / "metrics.json").read_text())
     assert written["metrics"]["t_conv_0.001"] == pytest.approx(reproduced["t_conv_0.001"], rel=1e-12)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(written["files"])
@@ -47,7 +47,7 @@ def test_a_builtin_plant_and_a_controller_model_given_as_text() -> None:
     text = SMALL.replace('order = 2\nf = "x2**3"\nd = "amplitude*sin(frequency*t)"\nb = 1\n', 'builtin = "paper-2nd-order"\n')
     text = text.replace("[system.parameters]\namplitude = 0.1\nfrequency = 20.0\n", "")
     builtin = fotsm.simulate(load_experiment_from(text))
-    paper = fotsm.simulate(fotsm.paper_case(2, Ts=1e-3).with_changes(T=3.0))
+    paper = fotsm.simulate(fotsm.paper_case(2, Ts=1e-3).replace(T=3.0))
     np.testing.assert_array_equal(builtin.x, paper.x)
     model_based = SMALL.replace('kind = "model-free"', 'kind = "model-based"').replace("k_eta = 40", "k_eta = 3")
     wrong_model = model_based.replace("chi = 5", 'f = "0.5*x2**3 - amplitude"\nb = "1.2"')

@@ -84,7 +84,7 @@ def test_coriolis_matrix_gives_the_bias_of_the_dynamics() -> None:
 
 
 @pytest.mark.parametrize(("arm", "x0"), [
-    (feng_two_link_arm().with_changes(gravity=0.0, disturbance=None), [1.0, 1.5, 2.0, -3.0]),
+    (feng_two_link_arm().replace(gravity=0.0, disturbance=None), [1.0, 1.5, 2.0, -3.0]),
     (random_arm(3, seed=21, gravity=0.0, friction=False), [0.3, -0.8, 1.2, 1.5, -2.0, 2.5]),
     (random_arm(3, seed=22, gravity=G, friction=False), [0.3, -0.8, 1.2, 1.5, -2.0, 2.5]),
 ])
@@ -190,7 +190,7 @@ def test_the_benchmark_is_the_published_model_with_gravity_on_cos_q1() -> None:
 
 def test_a_payload_change_adds_a_point_mass_at_the_tip_at_its_time() -> None:
     arm = feng_two_link_arm().with_payload_change(0.75, 5.0)
-    heavier = feng_two_link_arm().with_changes(links=(arm.links[0], Link(mass=2.25, length=0.8, com=0.8, inertia=0.0, rotor_inertia=5.0)))
+    heavier = feng_two_link_arm().replace(links=(arm.links[0], Link(mass=2.25, length=0.8, com=0.8, inertia=0.0, rotor_inertia=5.0)))
     q = np.array([0.4, 1.1])
     assert arm.payload_at(4.999) == 0.0 and arm.payload_at(5.0) == 0.75
     np.testing.assert_allclose(arm.mass_matrix(q, t=4.999), feng_two_link_arm().mass_matrix(q), rtol=1e-14)
@@ -200,7 +200,7 @@ def test_a_payload_change_adds_a_point_mass_at_the_tip_at_its_time() -> None:
 
 def test_the_disturbance_enters_as_a_joint_torque() -> None:
     arm = feng_two_link_arm()
-    calm = arm.with_changes(disturbance=None)
+    calm = arm.replace(disturbance=None)
     x, t = np.array([0.2, 0.3, 0.5, -0.4]), 0.37
     d = np.array([2 * np.sin(t) + 0.5 * np.sin(200 * t), np.cos(2 * t) + 0.5 * np.sin(200 * t)])
     np.testing.assert_allclose(arm.dynamics(t, x, [1.0, 2.0]), calm.dynamics(t, x, np.array([1.0, 2.0]) + d), rtol=1e-12)
@@ -215,7 +215,7 @@ def test_the_disturbance_enters_as_a_joint_torque() -> None:
     (lambda: PlanarManipulator([Link(1.0, 1.0)], payload=-2.0), "payload must be >= 0; got -2"),
     (lambda: PlanarManipulator([Link(1.0, 1.0)], disturbance=SignalVector.zeros(2)), "disturbance must be a SignalVector of 1 components"),
     (lambda: PlanarManipulator([Link(1.0, 1.0, com=0.0, inertia=0.0)]), "the mass matrix is singular at q = 0"),
-    (lambda: feng_two_link_arm().with_changes(mass=3.0), "unknown manipulator parameter"),
+    (lambda: feng_two_link_arm().replace(mass=3.0), "unknown manipulator field"),
 ])
 def test_bad_parameters_are_named(build: object, message: str) -> None:
     with pytest.raises(ConfigurationError, match=message):

@@ -64,7 +64,7 @@ def test_the_paper_parameters_are_used() -> None:
 def test_the_network_contributes_nothing_measurable_in_case_1(paper_results: dict) -> None:
     """Freezing W (gamma = 1e12) leaves the convergence time of Case 1 unchanged."""
     experiment = fotsm.paper_case(1)
-    frozen = fotsm.simulate(experiment.with_changes(controller=experiment.controller.replace(gamma=1e12)))
+    frozen = fotsm.simulate(experiment.replace(controller=experiment.controller.replace(gamma=1e12)))
     learned = paper_results[1]
     assert np.max(np.abs(learned.network_output)) < 1e-3
     assert abs(convergence_time(frozen.t, frozen.x, 1e-3) - convergence_time(learned.t, learned.x, 1e-3)) < 1e-3

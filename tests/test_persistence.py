@@ -160,3 +160,16 @@ def test_a_learned_joint_space_controller_round_trips(tmp_path) -> None:  # type
     restored = fotsm.load_controller(path)
     np.testing.assert_array_equal(restored.state, controller.state)
     np.testing.assert_array_equal(np.array(restored.step(0.1, x)), np.array(controller.step(0.1, x)))
+
+
+V1_FILES = sorted((Path(__file__).parent / "data" / "controller_files_v1").glob("*.json"))
+
+
+@pytest.mark.parametrize("path", V1_FILES, ids=lambda path: path.stem)
+def test_files_written_before_the_codec_table_still_load(path: Path, tmp_path: Path) -> None:
+    """Files saved by the isinstance-ladder encoder (format version 1) load, pass their probes,
+    and are written again unchanged."""
+    restored = fotsm.load_controller(path)
+    again = tmp_path / path.name
+    save_controller(restored, again)
+    assert json.loads(again.read_text()) == json.loads(path.read_text())

@@ -7,7 +7,7 @@ import contextlib
 import math
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
@@ -58,3 +58,8 @@ def finite_or_none(value: float | None) -> float | None:
     """A result as a JSON number: None (null) for a missing, infinite (never reached) or NaN
     value, else the value as a float."""
     return None if value is None or not math.isfinite(value) else float(value)
+
+
+def finite_record(record: Mapping[str, Any]) -> dict[str, Any]:
+    """`record` with each float value through `finite_or_none`; other values as they are."""
+    return {key: finite_or_none(value) if isinstance(value, float) else value for key, value in record.items()}

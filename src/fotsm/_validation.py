@@ -2,13 +2,34 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from numbers import Real
+from typing import Any, Self
 
 import numpy as np
 
 from fotsm.errors import ConfigurationError
+
+
+def check_changes(what: str, changes: Iterable[str], allowed: Iterable[str]) -> None:
+    """Refuse names in `changes` that are not `allowed` fields of `what` (for `replace`)."""
+    known = set(allowed)
+    unknown = set(changes) - known
+    if unknown:
+        raise ConfigurationError(f"unknown {what} field(s) {', '.join(sorted(unknown))}; allowed: {', '.join(sorted(known))}")
+
+
+class Replaceable:
+    """`replace(**changes)`: a copy of a frozen dataclass with some fields changed, checked again
+    by its constructor; the one "copy with changes" of fotsm (as in dataclasses and python-control)."""
+
+    def replace(self, **changes: Any) -> Self:
+        """A copy with the fields in `changes` changed."""
+        fields = [field.name for field in dataclasses.fields(self) if field.init]  # type: ignore[arg-type]
+        check_changes(type(self).__name__, changes, fields)
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
 
 
 def format_array(values: object) -> str:

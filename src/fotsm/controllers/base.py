@@ -176,6 +176,16 @@ class SampledController:
         """A copy of the controller's internal state vector."""
         return self._state.copy()
 
+    @state.setter
+    def state(self, value: Any) -> None:
+        """Set the internal state (one saved earlier, of the same size and layout)."""
+        self._state[:] = vector("state", value, self._parts.initial_state.size)
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The design parameters: the constructor's keyword arguments (a copy), as `replace` takes them."""
+        return dict(self._config)
+
     def replace(self, **changes: Any) -> SampledController:
         """A new controller (in its initial state) with some design parameters changed."""
         unknown = set(changes) - set(self._config)

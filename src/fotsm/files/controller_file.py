@@ -32,6 +32,7 @@ import importlib
 import json
 import os
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from fractions import Fraction
 from numbers import Integral, Real
 from pathlib import Path
@@ -53,7 +54,6 @@ Controller = TypeVar("Controller", bound=SampledController)
 FORMAT = "fotsm controller"
 FORMAT_VERSION = 1
 FIELDS = ("class", "config", "law", "state_names", "state", "probes")
-DERIVATIVES = {kind.__name__: kind for kind in (BackwardDifference, FilteredDifference)}
 #: Sample times and measured states at which the saved outputs are checked at load.
 PROBE_TIMES = (0.0, 0.37, 1.9)
 PROBE_RELATIVE_TOLERANCE = 1e-12
@@ -63,7 +63,7 @@ def save_controller(controller: SampledController, path: str | os.PathLike[str])
     """Write `controller` (its parameters and its current state) to `path`, atomically."""
     if not isinstance(controller, SampledController):
         raise ControllerFileError(f"only a fotsm SampledController can be saved; got {controller!r}")
-    config = {key: _encode(key, value, controller) for key, value in controller._config.items()}
+    config = {key: _encode(key, value, controller) for key, value in controller.config.items()}
     parts = controller.law_parts()
     body = {
         "format": FORMAT,
@@ -103,7 +103,7 @@ def load_controller(
         raise ControllerFileError(
             f"{path}: no model function {', '.join(sorted(unused))} to give for this controller; it asks for: {asked}"
         )
-    config = {key: _decode(key, value, functions, path) for key, value in document["config"].items()}
+    config = {key: _decode(value, Decoding(key, functions, path)) for key, value in document["config"].items()}
     try:
         controller = kind(**config)
     except FotsmError as error:
@@ -172,7 +172,7 @@ def _restore(controller: SampledController, document: dict[str, Any], path: obje
     state = np.array(document["state"], dtype=np.float64)
     for probe in document["probes"]:
         _check_probe(controller, state, probe, path)
-    controller._state[:] = state
+    controller.state = state
 
 
 def _probes(controller: SampledController, state: np.ndarray) -> list[dict[str, Any]]:
@@ -219,93 +219,162 @@ def _check_probe(controller: SampledController, state: np.ndarray, saved: dict[s
 
 def _function_parameters(controller: SampledController) -> list[str]:
     """The names of the controller's parameters that are functions (f, b of a model)."""
-    return [key for key, value in controller._config.items() if _is_function(value)]
+    return [key for key, value in controller.config.items() if _is_function(value)]
 
 
 def _differences(controller: SampledController, document: dict[str, Any]) -> str:
     """The design parameters whose saved values differ from the controller's, for messages."""
     saved = document["config"]
-    own = {key: _encode(key, value, controller) for key, value in controller._config.items()}
+    own = {key: _encode(key, value, controller) for key, value in controller.config.items()}
     changed = [key for key in sorted(set(saved) | set(own)) if saved.get(key) != own.get(key)]
     if not changed:
         return "the packed law parameters differ: was the file written by another fotsm version?"
     return "; ".join(f"{key}: {_short(saved.get(key))} in the file, {_short(own.get(key))} here" for key in changed)
 
 
-def _encode(key: str, value: Any, controller: SampledController) -> Any:
-    """A design parameter as JSON: numbers, arrays, fractions, manifolds, networks,
-    derivative estimators, and functions (by name)."""
-    if value is None or isinstance(value, bool | str):
-        return value
-    if isinstance(value, Fraction):
-        return {"type": "fraction", "value": str(value)}
-    if isinstance(value, Integral):
-        return int(value)
-    if isinstance(value, Real):
-        return float(value)
-    if isinstance(value, FOTSMManifold):
-        exponents = {"alpha": str(value.alpha)} if value.alpha is not None else {"alphas": [str(a) for a in value.exponents]}
-        return {"type": "manifold", "beta": value.beta.tolist(), **exponents}
-    if isinstance(value, RBFNetwork):
-        return {"type": "rbf network", "centres": value.centres.tolist(), "widths": value.widths.tolist()}
-    if type(value) in DERIVATIVES.values():
-        return {"type": type(value).__name__, **dataclasses.asdict(value)}
-    if isinstance(value, Signal):
-        return {"type": "signal", "terms": [list(term) for term in value.terms]}
-    if isinstance(value, SignalVector):
-        return {"type": "signal vector", "components": [_encode(key, c, controller) for c in value.components]}
-    if isinstance(value, Link):
-        return {"type": "link", **dataclasses.asdict(value)}
-    if isinstance(value, PlanarManipulator):
-        config = {"links": value.links, **value._config()}
-        return {"type": "planar manipulator", **{name: _encode(key, v, controller) for name, v in config.items()}}
-    if _is_function(value):
-        return {"type": "function", "name": _function_name(value)}
-    if isinstance(value, np.ndarray | list | tuple):
-        return [_encode(key, entry, controller) for entry in value]
-    raise ControllerFileError(
-        f"cannot save {type(controller).__name__}: its parameter {key!r} is a {type(value).__name__}, which a "
-        "controller file cannot hold (it holds numbers, arrays, fractions, manifolds, RBF networks, derivative "
-        "estimators, signals, manipulators and functions)"
+@dataclass(frozen=True)
+class Decoding:
+    """What decoding a parameter needs besides its JSON: its name, the model functions given at
+    load, and the file (for messages)."""
+
+    key: str
+    functions: dict[str, Any]
+    path: object
+
+
+Encode = Callable[[Any, Callable[[Any], Any]], dict[str, Any]]
+Decode = Callable[[dict[str, Any], Callable[[Any], Any], Decoding], Any]
+
+
+@dataclass(frozen=True)
+class Codec:
+    """How one type of design parameter is written (`{"type": tag, ...fields}`) and read back.
+
+    `encode(value, encode_part)` gives the fields; `decode(fields, decode_part, decoding)` the
+    value; the `*_part` functions handle nested parameters (a signal vector's signals)."""
+
+    kind: type
+    tag: str
+    encode: Encode
+    decode: Decode
+
+
+def _encode_manifold(value: FOTSMManifold, part: Callable[[Any], Any]) -> dict[str, Any]:
+    exponents = {"alpha": str(value.alpha)} if value.alpha is not None else {"alphas": [str(a) for a in value.exponents]}
+    return {"beta": value.beta.tolist(), **exponents}
+
+
+def _decode_manifold(fields: dict[str, Any], part: Callable[[Any], Any], decoding: Decoding) -> FOTSMManifold:
+    if "alpha" in fields:
+        return FOTSMManifold(fields["beta"], Fraction(fields["alpha"]), check_alpha=False)
+    return FOTSMManifold(fields["beta"], alphas=[Fraction(a) for a in fields["alphas"]], check_alpha=False)
+
+
+def _dataclass_codec(kind: type, tag: str) -> Codec:
+    """A frozen dataclass of numbers, written as its fields."""
+    return Codec(
+        kind, tag,
+        lambda value, part: dataclasses.asdict(value),
+        lambda fields, part, decoding: kind(**fields),
     )
 
 
-def _decode(key: str, value: Any, functions: dict[str, Any], path: object) -> Any:
+def _decode_function(fields: dict[str, Any], part: Callable[[Any], Any], decoding: Decoding) -> Any:
+    return _model_function(decoding.key, fields["name"], decoding.functions, decoding.path)
+
+
+#: Every type of design parameter a file holds besides numbers, strings, None and lists.
+CODECS: tuple[Codec, ...] = (
+    Codec(
+        Fraction, "fraction",
+        lambda value, part: {"value": str(value)},
+        lambda fields, part, decoding: Fraction(fields["value"]),
+    ),
+    Codec(FOTSMManifold, "manifold", _encode_manifold, _decode_manifold),
+    Codec(
+        RBFNetwork, "rbf network",
+        lambda value, part: {"centres": value.centres.tolist(), "widths": value.widths.tolist()},
+        lambda fields, part, decoding: RBFNetwork(fields["centres"], fields["widths"]),
+    ),
+    _dataclass_codec(BackwardDifference, "BackwardDifference"),
+    _dataclass_codec(FilteredDifference, "FilteredDifference"),
+    Codec(
+        Signal, "signal",
+        lambda value, part: {"terms": [list(term) for term in value.terms]},
+        lambda fields, part, decoding: Signal(tuple(tuple(term) for term in fields["terms"])),
+    ),
+    Codec(
+        SignalVector, "signal vector",
+        lambda value, part: {"components": [part(c) for c in value.components]},
+        lambda fields, part, decoding: SignalVector([part(c) for c in fields["components"]]),
+    ),
+    _dataclass_codec(Link, "link"),
+    Codec(
+        PlanarManipulator, "planar manipulator",
+        lambda value, part: {name: part(entry) for name, entry in value.config.items()},
+        lambda fields, part, decoding: PlanarManipulator(**{name: part(entry) for name, entry in fields.items()}),
+    ),
+)
+BY_TYPE = {codec.kind: codec for codec in CODECS}
+BY_TAG = {codec.tag: codec for codec in CODECS}
+FUNCTION = "function"
+HOLDS = (
+    "numbers, arrays, fractions, manifolds, RBF networks, derivative estimators, signals, manipulators and functions"
+)
+
+
+def _codec_of(value: Any) -> Codec | None:
+    """The codec of `value`'s type or of the nearest base class that has one."""
+    return next((BY_TYPE[kind] for kind in type(value).__mro__ if kind in BY_TYPE), None)
+
+
+def _encode(key: str, value: Any, controller: SampledController) -> Any:
+    """A design parameter as JSON: a plain value, `{"type": tag, ...}` by `CODECS`, a function
+    by its name, or a list of these."""
+
+    def part(entry: Any) -> Any:
+        return _encode(key, entry, controller)
+
+    codec = _codec_of(value)
+    if codec is not None:
+        return {"type": codec.tag, **codec.encode(value, part)}
+    if value is None or isinstance(value, bool | str):
+        return value
+    if isinstance(value, Integral | Real):
+        return int(value) if isinstance(value, Integral) else float(value)
+    if _is_function(value):
+        return {"type": FUNCTION, "name": _function_name(value)}
+    if isinstance(value, np.ndarray | list | tuple):
+        return [part(entry) for entry in value]
+    raise ControllerFileError(
+        f"cannot save {type(controller).__name__}: its parameter {key!r} is a {type(value).__name__}, which a "
+        f"controller file cannot hold (it holds {HOLDS})"
+    )
+
+
+def _decode(value: Any, decoding: Decoding) -> Any:
     """The design parameter that `_encode` wrote."""
+
+    def part(entry: Any) -> Any:
+        return _decode(entry, decoding)
+
     if isinstance(value, list):
-        return [_decode(key, entry, functions, path) for entry in value]
+        return [part(entry) for entry in value]
     if not isinstance(value, dict):
         return value
+    tag = value.get("type")
     fields = {name: entry for name, entry in value.items() if name != "type"}
-    kind = value.get("type")
-    if kind == "fraction":
-        return Fraction(fields["value"])
-    if kind == "manifold":
-        if "alpha" in fields:
-            return FOTSMManifold(fields["beta"], Fraction(fields["alpha"]), check_alpha=False)
-        return FOTSMManifold(fields["beta"], alphas=[Fraction(a) for a in fields["alphas"]], check_alpha=False)
-    if kind == "rbf network":
-        return RBFNetwork(fields["centres"], fields["widths"])
-    if kind in DERIVATIVES:
-        return DERIVATIVES[kind](**fields)
-    if kind == "signal":
-        return Signal(tuple(tuple(term) for term in fields["terms"]))
-    if kind == "signal vector":
-        return SignalVector([_decode(key, c, functions, path) for c in fields["components"]])
-    if kind == "link":
-        return Link(**fields)
-    if kind == "planar manipulator":
-        decoded = {name: _decode(key, v, functions, path) for name, v in fields.items()}
-        return PlanarManipulator(**decoded)
-    if kind == "function":
-        return _model_function(key, fields["name"], functions, path)
-    raise ControllerFileError(f"{path}: the parameter {key!r} has an unknown type {kind!r}")
+    if tag == FUNCTION:
+        return _decode_function(fields, part, decoding)
+    if tag not in BY_TAG:
+        raise ControllerFileError(f"{decoding.path}: the parameter {decoding.key!r} has an unknown type {tag!r}")
+    return BY_TAG[tag].decode(fields, part, decoding)
 
 
 def _required_functions(document: dict[str, Any]) -> dict[str, str]:
     """{parameter: function name} of the file's parameters that are functions."""
     config = document["config"].items()
-    return {key: value["name"] for key, value in config if isinstance(value, dict) and value.get("type") == "function"}
+    return {key: value["name"] for key, value in config if isinstance(value, dict) and value.get("type") == FUNCTION}
 
 
 def _model_function(key: str, name: str, functions: dict[str, Any], path: object) -> Any:

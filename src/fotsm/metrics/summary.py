@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
+from fotsm._io import finite_record
 from fotsm.metrics.chattering import (
     control_energy,
     high_frequency_share,
@@ -37,12 +38,12 @@ class RunMetrics:
         """The convergence time at one of the summarised tolerances."""
         return self.convergence_times[tol]
 
-    def as_dict(self) -> dict[str, object]:
-        """JSON-ready: tolerances become `t_conv_<tol>` keys, inf becomes None."""
+    def as_json(self) -> dict[str, object]:
+        """JSON-ready: tolerances become `t_conv_<tol>` keys, inf (not reached) becomes None."""
         record = asdict(self)
         times = record.pop("convergence_times")
         flat = {f"t_conv_{tol:g}": value for tol, value in times.items()} | record
-        return {key: (None if isinstance(v, float) and math.isinf(v) else v) for key, v in flat.items()}
+        return finite_record(flat)
 
 
 def summarize(

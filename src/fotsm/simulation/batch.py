@@ -186,7 +186,7 @@ class BatchRun:
     ) -> None:
         if run.T < run.Ts:
             raise ConfigurationError(f"T must be at least one sample period Ts = {run.Ts:g}; got T = {run.T:g}")
-        self.prepared = PreparedRun(run.with_changes(T=run.Ts), engine, divergence_bound)  # checks, scratch arrays
+        self.prepared = PreparedRun(run.replace(T=run.Ts), engine, divergence_bound)  # checks, scratch arrays
         self.run = run
         self.loop = batch_loop if self.prepared.loop is closed_loop else interpreted(batch_loop)
         self.tolerance = float(tolerance)

@@ -179,11 +179,11 @@ def simulate(
         raise ConfigurationError(f"simulate takes an Experiment; got {type(experiment).__name__}")
     run = experiment
     if Ts is not None:
-        run = run.with_changes(controller=run.controller.with_sample_period(positive("Ts", Ts)))
+        run = run.replace(controller=run.controller.with_sample_period(positive("Ts", Ts)))
     if T is not None:
-        run = run.with_changes(T=positive("T", T))
+        run = run.replace(T=positive("T", T))
     if substeps is not None:
-        run = run.with_changes(substeps=positive_int("substeps", substeps))
+        run = run.replace(substeps=positive_int("substeps", substeps))
     prepared = PreparedRun(run, engine, divergence_bound)
     run.plant.check(run.t0, run.x0)
     started = time.perf_counter()

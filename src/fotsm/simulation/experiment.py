@@ -7,12 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import positive, positive_int, real_number, vector
+from fotsm._validation import Replaceable, positive, positive_int, real_number, vector
 from fotsm.errors import ConfigurationError
 
 
 @dataclass(frozen=True, eq=False)
-class Experiment:
+class Experiment(Replaceable):
     """What `simulate` runs: `plant` from `x0` at `t0` for `T` seconds under `controller`.
 
     The controller carries the sample period Ts (the only place it is stored); `substeps` is
@@ -46,13 +46,6 @@ class Experiment:
         period = self.Ts if Ts is None else Ts
         return int(np.floor(horizon / period + 1e-9)) + 1
 
-    def with_changes(self, **changes: Any) -> Experiment:
-        """A copy with some fields changed (a new plant, controller, x0, T, ...)."""
-        fields = {name: getattr(self, name) for name in self.__dataclass_fields__}
-        unknown = set(changes) - set(fields)
-        if unknown:
-            raise ConfigurationError(f"unknown experiment field(s): {', '.join(sorted(unknown))}")
-        return Experiment(**{**fields, **changes})
 
 
 def check_plant_and_controller(plant: Any, controller: Any) -> None:

@@ -7,11 +7,12 @@ from typing import Any
 
 import numpy as np
 
+from fotsm._validation import Replaceable
 from fotsm.errors import ConfigurationError
 
 
 @dataclass(frozen=True, eq=False)
-class SimulationResult:
+class SimulationResult(Replaceable):
     """Signals at the sample times $t_k$: `x[k]` is the state, `inputs[k]` the control held
     over $[t_k, t_{k+1})$, `logs[k]` the controller's logged signals (s first).
 

@@ -27,6 +27,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fotsm import _io
+from fotsm._io import finite_record
 from fotsm._validation import non_negative, positive, positive_int
 from fotsm.catalog.controllers import build_controller
 from fotsm.errors import ConfigurationError
@@ -136,7 +137,7 @@ class JointMetrics:
 
     def as_json(self) -> dict[str, object]:
         """JSON-ready: inf ("not reached") and NaN (no samples after the transient) become None."""
-        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
+        return finite_record(asdict(self))
 
 
 def settling_time(t: np.ndarray, error: np.ndarray, tol: float, dwell: float = DWELL) -> float:

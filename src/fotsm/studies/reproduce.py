@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from fotsm import _io
+from fotsm._io import finite_or_none
 from fotsm.catalog.paper import CASES, CONTROLLER_KINDS, DEFAULT_TS, paper_case
 from fotsm.controllers.paper.adaptive import P_GAIN
 from fotsm.metrics.convergence import convergence_time
@@ -52,15 +53,12 @@ class CaseOutcome:
     def as_json(self) -> dict[str, object]:
         """The record of `fotsm reproduce --json`; inf (did not converge) becomes null."""
 
-        def finite(value: float) -> float | None:
-            return None if math.isinf(value) else value
-
         m = self.metrics
         return {
             "case": self.case,
             "controller": self.controller,
-            "t_conv_1e-2": finite(m.convergence_time(1e-2)),
-            "t_conv_1e-3": finite(m.convergence_time(1e-3)),
+            "t_conv_1e-2": finite_or_none(m.convergence_time(1e-2)),
+            "t_conv_1e-3": finite_or_none(m.convergence_time(1e-3)),
             "max_abs_u": m.max_abs_u,
             "chattering": m.total_variation_rate,
             "high_frequency_share": m.high_frequency_share,
@@ -71,7 +69,7 @@ class CaseOutcome:
             "claim_holds": self.holds,
             "verdict": self.verdict,
             "max_abs_network_output": self.network_peak,
-            "t_conv_1e-3_frozen_network": finite(self.t_conv_frozen_network),
+            "t_conv_1e-3_frozen_network": finite_or_none(self.t_conv_frozen_network),
         }
 
 
@@ -104,7 +102,7 @@ def run_case(case: int, Ts: float = DEFAULT_TS) -> tuple[SimulationResult, CaseO
     claim = paper_claim(case)
     experiment = paper_case(case, Ts)
     result = simulate(experiment)
-    frozen = simulate(experiment.with_changes(controller=experiment.controller.replace(gamma=FROZEN_NETWORK_GAMMA)))
+    frozen = simulate(experiment.replace(controller=experiment.controller.replace(gamma=FROZEN_NETWORK_GAMMA)))
     metrics = summarize(result, TOLERANCES)
     holds, verdict = judge(claim, metrics)
     state_figure, input_figure = claim.figures

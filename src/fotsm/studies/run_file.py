@@ -10,7 +10,6 @@ writes all of these for the samples it reached, and says why it stopped.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from fotsm import _io
+from fotsm._io import finite_record
 from fotsm.controllers.joint.tracking import TrackingController
 from fotsm.errors import SimulationError
 from fotsm.files.experiment_file import load_experiment
@@ -46,12 +46,12 @@ class FileRun:
 
     def as_json(self) -> dict[str, Any]:
         """The record of metrics.json and `fotsm run --json` (inf and nan become null)."""
-        record = self.metrics.as_dict()
+        record = self.metrics.as_json()
         if self.stopped is not None:  # it did not converge, whatever its last samples say
             record.update({key: None for key in record if key.startswith("t_conv_")})
         u = self.result.u
         record.update(u_min=float(np.min(u)), u_max=float(np.max(u)))
-        record = {key: (None if isinstance(v, float) and not math.isfinite(v) else v) for key, v in record.items()}
+        record = finite_record(record)
         return {
             "name": self.name,
             "file": str(self.file),

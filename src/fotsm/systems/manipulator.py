@@ -17,12 +17,14 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from fotsm._validation import (
+    Replaceable,
+    check_changes,
     format_array,
     non_negative,
     positive,
@@ -53,7 +55,7 @@ DEFAULT_COULOMB_VELOCITY = 1e-2
 
 
 @dataclass(frozen=True)
-class Link:
+class Link(Replaceable):
     """A rigid link and its revolute joint.
 
     `com` is the distance of the centre of mass from the joint along the link (default: the
@@ -89,8 +91,8 @@ class Link:
     def scaled(self, factor: float) -> Link:
         """The link with mass, inertias and friction multiplied by `factor` (lengths kept)."""
         gain = positive("factor", factor)
-        return replace(
-            self, mass=gain * self.mass, inertia=gain * self.inertia, rotor_inertia=gain * self.rotor_inertia,  # type: ignore[operator]
+        return self.replace(
+            mass=gain * self.mass, inertia=gain * self.inertia, rotor_inertia=gain * self.rotor_inertia,  # type: ignore[operator]
             viscous=gain * self.viscous, coulomb=gain * self.coulomb,
         )
 
@@ -195,34 +197,31 @@ class PlanarManipulator(Plant):
         """n, the number of links and joints."""
         return len(self.links)
 
-    def _config(self) -> dict[str, Any]:
-        return dict(
-            gravity=self.gravity, payload=self.payload, disturbance=self.disturbance,
-            coulomb_velocity=self.coulomb_velocity, name=self.name,
-        )
+    @property
+    def config(self) -> dict[str, Any]:
+        """The constructor's arguments: links, gravity, payload, disturbance, coulomb_velocity, name."""
+        return {
+            "links": self.links, "gravity": self.gravity, "payload": self.payload, "disturbance": self.disturbance,
+            "coulomb_velocity": self.coulomb_velocity, "name": self.name,
+        }
 
-    def with_changes(self, **changes: Any) -> PlanarManipulator:
+    def replace(self, **changes: Any) -> PlanarManipulator:
         """A copy with some of links, gravity, payload, disturbance, coulomb_velocity, name changed."""
-        config = {"links": self.links, **self._config()}
-        unknown = set(changes) - set(config)
-        if unknown:
-            raise ConfigurationError(
-                f"unknown manipulator parameter(s) {', '.join(sorted(unknown))}; allowed: {', '.join(sorted(config))}"
-            )
-        config.update(changes)
-        return PlanarManipulator(config.pop("links"), **config)
+        config = self.config
+        check_changes("manipulator", changes, config)
+        return PlanarManipulator(**{**config, **changes})
 
     def with_payload_change(self, mass: float, at: float) -> PlanarManipulator:
         """The arm whose tip payload steps to `mass` (kg) at time `at` (s) (the schedule extended)."""
         time = real_number("payload change time", at)
         kept = tuple(entry for entry in self.payload if entry[0] < time)
-        return self.with_changes(payload=(*kept, (time, non_negative("payload mass", mass))))
+        return self.replace(payload=(*kept, (time, non_negative("payload mass", mass))))
 
     def scaled(self, factor: float, name: str | None = None) -> PlanarManipulator:
         """The arm with every mass, inertia, friction coefficient and payload times `factor`:
         a wrong nominal model for a controller (0.7 underestimates them by 30%)."""
         gain = positive("factor", factor)
-        return self.with_changes(
+        return self.replace(
             links=tuple(link.scaled(gain) for link in self.links),
             payload=tuple((time, gain * mass) for time, mass in self.payload),
             name=name or f"{self.name} (parameters x {gain:g})",

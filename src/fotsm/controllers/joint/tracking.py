@@ -19,7 +19,6 @@ $B = \\hat M^{-1}$ and $f = -\\hat M^{-1}\\hat h - \\ddot q_d$, so $\\tau = B^{-
 
 from __future__ import annotations
 
-import dataclasses
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -158,7 +157,7 @@ class TrackingController(SampledController):
         m = self.n_joints
         blocks = [result.x[:, k * m : (k + 1) * m] - self.reference.sample(result.t, k) for k in range(self.order)]
         names = tuple(f"e_{name}" for name in result.state_names[: m * self.order])
-        return dataclasses.replace(result, x=np.hstack(blocks), state_names=names)
+        return result.replace(x=np.hstack(blocks), state_names=names)
 
     def _describe_knowledge(self, z: np.ndarray) -> str:
         errors = z[: self.n_joints * self.order]

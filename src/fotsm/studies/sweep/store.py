@@ -15,7 +15,6 @@ resumed sweep) replaces its file with the same rows: none is duplicated.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -157,7 +156,3 @@ def read_results(path: str | Path) -> dict[str, np.ndarray]:
         table[names[i]] = words[:, k] == "true" if names[i] in ("converged", "diverged") else words[:, k]
     return {name: table[name] for name in names}
 
-
-def finite_or_none(value: float) -> float | None:
-    """JSON has no inf or nan: None stands for them."""
-    return float(value) if math.isfinite(value) else None

@@ -15,9 +15,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fotsm import _io
+from fotsm._io import finite_or_none
 from fotsm.files.experiment_file import config_document, config_toml
 from fotsm.kernels.status import Status
-from fotsm.studies.sweep.store import finite_or_none
 from fotsm.studies.sweep.study import Study
 
 HISTOGRAM = "convergence_times.png"
