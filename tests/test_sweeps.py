@@ -106,10 +106,19 @@ def test_grids_are_crossed_and_counted() -> None:
     assert {tuple(row) for row in values} == {(c, b, 7.0) for c in (1.0, 3.0, 5.0) for b in (10.0, 12.0)}
 
 
+
+def test_trajectories_are_spread_over_the_grid_as_evenly_as_possible() -> None:
+    """801 trajectories over 2 grid points: 401 and 400, alternating, whatever the split."""
+    study = Study(parse_config(SWEEP.replace("trajectories = 800", "trajectories = 801")))
+    assert study.n_trajectories == 801
+    column = study.columns.index("system.parameters.amplitude")
+    amplitudes = sample(study.parameters, 7, 0, 801)[:, column]
+    assert (np.sum(amplitudes == 0.1), np.sum(amplitudes == 1.0)) == (401, 400)
+    np.testing.assert_array_equal(sample(study.parameters, 7, 333, 801)[:, column], amplitudes[333:])
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (("trajectories = 800", "trajectories = 801"), "sweep.trajectories = 801 is not a multiple of the 2 grid points"),
         (("trajectories = 800", ""), "sweep.trajectories is required when a distribution is random"),
         (("low = -2.2\nhigh = 2.2", "low = [-2, -2, -2]\nhigh = 2"), "sweep.system.x0: low has 3 entries; the value has 2 component(s)"),
         (("[sweep.system.parameters.frequency]", "[sweep.system.parameters.mass]"), "sweep.system.parameters.mass: [system.parameters] has no 'mass'"),

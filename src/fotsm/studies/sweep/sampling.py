@@ -1,8 +1,9 @@
 """Every trajectory's parameters, drawn from the distributions of a [sweep] table.
 
 - Grids are crossed: a vector's components, then the grids of all parameters, in the order
-  the file gives them. Trajectory i takes grid point i mod G, so every grid point gets
-  N / G trajectories (N must be a multiple of G).
+  the file gives them. Trajectory i takes grid point i mod G, which spreads the N trajectories
+  over the G grid points as evenly as possible: each gets floor(N / G) of them, and the first
+  N mod G points one more.
 - Random draws are made in blocks of `BLOCK` trajectories, each block from its own generator
   seeded by (seed, the parameter's path, the block's number): trajectory i's values depend
   on the file and the seed only, not on how the trajectories are split into tasks, nor on

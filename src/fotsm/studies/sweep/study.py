@@ -164,10 +164,6 @@ class Study:
             if randomised:
                 raise ConfigurationError("sweep.trajectories is required when a distribution is random (uniform, normal)")
             return points
-        if given % points:
-            raise ConfigurationError(
-                f"sweep.trajectories = {given} is not a multiple of the {points} grid points; give a multiple of {points}"
-            )
         return given
 
     def bounds(self, index: int) -> tuple[int, int]:

@@ -1,0 +1,181 @@
+"""The README as written: every example file and sweep block runs, and each measured number it
+quotes is what the command that measures it prints.
+
+Tolerance: a quoted number must equal the measured one to the digits it shows (half a unit of
+its last digit, so "1.462" admits 1.4615 to 1.4625 and "7.9e-06" 7.85e-06 to 7.95e-06). The
+Performance table is not checked: it holds wall-clock times of one machine, measured by the
+scripts it names.
+"""
+
+from __future__ import annotations
+
+import re
+from decimal import Decimal
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fotsm
+from fotsm.metrics.convergence import residual_band
+from fotsm.studies.compare.report import render_table as render_comparison_table
+from fotsm.studies.compare.run import compare
+from fotsm.studies.manipulator import PayloadChange, run_manipulator
+from fotsm.studies.manipulator import render_table as render_manipulator_table
+from fotsm.studies.reproduce import run_case
+from fotsm.studies.run_file import run_experiment_file
+from fotsm.studies.sweep.run import prepare_sweep
+from fotsm.studies.sweep.sampling import sample
+
+README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[+-]?\d+)?")
+
+
+def toml_blocks() -> list[str]:
+    """The README's ```toml blocks, in order."""
+    return re.findall(r"```toml\n(.*?)```", README, flags=re.S)
+
+
+def readme_table(header: str) -> list[list[str]]:
+    """The rows (cells) of the README's markdown table whose header line starts with `header`."""
+    lines = README.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(header))
+    rows = []
+    for line in lines[start + 2 :]:
+        if not line.startswith("|"):
+            break
+        rows.append(cells(line))
+    return rows
+
+
+def cells(line: str) -> list[str]:
+    """The cells of a markdown table row (escaped pipes kept inside their cell)."""
+    return [cell.strip() for cell in re.split(r"(?<!\\)\|", line.strip())[1:-1]]
+
+
+def half_unit(quoted: str) -> float:
+    """Half a unit of the last digit `quoted` shows."""
+    exponent = Decimal(quoted).as_tuple().exponent
+    return 0.5 * 10.0 ** int(exponent)  # type: ignore[arg-type]
+
+
+def assert_quoted(quoted: str, measured: float, what: str) -> None:
+    """`measured`, shown to the digits of `quoted`, is `quoted`."""
+    assert abs(float(quoted) - measured) <= half_unit(quoted) * (1 + 1e-9), f"{what}: the README says {quoted}, measured {measured}"
+
+
+def assert_cells_match(quoted: str, printed: str, what: str) -> None:
+    """A README cell against the cell the command prints: the same words, the same numbers to
+    the digits the README shows."""
+    quoted_numbers, printed_numbers = NUMBER.findall(quoted), NUMBER.findall(printed)
+    assert NUMBER.sub("#", quoted) == NUMBER.sub("#", printed), f"{what}: the README says {quoted!r}, the command prints {printed!r}"
+    for a, b in zip(quoted_numbers, printed_numbers, strict=True):
+        assert_quoted(a, float(b), what)
+
+
+def assert_tables_match(header: str, printed: list[str]) -> None:
+    quoted = readme_table(header)
+    rows = [cells(line) for line in printed[2:]]
+    assert len(quoted) == len(rows), f"the README's table has {len(quoted)} rows; the command prints {len(rows)}"
+    for quoted_row, printed_row in zip(quoted, rows, strict=True):
+        for quoted_cell, printed_cell in zip(quoted_row, printed_row, strict=True):
+            assert_cells_match(quoted_cell, printed_cell, f"{quoted_row[0]} {quoted_row[1]}")
+
+
+def sentence(pattern: str) -> tuple[str, ...]:
+    """The groups of the one README passage that matches `pattern` (whitespace-insensitive)."""
+    found = re.search(pattern.replace(" ", r"\s+"), README)
+    assert found, f"the README no longer says {pattern!r}"
+    return found.groups()
+
+
+# --- the example files and sweep blocks, as written ---------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def my_plant(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    experiment, _sweep = toml_blocks()
+    path = tmp_path_factory.mktemp("readme") / "my_plant.toml"
+    path.write_text(experiment)
+    return path
+
+
+def test_the_example_experiment_file_runs(my_plant: Path) -> None:
+    run = run_experiment_file(my_plant, my_plant.parent / "out")
+    assert run.stopped is None
+    assert run.as_json()["metrics"]["t_conv_0.01"] is not None
+    assert {path.name for path in (my_plant.parent / "out").iterdir()} >= {"states.png", "control.png", "metrics.json", "trajectory.csv"}
+
+
+def test_the_example_sweep_block_runs_appended_to_the_example_file(my_plant: Path) -> None:
+    """The [sweep] block as written: 10000 trajectories spread over the 3 values of k_eta; its
+    first chunk is run (the whole sweep is the same kernel on more rows)."""
+    _experiment, block = toml_blocks()
+    path = my_plant.parent / "my_plant_sweep.toml"
+    path.write_text(my_plant.read_text() + block)
+    sweep = prepare_sweep(path, my_plant.parent / "sweep")
+    study = sweep.study
+    assert study.n_trajectories == 10000
+    k_eta = sample(study.parameters, study.spec.seed, 0, 10000)[:, study.columns.index("controller.k_eta")]
+    assert [int(np.sum(k_eta == k)) for k in (10, 20, 40)] == [3334, 3333, 3333]
+    chunk = study.run_chunk(0)
+    assert len(chunk.metrics) == study.bounds(0)[1] and np.all(np.isfinite(chunk.values))
+
+
+# --- the measured numbers ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("case", [1, 2, 3, 4])
+def test_the_reproduction_table(case: int) -> None:
+    """`fotsm reproduce` at Ts = 1e-4: times, max |u|, u range and whether the claim holds."""
+    row = next(r for r in readme_table("| case | controller | the paper reports |") if r[0] == str(case))
+    _result, outcome = run_case(case)
+    m = outcome.metrics
+    assert_quoted(row[3].removesuffix(" s"), m.convergence_time(1e-2), f"case {case} t_conv 1e-2")
+    assert_quoted(row[4].removesuffix(" s"), m.convergence_time(1e-3), f"case {case} t_conv 1e-3")
+    assert_quoted(row[5], m.max_abs_u, f"case {case} max abs u")
+    low, high = NUMBER.findall(row[6])
+    assert_quoted(low, outcome.u_range[0], f"case {case} min u")
+    assert_quoted(high, outcome.u_range[1], f"case {case} max u")
+    assert row[7] == ("yes" if outcome.holds else "no")
+
+
+def test_case_4_at_a_coarser_sample_period_rests_in_the_quoted_band() -> None:
+    (band,) = sentence(r"at Ts = 1e-3, Case 4 rests in a band of (\S+) and never meets")
+    result = fotsm.simulate(fotsm.paper_case(4, Ts=1e-3))
+    assert_quoted(band, residual_band(result.t, result.x), "Case 4 band at Ts = 1e-3")
+
+
+def test_the_comparison_table_of_case_2() -> None:
+    """`fotsm compare --case 2` at Ts = 1e-4, every cell."""
+    assert_tables_match("| controller | needs | t_conv 1e-2 (s) |", render_comparison_table(compare(2)).splitlines())
+
+
+def test_the_mismatched_third_order_plant_sentence() -> None:
+    """`fotsm compare --case 3 --plant mismatch-3rd-order`: which model-using laws converge at K = 3."""
+    feng, smc = sentence(r"in third order Feng's law converges \(t_conv\(1e-3\) = (\S+) s\) and so does the linear SMC \((\S+) s\)")
+    times = {o.contender.label: o.metrics.convergence_time(1e-3) for o in compare(3, "mismatch-3rd-order").outcomes if o.metrics}
+    assert_quoted(feng, times["feng-2014"], "feng-2014 on mismatch-3rd-order")
+    assert_quoted(smc, times["linear-smc"], "linear-smc on mismatch-3rd-order")
+
+
+@pytest.fixture(scope="module")
+def manipulator_outcomes(tmp_path_factory: pytest.TempPathFactory) -> list:  # type: ignore[type-arg]
+    """`fotsm run manipulator --payload-change 0.75@5`."""
+    return run_manipulator(out_dir=tmp_path_factory.mktemp("manipulator"), payload_change=PayloadChange.parse("0.75@5"))
+
+
+def test_the_manipulator_table(manipulator_outcomes: list) -> None:  # type: ignore[type-arg]
+    printed = render_manipulator_table(manipulator_outcomes, PayloadChange.parse("0.75@5"))
+    assert_tables_match("| controller | joint | RMS error after", printed)
+
+
+def test_the_manipulator_torque_ratios(manipulator_outcomes: list) -> None:  # type: ignore[type-arg]
+    """How many times smoother each FOTSM law's torques are than the linear SMC's, per joint."""
+    quoted = sentence(r"torques (\d+) to (\d+) times \(model free\) and (\d+) to (\d+) times \(model based\) smoother")
+    chattering = {o.controller: [j.chattering for j in o.joints] for o in manipulator_outcomes}
+    smc = np.array(chattering["joint-linear-smc"])
+    for (low, high), law in zip((quoted[:2], quoted[2:]), ("decentralised-model-free", "multi-joint-model-based"), strict=True):
+        ratios = smc / np.array(chattering[law])  # joint by joint
+        assert_quoted(low, float(ratios.min()), f"{law}: least ratio")
+        assert_quoted(high, float(ratios.max()), f"{law}: largest ratio")
