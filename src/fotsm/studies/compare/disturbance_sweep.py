@@ -1,7 +1,7 @@
 """`fotsm compare --disturbance-sweep`: how each controller of a comparison copes with
 disturbances d = A sin(omega t) beyond the paper's 0.1 sin(20 t).
 
-Every controller keeps its matched design for the paper's disturbance (`compare.matched_design`):
+Every controller keeps its matched design for the paper's disturbance (`compare.design.matched_design`):
 the sweep asks what a fixed design survives, not what a redesign could do. A run converges
 when it does not stop and max_i |x_i| stays below `tol` over the last 20% of the horizon (its
 residual band). For each design the table sets the outcome against the disturbances its theory
