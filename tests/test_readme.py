@@ -33,7 +33,7 @@ NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[+-]?\d+)?")
 
 def toml_blocks() -> list[str]:
     """The README's ```toml blocks, in order."""
-    return re.findall(r"```toml\n(.*?)```", README, flags=re.S)
+    return re.findall(r"```toml\n(.*?)```", README, flags=re.DOTALL)
 
 
 def readme_table(header: str) -> list[list[str]]:
