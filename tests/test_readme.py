@@ -9,6 +9,8 @@ scripts it names.
 
 from __future__ import annotations
 
+import functools
+import math
 import re
 from decimal import Decimal
 from pathlib import Path
@@ -17,9 +19,9 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm.metrics.convergence import residual_band
+from fotsm.metrics.convergence import convergence_time, residual_band
 from fotsm.studies.compare.report import render_table as render_comparison_table
-from fotsm.studies.compare.run import compare
+from fotsm.studies.compare.run import Comparison, Outcome, compare
 from fotsm.studies.manipulator import PayloadChange, run_manipulator
 from fotsm.studies.manipulator import render_table as render_manipulator_table
 from fotsm.studies.reproduce import run_case
@@ -146,17 +148,74 @@ def test_case_4_at_a_coarser_sample_period_rests_in_the_quoted_band() -> None:
     assert_quoted(band, residual_band(result.t, result.x), "Case 4 band at Ts = 1e-3")
 
 
+@functools.cache
+def run_comparison(case: int, plant: str) -> Comparison:
+    """`fotsm compare --case N --plant NAME` (run once per session)."""
+    return compare(case, plant)
+
+
+def comparison(case: int, plant: str = "paper") -> dict[str, Outcome]:
+    """The outcomes of `fotsm compare --case N --plant NAME` by contender label."""
+    return {o.contender.label: o for o in run_comparison(case, plant).outcomes}
+
+
+def t_conv(outcome: Outcome) -> float:
+    assert outcome.metrics is not None, f"{outcome.contender.label} stopped: {outcome.failure}"
+    return outcome.metrics.convergence_time(1e-3)
+
+
 def test_the_comparison_table_of_case_2() -> None:
     """`fotsm compare --case 2` at Ts = 1e-4, every cell."""
-    assert_tables_match("| controller | needs | t_conv 1e-2 (s) |", render_comparison_table(compare(2)).splitlines())
+    printed = render_comparison_table(run_comparison(2, "paper"))
+    assert_tables_match("| controller | needs | t_conv 1e-2 (s) |", printed.splitlines())
 
 
-def test_the_mismatched_third_order_plant_sentence() -> None:
-    """`fotsm compare --case 3 --plant mismatch-3rd-order`: which model-using laws converge at K = 3."""
+def test_the_model_free_claim_on_the_mismatched_plants(paper_results: dict[int, fotsm.SimulationResult]) -> None:
+    """The bullet "The model-free law needs no model", from `fotsm compare --case N --plant
+    mismatch-...` (N = 1 to 4) and `fotsm compare --case 3`."""
+    second, third = comparison(1, "mismatch-2nd-order"), comparison(3, "mismatch-3rd-order")
+    quoted = sentence(r"the unchanged model-free law converges: t_conv\(1e-3\) = (\S+) s, against (\S+) s on the "
+                      r"paper's plant; on `mismatch-3rd-order` (\S+) s against (\S+) s")
+    measured = (
+        t_conv(second["model-free (paper)"]), convergence_time(paper_results[2].t, paper_results[2].x, 1e-3),
+        t_conv(third["model-free (paper)"]), convergence_time(paper_results[4].t, paper_results[4].x, 1e-3),
+    )
+    for text, value in zip(quoted, measured, strict=True):
+        assert_quoted(text, value, "model-free law on the mismatched plants")
+    bands = sentence(r"does not converge \(band (\S+); third order (\S+)\)")
+    for text, outcome in zip(bands, (second["model-based (paper)"], third["model-based (paper)"]), strict=True):
+        assert outcome.metrics is not None
+        assert_quoted(text, outcome.metrics.residual_band, "model-based law on the mismatched plants: band")
+    assert all(not o.metrics or math.isinf(t_conv(o)) for o in second.values() if "model f, b" in o.contender.needs)
     feng, smc = sentence(r"in third order Feng's law converges \(t_conv\(1e-3\) = (\S+) s\) and so does the linear SMC \((\S+) s\)")
-    times = {o.contender.label: o.metrics.convergence_time(1e-3) for o in compare(3, "mismatch-3rd-order").outcomes if o.metrics}
-    assert_quoted(feng, times["feng-2014"], "feng-2014 on mismatch-3rd-order")
-    assert_quoted(smc, times["linear-smc"], "linear-smc on mismatch-3rd-order")
+    assert_quoted(feng, t_conv(third["feng-2014"]), "feng-2014 on mismatch-3rd-order")
+    assert_quoted(smc, t_conv(third["linear-smc"]), "linear-smc on mismatch-3rd-order")
+    assert all(math.isinf(t_conv(third[label])) for label in ("linear-smc-sat", "super-twisting", "model-based (paper)"))
+    own_gain = sentence(r"K = 40, the model-based law converges \((\S+) s\) and so does Feng's \((\S+) s\); at K = 50 in "
+                        r"third order they take (\S+) s and (\S+) s")
+    k40, k50 = comparison(2, "mismatch-2nd-order"), comparison(4, "mismatch-3rd-order")
+    measured = (t_conv(k40["model-based, k+eta = 40"]), t_conv(k40["feng-2014"]), t_conv(k50["model-based, k+eta = 50"]), t_conv(k50["feng-2014"]))
+    for text, value in zip(own_gain, measured, strict=True):
+        assert_quoted(text, value, "model-using laws at the model-free law's gain")
+    stops = sentence(r"k \+ eta = 3 diverges on the mismatched plant \(at (\S+) s\), and on the paper's own third-order "
+                     r"plant too \(at (\S+) s\)")
+    for text, outcome in zip(stops, (second["model-free, k+eta = 3"], comparison(3)["model-free, k+eta = 3"]), strict=True):
+        assert outcome.failure is not None
+        assert_quoted(text, float(outcome.result.t[-1]), "model-free law at k + eta = 3: stopped")
+
+
+def test_the_finite_time_convergence_bullet(paper_results: dict[int, fotsm.SimulationResult]) -> None:
+    """Convergence times over the tolerances 1e-2 to 1e-5 (`fotsm reproduce`), and on the linear
+    manifold (`fotsm compare --case 1`, "model-based, linear")."""
+    tolerances = (1e-2, 1e-3, 1e-4, 1e-5)
+    for case in (1, 3):
+        quoted = sentence(rf"Case {case}: (\S+), (\S+), (\S+), (\S+) s[;)]")
+        result = paper_results[case]
+        for text, tol in zip(quoted, tolerances, strict=True):
+            assert_quoted(text.rstrip(","), convergence_time(result.t, result.x, tol), f"Case {case} t_conv({tol:g})")
+    linear = comparison(1)["model-based, linear"].result
+    for text, tol in zip(sentence(r"\(Case 1: (\S+), (\S+), (\S+) s\)"), tolerances, strict=False):
+        assert_quoted(text, convergence_time(linear.t, linear.x, tol), f"Case 1, linear manifold, t_conv({tol:g})")
 
 
 @pytest.fixture(scope="module")
