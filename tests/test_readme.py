@@ -2,9 +2,13 @@
 quotes is what the command that measures it prints.
 
 Tolerance: a quoted number must equal the measured one to the digits it shows (half a unit of
-its last digit, so "1.462" admits 1.4615 to 1.4625 and "7.9e-06" 7.85e-06 to 7.95e-06). The
-Performance table is not checked: it holds wall-clock times of one machine, measured by the
-scripts it names.
+its last digit, so "1.462" admits 1.4615 to 1.4625 and "7.9e-06" 7.85e-06 to 7.95e-06).
+
+Checked: the tables of the reproduction, of the Case 2 comparison and of the manipulator, and
+the passages on the reproduction, finite-time convergence, the mismatched plants, the torque
+ratios and Case 4 at Ts = 1e-3. Not checked: the Performance table (wall-clock times of one
+machine, printed by the scripts it names), and the chattering, network and disturbance-sweep
+passages of the comparison section.
 """
 
 from __future__ import annotations
@@ -140,6 +144,15 @@ def test_the_reproduction_table(case: int) -> None:
     assert_quoted(low, outcome.u_range[0], f"case {case} min u")
     assert_quoted(high, outcome.u_range[1], f"case {case} max u")
     assert row[7] == ("yes" if outcome.holds else "no")
+
+
+def test_the_reproduction_passage(paper_results: dict[int, fotsm.SimulationResult]) -> None:
+    """"Case 1 is within 1e-3 of the origin from ... s", and the early values of u."""
+    for case, text in zip((1, 3), sentence(r"Case 1 is within 1e-3 of the origin from (\S+) s \(paper: 1.8 s\), Case 3 from (\S+) s"), strict=True):
+        result = paper_results[case]
+        assert_quoted(text, convergence_time(result.t, result.x, 1e-3), f"Case {case} t_conv(1e-3)")
+    for case, text in zip((2, 4), sentence(r"the model-free u dips to (\S+) \(Case 2\) and (\S+)"), strict=True):
+        assert_quoted(text, float(np.min(paper_results[case].u)), f"Case {case} min u")
 
 
 def test_case_4_at_a_coarser_sample_period_rests_in_the_quoted_band() -> None:
