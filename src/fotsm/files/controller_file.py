@@ -9,6 +9,11 @@ state, and checks that the rebuilt controller gives, at a few probe samples, the
 with the file (to 1e-12). The restored controller then continues exactly where the saved
 one stopped, in this process or another.
 
+Each type of design parameter has one `Codec` in the table `CODECS` (its type, its tag, an
+encode and a decode function): a parameter is written as `{"type": tag, ...fields}`, and
+numbers, strings, None and lists as themselves. The file reads the controller only through
+its public `config` and `state`.
+
 Model functions (the model-based law's f and b) cannot be written to a file in general (a
 lambda, a closure, a compiled function). The file records their names and the controller's
 outputs at the probe samples; at load they must be given again (`load_controller(path, f=...,
