@@ -29,7 +29,7 @@ BATCH = 8
 def every_model(experiment: fotsm.Experiment) -> fotsm.Experiment:
     """The experiment with every sensor and actuator model on."""
     n = experiment.plant.n_states
-    return experiment.with_changes(
+    return experiment.replace(
         sensor=fotsm.SensorModel(noise_std=1e-5, resolution=[2 * np.pi / 4096] * n, delay=2, seed=1),
         actuator=fotsm.ActuatorModel(u_max=1e3, rate_limit=1e6, resolution=1e-4, time_constant=1e-4, computation_delay=True),
     )

@@ -24,7 +24,7 @@ RANDOM123 = [
 
 
 def case2(T: float = 2.0, Ts: float = 1e-3, **models: object) -> fotsm.Experiment:
-    return fotsm.paper_case(2, Ts=Ts).with_changes(T=T, **models)
+    return fotsm.paper_case(2, Ts=Ts).replace(T=T, **models)
 
 
 def step_loop(experiment: fotsm.Experiment) -> tuple[np.ndarray, np.ndarray]:
@@ -56,7 +56,7 @@ def test_philox_gives_the_known_answers_compiled_and_interpreted(counter, key, e
 def test_with_every_model_off_the_loop_is_the_ideal_loop_bit_for_bit() -> None:
     experiment = case2()
     ideal = fotsm.simulate(experiment)
-    explicit = fotsm.simulate(experiment.with_changes(sensor=fotsm.SensorModel(), actuator=fotsm.ActuatorModel(time_constant=0.0)))
+    explicit = fotsm.simulate(experiment.replace(sensor=fotsm.SensorModel(), actuator=fotsm.ActuatorModel(time_constant=0.0)))
     states, inputs = step_loop(experiment)
     for result in (ideal, explicit):
         assert np.array_equal(result.x, states) and np.array_equal(result.u, inputs)
@@ -114,8 +114,8 @@ def uncontrolled_oscillator() -> fotsm.Experiment:
 def test_a_measurement_delay_shifts_the_undelayed_run_by_d_samples(d: int) -> None:
     experiment = uncontrolled_oscillator()
     for noise in ({}, {"noise_std": 1e-3, "seed": 4}):
-        undelayed = fotsm.simulate(experiment.with_changes(sensor=fotsm.SensorModel(**noise)))
-        delayed = fotsm.simulate(experiment.with_changes(sensor=fotsm.SensorModel(delay=d, **noise)))
+        undelayed = fotsm.simulate(experiment.replace(sensor=fotsm.SensorModel(**noise)))
+        delayed = fotsm.simulate(experiment.replace(sensor=fotsm.SensorModel(delay=d, **noise)))
         assert np.array_equal(delayed.x, undelayed.x)
         assert np.array_equal(delayed.u[d:], undelayed.u[:-d]) and np.all(delayed.u[:d] == 0.0)
         assert np.array_equal(delayed.logs[d:], undelayed.logs[:-d]) and np.all(np.isnan(delayed.logs[:d]))
@@ -124,7 +124,7 @@ def test_a_measurement_delay_shifts_the_undelayed_run_by_d_samples(d: int) -> No
 def test_a_computation_delay_applies_u_one_sample_later() -> None:
     experiment = uncontrolled_oscillator()
     now = fotsm.simulate(experiment)
-    later = fotsm.simulate(experiment.with_changes(actuator=fotsm.ActuatorModel(computation_delay=True)))
+    later = fotsm.simulate(experiment.replace(actuator=fotsm.ActuatorModel(computation_delay=True)))
     assert later.u[0] == 0.0 and np.array_equal(later.u[1:], now.u[:-1])
     assert np.array_equal(later.signal("u_command"), now.u)
 
@@ -186,7 +186,7 @@ def test_the_manipulator_takes_models_per_joint() -> None:
 
     experiment = manipulator_experiment(T=0.5)
     limits = [60.0, 20.0]
-    noisy = experiment.with_changes(
+    noisy = experiment.replace(
         sensor=fotsm.SensorModel(resolution=[2 * np.pi / 4096] * 2 + [1e-3] * 2, delay=1),
         actuator=fotsm.ActuatorModel(u_max=limits, computation_delay=True),
     )

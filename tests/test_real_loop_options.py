@@ -45,7 +45,8 @@ def test_levant_differentiates_a_smooth_signal_and_rejects_noise_better_than_a_d
         stages = LevantDifferentiator(8.0 * 2, order).stages()  # |f^(r+1)| <= 2^(r+1) <= 16
         z = np.zeros(order + 1)
         memory = np.zeros(3)
-        estimates = np.array([differentiate(f, memory, Ts, 2.0, 0.0, 2.0, stages, z) for f in signal])
+        estimator = np.array([2.0, 0.0, 2.0])  # Levant, initial estimate 2 = f'(0)
+        estimates = np.array([differentiate(f, memory, Ts, estimator, stages, z) for f in signal])
         assert np.max(np.abs(estimates[2000:] - derivative[2000:])) < 0.05
     noisy = signal + 1e-4 * rng.standard_normal(t.size)
     z, stages = np.zeros(3), LevantDifferentiator(16.0, 2).stages()
@@ -60,11 +61,11 @@ def test_levant_differentiates_a_smooth_signal_and_rejects_noise_better_than_a_d
 
 
 def test_clamping_limits_the_model_based_output_and_shortens_the_recovery() -> None:
-    experiment = fotsm.paper_case(1, Ts=1e-3).with_changes(T=6.0)  # unconstrained max|u| = 10
+    experiment = fotsm.paper_case(1, Ts=1e-3).replace(T=6.0)  # unconstrained max|u| = 10
     limit = 2.5
-    plain = fotsm.simulate(experiment.with_changes(actuator=fotsm.ActuatorModel(u_max=limit)))
+    plain = fotsm.simulate(experiment.replace(actuator=fotsm.ActuatorModel(u_max=limit)))
     controller = experiment.controller.replace(anti_windup=fotsm.AntiWindup(u_max=limit, method="clamping"))
-    guarded = fotsm.simulate(experiment.with_changes(controller=controller))
+    guarded = fotsm.simulate(experiment.replace(controller=controller))
     assert np.max(np.abs(guarded.u)) <= limit  # the law limits its own output: no actuator model here
     assert convergence_time(guarded.t, guarded.x, 1e-2) < 0.75 * convergence_time(plain.t, plain.x, 1e-2)
     controller.reset()
@@ -74,30 +75,30 @@ def test_clamping_limits_the_model_based_output_and_shortens_the_recovery() -> N
 
 @pytest.mark.parametrize("method", ["clamping", "back-calculation"])
 def test_anti_windup_of_the_model_free_filter_keeps_the_loop_from_diverging(method: str) -> None:
-    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=8.0)  # unconstrained max|u| = 7.6
+    experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=8.0)  # unconstrained max|u| = 7.6
     actuator = fotsm.ActuatorModel(u_max=1.9)
     with pytest.raises(fotsm.DivergenceError):
-        fotsm.simulate(experiment.with_changes(actuator=actuator))
+        fotsm.simulate(experiment.replace(actuator=actuator))
     controller = experiment.controller.replace(anti_windup=fotsm.AntiWindup(u_max=1.9, method=method))
-    result = fotsm.simulate(experiment.with_changes(controller=controller, actuator=actuator))
+    result = fotsm.simulate(experiment.replace(controller=controller, actuator=actuator))
     assert convergence_time(result.t, result.x, 1e-2) < 5.0
 
 
 def test_regularisation_cuts_the_noise_driven_variation_of_the_model_based_law() -> None:
-    experiment = fotsm.paper_case(1).with_changes(T=3.0, sensor=fotsm.SensorModel(noise_std=1e-5, seed=2))
+    experiment = fotsm.paper_case(1).replace(T=3.0, sensor=fotsm.SensorModel(noise_std=1e-5, seed=2))
     exact = fotsm.simulate(experiment)
-    smooth = fotsm.simulate(experiment.with_changes(controller=regularised(experiment.controller, 1e-3)))
-    ideal = fotsm.simulate(experiment.with_changes(sensor=fotsm.SensorModel()))
+    smooth = fotsm.simulate(experiment.replace(controller=regularised(experiment.controller, 1e-3)))
+    ideal = fotsm.simulate(experiment.replace(sensor=fotsm.SensorModel()))
     assert total_variation_rate(exact.t, exact.u) > 30 * total_variation_rate(ideal.t, ideal.u)
     assert total_variation_rate(smooth.t, smooth.u) < total_variation_rate(exact.t, exact.u) / 4
 
 
 def test_the_options_run_alike_in_the_engine_and_the_batch_kernel() -> None:
-    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=2.0)
+    experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=2.0)
     controller = regularised(experiment.controller, 1e-3).replace(
         derivative=LevantDifferentiator(1000.0, 1), anti_windup=fotsm.AntiWindup(u_max=5.0, method="back-calculation")
     )
-    run = experiment.with_changes(controller=controller)
+    run = experiment.replace(controller=controller)
     result = fotsm.simulate(run)
     row = BatchRun(run).execute(run.x0)[0]
     assert row[4] == np.max(np.abs(result.u)) <= 5.0

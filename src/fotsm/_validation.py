@@ -2,13 +2,35 @@
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from numbers import Real
+from typing import Any, Self
 
 import numpy as np
 
 from fotsm.errors import ConfigurationError
+
+
+def check_changes(what: str, changes: Iterable[str], allowed: Iterable[str]) -> None:
+    """Refuse names in `changes` that are not `allowed` fields of `what` (for `replace`)."""
+    known = set(allowed)
+    unknown = set(changes) - known
+    if unknown:
+        raise ConfigurationError(f"unknown {what} field(s) {', '.join(sorted(unknown))}; allowed: {', '.join(sorted(known))}")
+
+
+class Replaceable:
+    """`replace(**changes)`: a copy of a frozen dataclass with some fields changed, checked again
+    by its constructor; the one "copy with changes" of fotsm (as in dataclasses and python-control)."""
+
+    def replace(self, **changes: Any) -> Self:
+        """A copy with the fields in `changes` changed."""
+        fields = [field.name for field in dataclasses.fields(self) if field.init]  # type: ignore[arg-type]
+        check_changes(type(self).__name__, changes, fields)
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
 
 
 def format_array(values: object) -> str:
@@ -81,3 +103,22 @@ def one_of(name: str, value: object, allowed: Sequence[str]) -> str:
     if value not in allowed:
         raise ConfigurationError(f"{name} must be one of {', '.join(map(repr, allowed))}; got {value!r}")
     return str(value)
+
+
+def protocol_members(protocol: type) -> tuple[str, ...]:
+    """The public members a `typing.Protocol` declares: its annotated attributes, methods and
+    properties, in the order written."""
+    annotated = [name for name in getattr(protocol, "__annotations__", {}) if not name.startswith("_")]
+    defined = [
+        name for name, member in vars(protocol).items()
+        if not name.startswith("_") and (inspect.isfunction(member) or isinstance(member, property))
+    ]
+    return tuple(dict.fromkeys([*annotated, *defined]))
+
+
+def require_members(what: str, value: object, protocol: type) -> None:
+    """Refuse `value` unless it has every member of `protocol`, naming the first one missing:
+    "{what} (it has no 'rhs'); got ..."."""
+    for name in protocol_members(protocol):
+        if not hasattr(value, name):
+            raise ConfigurationError(f"{what} (it has no {name!r}); got {_describe(value)}")

@@ -18,6 +18,8 @@ import numpy as np
 from fotsm._validation import positive, positive_int, real_number
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Layout
+from fotsm.manifold.kernels import manifold_terms, regularised_terms
 
 BACKWARD = 0
 FILTERED = 1
@@ -25,8 +27,14 @@ LEVANT = 2
 #: Levant's gains lambda_0 .. lambda_5 of the recursive form, for orders up to 5 (Levant 2003).
 LEVANT_GAINS = (1.1, 1.5, 3.0, 5.0, 8.0, 12.0)
 #: The estimator's state slots: whether a sample has been seen, the previous x_n, the previous estimate.
-MEMORY_NAMES = ("xn_seen", "xn_previous", "xn_dot_previous")
-MEMORY_SIZE = len(MEMORY_NAMES)
+MEMORY = Layout("xn_seen", "xn_previous", "xn_dot_previous")
+M_SEEN, M_PREVIOUS, M_ESTIMATE = MEMORY.offsets("xn_seen", "xn_previous", "xn_dot_previous")
+MEMORY_NAMES = MEMORY.fields
+MEMORY_SIZE = MEMORY.size
+#: The estimator's fields in a law's parameters, consecutive: (mode, coefficient, initial) of `packed`.
+ESTIMATOR = Layout("deriv_mode", "deriv_coef", "deriv_initial")
+E_MODE, E_COEFFICIENT, E_INITIAL = ESTIMATOR.offsets("deriv_mode", "deriv_coef", "deriv_initial")
+ESTIMATOR_SIZE = ESTIMATOR.size
 
 
 @dataclass(frozen=True)
@@ -123,12 +131,49 @@ class LevantDifferentiator:
 DerivativeEstimator = BackwardDifference | FilteredDifference | LevantDifferentiator
 
 
+def estimator_fields(derivative: object, Ts: float, *, levant: bool = False) -> dict[str, float]:
+    """The `ESTIMATOR` fields of `derivative` at sample period Ts, for a law's `Layout.pack`;
+    a `LevantDifferentiator` only for a law that runs it (`levant`: the paper's two laws)."""
+    kinds = (BackwardDifference, FilteredDifference, LevantDifferentiator) if levant else (BackwardDifference, FilteredDifference)
+    if not isinstance(derivative, kinds):
+        names = " or ".join(kind.__name__ for kind in kinds)
+        raise ConfigurationError(f"derivative must be {names}; got {derivative!r}")
+    return dict(zip(ESTIMATOR.fields, derivative.packed(Ts), strict=True))
+
+
 def estimator_arrays(derivative: DerivativeEstimator) -> tuple[np.ndarray, int]:
     """(the stage constants a Levant differentiator adds to the law's parameters, the state
     entries z_0..z_r it adds); nothing for the differences."""
     if isinstance(derivative, LevantDifferentiator):
         return derivative.stages(), derivative.order + 1
     return np.zeros(0), 0
+
+
+@kernel
+def estimate_derivative(xn, memory, Ts, mode, coefficient, initial):  # type: ignore[no-untyped-def]
+    """The estimate of $\\dot x_n$ at this sample; `memory` is the estimator's 3 state slots."""
+    if memory[M_SEEN] == 0.0:
+        memory[M_SEEN] = 1.0
+        memory[M_PREVIOUS] = xn
+        memory[M_ESTIMATE] = initial
+        return initial
+    raw = (xn - memory[M_PREVIOUS]) / Ts
+    memory[M_PREVIOUS] = xn
+    estimate = raw
+    if mode == FILTERED:
+        estimate = coefficient * memory[M_ESTIMATE] + (1.0 - coefficient) * raw
+    memory[M_ESTIMATE] = estimate
+    return estimate
+
+
+@kernel
+def measured_sliding_variable(x, memory, Ts, estimator, beta, alphas):  # type: ignore[no-untyped-def]
+    """$(\\hat{\\dot x}_n, \\sum_i \\beta_i \\operatorname{sig}^{\\alpha_i}(x_i), s)$ at this sample: s
+    of Eq. (2) from the measured x and the estimate of $\\dot x_n$; `estimator` is the law's
+    `ESTIMATOR` fields, `memory` the estimator's state slots."""
+    xn_dot = estimate_derivative(x[x.size - 1], memory, Ts, estimator[E_MODE], estimator[E_COEFFICIENT], estimator[E_INITIAL])
+    terms = manifold_terms(x, beta, alphas)
+    return xn_dot, terms, xn_dot + terms  # Eq. (2)
 
 
 @kernel
@@ -145,34 +190,26 @@ def levant_step(f, z, stages, Ts):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def differentiate(xn, memory, Ts, mode, coefficient, initial, stages, z):  # type: ignore[no-untyped-def]
+def differentiate(xn, memory, Ts, estimator, stages, z):  # type: ignore[no-untyped-def]
     """The estimate of $\\dot x_n$ by any of the three estimators: the differences through
     `estimate_derivative`, Levant's through `levant_step` on its state z."""
-    if mode != LEVANT:
-        return estimate_derivative(xn, memory, Ts, mode, coefficient, initial)
-    if memory[0] == 0.0:
-        memory[0] = 1.0
+    if estimator[E_MODE] != LEVANT:
+        return estimate_derivative(xn, memory, Ts, estimator[E_MODE], estimator[E_COEFFICIENT], estimator[E_INITIAL])
+    if memory[M_SEEN] == 0.0:
+        memory[M_SEEN] = 1.0
         z[0] = xn
-        z[1] = initial
+        z[1] = estimator[E_INITIAL]
         for i in range(2, z.size):
             z[i] = 0.0
-        return initial
+        return estimator[E_INITIAL]
     levant_step(xn, z, stages, Ts)
     return z[1]
 
 
 @kernel
-def estimate_derivative(xn, memory, Ts, mode, coefficient, initial):  # type: ignore[no-untyped-def]
-    """The estimate of $\\dot x_n$ at this sample; `memory` is the estimator's 3 state slots."""
-    if memory[0] == 0.0:
-        memory[0] = 1.0
-        memory[1] = xn
-        memory[2] = initial
-        return initial
-    raw = (xn - memory[1]) / Ts
-    memory[1] = xn
-    estimate = raw
-    if mode == FILTERED:
-        estimate = coefficient * memory[2] + (1.0 - coefficient) * raw
-    memory[2] = estimate
-    return estimate
+def regularised_sliding_variable(x, memory, Ts, estimator, beta, alphas, width, stages, z):  # type: ignore[no-untyped-def]
+    """`measured_sliding_variable` with any of the three estimators (Levant's `stages` and
+    state z) and the regularised power of width `width` (0: the exact one)."""
+    xn_dot = differentiate(x[x.size - 1], memory, Ts, estimator, stages, z)
+    terms = regularised_terms(x, beta, alphas, width)
+    return xn_dot, terms, xn_dot + terms  # Eq. (2)

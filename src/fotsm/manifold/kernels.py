@@ -1,4 +1,5 @@
-"""Compiled kernels of Eq. (2): the sign-preserving power and the sliding variable.
+"""Compiled kernels of Eq. (2): the state part of the manifold and the sliding variable, on the
+sign-preserving power `fotsm.kernels.power.sig_power`, and its regularisation.
 
 The regularised power replaces $\\operatorname{sig}^a(v)$, whose slope $a|v|^{a-1}$ is
 infinite at 0 for a < 1, by the odd cubic that meets it with the same value and slope at
@@ -16,17 +17,23 @@ origin is amplified by a bounded gain.
 
 from __future__ import annotations
 
-import numpy as np
-
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.power import sig_power
 
 
 @kernel
-def sig_power(v, a):  # type: ignore[no-untyped-def]
-    """The sign-preserving power $\\operatorname{sig}^a(v) = |v|^a \\operatorname{sgn}(v)$."""
-    if a == 1.0:
-        return v
-    return np.sign(v) * np.abs(v) ** a
+def manifold_terms(x, beta, alphas):  # type: ignore[no-untyped-def]
+    """$\\sum_i \\beta_i \\operatorname{sig}^{\\alpha_i}(x_i)$, the state part of Eq. (2)."""
+    total = 0.0
+    for i in range(x.size):
+        total += beta[i] * sig_power(x[i], alphas[i])
+    return total
+
+
+@kernel
+def sliding_variable(x, xn_dot, beta, alphas):  # type: ignore[no-untyped-def]
+    """s of Eq. (2) from the state x and an estimate of $\\dot x_n$."""
+    return xn_dot + manifold_terms(x, beta, alphas)
 
 
 @kernel
@@ -46,18 +53,3 @@ def regularised_terms(x, beta, alphas, width):  # type: ignore[no-untyped-def]
     for i in range(x.size):
         total += beta[i] * regularised_power(x[i], alphas[i], width)
     return total
-
-
-@kernel
-def manifold_terms(x, beta, alphas):  # type: ignore[no-untyped-def]
-    """$\\sum_i \\beta_i \\operatorname{sig}^{\\alpha_i}(x_i)$, the state part of Eq. (2)."""
-    total = 0.0
-    for i in range(x.size):
-        total += beta[i] * sig_power(x[i], alphas[i])
-    return total
-
-
-@kernel
-def sliding_variable(x, xn_dot, beta, alphas, width):  # type: ignore[no-untyped-def]
-    """s of Eq. (2) from the state x and an estimate of $\\dot x_n$ (regularised by `width`)."""
-    return xn_dot + regularised_terms(x, beta, alphas, width)

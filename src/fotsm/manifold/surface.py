@@ -23,7 +23,7 @@ from fotsm.errors import AdmissibilityWarning, ConfigurationError
 from fotsm.manifold.admissibility import AlphaRange, admissible_alpha_range
 from fotsm.manifold.exponents import AlphaLike, exponent_in_unit_interval, exponents
 from fotsm.manifold.hurwitz import beta_from_poles, closed_loop_poles, require_hurwitz
-from fotsm.manifold.kernels import regularised_terms, sliding_variable
+from fotsm.manifold.kernels import regularised_terms
 
 
 class FOTSMManifold:
@@ -105,7 +105,7 @@ class FOTSMManifold:
     def value(self, x: Sequence[float] | np.ndarray, xn_dot: float) -> float:
         """s of Eq. (2)."""
         state = vector("x", x, self.order)
-        return float(sliding_variable(state, float(xn_dot), self._beta, self._alphas, self.width))
+        return float(xn_dot) + float(regularised_terms(state, self._beta, self._alphas, self.width))
 
     def reduced_dynamics(self, x: Sequence[float] | np.ndarray) -> float:
         """$\\dot x_n$ on s = 0: $-\\sum_i \\beta_i \\operatorname{sig}^{\\alpha_i}(x_i)$."""

@@ -55,7 +55,8 @@ from fotsm.simulation.batch import BAND, CHATTERING, MAX_U, STATUS, T_CONV, Batc
 from fotsm.simulation.engine import PreparedRun
 from fotsm.simulation.experiment import Experiment
 from fotsm.simulation.loop_models import ActuatorModel, SensorModel
-from fotsm.studies.compare.study import DIVERGENCE_BOUND, comparison_plant, matched_design
+from fotsm.studies.compare.design import comparison_plant, matched_design
+from fotsm.studies.compare.run import DIVERGENCE_BOUND
 from fotsm.studies.manipulator import CONTROLLERS as ARM_CONTROLLERS
 from fotsm.studies.manipulator import DEFAULT_TS as ARM_TS
 from fotsm.studies.manipulator import manipulator_experiment
@@ -307,7 +308,7 @@ def run_rows(experiment: Experiment, rows: Sequence[Row], seeds: int, controller
         block = metrics[i * seeds : (i + 1) * seeds]
         ok = block[:, STATUS] == Status.OK
         medians = [float(np.median(block[ok, column])) if ok.any() else math.inf for column in (BAND, CHATTERING, MAX_U, T_CONV)]
-        share = high_frequency_share_of(stored_inputs(experiment.with_changes(sensor=row.sensor, actuator=row.actuator)), Ts)
+        share = high_frequency_share_of(stored_inputs(experiment.replace(sensor=row.sensor, actuator=row.actuator)), Ts)
         points.append(Point(controller, variant, row.axis, float(row.value), *medians[:2], share, *medians[2:], float(np.mean(~ok))))
     return points
 
@@ -387,7 +388,7 @@ def robustness(
     for label in target.paper_laws:
         experiment = target.make(label, target.Ts)
         for variant, changed in variant_controllers(experiment.controller, grid).items():
-            study.points += run_rows(experiment.with_changes(controller=changed), grid.noise_rows(), seeds, label, variant)
+            study.points += run_rows(experiment.replace(controller=changed), grid.noise_rows(), seeds, label, variant)
         done += 1
         if on_progress is not None:
             on_progress(done, tasks, f"{label}: estimators and regularisation")

@@ -1,49 +1,72 @@
 """What the paper's two controllers share: at each sample, estimate $\\dot x_n$, evaluate s
 (Eq. 2) and the features phi(y) (Eq. 5), and adapt the weights (Eq. 9 / Eq. 29).
 
-The law's parameters are one flat float64 array: a header (the indices `P_*` below), then
-beta, the exponents, the flat centres and 1 / (2 omega_i^2), then a Levant differentiator's
-stage constants (if it is the estimator). Its state holds the derivative estimator's memory,
+The law's parameters are one flat float64 array, `PARAMS`: a header of scalars, then beta, the
+exponents, the flat centres and 1 / (2 omega_i^2), then, only when one of them is on, the
+options of a real loop (`OPTIONS`: the regularisation width of the manifold's powers,
+`fotsm.manifold.kernels`; the anti-windup of the integrator, `fotsm.controllers.anti_windup`;
+a Levant differentiator's stage constants): with them off the vector is the paper's law's
+alone, as saved in older controller files. Its state holds the derivative estimator's memory,
 the integrator (u2 of Eq. 8) or filter (u of Eq. 23) value, W, then a Levant differentiator's
-z_0..z_r. The work array holds y = [x, x_n'] and phi. The header also holds the options of a
-real loop: the regularisation width of the manifold's powers (`fotsm.manifold.kernels`) and
-the anti-windup of the integrator (`fotsm.controllers.anti_windup`).
+z_0..z_r. The work array holds y = [x, x_n'] and phi.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from fotsm._validation import positive, real_number, vector
-from fotsm.controllers.anti_windup import (
-    AntiWindup,
-    limit_integrator,
-    packed_anti_windup,
-)
+from fotsm.controllers.anti_windup import AntiWindup, limit_integrator, packed_anti_windup
 from fotsm.controllers.base import LawParts, SampledController
 from fotsm.controllers.derivative import (
+    ESTIMATOR,
+    ESTIMATOR_SIZE,
     MEMORY_NAMES,
     MEMORY_SIZE,
-    BackwardDifference,
     DerivativeEstimator,
-    FilteredDifference,
-    LevantDifferentiator,
-    differentiate,
     estimator_arrays,
+    estimator_fields,
+    measured_sliding_variable,
+    regularised_sliding_variable,
 )
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Block, Layout
 from fotsm.kernels.status import Status
-from fotsm.manifold.kernels import regularised_terms
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork, adapt_weights, gaussian_features
 
-P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER, P_DERIV_MODE, P_DERIV_COEF, P_DERIV_INITIAL = range(10)
-#: The real-loop options: regularisation width, anti-windup mode, Ts / T_t, u_min, u_max.
-P_WIDTH, P_SAT_MODE, P_SAT_RATE, P_U_MIN, P_U_MAX = range(10, 15)
-HEADER = 15
-S_INTEGRAL = MEMORY_SIZE
-S_WEIGHTS = MEMORY_SIZE + 1
+#: The law's parameters: n, l, Ts, k + eta, Ts / gamma, chi, e^{-chi Ts}, the derivative
+#: estimator's (mode, coefficient, initial), then the manifold's and the network's blocks, then
+#: the real-loop options (`OPTIONS`; empty when all are off).
+PARAMS = Layout(
+    "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter", *ESTIMATOR.fields,
+    blocks=(
+        Block("beta", "order"),
+        Block("alphas", "order"),
+        Block("centres", lambda h: int(h["nodes"]) * (int(h["order"]) + 1)),
+        Block("inv_two_width_sq", "nodes"),
+        Block("options"),
+    ),
+)
+P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER = PARAMS.offsets(
+    "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter"
+)
+#: The real-loop options: the regularisation width, the anti-windup's (mode, Ts / T_t, u_min,
+#: u_max), then a Levant differentiator's stage constants.
+OPTIONS = Layout("width", "sat_mode", "sat_rate", "u_min", "u_max", blocks=(Block("levant_stages"),))
+O_WIDTH, O_SAT_MODE, O_SAT_RATE, O_U_MIN, O_U_MAX = OPTIONS.offsets("width", "sat_mode", "sat_rate", "u_min", "u_max")
+O_STAGES = OPTIONS.size
+P_ESTIMATOR = PARAMS.offset(ESTIMATOR.fields[0])
+HEADER = PARAMS.size
+#: The law's state: the derivative estimator's memory, the integrator (u2 of Eq. 8) or filter
+#: (u of Eq. 23) value, then the weights W, then a Levant differentiator's z_0..z_r (the block
+#: `weights` holds both: its size is not in the state's header).
+STATE = Layout(*MEMORY_NAMES, "integral", blocks=(Block("weights"),))
+S_INTEGRAL = STATE.offset("integral")
+S_WEIGHTS = STATE.size
 LOG_NAMES = ("s", "network_output", "weight_norm")
 
 
@@ -58,12 +81,15 @@ def adaptive_fotsm_update(z, params, state, work):  # type: ignore[no-untyped-de
     centres = params[start : start + l * (n + 1)]
     inv_two_width_sq = params[start + l * (n + 1) : start + l * (n + 2)]
     x = z[:n]
-    xn_dot = differentiate(
-        x[n - 1], state[:MEMORY_SIZE], params[P_TS], params[P_DERIV_MODE], params[P_DERIV_COEF], params[P_DERIV_INITIAL],
-        params[start + l * (n + 2) :], state[S_WEIGHTS + l :],
-    )
-    terms = regularised_terms(x, beta, alphas, params[P_WIDTH])
-    s = xn_dot + terms  # Eq. (2)
+    estimator = params[P_ESTIMATOR : P_ESTIMATOR + ESTIMATOR_SIZE]
+    options = params[start + l * (n + 2) :]
+    if options.size == 0:
+        xn_dot, terms, s = measured_sliding_variable(x, state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas)
+    else:
+        xn_dot, terms, s = regularised_sliding_variable(
+            x, state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas, options[O_WIDTH],
+            options[O_STAGES:], state[S_WEIGHTS + l :],
+        )
     y = work[: n + 1]
     for i in range(n):
         y[i] = x[i]
@@ -84,14 +110,26 @@ def all_finite(values):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def output_with_anti_windup(previous, offset, slope, params, state, u):  # type: ignore[no-untyped-def]
-    """u = offset + slope I from the integrator I that the law has just updated (from
-    `previous`), or, with anti-windup on, the limited output and integrator (`limit_integrator`)."""
-    if params[P_SAT_MODE] == 0.0:
-        u[0] = offset + slope * state[S_INTEGRAL]
-        return
+def real_loop_options(params):  # type: ignore[no-untyped-def]
+    """The law's `OPTIONS` entries (empty when every real-loop option is off)."""
+    n = int(params[P_ORDER])
+    return params[HEADER + 2 * n + int(params[P_NODES]) * (n + 2) :]
+
+
+@kernel
+def anti_windup_on(params):  # type: ignore[no-untyped-def]
+    """Whether the law limits its output and its integrator."""
+    options = real_loop_options(params)
+    return options.size > 0 and options[O_SAT_MODE] != 0.0
+
+
+@kernel
+def limited_output(previous, offset, slope, params, state, u):  # type: ignore[no-untyped-def]
+    """With anti-windup on: u = the limited output offset + slope I and the integrator I kept
+    from winding up, from I_{k-1} = `previous` and the law's update in state (`limit_integrator`)."""
+    options = real_loop_options(params)
     state[S_INTEGRAL], u[0] = limit_integrator(
-        previous, state[S_INTEGRAL], offset, slope, params[P_SAT_MODE], params[P_SAT_RATE], params[P_U_MIN], params[P_U_MAX]
+        previous, state[S_INTEGRAL], offset, slope, options[O_SAT_MODE], options[O_SAT_RATE], options[O_U_MIN], options[O_U_MAX]
     )
 
 
@@ -123,10 +161,11 @@ def adaptive_law_parts(
     anti_windup: AntiWindup | None = None,
     prepare: object = None,
     prepare_params: np.ndarray | None = None,
-    z_size: int | None = None,
+    extra_inputs: int = 0,
 ) -> tuple[LawParts, RBFNetwork]:
     """Validate the shared design parameters and pack them for `law`; `integral_name` names
-    the integrator or filter entry of the state."""
+    the integrator or filter entry of the state, `extra_inputs` counts the entries of z after x
+    (the model's f and b)."""
     if not isinstance(manifold, FOTSMManifold):
         raise ConfigurationError(f"manifold must be a FOTSMManifold; got {manifold!r}")
     n = manifold.order
@@ -137,43 +176,36 @@ def adaptive_law_parts(
         raise ConfigurationError(
             f"the network's input y = [x_1..x_{n}, x_{n}'] has {n + 1} entries, but the network has dim {net.dim}"
         )
-    if not isinstance(derivative, BackwardDifference | FilteredDifference | LevantDifferentiator):
-        raise ConfigurationError(
-            f"derivative must be BackwardDifference, FilteredDifference or LevantDifferentiator; got {derivative!r}"
-        )
     period = positive("Ts", Ts)
     l = net.n_nodes
     weights = np.zeros(l) if initial_weights is None else vector("initial_weights", initial_weights, l)
-    mode, coefficient, initial_estimate = derivative.packed(period)
-    header = np.zeros(HEADER)
-    header[P_ORDER] = n
-    header[P_NODES] = l
-    header[P_TS] = period
-    header[P_GAIN] = positive("k_eta", k_eta)
-    header[P_ADAPT_RATE] = period / positive("gamma", gamma)
-    header[P_CHI] = chi
-    header[P_FILTER] = np.exp(-chi * period)
-    header[P_DERIV_MODE] = mode
-    header[P_DERIV_COEF] = coefficient
-    header[P_DERIV_INITIAL] = initial_estimate
-    header[P_WIDTH] = manifold.width
-    header[P_SAT_MODE], header[P_SAT_RATE], header[P_U_MIN], header[P_U_MAX] = packed_anti_windup(anti_windup, period)
     centres, inv_two_width_sq = net.packed()
     stages, levant_size = estimator_arrays(derivative)
-    params = np.concatenate([header, manifold.beta, manifold.alphas, centres, inv_two_width_sq, stages])
-    state = np.concatenate(
-        [np.zeros(MEMORY_SIZE), [real_number("initial value", initial_integral)], weights, np.zeros(levant_size)]
+    sat_mode, sat_rate, u_min, u_max = packed_anti_windup(anti_windup, period)
+    any_option = manifold.width > 0 or anti_windup is not None or levant_size > 0
+    options = OPTIONS.pack(
+        width=manifold.width, sat_mode=sat_mode, sat_rate=sat_rate, u_min=u_min, u_max=u_max, levant_stages=stages
+    )
+    params = PARAMS.pack(
+        order=n, nodes=l, Ts=period, gain=positive("k_eta", k_eta), adapt_rate=period / positive("gamma", gamma),
+        chi=chi, filter=np.exp(-chi * period), **estimator_fields(derivative, period, levant=True),
+        beta=manifold.beta, alphas=manifold.alphas, centres=centres, inv_two_width_sq=inv_two_width_sq,
+        options=options if any_option else np.zeros(0),
+    )
+    state = STATE.pack(
+        **dict.fromkeys(MEMORY_NAMES, 0.0), integral=real_number("initial value", initial_integral),
+        weights=np.concatenate([weights, np.zeros(levant_size)]),
     )
     parts = LawParts(
         law=law,  # type: ignore[arg-type]
-        params=np.ascontiguousarray(params),
+        params=params,
         initial_state=state,
         work_size=n + 1 + l,
         log_names=LOG_NAMES,
         n_inputs=1,
         prepare=prepare,  # type: ignore[arg-type]
         prepare_params=np.zeros(0) if prepare_params is None else prepare_params,
-        z_size=n if z_size is None else z_size,
+        z_size=n + extra_inputs,
         state_names=(
             *MEMORY_NAMES, integral_name, *(f"W{i}" for i in range(1, l + 1)), *(f"levant_z{i}" for i in range(levant_size))
         ),
@@ -186,6 +218,15 @@ class AdaptiveFOTSMController(SampledController):
 
     manifold: FOTSMManifold
     network: RBFNetwork
+
+    def _build(
+        self, law: object, manifold: FOTSMManifold, network: RBFNetwork | None, *, config: dict[str, Any], **design: Any
+    ) -> None:
+        """Pack the design for `law` (`adaptive_law_parts`) and set the controller up; `config`
+        holds the constructor's keyword arguments, its network becoming the one built."""
+        parts, net = adaptive_law_parts(law, manifold, network, **design)
+        self.manifold, self.network = manifold, net
+        super().__init__(Ts=design["Ts"], n_states=manifold.order, parts=parts, config={**config, "network": net})
 
     @property
     def network_output(self) -> float:
