@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import fotsm
+from fotsm.controllers.derivative import LevantDifferentiator
 from fotsm.errors import ConfigurationError
 from fotsm.simulation.batch import BAND, MAX_U, STATUS, BatchRun
 from fotsm.simulation.engine import PreparedRun
@@ -210,9 +211,18 @@ def test_the_manipulator_takes_models_per_joint() -> None:
         (lambda: fotsm.ActuatorModel(time_constant=-1), r"actuator.time_constant must be >= 0; got -1"),
         (lambda: fotsm.ActuatorModel(rate_limit=0), r"actuator.rate_limit must be > 0; got 0"),
         (lambda: case2(sensor=fotsm.SensorModel(resolution=[1, 2, 3])), r"sensor.resolution has 3 entries; the plant has 2 states"),
+        (lambda: LevantDifferentiator(10.0, 0), "derivative.order must be an integer >= 1; got 0"),
+        (lambda: LevantDifferentiator(-1.0), "derivative.lipschitz must be > 0; got -1"),
+        (lambda: LevantDifferentiator(1.0, 6), "derivative.order = 6 has no default gains"),
+        (lambda: LevantDifferentiator(1.0, 2, gains=(1.1, 1.5)), r"derivative.gains must have order \+ 1 = 3 entries"),
+        (lambda: fotsm.FOTSMManifold([10, 7], 0.5, regularization=0.0), "regularization must be > 0; got 0"),
+        (lambda: fotsm.FOTSMManifold([10, 7], 0.5, regularization=-1e-3), "regularization must be > 0; got -0.001"),
+        (lambda: fotsm.AntiWindup(u_max=-1.0), "anti_windup.u_max must be > 0; got -1"),
+        (lambda: fotsm.AntiWindup(u_max=1.0, u_min=2.0), "anti_windup limits must be ordered u_min < u_max"),
+        (lambda: fotsm.AntiWindup(u_max=1.0, method="reset"), "anti_windup.method must be one of 'clamping', 'back-calculation'"),
     ],
 )
-def test_bad_loop_models_are_refused_in_one_line(make, message: str) -> None:
+def test_bad_loop_models_and_options_are_refused_in_one_line(make, message: str) -> None:
     with pytest.raises(ConfigurationError, match=message) as refused:
         make()
     assert "\n" not in str(refused.value)
@@ -228,11 +238,15 @@ def test_bad_loop_models_are_refused_in_one_line(make, message: str) -> None:
         ("[actuator]\nrate_limit = -5.0", "actuator.rate_limit must be > 0; got -5"),
         ("[actuator]\ntime_constant = -0.1", "actuator.time_constant must be >= 0; got -0.1"),
         ("[sensor]\ngain = 2.0", "sensor: unknown field 'gain'"),
+        (CASE2_FILE.replace("chi = 5", "chi = 5\n" + 'derivative = "levant"\nlevant_lipschitz = 100.0\nlevant_order = 0'), "derivative.order must be an integer >= 1; got 0"),
+        (CASE2_FILE.replace("chi = 5", "chi = 5\n" + "regularization = -0.01"), "regularization must be > 0; got -0.01"),
+        (CASE2_FILE.replace("chi = 5", "chi = 5\n" + 'derivative = "levant"'), "derivative = 'levant' needs levant_lipschitz"),
+        (CASE2_FILE.replace("chi = 5", "chi = 5\n" + "u_max = 3.0"), "u_max need anti_windup = 'clamping' or 'back-calculation'"),
     ],
 )
-def test_bad_tables_exit_2_with_one_line(table: str, message: str, tmp_path: Path, capsys, monkeypatch) -> None:
+def test_bad_tables_and_options_exit_2_with_one_line(table: str, message: str, tmp_path: Path, capsys, monkeypatch) -> None:
     path = tmp_path / "bad.toml"
-    path.write_text(CASE2_FILE + table + "\n")
+    path.write_text(table if table.startswith(CASE2_FILE[:20]) else CASE2_FILE + table + "\n")
     code, out, err = fotsm_cli(capsys, monkeypatch, "run", str(path), "--out", str(tmp_path / "out"))
     assert code == 2 and out == ""
     assert err.startswith("error: ") and message in err and err.count("\n") == 1

@@ -11,7 +11,6 @@ import pytest
 
 import fotsm
 from fotsm.controllers.derivative import LevantDifferentiator, differentiate, levant_step
-from fotsm.errors import ConfigurationError
 from fotsm.manifold.kernels import regularised_power, sig_power
 from fotsm.metrics import convergence_time, total_variation_rate
 from fotsm.simulation.batch import BatchRun
@@ -126,39 +125,3 @@ def test_an_experiment_file_gives_the_options(tmp_path: Path, capsys, monkeypatc
     assert code == 0, err
     metrics = json.loads(out)["metrics"]
     assert metrics["max_abs_u"] <= 6.0 and metrics["t_conv_0.01"] < 3.0
-
-
-@pytest.mark.parametrize(
-    "make, message",
-    [
-        (lambda: LevantDifferentiator(10.0, 0), "derivative.order must be an integer >= 1; got 0"),
-        (lambda: LevantDifferentiator(-1.0), "derivative.lipschitz must be > 0; got -1"),
-        (lambda: LevantDifferentiator(1.0, 6), "derivative.order = 6 has no default gains"),
-        (lambda: LevantDifferentiator(1.0, 2, gains=(1.1, 1.5)), r"derivative.gains must have order \+ 1 = 3 entries"),
-        (lambda: fotsm.FOTSMManifold([10, 7], 0.5, regularization=0.0), "regularization must be > 0; got 0"),
-        (lambda: fotsm.FOTSMManifold([10, 7], 0.5, regularization=-1e-3), "regularization must be > 0; got -0.001"),
-        (lambda: fotsm.AntiWindup(u_max=-1.0), "anti_windup.u_max must be > 0; got -1"),
-        (lambda: fotsm.AntiWindup(u_max=1.0, u_min=2.0), "anti_windup limits must be ordered u_min < u_max"),
-        (lambda: fotsm.AntiWindup(u_max=1.0, method="reset"), "anti_windup.method must be one of 'clamping', 'back-calculation'"),
-    ],
-)
-def test_bad_options_are_refused_in_one_line(make, message: str) -> None:
-    with pytest.raises(ConfigurationError, match=message) as refused:
-        make()
-    assert "\n" not in str(refused.value)
-
-
-@pytest.mark.parametrize(
-    "lines, message",
-    [
-        ('derivative = "levant"\nlevant_lipschitz = 100.0\nlevant_order = 0', "derivative.order must be an integer >= 1; got 0"),
-        ("regularization = -0.01", "regularization must be > 0; got -0.01"),
-        ('derivative = "levant"', "derivative = 'levant' needs levant_lipschitz"),
-        ("u_max = 3.0", "u_max need anti_windup = 'clamping' or 'back-calculation'"),
-    ],
-)
-def test_bad_options_in_a_file_exit_2(lines: str, message: str, tmp_path: Path, capsys, monkeypatch) -> None:
-    path = tmp_path / "bad.toml"
-    path.write_text(CASE2_FILE.replace("chi = 5", "chi = 5\n" + lines))
-    code, out, err = fotsm_cli(capsys, monkeypatch, "run", str(path), "--out", str(tmp_path / "out"))
-    assert code == 2 and message in err and err.count("\n") == 1
