@@ -79,3 +79,20 @@ def test_the_command_runs_the_arm(tmp_path: Path, capsys, monkeypatch) -> None:
     assert code == 0, err
     document = json.loads(out)
     assert document["study"] == "the two-link arm" and [row["controller"] for row in document["summary"]][0] == "decentralised-model-free"
+
+
+def test_the_readme_numbers_of_real_loops() -> None:
+    """The README's paragraph: Case 1's model-based TV 7.6 /s ideal and 144 /s at noise 1e-7
+    (median of the study's three seeds), cut about tenfold at noise 1e-5 by a width of 1e-3."""
+    from fotsm.simulation.loop_models import SensorModel
+    from fotsm.studies.robustness import Row, case_target, run_rows
+
+    target = case_target(1, 10.0)
+    experiment = target.make("model-based (paper)", target.Ts)
+    rows = [Row("ideal", 0.0), Row("noise_std", 1e-7, SensorModel(noise_std=1e-7)), Row("noise_std", 1e-5, SensorModel(noise_std=1e-5))]
+    ideal, tiny, noisy = run_rows(experiment, rows, 3, "model-based (paper)", "default")
+    assert f"{ideal.chattering:.2g}" == "7.6" and f"{tiny.chattering:.3g}" == "144"
+    manifold = experiment.controller.manifold
+    regularised = experiment.controller.replace(manifold=type(manifold)(manifold.beta, manifold.alpha, regularization=1e-3))
+    smooth = run_rows(experiment.replace(controller=regularised), rows[2:], 3, "model-based (paper)", "width 1e-3")[0]
+    assert 7 < noisy.chattering / smooth.chattering < 13
