@@ -62,16 +62,3 @@ def test_rows_of_the_wrong_size_are_refused() -> None:
         batch.execute(np.zeros(3))
     with pytest.raises(ConfigurationError, match="law_params must have rows of"):
         batch.execute(np.zeros((2, 2)), law_params=np.zeros((2, 3)))
-
-
-def test_a_tracking_experiment_is_measured_on_its_tracking_errors() -> None:
-    from fotsm.studies.manipulator import manipulator_experiment
-
-    experiment = manipulator_experiment("decentralised-model-free", T=3.0)
-    controller = experiment.controller
-    batch = BatchRun(experiment, tolerance=1e-2, reference=controller.reference, reference_order=controller.order)
-    row = batch.execute(experiment.x0[None, :])[0]
-    result = fotsm.simulate(experiment)
-    metrics = summarize(controller.tracking_result(result), (1e-2,))
-    assert row[T_CONV] == pytest.approx(metrics.convergence_time(1e-2), abs=1e-12) and row[T_CONV] < 2.0
-    assert row[BAND] == pytest.approx(metrics.residual_band, rel=1e-9)

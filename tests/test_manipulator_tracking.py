@@ -16,10 +16,12 @@ import fotsm
 from fotsm.catalog.controllers import REGISTRY, build_controller
 from fotsm.errors import ConfigurationError
 from fotsm.metrics import max_jump
+from fotsm.metrics.tracking import joint_metrics
 from fotsm.signals import Signal, SignalVector, feng_reference
 from fotsm.studies.manipulator import (
+    TOLERANCE,
+    TRANSIENT,
     PayloadChange,
-    joint_metrics,
     manipulator_experiment,
 )
 from fotsm.systems.manipulator import uniform_arm
@@ -40,7 +42,8 @@ def runs() -> dict[tuple[str, float, bool], tuple[fotsm.SimulationResult, tuple]
         payload = HALF_OF_M2 if change else None
         experiment = manipulator_experiment(name, payload_change=payload, model_scale=scale)
         result = fotsm.simulate(experiment)
-        out[name, scale, change] = result, joint_metrics(result, experiment.controller.reference, payload)
+        metrics = joint_metrics(result, experiment.controller.reference, TRANSIENT, TOLERANCE, payload and payload.at)
+        out[name, scale, change] = result, metrics
     return out
 
 

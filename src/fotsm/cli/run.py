@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -13,6 +13,7 @@ from fotsm.cli.app import app
 from fotsm.cli.options import JsonFlag, OutFolder
 from fotsm.cli.progress import progress_bar, say
 from fotsm.errors import ConfigurationError
+from fotsm.metrics.report import format_time
 from fotsm.studies.manipulator import (
     CONTROLLERS,
     DEFAULT_TS,
@@ -86,8 +87,10 @@ def _run_file(target: str, out: Path | None, as_json: bool) -> None:
         typer.echo(json.dumps(run.as_json(), indent=2))
     else:
         metrics = run.as_json()["metrics"]
-        times = ", ".join(f"{key.removeprefix('t_conv_')}: {_seconds(v)}" for key, v in metrics.items() if key.startswith("t_conv_"))
-        say(f"{run.name}: convergence time by tolerance {times}; max |u| = {metrics['max_abs_u']:.4g}")
+        measured = f" of the {metrics['measured']}" if run.tracking else ""
+        say(f"{run.name}: convergence time{measured} by tolerance {_times(metrics)}; max |u| = {metrics['max_abs_u']:.4g}")
+        for joint in metrics.get("joints", []):
+            say(f"  joint {joint['joint']}: {_times(joint)}")
         say(f"figures, metrics.json and trajectory.csv: {run.folder}")
     if run.stopped is not None:
         say(f"the run stopped early: {run.stopped}")
@@ -128,5 +131,6 @@ def _run_manipulator(
     say(f"figures and report: {out / 'report.md'}")
 
 
-def _seconds(value: float | None) -> str:
-    return "not reached" if value is None else f"{value:.3f} s"
+def _times(record: dict[str, Any]) -> str:
+    """The record's t_conv_<tol> entries, e.g. "0.01: 1.374 s, 0.001: not reached"."""
+    return ", ".join(f"{key.removeprefix('t_conv_')}: {format_time(v)}" for key, v in record.items() if key.startswith("t_conv_"))

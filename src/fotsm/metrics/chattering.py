@@ -14,14 +14,20 @@ from __future__ import annotations
 import numpy as np
 
 from fotsm._validation import positive
+from fotsm.metrics.online import input_totals, per_second
+
+
+def _input_totals(u: np.ndarray) -> tuple[float, float]:
+    """(total variation, max |u_i|) by the batch kernel's per-sample update (`metrics.online`)."""
+    values = np.asarray(u, dtype=np.float64)
+    matrix = np.ascontiguousarray(values.reshape(values.shape[0], -1))
+    variation, peak = input_totals(matrix, np.zeros(matrix.shape[1]))
+    return float(variation), float(peak)
 
 
 def total_variation_rate(t: np.ndarray, u: np.ndarray) -> float:
     """$\\sum_k |u_{k+1} - u_k|$ divided by the duration; summed over inputs for several."""
-    duration = float(t[-1] - t[0])
-    if duration <= 0:
-        return 0.0
-    return float(np.sum(np.abs(np.diff(np.asarray(u), axis=0))) / duration)
+    return float(per_second(_input_totals(u)[0], float(t[-1] - t[0])))
 
 
 def high_frequency_share(u: np.ndarray, Ts: float, cutoff_hz: float = 50.0) -> float:
@@ -54,4 +60,4 @@ def control_energy(t: np.ndarray, u: np.ndarray) -> float:
 
 def max_abs_control(u: np.ndarray) -> float:
     """$\\max_k |u_k|$ over all inputs."""
-    return float(np.max(np.abs(np.asarray(u))))
+    return _input_totals(u)[1]

@@ -4,7 +4,12 @@ Sampling sets a floor under every tolerance. A discrete-time sliding mode rests 
 width grows with Ts: at Ts = 1e-3 the model-free loop of the paper's Case 2 rests in a band of
 about 1e-3, so `convergence_time(..., tol=1e-3)` there measures the band, not the convergence.
 Choose tolerances above the band that Ts allows (see `residual_band`); a tolerance below it
-gives inf (never converged) or a time set by chance crossings.
+gives "not reached" or a time set by chance crossings.
+
+A time is reported only when it was measured: the signal must stay within the tolerance for the
+rest of the run, and for at least max(10 samples, 5% of the run) (`fotsm.metrics.online`);
+otherwise the time is `NOT_REACHED` (inf; null in JSON, "not reached" in tables). The
+functions run the compiled per-sample updates that the batch kernel runs online.
 """
 
 from __future__ import annotations
@@ -12,40 +17,41 @@ from __future__ import annotations
 import numpy as np
 
 from fotsm._validation import positive
+from fotsm.kernels.jit import kernel
+from fotsm.kernels.rk4 import max_abs
+from fotsm.metrics.online import settled_time, tail_peak, tail_start
 
 
-def last_time_outside(t: np.ndarray, magnitude: np.ndarray, tol: float) -> float:
-    """The last sample time at which `magnitude >= tol`; t[0] if never; inf if at the end.
+@kernel
+def row_magnitudes(values, out):  # type: ignore[no-untyped-def]
+    """out[k] = max_i |values[k, i]| (inf if a value is not finite), as the batch kernel measures."""
+    for k in range(values.shape[0]):
+        out[k] = max_abs(values[k])
 
-    inf means "not within tol by the end of the run": the signal had not settled.
-    """
-    bound = positive("tol", tol)
-    outside = np.flatnonzero(np.asarray(magnitude) >= bound)
-    if outside.size == 0:
-        return float(t[0])
-    if outside[-1] == len(t) - 1:
-        return float("inf")
-    return float(t[outside[-1]])
+
+def magnitudes(values: np.ndarray) -> np.ndarray:
+    """$\\max_i |v_i|$ at each sample of a (N,) or (N, n) array."""
+    array = np.asarray(values, dtype=np.float64)
+    matrix = np.ascontiguousarray(array.reshape(array.shape[0], -1))
+    out = np.empty(matrix.shape[0])
+    row_magnitudes(matrix, out)
+    return out
 
 
 def convergence_time(t: np.ndarray, x: np.ndarray, tol: float) -> float:
-    """The last time $\\max_i |x_i| \\ge$ tol: from then on the state stays within tol."""
-    states = np.asarray(x)
-    magnitude = np.max(np.abs(states), axis=1) if states.ndim == 2 else np.abs(states)
-    return last_time_outside(t, magnitude, tol)
+    """The last time $\\max_i |x_i| \\ge$ tol ($t_0$ if never), if the state then stays within
+    tol over the dwell of `fotsm.metrics.online`; else `NOT_REACHED` (inf)."""
+    return settled_time(t, magnitudes(x), positive("tol", tol))
 
 
 def reaching_time(t: np.ndarray, s: np.ndarray, tol: float) -> float:
-    """The last time $|s| \\ge$ tol: the time the sliding variable reaches its band for good."""
-    values = np.asarray(s)
-    magnitude = np.max(np.abs(values), axis=1) if values.ndim == 2 else np.abs(values)
-    return last_time_outside(t, magnitude, tol)
+    """The last time $|s| \\ge$ tol ($\\max_i |s_i|$ for several), if s then stays within tol
+    over the dwell of `fotsm.metrics.online`; else `NOT_REACHED` (inf)."""
+    return settled_time(t, magnitudes(s), positive("tol", tol))
 
 
 def residual_band(t: np.ndarray, x: np.ndarray, tail: float = 0.2) -> float:
     """$\\max_i |x_i|$ over the last `tail` fraction of the run: where the state rests."""
     share = positive("tail", tail)
-    states = np.asarray(x)
-    magnitude = np.max(np.abs(states), axis=1) if states.ndim == 2 else np.abs(states)
-    start = t[0] + (1.0 - min(share, 1.0)) * (t[-1] - t[0])
-    return float(np.max(magnitude[np.asarray(t) >= start]))
+    times = np.ascontiguousarray(t, dtype=np.float64)
+    return float(tail_peak(times, magnitudes(x), tail_start(float(times[0]), float(times[-1]), share)))

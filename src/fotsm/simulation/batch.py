@@ -4,8 +4,10 @@ The batch loop runs each trajectory with the engine's own per-sample kernels
 (`control_sample`, `hold_and_advance`), so a trajectory of the batch is the trajectory
 `simulate` gives, sample for sample. Nothing is stored per sample: as it goes, the loop keeps
 what the metrics need (the last sample outside the tolerance, the peak of max|x_i| in the
-tail, the total variation and the peak of u), so memory does not grow with the horizon and a
-task can run thousands of trajectories.
+tail, the total variation and the peak of u) by the per-sample updates of
+`fotsm.metrics.online`, which the array functions of `fotsm.metrics` run over a stored run: so
+memory does not grow with the horizon, a task can run thousands of trajectories, and a row
+has the very floats `fotsm.metrics.summarize` gives for the same trajectory.
 
 Per trajectory j the rows `x0s[j]`, `plant_params[j]`, `law_params[j]`, `initial_states[j]`
 and `prepare_params[j]` are used; a matrix of one row serves every trajectory.
@@ -29,9 +31,19 @@ from fotsm.kernels.jit import (
     interpreted,
     kernel,
 )
-from fotsm.kernels.rk4 import max_abs
 from fotsm.kernels.status import Status
-from fotsm.signals import SignalVector, signal_derivative
+from fotsm.metrics.online import (
+    NOT_REACHED,
+    NOT_REACHED_SAMPLE,
+    note_input,
+    note_outside,
+    note_tail_peak,
+    per_second,
+    settled_sample,
+    tail_start,
+)
+from fotsm.metrics.tracking import NO_REFERENCE, error_magnitude
+from fotsm.signals import SignalVector
 from fotsm.simulation.engine import (
     DEFAULT_DIVERGENCE_BOUND,
     PreparedRun,
@@ -60,34 +72,19 @@ def copy_into(target, source):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def measured_magnitude(t, x, reference, reference_order):  # type: ignore[no-untyped-def]
-    """max|x_i|, or, with a reference of m signals (`reference_order` > 0), the largest tracking
-    error |x[k m + i] - r_i^(k)(t)| over the first `reference_order` blocks of m states."""
-    if reference_order == 0:
-        return max_abs(x)
-    m = int(reference[0])
-    peak = 0.0
-    for k in range(reference_order):
-        for i in range(m):
-            error = x[k * m + i] - signal_derivative(t, reference, i, k)
-            if not np.isfinite(error):
-                return np.inf
-            peak = max(peak, abs(error))
-    return peak
-
-
-@kernel
 def trajectory_metrics(  # type: ignore[no-untyped-def]
     advance, plant_params, prepare, uses_prepare, prepare_params, law, law_params, law_state, work, z, x, u,
-    u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start, reference, reference_order, out,
+    u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start, reference, out,
 ):
     """Run one trajectory from the state in x and the law state in law_state; write its metrics.
 
-    The metrics are those of `fotsm.metrics` on the stored run: the convergence time is the
-    last sample time with max|x_i| >= tol (t0 if none, inf if the last), the residual band the
-    peak of max|x_i| from `tail_start`, the chattering index the total variation of u per
-    second; with a reference, of the tracking errors instead of x (see `measured_magnitude`).
-    A run stopped early (status != OK) has t_conv = band = inf.
+    The metrics are those of `fotsm.metrics` on the stored run, by the same per-sample updates
+    (`fotsm.metrics.online`): the convergence time (the last sample time with a magnitude >= tol,
+    t0 if none, inf, "not reached", unless it then stays within tol over the dwell), the
+    residual band (the peak magnitude from `tail_start`) and the chattering index (the total
+    variation of u per second), of max|x_i| or, with a reference, of the angle errors
+    (`fotsm.metrics.tracking.error_magnitude`). A run stopped early (status != OK) has
+    t_conv = band = inf.
     """
     last_outside = -1
     band = 0.0
@@ -97,20 +94,14 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     k_end = n_samples - 1
     for k in range(n_samples):
         t = t0 + k * Ts
-        magnitude = measured_magnitude(t, x, reference, reference_order)
-        if magnitude >= tol:
-            last_outside = k
-        if t >= tail_start and magnitude > band:
-            band = magnitude
+        magnitude = error_magnitude(t, x, reference)
+        last_outside = note_outside(last_outside, k, magnitude, tol)
+        band = note_tail_peak(band, t, tail_start, magnitude)
         status = control_sample(t, x, z, uses_prepare, prepare, prepare_params, law, law_params, law_state, work, u, log)
         if status != Status.OK:
             k_end = k
             break
-        for i in range(u.size):
-            peak_u = max(peak_u, abs(u[i]))
-            if k > 0:
-                variation += abs(u[i] - u_previous[i])
-            u_previous[i] = u[i]
+        variation, peak_u = note_input(variation, peak_u, k, u, u_previous)
         if k + 1 == n_samples:
             break
         status = hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound)
@@ -119,17 +110,14 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
             break
     t_end = t0 + k_end * Ts
     out[STATUS] = status
+    settled = settled_sample(last_outside, n_samples)
     if status != Status.OK:
-        out[T_CONV] = np.inf
+        out[T_CONV] = NOT_REACHED
         out[BAND] = np.inf
-    elif last_outside == n_samples - 1:
-        out[T_CONV] = np.inf
-        out[BAND] = band
     else:
-        out[T_CONV] = t0 + last_outside * Ts if last_outside >= 0 else t0
+        out[T_CONV] = NOT_REACHED if settled == NOT_REACHED_SAMPLE else t0 + settled * Ts
         out[BAND] = band
-    duration = t_end - t0
-    out[CHATTERING] = variation / duration if duration > 0 else 0.0
+    out[CHATTERING] = per_second(variation, t_end - t0)
     out[MAX_U] = peak_u
     out[T_END] = t_end
 
@@ -137,13 +125,13 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
 @compiled(
     types.void(
         ADVANCE_TYPE, MATRIX, PREPARE_TYPE, types.boolean, MATRIX, LAW_TYPE, MATRIX, MATRIX, MATRIX, VECTOR, VECTOR,
-        VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, MATRIX, F8, F8, I8, I8, F8, F8, F8, VECTOR, I8, MATRIX,
+        VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, MATRIX, F8, F8, I8, I8, F8, F8, F8, VECTOR, MATRIX,
     )
 )
 def batch_loop(  # type: ignore[no-untyped-def]
     advance, plant_params, prepare, uses_prepare, prepare_params, law, law_params, initial_states, x0s,
     law_state, work, z, x, u, u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start,
-    reference, reference_order, out,
+    reference, out,
 ):
     """Every trajectory j of x0s: from x0s[j] with the law state initial_states[j]; metrics
     into out[j] (columns `METRICS`)."""
@@ -153,7 +141,7 @@ def batch_loop(  # type: ignore[no-untyped-def]
         trajectory_metrics(
             advance, row(plant_params, j), prepare, uses_prepare, row(prepare_params, j), law, row(law_params, j),
             law_state, work, z, x, u, u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start,
-            reference, reference_order, out[j],
+            reference, out[j],
         )
 
 
@@ -170,8 +158,8 @@ class BatchRun:
 
     `tolerance` sets the convergence time (max|x_i| below it from then on) and `tail` the
     share of the horizon over which the residual band is taken (as `fotsm.metrics`). Given a
-    `reference` (a `SignalVector` of m signals) and its `reference_order` r, the metrics are of
-    the tracking errors of the first r blocks of m states (x = [q, q', ...]) instead of x.
+    `reference` (a `SignalVector` of m signals), the metrics are of the angle errors
+    |q_i - q_d,i| of the first m states (`fotsm.metrics.tracking`) instead of x.
     """
 
     def __init__(
@@ -182,7 +170,6 @@ class BatchRun:
         engine: str = "auto",
         divergence_bound: float = DEFAULT_DIVERGENCE_BOUND,
         reference: SignalVector | None = None,
-        reference_order: int = 0,
     ) -> None:
         if run.T < run.Ts:
             raise ConfigurationError(f"T must be at least one sample period Ts = {run.Ts:g}; got T = {run.T:g}")
@@ -192,17 +179,16 @@ class BatchRun:
         self.tolerance = float(tolerance)
         self.n_samples = run.n_samples()
         t_last = run.t0 + (self.n_samples - 1) * run.Ts
-        self.tail_start = run.t0 + (1.0 - min(float(tail), 1.0)) * (t_last - run.t0)
+        self.tail_start = tail_start(run.t0, t_last, tail)
         self.u_previous = np.zeros(self.prepared.parts.n_inputs)
-        if reference is None or reference_order == 0:
-            self.reference, self.reference_order = np.zeros(1), 0
-        elif reference.size * reference_order > run.plant.n_states:
+        if reference is None:
+            self.reference = NO_REFERENCE
+        elif reference.size > run.plant.n_states:
             raise ConfigurationError(
-                f"a reference of {reference.size} signals to order {reference_order} needs "
-                f"{reference.size * reference_order} states; the plant has {run.plant.n_states}"
+                f"a reference of {reference.size} signals needs as many states; the plant has {run.plant.n_states}"
             )
         else:
-            self.reference, self.reference_order = np.array(reference.packed()), int(reference_order)
+            self.reference = np.array(reference.packed())
 
     def execute(
         self,
@@ -225,6 +211,6 @@ class BatchRun:
             run.plant.advance, plant, self.prepared.prepare, parts.prepare is not None, prepared, parts.law, law, states,
             starts, self.prepared.state, self.prepared.work, self.prepared.z, x, u, self.u_previous, log, stages,
             run.t0, run.Ts, run.substeps, self.n_samples, self.prepared.bound, self.tolerance, self.tail_start,
-            self.reference, self.reference_order, out,
+            self.reference, out,
         )
         return out

@@ -8,19 +8,20 @@ gamma2 = 50, chi = 5) and Case 1's for the model-based law (k + eta = 3, gamma1 
 joint's errors; the computed-torque PD has the same poles (-2, -5) as the manifold's linear
 part; the linear SMC has slope 5 and switching gain 5 (rad/s^2) with the exact sgn.
 
-Metrics per joint, with e_i = q_i - q_d,i: the RMS and max of |e_i| after the transient (2 s),
-the convergence time (the last time |e_i| >= 1e-3 before any payload change), the recovery
-time after a payload change (from the change to the last time |e_i| >= 1e-3; 0 if it never
-left), both "not reached" unless the error then stays within 1e-3 for 1 s, the chattering index of tau_i (its total variation per second after the transient, in
-N m/s: a torque switching by 2K at every sample scores 2K / Ts) and max |tau_i|.
+Metrics per joint (`fotsm.metrics.tracking.joint_metrics`), of the angle error
+e_i = q_i - q_d,i: the RMS and max of |e_i| after the transient (2 s), the convergence time
+(the last time |e_i| >= 1e-3 before any payload change), the recovery time after a payload
+change (from the change to the last time |e_i| >= 1e-3; 0 if it never left), both "not
+reached" unless the error then stays within 1e-3 over the dwell of `fotsm.metrics.online`,
+the chattering index of tau_i (its total variation per second after the transient, in N m/s:
+a torque switching by 2K at every sample scores 2K / Ts) and max |tau_i|.
 """
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -30,8 +31,9 @@ from fotsm import _io
 from fotsm._validation import non_negative, positive, positive_int
 from fotsm.catalog.controllers import build_controller
 from fotsm.errors import ConfigurationError
-from fotsm.metrics.chattering import high_frequency_share, total_variation_rate
-from fotsm.metrics.convergence import last_time_outside
+from fotsm.metrics.online import DWELL_TEXT
+from fotsm.metrics.report import format_time
+from fotsm.metrics.tracking import MEASURED, JointMetrics, joint_metrics
 from fotsm.signals import SignalVector
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.experiment import Experiment
@@ -45,9 +47,6 @@ HORIZON = 10.0
 SUBSTEPS = 2
 TRANSIENT = 2.0
 TOLERANCE = 1e-3
-#: An error counts as settled only if it then stays within the tolerance this long (s) before the
-#: window ends: an error that oscillates through the tolerance has not converged.
-DWELL = 1.0
 
 #: Each controller's design, as plain registry parameters (the reference is added).
 CONTROLLERS: dict[str, dict[str, object]] = {
@@ -120,64 +119,6 @@ def manipulator_experiment(
     )
 
 
-@dataclass(frozen=True)
-class JointMetrics:
-    """The tracking of one joint (errors in rad, times in s, torques in N m); times are inf
-    when the error had not settled by the end of the window."""
-
-    joint: int
-    rms_error: float
-    max_error: float
-    convergence_time: float
-    recovery_time: float | None
-    chattering: float
-    high_frequency_share: float
-    max_torque: float
-
-    def as_json(self) -> dict[str, object]:
-        """JSON-ready: inf ("not reached") and NaN (no samples after the transient) become None."""
-        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
-
-
-def settling_time(t: np.ndarray, error: np.ndarray, tol: float, dwell: float = DWELL) -> float:
-    """The last time |error| >= tol in the window t, or inf unless it then stays within tol for
-    at least `dwell` before the window ends."""
-    if t.size == 0:
-        return math.inf
-    time = last_time_outside(t, error, tol)
-    return time if t[-1] - time >= dwell else math.inf
-
-
-def joint_metrics(
-    result: SimulationResult, reference: SignalVector, payload_change: PayloadChange | None = None,
-    transient: float = TRANSIENT, tol: float = TOLERANCE,
-) -> tuple[JointMetrics, ...]:
-    """The metrics of every joint of a manipulator run (see the module doc)."""
-    n = reference.size
-    t = result.t
-    errors = np.abs(result.x[:, :n] - reference.sample(t))
-    steady = t >= transient
-    change = math.inf if payload_change is None else payload_change.at
-    before, after = t < change, t >= change
-    records = []
-    for i in range(n):
-        torque = result.inputs[:, i]
-        recovery = None
-        if payload_change is not None and np.any(after):
-            recovery = max(0.0, settling_time(t[after], errors[after, i], tol) - change)
-        records.append(JointMetrics(
-            joint=i + 1,
-            rms_error=float(np.sqrt(np.mean(errors[steady, i] ** 2))) if np.any(steady) else math.nan,
-            max_error=float(np.max(errors[steady, i])) if np.any(steady) else math.nan,
-            convergence_time=settling_time(t[before], errors[before, i], tol),
-            recovery_time=recovery,
-            chattering=total_variation_rate(t[steady], torque[steady]) if np.count_nonzero(steady) > 1 else math.nan,
-            high_frequency_share=high_frequency_share(torque[steady], result.Ts) if np.any(steady) else math.nan,
-            max_torque=float(np.max(np.abs(torque))),
-        ))
-    return tuple(records)
-
-
 def tracking_figure(
     result: SimulationResult, reference: SignalVector, title: str,
     payload_change: PayloadChange | None = None, tol: float = TOLERANCE,
@@ -236,30 +177,24 @@ def run_one(
         tracking_figure(result, reference, f"{controller} on the two-link arm{scale_note}", payload_change),
         out_dir / figure_name, dpi=100,
     )
-    return ManipulatorOutcome(controller, joint_metrics(result, reference, payload_change), figure_name, result.wall_time)
-
-
-def _number(value: float | None, unit: str = "", digits: int = 3) -> str:
-    if value is None:
-        return "-"
-    if math.isinf(value):
-        return "not reached"
-    return f"{value:.{digits}g}{unit}"
+    change_at = None if payload_change is None else payload_change.at
+    metrics = joint_metrics(result, reference, TRANSIENT, TOLERANCE, change_at)
+    return ManipulatorOutcome(controller, metrics, figure_name, result.wall_time)
 
 
 def render_table(outcomes: Iterable[ManipulatorOutcome], payload_change: PayloadChange | None) -> list[str]:
     """The markdown table: one row per controller and joint."""
     lines = [
         f"| controller | joint | RMS error after {TRANSIENT:g} s (rad) | max error after {TRANSIENT:g} s (rad) | "
-        f"convergence time ({TOLERANCE:g} rad) | recovery after the payload change | chattering: TV of tau (N m/s) | max abs tau (N m) |",
+        f"t_conv ({TOLERANCE:g} rad) | recovery after the payload change | chattering: TV of tau (N m/s) | max abs tau (N m) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for o in outcomes:
         for j in o.joints:
-            recovery = "-" if payload_change is None else _number(j.recovery_time, " s")
+            recovery = "-" if payload_change is None or j.recovery_time is None else format_time(j.recovery_time)
             lines.append(
-                f"| {o.controller} | {j.joint} | {_number(j.rms_error)} | {_number(j.max_error)} | "
-                f"{_number(j.convergence_time, ' s')} | {recovery} | {_number(j.chattering)} | {_number(j.max_torque)} |"
+                f"| {o.controller} | {j.joint} | {j.rms_error:.3g} | {j.max_error:.3g} | "
+                f"{format_time(j.convergence_time)} | {recovery} | {j.chattering:.3g} | {j.max_torque:.3g} |"
             )
     return lines
 
@@ -281,9 +216,9 @@ def render_report(
         "",
         *render_table(outcomes, payload_change),
         "",
-        "Convergence time: the last time |e_i| >= the tolerance before the payload change. Recovery: from the",
-        "change to the last time |e_i| >= the tolerance (0: the error never left it). Both need the error to stay",
-        f"within the tolerance for {DWELL:g} s after them (else: not reached). Chattering: the total",
+        f"Measured: the {MEASURED} of each joint. t_conv: the last time |e_i| >= the tolerance before the payload",
+        "change. Recovery: from the change to the last time |e_i| >= the tolerance (0: the error never left it).",
+        f"Both need the error to stay within the tolerance after them, for at least {DWELL_TEXT} (else: not reached). Chattering: the total",
         f"variation of tau_i per second after {TRANSIENT:g} s; a torque switching by 2K at each sample scores 2K/Ts.",
         "",
         "## Figures",

@@ -30,6 +30,8 @@ from fotsm.catalog.paper import (
 )
 from fotsm.controllers.paper.adaptive import P_GAIN
 from fotsm.metrics.convergence import convergence_time
+from fotsm.metrics.online import DWELL_TEXT
+from fotsm.metrics.report import format_time
 from fotsm.metrics.summary import RunMetrics, summarize
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.result import SimulationResult
@@ -144,10 +146,6 @@ def write_figures(result: SimulationResult, outcome: CaseOutcome, out_dir: Path)
     )
 
 
-def _time(value: float) -> str:
-    return "not reached" if math.isinf(value) else f"{value:.3f} s"
-
-
 def _axis_note(outcome: CaseOutcome) -> str | None:
     low, high = outcome.claim.figure_u_axis
     u_min, u_max = outcome.u_range
@@ -175,8 +173,8 @@ def render_report(outcomes: Iterable[CaseOutcome], Ts: float) -> str:
     for o in rows:
         m = o.metrics
         lines.append(
-            f"| {o.case} | {o.controller} | {o.claim.text} | {_time(m.convergence_time(1e-2))} | "
-            f"{_time(m.convergence_time(1e-3))} | {m.max_abs_u:.3f} | {m.total_variation_rate:.3g} / "
+            f"| {o.case} | {o.controller} | {o.claim.text} | {format_time(m.convergence_time(1e-2))} | "
+            f"{format_time(m.convergence_time(1e-3))} | {m.max_abs_u:.3f} | {m.total_variation_rate:.3g} / "
             f"{m.high_frequency_share:.2g} | [{o.u_range[0]:.2f}, {o.u_range[1]:.2f}] | "
             f"{'yes' if o.holds else '**no**'} |"
         )
@@ -196,8 +194,8 @@ def render_report(outcomes: Iterable[CaseOutcome], Ts: float) -> str:
     for o in rows:
         gain = float(paper_case(o.case).controller.law_parts().params[P_GAIN])
         lines.append(
-            f"| {o.case} | {o.network_peak:.2g} | {gain:g} | {_time(o.metrics.convergence_time(1e-3))} | "
-            f"{_time(o.t_conv_frozen_network)} |"
+            f"| {o.case} | {o.network_peak:.2g} | {gain:g} | {format_time(o.metrics.convergence_time(1e-3))} | "
+            f"{format_time(o.t_conv_frozen_network)} |"
         )
     largest_change = max(abs(o.t_conv_frozen_network - o.metrics.convergence_time(1e-3)) for o in rows)
     lines += [
@@ -214,7 +212,8 @@ def render_report(outcomes: Iterable[CaseOutcome], Ts: float) -> str:
         ]
     lines += [
         "",
-        "t_conv (tol) is the last time max_i |x_i| >= tol. Chattering: TV is the total variation of u per",
+        f"t_conv (tol) is the last time max_i |x_i| >= tol, if the state then stays within for at least {DWELL_TEXT}",
+        "(else: not reached). Chattering: TV is the total variation of u per",
         "second; HF share the fraction of the energy of u - mean(u) above 50 Hz. A claim holds when the",
         "state converges (before the paper's deadline, at 1e-3) and u is continuous: its largest step between",
         f"samples is below {100 * CONTINUITY_SHARE:g}% of max |u|.",

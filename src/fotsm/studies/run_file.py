@@ -1,7 +1,9 @@
 """`fotsm run FILE.toml`: simulate an experiment file and write what it gives.
 
 Into the output folder, atomically: the states and control figures, `metrics.json` (the
-metrics of `fotsm.metrics.summarize`, as `fotsm reproduce` measures them), `trajectory.csv`
+metrics of `fotsm.metrics.summarize`, as `fotsm reproduce` measures them; for a tracking
+experiment, of the angle errors |q_i - q_d,i|, overall and per joint, as `fotsm run
+manipulator` measures them: `fotsm.metrics.tracking`), `trajectory.csv`
 (t, the states, the inputs and the controller's logged signals at every sample) and a copy of
 the file. A run that stops early (the state diverges, a value becomes non-finite) still
 writes all of these for the samples it reached, and says why it stopped.
@@ -21,7 +23,9 @@ from fotsm import _io
 from fotsm.controllers.joint.tracking import TrackingController
 from fotsm.errors import SimulationError
 from fotsm.files.experiment_file import load_experiment
+from fotsm.metrics.report import time_or_none
 from fotsm.metrics.summary import RunMetrics, summarize
+from fotsm.metrics.tracking import MEASURED, angle_error_result, joint_convergence_times
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.result import SimulationResult
 from fotsm.studies.plotting import control_figure, states_figure
@@ -43,6 +47,12 @@ class FileRun:
     result: SimulationResult
     metrics: RunMetrics
     stopped: str | None
+    joints: list[dict[float, float]] | None = None
+
+    @property
+    def tracking(self) -> bool:
+        """Whether the metrics are of a tracking experiment's angle errors."""
+        return self.joints is not None
 
     def as_json(self) -> dict[str, Any]:
         """The record of metrics.json and `fotsm run --json` (inf and nan become null)."""
@@ -52,6 +62,12 @@ class FileRun:
         u = self.result.u
         record.update(u_min=float(np.min(u)), u_max=float(np.max(u)))
         record = {key: (None if isinstance(v, float) and not math.isfinite(v) else v) for key, v in record.items()}
+        if self.joints is not None:
+            record["measured"] = MEASURED
+            record["joints"] = [
+                {"joint": i + 1, **{f"t_conv_{tol:g}": None if self.stopped else time_or_none(v) for tol, v in times.items()}}
+                for i, times in enumerate(self.joints)
+            ]
         return {
             "name": self.name,
             "file": str(self.file),
@@ -86,11 +102,16 @@ def run_experiment_file(path: str | Path, out_dir: str | Path | None = None) -> 
     except SimulationError as error:
         result, stopped = error.result, str(error)  # type: ignore[attr-defined]
     folder = default_folder(path) if out_dir is None else Path(out_dir)
-    tracking = isinstance(experiment.controller, TrackingController)
-    measured = experiment.controller.tracking_result(result) if tracking else result
-    run = FileRun(loaded.name, loaded.path, folder, result, summarize(measured, config.metrics.tolerances), stopped)
+    tolerances = tuple(config.metrics.tolerances)
+    controller = experiment.controller
+    if isinstance(controller, TrackingController):
+        measured = angle_error_result(result, controller.reference)
+        joints = joint_convergence_times(result, controller.reference, tolerances)
+    else:
+        measured, joints = result, None
+    run = FileRun(loaded.name, loaded.path, folder, result, summarize(measured, tolerances), stopped, joints)
     label = f"{run.name}" + (" (stopped early)" if stopped else "")
-    title = f"{label}: tracking errors" if tracking else f"{label}: states"
+    title = f"{label}: angle errors q_i - q_d,i" if run.tracking else f"{label}: states"
     _io.save_figure(states_figure(measured, title, config.metrics.tolerances), folder / STATES_FIGURE, dpi=120)
     _io.save_figure(control_figure(result, f"{label}: control"), folder / CONTROL_FIGURE, dpi=120)
     write_trajectory(result, folder / TRAJECTORY_FILE)

@@ -19,8 +19,7 @@ $B = \\hat M^{-1}$ and $f = -\\hat M^{-1}\\hat h - \\ddot q_d$, so $\\tau = B^{-
 
 from __future__ import annotations
 
-import dataclasses
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -31,9 +30,6 @@ from fotsm.kernels.jit import kernel
 from fotsm.signals import SignalVector, signal_derivative
 from fotsm.systems.manipulator import PlanarManipulator
 from fotsm.systems.manipulator_kernels import bias_torques, mass_matrix
-
-if TYPE_CHECKING:
-    from fotsm.simulation.result import SimulationResult
 
 T_JOINTS, T_ORDER, T_MODEL = range(3)
 T_HEADER = 3
@@ -151,14 +147,6 @@ class TrackingController(SampledController):
         """e = q - q_d (the first error of each joint) at time t for the state x."""
         state = np.asarray(x, dtype=np.float64)
         return state[: self.n_joints] - self.reference.evaluate(t)
-
-    def tracking_result(self, result: SimulationResult) -> SimulationResult:
-        """`result` with its states replaced by the tracking errors e = q - q_d, e' = q' - q_d', ...
-        (the state is [q, q', ...], `order` blocks of n_joints), for metrics and figures."""
-        m = self.n_joints
-        blocks = [result.x[:, k * m : (k + 1) * m] - self.reference.sample(result.t, k) for k in range(self.order)]
-        names = tuple(f"e_{name}" for name in result.state_names[: m * self.order])
-        return dataclasses.replace(result, x=np.hstack(blocks), state_names=names)
 
     def _describe_knowledge(self, z: np.ndarray) -> str:
         errors = z[: self.n_joints * self.order]

@@ -47,6 +47,8 @@ from fotsm.catalog.plants import BUILTIN_PLANTS, builtin_plant
 from fotsm.controllers.baselines.super_twisting import levant_gains
 from fotsm.errors import ConfigurationError, SimulationError
 from fotsm.manifold.hurwitz import beta_from_poles, closed_loop_poles
+from fotsm.metrics.online import DWELL_TEXT
+from fotsm.metrics.report import format_time
 from fotsm.metrics.summary import RunMetrics, summarize
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.experiment import Experiment
@@ -340,11 +342,6 @@ def compare(
     return comparison
 
 
-def format_time(value: float | None) -> str:
-    """A time in s, or "never" when the signal had not settled."""
-    return "never" if value is None or math.isinf(value) else f"{value:.3f}"
-
-
 def needs_text(needs: tuple[str, ...]) -> str:
     """What a controller must know, in words, for a markdown table cell."""
     return markdown_cell("; ".join(needs) if needs else "nothing (x only)")
@@ -373,8 +370,8 @@ def render_table(comparison: Comparison) -> str:
             lines.append(f"| {o.contender.label} | {needs_text(o.contender.needs)} | {stopped_text(o)} | | | | | | | |")
             continue
         lines.append(
-            f"| {o.contender.label} | {needs_text(o.contender.needs)} | {format_time(m.convergence_time(1e-2))} | "
-            f"{format_time(m.convergence_time(1e-3))} | {format_time(m.reaching_time)} | {m.total_variation_rate:.3g} | "
+            f"| {o.contender.label} | {needs_text(o.contender.needs)} | {format_time(m.convergence_time(1e-2), '')} | "
+            f"{format_time(m.convergence_time(1e-3), '')} | {format_time(m.reaching_time, '')} | {m.total_variation_rate:.3g} | "
             f"{m.high_frequency_share:.2g} | {m.max_abs_u:.3g} | {m.control_energy:.3g} | {m.residual_band:.2g} |"
         )
     return "\n".join(lines)
@@ -398,7 +395,8 @@ def render_report(comparison: Comparison, figures: list[str]) -> str:
         render_table(comparison),
         "",
         "t_conv (tol): the last time max_i |x_i| >= tol; reaching: the last time |s| >= "
-        f"{S_TOLERANCE:g} (each controller's own s); chattering TV: total variation of u per second; HF share: energy of "
+        f"{S_TOLERANCE:g} (each controller's own s); both 'not reached' unless the signal then stays within for at least "
+        f"{DWELL_TEXT}; chattering TV: total variation of u per second; HF share: energy of "
         "u - mean(u) above 50 Hz; energy: integral of u^2; band: max_i |x_i| over the last 20% of the run. "
         f"A run whose state leaves |x| < {DIVERGENCE_BOUND:g} is stopped.",
         "",

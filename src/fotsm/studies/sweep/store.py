@@ -23,6 +23,7 @@ import numpy as np
 from fotsm import _io
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.status import Status
+from fotsm.metrics.report import NOT_REACHED_TEXT, time_or_none
 from fotsm.simulation.batch import BAND, CHATTERING, MAX_U, STATUS, T_CONV, T_END
 from fotsm.studies.sweep.study import ChunkResult, Study
 
@@ -44,6 +45,11 @@ def _number(value: float) -> str:
     return repr(float(value))  # the shortest text that reads back to the same float
 
 
+def _time(value: float) -> str:
+    """A time, or "not reached" (as every table shows it; `read_results` reads it back as inf)."""
+    return NOT_REACHED_TEXT if time_or_none(value) is None else _number(value)
+
+
 def format_rows(study: Study, result: ChunkResult) -> str:
     """The CSV lines (no header) of a chunk's trajectories."""
     converged = study.succeeded(result.metrics)
@@ -51,7 +57,7 @@ def format_rows(study: Study, result: ChunkResult) -> str:
     for i, (values, metrics) in enumerate(zip(result.values, result.metrics, strict=True)):
         status = int(metrics[STATUS])
         fields = [str(result.start + i), *map(_number, values)]
-        fields += [_number(metrics[k]) for k in (T_CONV, BAND, CHATTERING, MAX_U)]
+        fields += [_time(metrics[T_CONV]), *(_number(metrics[k]) for k in (BAND, CHATTERING, MAX_U))]
         fields += ["true" if converged[i] else "false", "true" if Status(status).diverged else "false", Status(status).outcome]
         fields.append(_number(metrics[T_END]))
         lines.append(",".join(fields))
@@ -144,18 +150,24 @@ def _chunk_name(index: int) -> str:
 
 
 def read_results(path: str | Path) -> dict[str, np.ndarray]:
-    """The columns of a results.csv: numbers as floats, converged/diverged as bools, outcome as
-    text (numpy's C reader: a million rows in seconds, in arrays rather than Python objects)."""
+    """The columns of a results.csv: numbers as floats ("not reached" as inf), converged/diverged
+    as bools, outcome as text (numpy's C reader: a million rows in seconds, in arrays rather
+    than Python objects)."""
     with open(path, encoding="utf-8") as stream:
         names = stream.readline().rstrip("\n").split(",")
     text = [i for i, name in enumerate(names) if name in TEXT_COLUMNS]
     numbers = [i for i in range(len(names)) if i not in text]
-    values = np.loadtxt(path, delimiter=",", skiprows=1, usecols=numbers, ndmin=2, dtype=np.float64)
+    times = {i: _read_time for i, name in enumerate(names) if name == "t_conv"}
+    values = np.loadtxt(path, delimiter=",", skiprows=1, usecols=numbers, ndmin=2, dtype=np.float64, converters=times)
     words = np.loadtxt(path, delimiter=",", skiprows=1, usecols=text, ndmin=2, dtype=str)
     table = {names[i]: values[:, k] for k, i in enumerate(numbers)}
     for k, i in enumerate(text):
         table[names[i]] = words[:, k] == "true" if names[i] in ("converged", "diverged") else words[:, k]
     return {name: table[name] for name in names}
+
+
+def _read_time(text: str) -> float:
+    return math.inf if text == NOT_REACHED_TEXT else float(text)
 
 
 def finite_or_none(value: float) -> float | None:

@@ -143,7 +143,6 @@ class Study:
         self.batch = BatchRun(
             self.experiment, self.spec.tolerance, divergence_bound=config.simulation.divergence_bound,
             reference=self.experiment.controller.reference if tracking else None,
-            reference_order=self.experiment.controller.order if tracking else 0,
         )
         self.chunk_size = _chunk_size(self.spec.chunk_size, self.batch.n_samples, self.n_trajectories)
         self.n_chunks = math.ceil(self.n_trajectories / self.chunk_size)
