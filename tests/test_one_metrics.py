@@ -19,7 +19,15 @@ from fotsm.kernels.status import Status
 from fotsm.metrics import convergence_time, reaching_time, summarize
 from fotsm.metrics.online import NOT_REACHED, required_dwell
 from fotsm.metrics.tracking import angle_error_result
-from fotsm.simulation.batch import BAND, CHATTERING, MAX_U, STATUS, T_CONV, T_END, BatchRun
+from fotsm.simulation.batch import (
+    BAND,
+    CHATTERING,
+    MAX_U,
+    STATUS,
+    T_CONV,
+    T_END,
+    BatchRun,
+)
 from fotsm.studies.manipulator import TOLERANCE, manipulator_experiment, run_one
 from fotsm.systems.sinusoidal import paper_plant
 

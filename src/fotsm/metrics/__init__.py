@@ -8,5 +8,6 @@ from fotsm.metrics.chattering import total_variation_rate as total_variation_rat
 from fotsm.metrics.convergence import convergence_time as convergence_time
 from fotsm.metrics.convergence import reaching_time as reaching_time
 from fotsm.metrics.convergence import residual_band as residual_band
+from fotsm.metrics.online import NOT_REACHED as NOT_REACHED
 from fotsm.metrics.summary import RunMetrics as RunMetrics
 from fotsm.metrics.summary import summarize as summarize

@@ -71,7 +71,7 @@ def note_input(variation, peak, k, u, u_previous):  # type: ignore[no-untyped-de
 @kernel
 def required_dwell(n_samples):  # type: ignore[no-untyped-def]
     """D(N): the samples a signal must stay inside at the end of a run of N (module doc)."""
-    return max(MIN_DWELL_SAMPLES, int(math.ceil(DWELL_SHARE * n_samples)))
+    return max(MIN_DWELL_SAMPLES, math.ceil(DWELL_SHARE * n_samples))
 
 
 @kernel

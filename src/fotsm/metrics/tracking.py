@@ -20,7 +20,11 @@ import numpy as np
 
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.rk4 import max_abs
-from fotsm.metrics.chattering import high_frequency_share, max_abs_control, total_variation_rate
+from fotsm.metrics.chattering import (
+    high_frequency_share,
+    max_abs_control,
+    total_variation_rate,
+)
 from fotsm.metrics.convergence import convergence_time
 from fotsm.signals import SignalVector, signal_derivative
 

@@ -110,11 +110,11 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
             break
     t_end = t0 + k_end * Ts
     out[STATUS] = status
-    settled = settled_sample(last_outside, n_samples)
     if status != Status.OK:
         out[T_CONV] = NOT_REACHED
         out[BAND] = np.inf
     else:
+        settled = settled_sample(last_outside, n_samples)
         out[T_CONV] = NOT_REACHED if settled == NOT_REACHED_SAMPLE else t0 + settled * Ts
         out[BAND] = band
     out[CHATTERING] = per_second(variation, t_end - t0)

@@ -186,7 +186,7 @@ def render_table(outcomes: Iterable[ManipulatorOutcome], payload_change: Payload
     """The markdown table: one row per controller and joint."""
     lines = [
         f"| controller | joint | RMS error after {TRANSIENT:g} s (rad) | max error after {TRANSIENT:g} s (rad) | "
-        f"t_conv ({TOLERANCE:g} rad) | recovery after the payload change | chattering: TV of tau (N m/s) | max abs tau (N m) |",
+        f"t_conv of \\|q_i - q_d,i\\| < {TOLERANCE:g} rad | recovery after the payload change | chattering: TV of tau (N m/s) | max abs tau (N m) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for o in outcomes:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -157,7 +158,7 @@ def read_results(path: str | Path) -> dict[str, np.ndarray]:
         names = stream.readline().rstrip("\n").split(",")
     text = [i for i, name in enumerate(names) if name in TEXT_COLUMNS]
     numbers = [i for i in range(len(names)) if i not in text]
-    times = {i: _read_time for i, name in enumerate(names) if name == "t_conv"}
+    times: dict[int | str, Callable[[str], float]] = {i: _read_time for i, name in enumerate(names) if name == "t_conv"}
     values = np.loadtxt(path, delimiter=",", skiprows=1, usecols=numbers, ndmin=2, dtype=np.float64, converters=times)
     words = np.loadtxt(path, delimiter=",", skiprows=1, usecols=text, ndmin=2, dtype=str)
     table = {names[i]: values[:, k] for k, i in enumerate(numbers)}
