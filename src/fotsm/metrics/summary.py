@@ -22,7 +22,8 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class RunMetrics:
-    """Metrics of one run; times are inf when the signal had not settled by the end."""
+    """Metrics of one run; times are inf (`NOT_REACHED`) unless the signal stays within its
+    tolerance over the dwell of `fotsm.metrics.online`."""
 
     convergence_times: dict[float, float]
     reaching_time: float
