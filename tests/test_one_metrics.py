@@ -106,3 +106,12 @@ def test_the_manipulator_file_and_the_manipulator_study_give_one_answer_per_join
     assert code == 0 and metrics["measured"] == "angle error |q_i - q_d,i| (rad)"
     assert [joint[key] for joint in metrics["joints"]] == [joint.convergence_time for joint in study.joints]
     assert metrics[key] == max(joint.convergence_time for joint in study.joints) < 2.0
+
+
+def test_the_interpreted_batch_kernel_measures_as_the_python_engine_runs() -> None:
+    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=2.0)
+    row = BatchRun(experiment, tolerance=0.1, engine="python").execute(experiment.x0[None, :])[0]
+    result = fotsm.simulate(experiment, engine="python")
+    m = summarize(result, (0.1,))
+    assert row.tolist() == [Status.OK, m.convergence_time(0.1), m.residual_band, m.total_variation_rate, m.max_abs_u, 2.0]
+    assert m.convergence_time(0.1) < 1.5
