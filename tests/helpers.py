@@ -1,5 +1,6 @@
-"""Helpers of the tests of experiment files and sweeps: the command line run in this process,
-and a small experiment file (the paper's Case 2 at Ts = 1e-3, its disturbance by parameters)."""
+"""Helpers of the tests of experiment files, sweeps and metrics: the command line run in this
+process, a small experiment file (the paper's Case 2 at Ts = 1e-3, its disturbance by
+parameters), and the metrics of a stored run laid out as a batch kernel's row."""
 
 from __future__ import annotations
 
@@ -7,7 +8,10 @@ import sys
 
 import pytest
 
+import fotsm
 from fotsm.cli.main import main
+from fotsm.kernels.status import Status
+from fotsm.metrics import summarize
 
 
 def fotsm_cli(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, *arguments: str) -> tuple[int, str, str]:
@@ -40,3 +44,9 @@ chi = 5
 Ts = 1e-3
 T = 3.0
 """
+
+
+def stored_row(result: fotsm.SimulationResult, tol: float) -> list[float]:
+    """What `BatchRun.execute` gives for the run, measured by `summarize` on the stored result."""
+    m = summarize(result, (tol,))
+    return [Status.OK, m.convergence_time(tol), m.residual_band, m.total_variation_rate, m.max_abs_u, float(result.t[-1])]

@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from helpers import stored_row
 
 import fotsm
 from fotsm.errors import ConfigurationError, DivergenceError
 from fotsm.kernels.status import Status
-from fotsm.metrics import summarize
 from fotsm.simulation.batch import (
     BAND,
     CHATTERING,
@@ -19,9 +19,7 @@ from fotsm.simulation.batch import (
 
 
 def reference_row(experiment: fotsm.Experiment, tol: float) -> list[float]:
-    result = fotsm.simulate(experiment)
-    metrics = summarize(result, (tol,))
-    return [Status.OK, metrics.convergence_time(tol), metrics.residual_band, metrics.total_variation_rate, metrics.max_abs_u, result.t[-1]]
+    return stored_row(fotsm.simulate(experiment), tol)
 
 
 def test_batch_rows_are_the_metrics_of_single_runs() -> None:
@@ -29,7 +27,7 @@ def test_batch_rows_are_the_metrics_of_single_runs() -> None:
     x0s = np.array([[1.0, 0.0], [-1.5, 0.7], [0.3, -1.9], [1e-4, 0.0], [2.0, 2.0]])
     rows = BatchRun(experiment, tolerance=1e-3).execute(x0s)
     for x0, row in zip(x0s, rows, strict=True):
-        np.testing.assert_allclose(row, reference_row(experiment.with_changes(x0=x0), 1e-3), rtol=1e-12, atol=0)
+        assert row.tolist() == reference_row(experiment.with_changes(x0=x0), 1e-3)
 
 
 def test_a_diverging_trajectory_is_flagged_where_simulate_stops() -> None:
@@ -52,7 +50,7 @@ def test_per_trajectory_law_parameters_of_a_model_based_controller() -> None:
         initial_states=np.array([p.initial_state for p in parts]),
     )
     for controller, row in zip(controllers, rows, strict=True):
-        np.testing.assert_allclose(row, reference_row(experiment.with_changes(controller=controller), 1e-2), rtol=1e-12)
+        assert row.tolist() == reference_row(experiment.with_changes(controller=controller), 1e-2)
     assert len({row[MAX_U] for row in rows}) == 3 and np.all(rows[:, CHATTERING] > 0)
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import fotsm_cli
+from helpers import fotsm_cli, stored_row
 
 import fotsm
 from fotsm.catalog.controllers import build_controller
@@ -19,15 +19,8 @@ from fotsm.kernels.status import Status
 from fotsm.metrics import convergence_time, reaching_time, summarize
 from fotsm.metrics.online import NOT_REACHED, required_dwell
 from fotsm.metrics.tracking import angle_error_result
-from fotsm.simulation.batch import (
-    BAND,
-    CHATTERING,
-    MAX_U,
-    STATUS,
-    T_CONV,
-    T_END,
-    BatchRun,
-)
+from fotsm.simulation import batch
+from fotsm.simulation.batch import BatchRun
 from fotsm.studies.manipulator import TOLERANCE, manipulator_experiment, run_one
 from fotsm.systems.sinusoidal import paper_plant
 
@@ -40,8 +33,7 @@ def both_ways(experiment: fotsm.Experiment, tol: float) -> tuple[np.ndarray, lis
     tracking = getattr(controller, "reference", None)
     row = BatchRun(experiment, tolerance=tol, reference=tracking).execute(experiment.x0[None, :])[0]
     result = fotsm.simulate(experiment)
-    m = summarize(result if tracking is None else angle_error_result(result, tracking), (tol,))
-    return row, [Status.OK, m.convergence_time(tol), m.residual_band, m.total_variation_rate, m.max_abs_u, result.t[-1]]
+    return row, stored_row(result if tracking is None else angle_error_result(result, tracking), tol)
 
 
 def linear_smc_on_case_2() -> fotsm.Experiment:
@@ -65,13 +57,13 @@ EXPERIMENTS = {
 def test_a_run_and_its_batch_row_give_identical_metrics(name: str, tol: float) -> None:
     row, stored = both_ways(EXPERIMENTS[name](), tol)
     assert row.tolist() == stored  # exact: the same compiled updates in both
-    assert row[STATUS] == Status.OK and row[CHATTERING] > 0 and row[MAX_U] > 0
+    assert row[batch.STATUS] == Status.OK and row[batch.CHATTERING] > 0 and row[batch.MAX_U] > 0
 
 
 def test_a_tolerance_below_the_band_is_not_reached_both_ways() -> None:
     experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=3.0)
     row, stored = both_ways(experiment, 1e-7)  # the sampled loop rests in a band far above 1e-7
-    assert row[T_CONV] == stored[1] == NOT_REACHED and row[BAND] == stored[2] > 1e-7
+    assert row[batch.T_CONV] == stored[1] == NOT_REACHED and row[batch.BAND] == stored[2] > 1e-7
 
 
 def test_a_diverging_run_is_not_reached_and_its_effort_matches_the_run_it_stopped() -> None:
@@ -80,8 +72,8 @@ def test_a_diverging_run_is_not_reached_and_its_effort_matches_the_run_it_stoppe
     with pytest.raises(DivergenceError) as stopped:
         fotsm.simulate(experiment)
     partial = stopped.value.result  # type: ignore[attr-defined]
-    assert row[STATUS] == Status.DIVERGED and row[T_CONV] == NOT_REACHED and row[BAND] == np.inf
-    assert row[T_END] == partial.t[-1] and row[MAX_U] == summarize(partial, (1e-3,)).max_abs_u
+    assert row[batch.STATUS] == Status.DIVERGED and row[batch.T_CONV] == NOT_REACHED and row[batch.BAND] == np.inf
+    assert row[batch.T_END] == partial.t[-1] and row[batch.MAX_U] == summarize(partial, (1e-3,)).max_abs_u
 
 
 def test_reached_needs_the_dwell_at_the_end_of_the_run() -> None:
@@ -111,7 +103,5 @@ def test_the_manipulator_file_and_the_manipulator_study_give_one_answer_per_join
 def test_the_interpreted_batch_kernel_measures_as_the_python_engine_runs() -> None:
     experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=2.0)
     row = BatchRun(experiment, tolerance=0.1, engine="python").execute(experiment.x0[None, :])[0]
-    result = fotsm.simulate(experiment, engine="python")
-    m = summarize(result, (0.1,))
-    assert row.tolist() == [Status.OK, m.convergence_time(0.1), m.residual_band, m.total_variation_rate, m.max_abs_u, 2.0]
-    assert m.convergence_time(0.1) < 1.5
+    stored = stored_row(fotsm.simulate(experiment, engine="python"), 0.1)
+    assert row.tolist() == stored and stored[1] < 1.5
