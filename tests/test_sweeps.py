@@ -198,6 +198,8 @@ def test_worst_cases_rerun_alone_with_their_parameters(inline_results) -> None:
     table = read_results(folder / "results.csv")
     assert len(summary["worst_cases"]) == 3 and summary["worst_cases"][0]["outcome"] == "diverged"
     assert summary["diverged"] == int(table["diverged"].sum()) > 0
+    assert np.all(np.isinf(table["t_conv"][table["diverged"]]))  # written "not reached", read back as inf
+    assert ",not reached," in (folder / "results.csv").read_text()
     for case in summary["worst_cases"]:
         loaded = read_experiment_file(folder / case["file"])
         assert loaded.config.sweep is None
