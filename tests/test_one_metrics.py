@@ -43,9 +43,9 @@ def linear_smc_on_case_2() -> fotsm.Experiment:
 
 
 EXPERIMENTS = {
-    "case 1, model-based": lambda: fotsm.paper_case(1, Ts=1e-3).with_changes(T=4.0),
-    "case 2, model-free": lambda: fotsm.paper_case(2, Ts=1e-3).with_changes(T=4.0),
-    "case 4, third order": lambda: fotsm.paper_case(4, Ts=1e-3).with_changes(T=5.0),
+    "case 1, model-based": lambda: fotsm.paper_case(1, Ts=1e-3).replace(T=4.0),
+    "case 2, model-free": lambda: fotsm.paper_case(2, Ts=1e-3).replace(T=4.0),
+    "case 4, third order": lambda: fotsm.paper_case(4, Ts=1e-3).replace(T=5.0),
     "case 2, linear SMC": linear_smc_on_case_2,
     "arm, model-free tracking": lambda: manipulator_experiment("decentralised-model-free", T=3.0),
     "arm, model-based tracking": lambda: manipulator_experiment("multi-joint-model-based", T=3.0),
@@ -61,13 +61,13 @@ def test_a_run_and_its_batch_row_give_identical_metrics(name: str, tol: float) -
 
 
 def test_a_tolerance_below_the_band_is_not_reached_both_ways() -> None:
-    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=3.0)
+    experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=3.0)
     row, stored = both_ways(experiment, 1e-7)  # the sampled loop rests in a band far above 1e-7
     assert row[batch.T_CONV] == stored[1] == NOT_REACHED and row[batch.BAND] == stored[2] > 1e-7
 
 
 def test_a_diverging_run_is_not_reached_and_its_effort_matches_the_run_it_stopped() -> None:
-    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=3.0, x0=[0.2, 2.2])
+    experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=3.0, x0=[0.2, 2.2])
     row = BatchRun(experiment).execute(experiment.x0[None, :])[0]
     with pytest.raises(DivergenceError) as stopped:
         fotsm.simulate(experiment)
@@ -101,7 +101,7 @@ def test_the_manipulator_file_and_the_manipulator_study_give_one_answer_per_join
 
 
 def test_the_interpreted_batch_kernel_measures_as_the_python_engine_runs() -> None:
-    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=2.0)
+    experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=2.0)
     row = BatchRun(experiment, tolerance=0.1, engine="python").execute(experiment.x0[None, :])[0]
     stored = stored_row(fotsm.simulate(experiment, engine="python"), 0.1)
     assert row.tolist() == stored and stored[1] < 1.5

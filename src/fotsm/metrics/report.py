@@ -1,8 +1,8 @@
 """Times as every output shows them: a number, or "not reached" (null in JSON).
 
 A time that was not reached (`fotsm.metrics.online.NOT_REACHED`) reads the same in every
-table (`fotsm reproduce`, `compare`, `run`, `run manipulator`, sweep summaries) and is null
-in every JSON record.
+table (`fotsm reproduce`, `compare`, `run`, `run manipulator`, sweep summaries and rows) and
+is null in every JSON record (`fotsm._io.finite_or_none`).
 """
 
 from __future__ import annotations
@@ -11,11 +11,6 @@ import math
 
 #: How a time that was not reached reads in a table.
 NOT_REACHED_TEXT = "not reached"
-
-
-def time_or_none(value: float | None) -> float | None:
-    """The time, or None (JSON null) when it was not reached (inf) or not measured (NaN, None)."""
-    return None if value is None or not math.isfinite(value) else float(value)
 
 
 def format_time(value: float | None, unit: str = " s") -> str:

@@ -11,13 +11,13 @@ and so give one answer for one experiment.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from fotsm._io import finite_record
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.rk4 import max_abs
 from fotsm.metrics.chattering import (
@@ -62,7 +62,7 @@ def angle_error_result(result: SimulationResult, reference: SignalVector) -> Sim
     """`result` with its states replaced by the angle errors e_i = q_i - q_d,i, for the metrics
     of `fotsm.metrics.summarize` and the figures."""
     names = tuple(f"e_{name}" for name in result.state_names[: reference.size])
-    return dataclasses.replace(result, x=angle_errors(result, reference), state_names=names)
+    return result.replace(x=angle_errors(result, reference), state_names=names)
 
 
 @dataclass(frozen=True)
@@ -82,7 +82,7 @@ class JointMetrics:
 
     def as_json(self) -> dict[str, object]:
         """JSON-ready: inf ("not reached") and NaN (no samples after the transient) become None."""
-        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
+        return finite_record(asdict(self))
 
 
 def joint_metrics(

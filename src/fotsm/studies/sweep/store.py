@@ -24,7 +24,7 @@ import numpy as np
 from fotsm import _io
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.status import Status
-from fotsm.metrics.report import NOT_REACHED_TEXT, time_or_none
+from fotsm.metrics.report import NOT_REACHED_TEXT
 from fotsm.simulation.batch import BAND, CHATTERING, MAX_U, STATUS, T_CONV, T_END
 from fotsm.studies.sweep.study import ChunkResult, Study
 
@@ -48,7 +48,7 @@ def _number(value: float) -> str:
 
 def _time(value: float) -> str:
     """A time, or "not reached" (as every table shows it; `read_results` reads it back as inf)."""
-    return NOT_REACHED_TEXT if time_or_none(value) is None else _number(value)
+    return NOT_REACHED_TEXT if _io.finite_or_none(value) is None else _number(value)
 
 
 def format_rows(study: Study, result: ChunkResult) -> str:
@@ -169,8 +169,3 @@ def read_results(path: str | Path) -> dict[str, np.ndarray]:
 
 def _read_time(text: str) -> float:
     return math.inf if text == NOT_REACHED_TEXT else float(text)
-
-
-def finite_or_none(value: float) -> float | None:
-    """JSON has no inf or nan: None stands for them."""
-    return float(value) if math.isfinite(value) else None
