@@ -22,7 +22,7 @@ from fotsm.metrics.tracking import angle_error_result
 from fotsm.simulation import batch
 from fotsm.simulation.batch import BatchRun
 from fotsm.studies.manipulator import TOLERANCE, manipulator_experiment, run_one
-from fotsm.systems.sinusoidal import paper_plant
+from fotsm.systems.paper import paper_plant
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "manipulator_2link.toml"
 
