@@ -5,9 +5,11 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
+
+from fotsm.errors import OutputError
 
 
 @contextlib.contextmanager
@@ -25,6 +27,41 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)
         raise
+
+
+def check_writable_folder(folder: str | os.PathLike[str], what: str = "--out") -> Path:
+    """`folder`, once a file could be written in it; else an `OutputError` that names the folder
+    and the operating system's reason. Leaves nothing behind: the folders it had to create
+    to try are removed again."""
+    target = Path(folder)
+    created = [path for path in (target, *target.parents) if not path.exists()]
+    try:
+        if target.exists() and not target.is_dir():
+            raise NotADirectoryError(20, "it is a file, not a folder", str(target))
+        target.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(prefix=".fotsm-probe.", dir=target):
+            pass
+    except OSError as error:
+        raise OutputError(f"{what} {str(target)!r}: cannot write there: {error.strerror or error}") from None
+    finally:
+        for path in created:  # deepest first
+            with contextlib.suppress(OSError):
+                path.rmdir()
+    return target
+
+
+def remove_files(folder: str | os.PathLike[str], names: Iterable[str]) -> None:
+    """Delete the files `names` of `folder` that exist (the outputs of an earlier run that
+    this one does not write again)."""
+    for name in names:
+        with contextlib.suppress(FileNotFoundError):
+            (Path(folder) / name).unlink()
+
+
+def text_file_copy(source: str | os.PathLike[str], target: str | os.PathLike[str]) -> None:
+    """Write the text of `source` to `target` atomically, ending with a newline."""
+    text = Path(source).read_text(encoding="utf-8")
+    write_text(target, text if text.endswith("\n") else text + "\n")
 
 
 def _umask() -> int:

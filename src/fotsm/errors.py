@@ -19,6 +19,10 @@ class ControllerFileError(ConfigurationError):
     """A controller file cannot be read, or does not fit the controller it is loaded into."""
 
 
+class OutputError(FotsmError, OSError):
+    """Results cannot be written: the output folder cannot be created or written to."""
+
+
 class NotHurwitzError(ConfigurationError):
     """The manifold gains beta do not give a Hurwitz polynomial (Eq. 2)."""
 

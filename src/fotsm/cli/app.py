@@ -1,18 +1,62 @@
-"""The `fotsm` typer application; each command lives in a module of its own."""
+"""The `fotsm` typer application; each command lives in a module of its own.
+
+A command registers itself with `@app.command(...)`, and that is all it needs: every command of
+`app` answers `-h` as `--help`, runs inside the CLI's one error path (`fotsm.cli.errors`), and
+has its output folder, the parameter `out` (`--out`), checked for writing before it runs, so
+that an unwritable folder is one `error: ...` line and not a traceback after the work.
+"""
 
 from __future__ import annotations
 
-import typer
+from typing import Annotated, Any
 
-app = typer.Typer(
+import typer
+from typer.core import TyperCommand
+
+from fotsm._io import check_writable_folder
+from fotsm._version import __version__
+
+#: The name of the parameter that holds a command's output folder.
+OUT_PARAMETER = "out"
+
+
+class CheckedCommand(TyperCommand):
+    """A command whose output folder is checked for writing before the command runs."""
+
+    def invoke(self, ctx: typer.Context) -> Any:
+        out = ctx.params.get(OUT_PARAMETER)
+        if out is not None:
+            check_writable_folder(out)
+        return super().invoke(ctx)
+
+
+class FotsmApp(typer.Typer):
+    """A typer app whose commands are `CheckedCommand`s unless they name another class."""
+
+    def command(self, name: str | None = None, *, cls: type[TyperCommand] | None = None, **options: Any) -> Any:  # type: ignore[override]
+        return super().command(name, cls=CheckedCommand if cls is None else cls, **options)
+
+
+app = FotsmApp(
     name="fotsm",
     help="Full-order terminal sliding mode control with neural-network adaptation.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 
 
+def _print_version(wanted: bool) -> None:
+    if wanted:
+        typer.echo(f"fotsm {__version__}")
+        raise typer.Exit()
+
+
 @app.callback()
-def fotsm_command() -> None:
+def fotsm_command(
+    version: Annotated[
+        bool, typer.Option("--version", is_eager=True, callback=_print_version, help="Print the version and exit.")
+    ] = False,
+) -> None:
     """Full-order terminal sliding mode control with neural-network adaptation."""

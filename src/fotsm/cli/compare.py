@@ -12,7 +12,7 @@ import typer
 from fotsm._validation import positive
 from fotsm.catalog.paper import DEFAULT_TS, HORIZON
 from fotsm.cli.app import app
-from fotsm.cli.progress import progress_bar, stderr
+from fotsm.cli.progress import progress_bar, say, show
 from fotsm.errors import ConfigurationError
 from fotsm.studies.compare.disturbance_sweep import (
     DEFAULT_AMPLITUDES,
@@ -82,5 +82,5 @@ def compare_command(
             outcome = compare(case, plant, Ts, T, progress)
             paths = write_comparison(outcome, out)
             table = "\n".join([*(f"- {line}" for line in outcome.design.rule), "", render_table(outcome)])
-    typer.echo(json.dumps(outcome.as_json(), indent=2) if as_json else table)
-    stderr.print(f"figures and report: {', '.join(str(p) for p in paths)}", soft_wrap=True)
+    show(json.dumps(outcome.as_json(), indent=2) if as_json else table)
+    say(f"figures and report: {', '.join(str(p) for p in paths)}")

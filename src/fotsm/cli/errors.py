@@ -1,37 +1,95 @@
-"""How the CLI fails: one line on stderr and exit code 2, for every error the user can cause."""
+"""How the CLI fails and warns: one line on stderr for every error the user can cause
+(`error: ...`, exit code 2) and for every warning fotsm issues (`warning: ...`).
+
+`run_command_line` is the one place: every command registered on the app runs inside it, so
+that no command can miss it. User errors are fotsm's own (`FotsmError`), option parsing
+(click's usage errors, with the value that was refused), and the operating system's refusals
+(`OSError`: a folder or file that cannot be written or read, named with the reason). Anything
+else is a bug, and keeps its traceback.
+"""
 
 from __future__ import annotations
 
 import sys
+import warnings
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TextIO
 
 import typer
+from pydantic import ValidationError
 
-from fotsm.errors import FotsmError
+from fotsm.errors import FotsmError, FotsmWarning
 
 USAGE_ERROR = 2
+INTERRUPTED = 130
+
+
+def one_line(text: object) -> str:
+    """`text` with every run of white space (newlines included) made one space."""
+    return " ".join(str(text).split())
 
 
 def fail(message: str) -> None:
     """Print `error: message` as one line on stderr and exit with code 2."""
-    line = " ".join(str(message).split())
-    print(f"error: {line}", file=sys.stderr)
+    print(f"error: {one_line(message)}", file=sys.stderr)
     raise SystemExit(USAGE_ERROR)
+
+
+def _shown(value: object) -> str:
+    """A refused value as typed: numbers as they are, other text quoted."""
+    text = str(value)
+    try:
+        float(text)
+    except ValueError:
+        return repr(text)
+    return text
+
+
+def usage_message(error: typer.TyperException) -> str:
+    """Click's message of a usage error, with the refused value when click left it out (the
+    range and type checks of typer report pydantic's message only)."""
+    message = error.format_message()
+    cause = error.__cause__
+    if isinstance(cause, ValidationError) and cause.errors():
+        message += f"; got {_shown(cause.errors()[0]['input'])}"
+    return message
+
+
+def os_error_message(error: OSError) -> str:
+    """An operating system's refusal as one line: the path(s) and the reason."""
+    paths = [repr(str(p)) for p in (error.filename, error.filename2) if p is not None]
+    reason = error.strerror or str(error)
+    return f"{' -> '.join(paths)}: {reason}" if paths else reason
+
+
+def show_warning(
+    message: Warning | str, category: type[Warning], filename: str, lineno: int,
+    file: TextIO | None = None, line: str | None = None,
+) -> None:
+    """`warnings.showwarning` for the CLI: fotsm's warnings as one `warning: ...` line on
+    stderr, without the source path; other warnings as Python shows them."""
+    if issubclass(category, FotsmWarning):
+        print(f"warning: {one_line(message)}", file=sys.stderr if file is None else file)
+    else:
+        (sys.stderr if file is None else file).write(warnings.formatwarning(message, category, filename, lineno, line))
 
 
 def run_command_line(app: Callable[..., Any]) -> None:
     """Run a typer/click app so that usage and input errors print one line and exit 2."""
-    try:
-        code = app(standalone_mode=False)
-    except (typer.Abort, KeyboardInterrupt):
-        print("error: interrupted", file=sys.stderr)
-        raise SystemExit(130) from None
-    except typer.TyperException as error:
-        if type(error).__name__ == "NoArgsIsHelpError":  # bare `fotsm`: the help, then exit 2
-            print(error.format_message(), file=sys.stderr)
-            raise SystemExit(USAGE_ERROR) from None
-        fail(error.format_message())
-    except FotsmError as error:
-        fail(str(error))
+    with warnings.catch_warnings():
+        warnings.showwarning = show_warning
+        try:
+            code = app(standalone_mode=False)
+        except (typer.Abort, KeyboardInterrupt):
+            print("error: interrupted", file=sys.stderr)
+            raise SystemExit(INTERRUPTED) from None
+        except typer.TyperException as error:
+            if type(error).__name__ == "NoArgsIsHelpError":  # bare `fotsm`: the help, then exit 2
+                print(error.format_message(), file=sys.stderr)
+                raise SystemExit(USAGE_ERROR) from None
+            fail(usage_message(error))
+        except FotsmError as error:
+            fail(str(error))
+        except OSError as error:
+            fail(os_error_message(error))
     raise SystemExit(code if isinstance(code, int) else 0)

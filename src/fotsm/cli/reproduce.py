@@ -11,7 +11,7 @@ import typer
 from fotsm._validation import positive
 from fotsm.catalog.paper import CASES, DEFAULT_TS
 from fotsm.cli.app import app
-from fotsm.cli.progress import progress_bar, stderr
+from fotsm.cli.progress import progress_bar, say, show
 from fotsm.studies.reproduce import CaseOutcome, reproduce
 
 
@@ -33,8 +33,8 @@ def reproduce_command(
 
         outcomes = reproduce(cases, out, Ts, on_case_done=done)
     if as_json:
-        typer.echo(json.dumps({"cases": [o.as_json() for o in outcomes]}, indent=2))
+        show(json.dumps({"cases": [o.as_json() for o in outcomes]}, indent=2))
         return
     for o in outcomes:
-        stderr.print(f"Case {o.case} ({o.controller}): claim {'holds' if o.holds else 'does NOT hold'}: {o.verdict}")
-    stderr.print(f"figures and report: {out / 'report.md'}")
+        show(f"Case {o.case} ({o.controller}): claim {'holds' if o.holds else 'does NOT hold'}: {o.verdict}")
+    say(f"figures and report: {out / 'report.md'}")

@@ -11,7 +11,7 @@ import typer
 from fotsm._validation import positive
 from fotsm.cli.app import app
 from fotsm.cli.options import JsonFlag, OutFolder
-from fotsm.cli.progress import progress_bar, say
+from fotsm.cli.progress import progress_bar, say, show
 from fotsm.errors import ConfigurationError
 from fotsm.studies.manipulator import (
     CONTROLLERS,
@@ -83,11 +83,11 @@ def run_command(
 def _run_file(target: str, out: Path | None, as_json: bool) -> None:
     run = run_experiment_file(target, out)
     if as_json:
-        typer.echo(json.dumps(run.as_json(), indent=2))
+        show(json.dumps(run.as_json(), indent=2))
     else:
         metrics = run.as_json()["metrics"]
         times = ", ".join(f"{key.removeprefix('t_conv_')}: {_seconds(v)}" for key, v in metrics.items() if key.startswith("t_conv_"))
-        say(f"{run.name}: convergence time by tolerance {times}; max |u| = {metrics['max_abs_u']:.4g}")
+        show(f"{run.name}: convergence time by tolerance {times}; max |u| = {metrics['max_abs_u']:.4g}")
         say(f"figures, metrics.json and trajectory.csv: {run.folder}")
     if run.stopped is not None:
         say(f"the run stopped early: {run.stopped}")
@@ -120,11 +120,11 @@ def _run_manipulator(
             "payload_change": None if change is None else {"mass": change.mass, "at": change.at},
             "controllers": [o.as_json() for o in outcomes],
         }
-        typer.echo(json.dumps(record, indent=2))
+        show(json.dumps(record, indent=2))
         return
     for o in outcomes:
         worst = max(j.max_error for j in o.joints)
-        say(f"{o.controller}: max tracking error after the transient {worst:.3g} rad")
+        show(f"{o.controller}: max tracking error after the transient {worst:.3g} rad")
     say(f"figures and report: {out / 'report.md'}")
 
 

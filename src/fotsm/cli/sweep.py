@@ -9,7 +9,7 @@ import typer
 
 from fotsm.cli.app import app
 from fotsm.cli.options import ExperimentFileArgument, JsonFlag, OutFolder
-from fotsm.cli.progress import progress_bar, say
+from fotsm.cli.progress import counted, progress_bar, say, show
 from fotsm.studies.sweep.run import executor_for, prepare_sweep, run_sweep
 from fotsm.studies.sweep.study import ChunkResult
 
@@ -36,12 +36,12 @@ def sweep_command(
     executor = executor_for(scheduler, workers)
     study, store = sweep.study, sweep.store
     if store.done:
-        say(f"resuming: {len(store.done)} of {study.n_chunks} chunks are already done in {store.folder}")
+        say(f"resuming: {len(store.done)} of {counted(study.n_chunks, 'chunk')} are already done in {store.folder}")
     bar = progress_bar()
     task = bar.add_task("trajectories", total=study.n_trajectories, completed=study.n_trajectories - study.trajectories_in(store.pending))
 
     def start() -> None:
-        say(f"{sweep.file.name}: {study.n_trajectories} trajectories in {study.n_chunks} chunks, {executor.description}")
+        say(f"{sweep.file.name}: {counted(study.n_trajectories, 'trajectory', 'trajectories')} in {counted(study.n_chunks, 'chunk')}, {executor.description}")
         bar.start()
 
     def advance(result: ChunkResult) -> None:
@@ -50,19 +50,19 @@ def sweep_command(
     try:
         summary = run_sweep(sweep, executor, on_chunk=advance, on_start=start)
     except KeyboardInterrupt:
-        say(f"{len(store.done)} of {study.n_chunks} chunks are saved in {store.folder}; run the same command to resume")
+        say(f"{len(store.done)} of {counted(study.n_chunks, 'chunk')} are saved in {store.folder}; run the same command to resume")
         raise
     finally:
         if bar.live.is_started:
             bar.stop()
     if as_json:
-        typer.echo(json.dumps(summary, indent=2))
+        show(json.dumps(summary, indent=2))
         return
-    say(
+    show(
         f"{summary['converged']} of {summary['trajectories']} trajectories converged "
         f"({100 * summary['success_rate']:.1f}%), {summary['diverged']} diverged; results in {store.folder}"
     )
     for case in summary["worst_cases"]:
-        say(f"  worst: trajectory {case['trajectory']} ({case['outcome']}): fotsm run {store.folder / case['file']}")
+        show(f"  worst: trajectory {case['trajectory']} ({case['outcome']}): fotsm run {store.folder / case['file']}")
 
 

@@ -95,5 +95,5 @@ def run_experiment_file(path: str | Path, out_dir: str | Path | None = None) -> 
     _io.save_figure(control_figure(result, f"{label}: control"), folder / CONTROL_FIGURE, dpi=120)
     write_trajectory(result, folder / TRAJECTORY_FILE)
     _io.write_text(folder / METRICS_FILE, json.dumps(run.as_json(), indent=2) + "\n")
-    _io.write_text(folder / SOURCE_FILE, loaded.path.read_text(encoding="utf-8"))
+    _io.text_file_copy(loaded.path, folder / SOURCE_FILE)
     return run

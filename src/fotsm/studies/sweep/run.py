@@ -74,7 +74,7 @@ def run_sweep(
     pending, started = store.pending, time.perf_counter()
     if pending:
         with executor:
-            store.begin(sweep.file.path.read_text(encoding="utf-8"))
+            store.begin(sweep.file.path)
             if on_start is not None:
                 on_start()
             for result in executor.run(study.config_json, pending):

@@ -102,6 +102,16 @@ def sample_range(parameter: SweptParameter) -> tuple[np.ndarray, np.ndarray]:
     return points.min(axis=0), points.max(axis=0)
 
 
+def range_end_names(parameter: SweptParameter) -> tuple[str, str]:
+    """What the two bounds of `sample_range` are, in words, for messages."""
+    distribution = parameter.distribution
+    if isinstance(distribution, Grid):
+        return "the smallest value of its grid", "the largest value of its grid"
+    if isinstance(distribution, Normal):
+        return "its mean - 3 std", "its mean + 3 std"
+    return "the low end of its distribution", "the high end of its distribution"
+
+
 def _block(parameter: SweptParameter, seed: int, block: int) -> np.ndarray:
     generator = np.random.default_rng([seed, zlib.crc32(parameter.path.encode("utf-8")), block])
     distribution, size = parameter.distribution, parameter.size

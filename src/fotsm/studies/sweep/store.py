@@ -99,11 +99,11 @@ class ResultStore:
         """Whether every chunk is done."""
         return len(self.done) == self.study.n_chunks
 
-    def begin(self, source_text: str) -> None:
-        """Create the folder with the manifest and a copy of the experiment file."""
+    def begin(self, source: Path) -> None:
+        """Create the folder with the manifest and a copy of the experiment file `source`."""
         (self.folder / CHUNKS).mkdir(parents=True, exist_ok=True)
         if not (self.folder / SOURCE).exists():
-            _io.write_text(self.folder / SOURCE, source_text)
+            _io.text_file_copy(source, self.folder / SOURCE)
         self._write_manifest()
 
     def write_chunk(self, result: ChunkResult) -> None:

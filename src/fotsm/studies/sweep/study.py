@@ -41,6 +41,7 @@ from fotsm.studies.sweep.sampling import (
     SweptParameter,
     check_samplable,
     grid_size,
+    range_end_names,
     sample,
     sample_range,
 )
@@ -189,10 +190,10 @@ class Study:
         """Build the controller at both ends of each swept controller parameter's range, and run
         one trajectory: a value the controller refuses is reported now, before any result."""
         for parameter in self._controller_parameters():
-            for end, bound in zip(("low", "high"), sample_range(parameter), strict=True):
+            for end, bound in zip(range_end_names(parameter), sample_range(parameter), strict=True):
                 name = parameter.path.split(".", 1)[1]
                 value = parameter.plain(bound)
-                with located(f"sweep.{parameter.path}: at {name} = {value} (the {end} end of its distribution)"):
+                with located(f"sweep.{parameter.path}: at {name} = {value} ({end})"):
                     self._parts_for({name: value})
         self.batch.execute(self.experiment.x0)
 
