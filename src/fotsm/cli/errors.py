@@ -4,8 +4,9 @@
 `run_command_line` is the one place: every command registered on the app runs inside it, so
 that no command can miss it. User errors are fotsm's own (`FotsmError`), option parsing
 (click's usage errors, with the value that was refused), and the operating system's refusals
-(`OSError`: a folder or file that cannot be written or read, named with the reason). Anything
-else is a bug, and keeps its traceback.
+(`OSError`: a folder or file that cannot be written or read, named with the reason), and a
+`MemoryError` that the size check of a run (`fotsm.simulation.memory`) did not foresee.
+Anything else is a bug, and keeps its traceback.
 """
 
 from __future__ import annotations
@@ -92,4 +93,6 @@ def run_command_line(app: Callable[..., Any]) -> None:
             fail(str(error))
         except OSError as error:
             fail(os_error_message(error))
+        except MemoryError as error:  # what the size estimate of a run (simulation.memory) did not foresee
+            fail(f"not enough memory{': ' + str(error) if str(error) else ''}; use a larger --Ts or a shorter --T")
     raise SystemExit(code if isinstance(code, int) else 0)

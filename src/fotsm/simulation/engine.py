@@ -35,6 +35,7 @@ from fotsm.kernels.jit import (
 from fotsm.kernels.rk4 import max_abs
 from fotsm.kernels.status import Status
 from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.memory import check_result_fits
 from fotsm.simulation.result import SimulationResult
 
 DEFAULT_DIVERGENCE_BOUND = 1e6
@@ -120,6 +121,7 @@ class PreparedRun:
         self.bound = positive("divergence_bound", divergence_bound)
         if run.T < run.Ts:
             raise ConfigurationError(f"T must be at least one sample period Ts = {run.Ts:g}; got T = {run.T:g}")
+        check_result_fits(run)  # before anything is allocated
         plant, parts = run.plant, run.controller.law_parts()
         prepare = copy_measurement if parts.prepare is None else parts.prepare
         fast = all(is_compiled(f) for f in (plant.advance, prepare, parts.law))
