@@ -12,6 +12,7 @@ import typer
 from fotsm._validation import positive
 from fotsm.catalog.paper import DEFAULT_TS, HORIZON
 from fotsm.cli.app import app
+from fotsm.cli.options import parse_numbers
 from fotsm.cli.progress import progress_bar, say, show
 from fotsm.errors import ConfigurationError
 from fotsm.studies.compare.disturbance_sweep import (
@@ -32,14 +33,6 @@ from fotsm.studies.compare.study import (
     render_table,
     write_comparison,
 )
-
-
-def parse_numbers(option: str, text: str) -> list[float]:
-    """A comma-separated list of numbers, e.g. "0.1,1,3"."""
-    try:
-        return [float(item) for item in text.split(",")]
-    except ValueError:
-        raise ConfigurationError(f"{option} must be a comma-separated list of numbers, e.g. 0.1,1,3; got {text!r}") from None
 
 
 @app.command("compare")

@@ -94,5 +94,5 @@ def run_command_line(app: Callable[..., Any]) -> None:
         except OSError as error:
             fail(os_error_message(error))
         except MemoryError as error:  # what the size estimate of a run (simulation.memory) did not foresee
-            fail(f"not enough memory{': ' + str(error) if str(error) else ''}; use a larger --Ts or a shorter --T")
+            fail(f"not enough memory{': ' + str(error) if str(error) else ''}")
     raise SystemExit(code if isinstance(code, int) else 0)

@@ -1,4 +1,4 @@
-"""Arguments and options shared by the commands that read experiment files."""
+"""Arguments and options shared by several commands, and the parsing of list options."""
 
 from __future__ import annotations
 
@@ -7,6 +7,16 @@ from typing import Annotated
 
 import typer
 
+from fotsm.errors import ConfigurationError
+
 ExperimentFileArgument = Annotated[str, typer.Argument(help="An experiment file (.toml).", show_default=False, metavar="FILE")]
 OutFolder = Annotated[Path | None, typer.Option(help="Folder for the results (default: a folder under results/ named after the file).")]
 JsonFlag = Annotated[bool, typer.Option("--json", help="Print the result as one JSON object on stdout.")]
+
+
+def parse_numbers(option: str, text: str) -> list[float]:
+    """A comma-separated list of numbers, e.g. "0.1,1,3"."""
+    try:
+        return [float(item) for item in text.split(",")]
+    except ValueError:
+        raise ConfigurationError(f"{option} must be a comma-separated list of numbers, e.g. 0.1,1,3; got {text!r}") from None

@@ -10,7 +10,7 @@ import typer
 
 from fotsm._validation import positive
 from fotsm.cli.app import app
-from fotsm.cli.options import JsonFlag, OutFolder
+from fotsm.cli.options import JsonFlag, OutFolder, parse_numbers
 from fotsm.cli.progress import progress_bar, say, show
 from fotsm.errors import ConfigurationError
 from fotsm.studies.manipulator import (
@@ -19,8 +19,10 @@ from fotsm.studies.manipulator import (
     HORIZON,
     ManipulatorOutcome,
     PayloadChange,
+    initial_state,
     run_manipulator,
 )
+from fotsm.systems.manipulator import FENG_INITIAL_STATE
 from fotsm.studies.run_file import run_experiment_file
 
 BUILTIN_TARGETS = ("manipulator",)
@@ -49,6 +51,10 @@ def run_command(
     ] = None,
     Ts: Annotated[float | None, typer.Option("--Ts", help=f"manipulator: sample period (s), > 0 [{DEFAULT_TS:g}].")] = None,
     T: Annotated[float | None, typer.Option("--T", help=f"manipulator: horizon (s), > 0 [{HORIZON:g}].")] = None,
+    x0: Annotated[
+        str | None,
+        typer.Option("--x0", metavar="Q1,Q2[,DQ1,DQ2]", help="manipulator: the initial joint angles (rad, at rest), optionally with the velocities, e.g. 3,2.5 [1,1.5]."),
+    ] = None,
     out: OutFolder = None,
     as_json: JsonFlag = False,
 ) -> None:
@@ -60,13 +66,13 @@ def run_command(
     benchmark under the joint-space controllers (default: results/manipulator).
     """
     manipulator_options = {
-        "--controller": controller, "--payload-change": payload_change, "--model-scale": model_scale, "--Ts": Ts, "--T": T,
+        "--controller": controller, "--payload-change": payload_change, "--model-scale": model_scale, "--Ts": Ts, "--T": T, "--x0": x0,
     }
     if target in BUILTIN_TARGETS:
         _run_manipulator(
             controller, payload_change, 1.0 if model_scale is None else model_scale,
             DEFAULT_TS if Ts is None else Ts, HORIZON if T is None else T,
-            Path("results/manipulator") if out is None else out, as_json,
+            None if x0 is None else parse_numbers("--x0", x0), Path("results/manipulator") if out is None else out, as_json,
         )
         return
     if not target.endswith(".toml"):
@@ -96,7 +102,7 @@ def _run_file(target: str, out: Path | None, as_json: bool) -> None:
 
 def _run_manipulator(
     controller: list[str] | None, payload_change: str | None, model_scale: float, Ts: float, T: float,
-    out: Path, as_json: bool,
+    x0: list[float] | None, out: Path, as_json: bool,
 ) -> None:
     names = list(controller or CONTROLLERS)
     for name in names:
@@ -107,16 +113,17 @@ def _run_manipulator(
     positive("--Ts", Ts)
     if positive("--T", T) < Ts:
         raise ConfigurationError(f"--T must be at least one sample period --Ts = {Ts:g}; got {T:g}")
+    state = initial_state(FENG_INITIAL_STATE if x0 is None else x0)
     with progress_bar() as bar:
         task = bar.add_task("manipulator: running the controllers", total=len(names))
 
         def done(outcome: ManipulatorOutcome) -> None:
             bar.advance(task)
 
-        outcomes = run_manipulator(names, out, payload_change=change, model_scale=model_scale, Ts=Ts, T=T, on_done=done)
+        outcomes = run_manipulator(names, out, payload_change=change, model_scale=model_scale, Ts=Ts, T=T, x0=state, on_done=done)
     if as_json:
         record = {
-            "experiment": "manipulator", "Ts": Ts, "T": T, "model_scale": model_scale,
+            "experiment": "manipulator", "Ts": Ts, "T": T, "x0": list(state), "model_scale": model_scale,
             "payload_change": None if change is None else {"mass": change.mass, "at": change.at},
             "controllers": [o.as_json() for o in outcomes],
         }

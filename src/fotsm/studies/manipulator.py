@@ -27,7 +27,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fotsm import _io
-from fotsm._validation import non_negative, positive, positive_int
+from fotsm._validation import format_array, non_negative, positive, positive_int, vector
 from fotsm.catalog.controllers import build_controller
 from fotsm.errors import ConfigurationError
 from fotsm.metrics.chattering import high_frequency_share, total_variation_rate
@@ -94,6 +94,20 @@ def _controller_name(name: str) -> str:
     return name
 
 
+def initial_state(x0: Sequence[float] = FENG_INITIAL_STATE, joints: int = 2) -> tuple[float, ...]:
+    """The arm's state (q, q') from `x0`: the joint angles q(0) (the arm at rest), or q(0) and
+    the joint velocities q'(0)."""
+    values = vector("x0", x0)
+    if values.size == joints:
+        values = np.concatenate([values, np.zeros(joints)])
+    if values.size != 2 * joints:
+        raise ConfigurationError(
+            f"x0 must give the {joints} joint angles (at rest) or the {joints} angles and {joints} velocities; "
+            f"got {values.size} values {format_array(values)}"
+        )
+    return tuple(float(v) for v in values)
+
+
 def manipulator_experiment(
     controller: str = "decentralised-model-free",
     *,
@@ -102,10 +116,11 @@ def manipulator_experiment(
     Ts: float = DEFAULT_TS,
     T: float = HORIZON,
     substeps: int = SUBSTEPS,
+    x0: Sequence[float] = FENG_INITIAL_STATE,
 ) -> Experiment:
-    """The benchmark arm from Feng et al.'s initial state under `controller` (a name of
-    `CONTROLLERS`); the nominal model of the model-based ones has every mass, inertia and
-    friction coefficient times `model_scale` (0.7: 30% too light)."""
+    """The benchmark arm from `x0` (default: Feng et al.'s initial state; see `initial_state`)
+    under `controller` (a name of `CONTROLLERS`); the nominal model of the model-based ones has
+    every mass, inertia and friction coefficient times `model_scale` (0.7: 30% too light)."""
     name = _controller_name(controller)
     arm = feng_two_link_arm()
     plant = arm if payload_change is None else arm.with_payload_change(payload_change.mass, payload_change.at)
@@ -115,7 +130,7 @@ def manipulator_experiment(
         params["model_scale"] = scale
     law = build_controller(name, arm, positive("Ts", Ts), **params)  # the model knows no payload change
     return Experiment(
-        plant, law, FENG_INITIAL_STATE, positive("T", T), substeps=positive_int("substeps", substeps),
+        plant, law, initial_state(x0, arm.n_joints), positive("T", T), substeps=positive_int("substeps", substeps),
         name=name, description=f"{name} on the {plant.name}",
     )
 
@@ -223,20 +238,25 @@ class ManipulatorOutcome:
         return {"controller": self.controller, "wall_time_s": self.wall_time, "joints": [j.as_json() for j in self.joints]}
 
 
+def figure_name(controller: str) -> str:
+    """The file name of `controller`'s figure."""
+    return f"manipulator_{controller}.png"
+
+
 def run_one(
     controller: str, out_dir: Path, *, payload_change: PayloadChange | None, model_scale: float, Ts: float, T: float,
+    x0: Sequence[float] = FENG_INITIAL_STATE,
 ) -> ManipulatorOutcome:
     """Simulate one controller, measure it and write its figure."""
-    experiment = manipulator_experiment(controller, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T)
+    experiment = manipulator_experiment(controller, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T, x0=x0)
     result = simulate(experiment)
     reference = experiment.controller.reference
-    figure_name = f"manipulator_{controller}.png"
     scale_note = f", nominal model x {model_scale:g}" if controller in WITH_MODEL and model_scale != 1.0 else ""
     _io.save_figure(
         tracking_figure(result, reference, f"{controller} on the two-link arm{scale_note}", payload_change),
-        out_dir / figure_name, dpi=100,
+        out_dir / figure_name(controller), dpi=100,
     )
-    return ManipulatorOutcome(controller, joint_metrics(result, reference, payload_change), figure_name, result.wall_time)
+    return ManipulatorOutcome(controller, joint_metrics(result, reference, payload_change), figure_name(controller), result.wall_time)
 
 
 def _number(value: float | None, unit: str = "", digits: int = 3) -> str:
@@ -266,13 +286,17 @@ def render_table(outcomes: Iterable[ManipulatorOutcome], payload_change: Payload
 
 def render_report(
     outcomes: Sequence[ManipulatorOutcome], *, payload_change: PayloadChange | None, model_scale: float, Ts: float, T: float,
+    x0: Sequence[float] = FENG_INITIAL_STATE,
 ) -> str:
     """report.md: the setting, the table and the figures."""
+    state = initial_state(x0)
+    q0, dq0 = ", ".join(f"{v:g}" for v in state[:2]), ", ".join(f"{v:g}" for v in state[2:])
+    start = f"q(0) = ({q0}) rad at rest" if not any(state[2:]) else f"q(0) = ({q0}) rad, q'(0) = ({dq0}) rad/s"
     setting = [
         "# Two-link manipulator tracking (Remark 7)",
         "",
         "The benchmark arm of Feng, Yu, Man (2002): r1 = 1 m, r2 = 0.8 m, J1 = J2 = 5 kg m^2, m1 = 0.5 kg,",
-        "m2 = 1.5 kg (point masses at the link ends), g = 9.81 m/s^2, q(0) = (1, 1.5) rad at rest, reference",
+        f"m2 = 1.5 kg (point masses at the link ends), g = 9.81 m/s^2, {start}, reference",
         "q_d1 = 1.25 - 1.4 e^-t + 0.35 e^-4t, q_d2 = 1.25 + e^-t - 0.25 e^-4t, disturbance",
         "[2 sin t + 0.5 sin 200t, cos 2t + 0.5 sin 200t] N m.",
         f"Ts = {Ts:g} s (zero-order hold), RK4 with {SUBSTEPS} substeps, {T:g} s.",
@@ -300,18 +324,23 @@ def run_manipulator(
     model_scale: float = 1.0,
     Ts: float = DEFAULT_TS,
     T: float = HORIZON,
+    x0: Sequence[float] = FENG_INITIAL_STATE,
     on_done: Callable[[ManipulatorOutcome], None] | None = None,
 ) -> list[ManipulatorOutcome]:
-    """Run each controller; write its figure and `report.md` under `out_dir`; the outcomes."""
+    """Run each controller; write its figure and `report.md` under `out_dir`; the outcomes.
+
+    The run owns what it writes there: the figures of the controllers it did not run (left by
+    an earlier run) are removed, so that every figure in the folder is of this run."""
     names = [_controller_name(name) for name in controllers]
     folder = Path(out_dir)
     outcomes = []
     for name in names:
-        outcome = run_one(name, folder, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T)
+        outcome = run_one(name, folder, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T, x0=x0)
         outcomes.append(outcome)
         if on_done is not None:
             on_done(outcome)
-    report = render_report(outcomes, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T)
+    _io.remove_files(folder, [figure_name(name) for name in CONTROLLERS if name not in names])
+    report = render_report(outcomes, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T, x0=x0)
     _io.write_text(folder / "report.md", report)
     return outcomes
 

@@ -105,6 +105,12 @@ def judge(claim: PaperClaim, metrics: RunMetrics) -> tuple[bool, str]:
     return converged and continuous, "; ".join(reasons)
 
 
+def figure_names(case: int) -> tuple[str, str]:
+    """The file names of Case `case`'s state and control figures (the paper's figure numbers)."""
+    state_figure, input_figure = paper_claim(case).figures
+    return f"fig{state_figure:02d}_case{case}_states.png", f"fig{input_figure:02d}_case{case}_control.png"
+
+
 def run_case(case: int, Ts: float = DEFAULT_TS) -> tuple[SimulationResult, CaseOutcome]:
     """Simulate Case `case`, judge the paper's claim, and rerun it with the network frozen
     (W stays 0) to measure what the adaptation contributes."""
@@ -114,7 +120,6 @@ def run_case(case: int, Ts: float = DEFAULT_TS) -> tuple[SimulationResult, CaseO
     frozen = simulate(experiment.with_changes(controller=experiment.controller.replace(gamma=FROZEN_NETWORK_GAMMA)))
     metrics = summarize(result, TOLERANCES)
     holds, verdict = judge(claim, metrics)
-    state_figure, input_figure = claim.figures
     outcome = CaseOutcome(
         case=case,
         controller=CONTROLLER_KINDS[case],
@@ -123,7 +128,7 @@ def run_case(case: int, Ts: float = DEFAULT_TS) -> tuple[SimulationResult, CaseO
         u_range=(float(np.min(result.u)), float(np.max(result.u))),
         holds=holds,
         verdict=verdict,
-        figures=(f"fig{state_figure:02d}_case{case}_states.png", f"fig{input_figure:02d}_case{case}_control.png"),
+        figures=figure_names(case),
         network_peak=float(np.max(np.abs(result.network_output))),
         t_conv_frozen_network=convergence_time(frozen.t, frozen.x, 1e-3),
     )
@@ -236,7 +241,10 @@ def reproduce(
     Ts: float = DEFAULT_TS,
     on_case_done: Callable[[CaseOutcome], None] | None = None,
 ) -> list[CaseOutcome]:
-    """Run the cases, write their figures and `report.md` under `out_dir`; the outcomes."""
+    """Run the cases, write their figures and `report.md` under `out_dir`; the outcomes.
+
+    The run owns what it writes there: the figures of the cases it did not run (left by an
+    earlier run) are removed, so that every figure in the folder is of this run."""
     folder = Path(out_dir)
     outcomes = []
     for case in cases:
@@ -245,5 +253,7 @@ def reproduce(
         outcomes.append(outcome)
         if on_case_done is not None:
             on_case_done(outcome)
+    ran = {outcome.case for outcome in outcomes}
+    _io.remove_files(folder, [name for case in CASES if case not in ran for name in figure_names(case)])
     _io.write_text(folder / "report.md", render_report(outcomes, Ts))
     return outcomes

@@ -26,6 +26,7 @@ Each design also states the disturbances its theory tolerates at its gain
 from __future__ import annotations
 
 import math
+import typing
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -183,9 +184,8 @@ def comparison_plant(case: int, plant_name: str = PAPER_PLANT) -> SinusoidallyDi
     if plant_name == PAPER_PLANT:
         return paper_plant(order)
     if plant_name not in BUILTIN_PLANTS:
-        raise ConfigurationError(
-            f"plant must be {PAPER_PLANT!r} or one of {', '.join(sorted(BUILTIN_PLANTS))}; got {plant_name!r}"
-        )
+        accepted = [name for name in sorted(BUILTIN_PLANTS) if _is_comparable(name, order)]
+        raise ConfigurationError(f"plant must be {PAPER_PLANT!r} or one of {', '.join(accepted)} for Case {case}; got {plant_name!r}")
     plant = builtin_plant(plant_name)
     if not isinstance(plant, SinusoidallyDisturbedChain):
         raise ConfigurationError(
@@ -195,6 +195,15 @@ def comparison_plant(case: int, plant_name: str = PAPER_PLANT) -> SinusoidallyDi
     if plant.n_states != order:
         raise ConfigurationError(f"plant {plant_name!r} has {plant.n_states} states, but Case {case} is of order {order}")
     return plant
+
+
+def _is_comparable(name: str, order: int) -> bool:
+    """Whether the built-in plant `name` can stand in for the paper's plant of a case of this
+    order (built only when its factory's return type says it may: building costs seconds)."""
+    made = typing.get_type_hints(BUILTIN_PLANTS[name]).get("return")
+    if not (isinstance(made, type) and issubclass(made, SinusoidallyDisturbedChain)):
+        return False
+    return bool(builtin_plant(name).n_states == order)
 
 
 def _pole_split(beta: list[float]) -> tuple[np.ndarray, float, float, float]:
