@@ -6,6 +6,13 @@ import sys
 from pathlib import Path
 
 import pytest
+import typer
+from helpers import fotsm_cli
+
+from fotsm._version import __version__
+from fotsm.cli.app import OUT_PARAMETER
+from fotsm.cli.errors import run_command_line
+from fotsm.cli.main import app
 
 
 def fotsm(*arguments: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
@@ -45,3 +52,119 @@ def test_bad_input_prints_one_line_and_exits_2(arguments: tuple[str, ...], messa
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0]
     assert not (tmp_path / "results").exists()
+
+
+# --- one error path for every command -------------------------------------------------------
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+#: The smallest arguments each command with an output folder takes besides --out. A command
+#: registered with an `out` parameter must be listed here: the test below then runs it.
+REQUIRED_ARGUMENTS: dict[str, tuple[str, ...]] = {
+    "reproduce": ("--case", "1"),
+    "compare": ("--case", "1"),
+    "run": (str(EXAMPLES / "paper_case2.toml"),),
+    "sweep": (str(EXAMPLES / "sweep_case2.toml"), "--workers", "0"),
+}
+
+
+def commands_with_an_output_folder() -> list[str]:
+    commands = typer.main.get_command(app).commands  # type: ignore[attr-defined]
+    return sorted(name for name, command in commands.items() if any(p.name == OUT_PARAMETER for p in command.params))
+
+
+def test_every_command_with_an_output_folder_is_listed_for_the_unwritable_test() -> None:
+    assert commands_with_an_output_folder() == sorted(REQUIRED_ARGUMENTS), "add the new command to REQUIRED_ARGUMENTS"
+
+
+@pytest.mark.parametrize("command", sorted(REQUIRED_ARGUMENTS))
+def test_every_command_refuses_an_unwritable_out_in_one_line(command: str, tmp_path: Path, capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    code, out, err = fotsm_cli(capsys, monkeypatch, command, *REQUIRED_ARGUMENTS[command], "--out", str(blocker / "results"))
+    assert code == 2 and out == ""
+    assert err.splitlines() == [f"error: --out '{blocker / 'results'}': cannot write there: Not a directory"]
+
+
+@pytest.mark.skipif(not Path("/proc/self").exists(), reason="needs Linux's /proc")
+def test_reproduce_into_proc_is_one_line(tmp_path: Path) -> None:
+    run = fotsm("reproduce", "--case", "1", "--out", "/proc/x", cwd=tmp_path)
+    assert run.returncode == 2 and run.stdout == ""
+    assert run.stderr.splitlines() == ["error: --out '/proc/x': cannot write there: No such file or directory"]
+
+
+def test_checking_the_output_folder_leaves_nothing_behind(tmp_path: Path, capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    code, _, err = fotsm_cli(capsys, monkeypatch, "reproduce", "--Ts", "-1", "--out", str(tmp_path / "new" / "folder"))
+    assert code == 2 and err.splitlines() == ["error: --Ts must be > 0; got -1"]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_operating_system_error_while_a_command_runs_is_one_line(capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.setattr(sys, "argv", ["toy"])
+    toy = typer.Typer()
+
+    @toy.command()
+    def write() -> None:
+        raise PermissionError(13, "Permission denied", "/results/report.md")
+
+    with pytest.raises(SystemExit) as exited:
+        run_command_line(toy)
+    assert exited.value.code == 2
+    assert capsys.readouterr().err.splitlines() == ["error: '/results/report.md': Permission denied"]
+
+
+@pytest.mark.parametrize(
+    ("arguments", "line"),
+    [
+        (("reproduce", "--case", "5"), "error: Invalid value for '--case': Input should be less than or equal to 4; got 5"),
+        (("reproduce", "--Ts", "abc"), "error: Invalid value for '--Ts': Input should be a valid number, unable to parse string as a number; got 'abc'"),
+        (("sweep", "x.toml", "--workers", "-1"), "error: Invalid value for '--workers': Input should be greater than or equal to 0; got -1"),
+    ],
+)
+def test_option_errors_name_the_refused_value(arguments: tuple[str, ...], line: str, capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    code, out, err = fotsm_cli(capsys, monkeypatch, *arguments)
+    assert code == 2 and out == "" and err.splitlines() == [line]
+
+
+def test_version_and_short_help(capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    code, out, _ = fotsm_cli(capsys, monkeypatch, "--version")
+    assert code == 0 and out == f"fotsm {__version__}\n"
+    for command in (*commands_with_an_output_folder(), None):
+        code, out, _ = fotsm_cli(capsys, monkeypatch, *([] if command is None else [command]), "-h")
+        assert code == 0 and "Usage: " in out and "--help" in out
+
+
+# --- streams, warnings, and what a run owns --------------------------------------------------
+
+def test_results_go_to_stdout_unwrapped_and_notes_to_stderr(tmp_path: Path) -> None:
+    out = tmp_path / "a folder with a name long enough that a line naming it passes eighty columns"
+    out.mkdir()
+    stale = out / "fig07_case2_states.png"
+    stale.write_bytes(b"from an earlier run of every case")
+    run = fotsm("reproduce", "--case", "1", "--out", str(out))
+    assert run.returncode == 0, run.stderr
+    verdict = run.stdout.splitlines()
+    assert len(verdict) == 1 and verdict[0].startswith("Case 1 (model-based): claim holds: ")
+    assert f"figures and report: {out / 'report.md'}" in run.stderr.splitlines()
+    assert not stale.exists() and sorted(p.name for p in out.iterdir()) == [
+        "fig05_case1_states.png", "fig06_case1_control.png", "report.md",
+    ]
+
+
+def test_an_inadmissible_alpha_is_one_warning_line(tmp_path: Path) -> None:
+    text = (EXAMPLES / "paper_case3.toml").read_text()
+    source = tmp_path / "inadmissible.toml"
+    source.write_text(text.replace('alpha = "4/5"', "alpha = 0.05").replace("T = 10.0", "T = 0.01"))
+    run = fotsm("run", str(source), "--out", str(tmp_path / "out"))
+    assert run.returncode == 0, run.stderr
+    warnings = [line for line in run.stderr.splitlines() if "admissible range" in line]
+    assert len(warnings) == 1 and warnings[0].startswith("warning: alpha = 0.05 lies outside the admissible range [0.")
+    assert "AdmissibilityWarning" not in run.stderr and ".py:" not in run.stderr
+
+
+def test_a_run_too_large_to_hold_is_refused_in_one_line(tmp_path: Path, capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    text = (EXAMPLES / "paper_case2.toml").read_text()
+    source = tmp_path / "huge.toml"
+    source.write_text(text.replace("Ts = 1e-4", "Ts = 1e-9").replace("T = 10.0", "T = 1e6"))
+    code, out, err = fotsm_cli(capsys, monkeypatch, "run", str(source), "--out", str(tmp_path / "out"))
+    assert code == 2 and out == "" and len(err.splitlines()) == 1
+    assert err.startswith("error: a run of T = 1e+06 s at Ts = 1e-09 s stores 1e+15 samples") and "or a sweep (fotsm sweep)" in err

@@ -113,10 +113,11 @@ def test_a_missing_or_foreign_target_is_refused(target: str, message: str, capsy
 
 def test_fotsm_run_json_and_a_run_that_stops_early(tmp_path: Path, capsys, monkeypatch) -> None:
     source = tmp_path / "small.toml"
-    source.write_text(SMALL)
+    source.write_text(SMALL.rstrip("\n"))  # the copy in the results ends with a newline all the same
     code, out, _ = fotsm_cli(capsys, monkeypatch, "run", str(source), "--out", str(tmp_path / "ok"), "--json")
     record = json.loads(out)
     assert code == 0 and record["stopped"] is None and 1.0 < record["metrics"]["t_conv_0.01"] < 2.0
+    assert (tmp_path / "ok" / "experiment.toml").read_text() == SMALL.rstrip("\n") + "\n"
     source.write_text(SMALL.replace("x0 = [1.0, 0.0]", "x0 = [0.2, 2.2]"))
     code, out, err = fotsm_cli(capsys, monkeypatch, "run", str(source), "--out", str(tmp_path / "diverged"), "--json")
     record = json.loads(out)

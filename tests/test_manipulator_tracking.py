@@ -19,6 +19,7 @@ from fotsm.metrics import max_jump
 from fotsm.signals import Signal, SignalVector, feng_reference
 from fotsm.studies.manipulator import (
     PayloadChange,
+    initial_state,
     joint_metrics,
     manipulator_experiment,
 )
@@ -263,3 +264,25 @@ def test_manipulator_options_are_refused_for_an_experiment_file(tmp_path) -> Non
     )
     assert run.returncode == 2
     assert run.stderr.strip() == "error: --payload-change applies only to the built-in manipulator experiment, not to a file"
+
+
+def test_run_manipulator_from_another_start_owns_its_folder(tmp_path: Path) -> None:
+    stale = tmp_path / "manipulator_joint-linear-smc.png"
+    stale.write_bytes(b"from an earlier run of every controller")
+    run = fotsm_cli(
+        "run", "manipulator", "--controller", "decentralised-model-free", "--x0", "3,2.5", "--T", "5", "--out", str(tmp_path), "--json",
+    )
+    assert run.returncode == 0, run.stderr
+    record = json.loads(run.stdout)
+    assert record["x0"] == [3.0, 2.5, 0.0, 0.0]
+    first, second = record["controllers"][0]["joints"]
+    assert 2.3 < first["convergence_time"] < 2.6 and second["convergence_time"] < first["convergence_time"]  # README: 2.46 s
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["manipulator_decentralised-model-free.png", "report.md"]
+    assert "q(0) = (3, 2.5) rad at rest" in (tmp_path / "report.md").read_text()
+
+
+def test_the_initial_state_is_angles_or_angles_and_velocities() -> None:
+    assert initial_state([3, 2.5]) == (3.0, 2.5, 0.0, 0.0)
+    assert initial_state([3, 2.5, 0.1, -0.1]) == (3.0, 2.5, 0.1, -0.1)
+    with pytest.raises(ConfigurationError, match=r"x0 must give the 2 joint angles \(at rest\) or the 2 angles and 2 velocities; got 3 values"):
+        initial_state([1, 2, 3])

@@ -115,6 +115,8 @@ def test_grids_are_crossed_and_counted() -> None:
         (("[sweep.system.parameters.frequency]", "[sweep.system.parameters.mass]"), "sweep.system.parameters.mass: [system.parameters] has no 'mass'"),
         (("[sweep.controller.k_eta]\ndistribution = \"uniform\"\nlow = 10", "[sweep.controller.gamma]\ndistribution = \"uniform\"\nlow = -10"),
          "sweep.controller.gamma: at gamma = -10 (the low end of its distribution): controller: gamma must be > 0"),
+        (("[sweep.controller.k_eta]\ndistribution = \"uniform\"\nlow = 10\nhigh = 60", "[sweep.controller.gamma]\ndistribution = \"grid\"\nvalues = [-10, 50]"),
+         "sweep.controller.gamma: at gamma = -10 (the smallest value of its grid): controller: gamma must be > 0"),
         (("[sweep.controller.k_eta]", "[sweep.controller.kp]"), "unknown parameter(s) kp for controller 'model-free'"),
         (("worst_cases = 3", 'heatmap = ["controller.chi"]'), "sweep.heatmap: 'controller.chi' is not a swept column"),
         (("std = 4", "std = -4"), "sweep.system.parameters.frequency.std.0 must be greater than or equal to 0"),
@@ -239,6 +241,17 @@ def test_fotsm_sweep_without_dask_prints_a_summary(tmp_path: Path, capsys, monke
     assert summary["converged"] + summary["stopped_early"] + (100 - summary["converged"] - summary["stopped_early"]) == 100
     assert summary["t_conv"]["median"] < 2.0 and summary["worst_cases"][0]["file"].startswith("worst/")
     assert Status.OK == 0
+
+
+def test_fotsm_sweep_prints_its_summary_on_stdout_and_progress_on_stderr(tmp_path: Path, capsys, monkeypatch) -> None:
+    text = SWEEP.replace("trajectories = 800", "trajectories = 50").rstrip("\n")
+    source = write(tmp_path, text)
+    code, out, err = fotsm_cli(capsys, monkeypatch, "sweep", str(source), "--workers", "0", "--out", str(tmp_path / "out"))
+    assert code == 0 and "small sweep: 50 trajectories in 1 chunk, in this process" in err.splitlines()
+    summary, *worst = out.splitlines()
+    assert summary.endswith(f"diverged; results in {tmp_path / 'out'}") and " of 50 trajectories converged " in summary
+    assert len(worst) == 3 and all(line.startswith("  worst: trajectory ") for line in worst)
+    assert (tmp_path / "out" / "experiment.toml").read_text() == text + "\n"
 
 
 def test_the_example_sweep_file_is_valid(tmp_path: Path) -> None:
