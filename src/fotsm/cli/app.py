@@ -23,7 +23,7 @@ OUT_PARAMETER = "out"
 class CheckedCommand(TyperCommand):
     """A command whose output folder is checked for writing before the command runs."""
 
-    def invoke(self, ctx: typer.Context) -> Any:
+    def invoke(self, ctx: typer.Context) -> Any:  # type: ignore[override]
         out = ctx.params.get(OUT_PARAMETER)
         if out is not None:
             check_writable_folder(out)

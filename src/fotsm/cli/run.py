@@ -22,8 +22,8 @@ from fotsm.studies.manipulator import (
     initial_state,
     run_manipulator,
 )
-from fotsm.systems.manipulator import FENG_INITIAL_STATE
 from fotsm.studies.run_file import run_experiment_file
+from fotsm.systems.manipulator import FENG_INITIAL_STATE
 
 BUILTIN_TARGETS = ("manipulator",)
 
