@@ -34,8 +34,9 @@ def check_writable_folder(folder: str | os.PathLike[str], what: str = "--out") -
     and the operating system's reason. Leaves nothing behind: the folders it had to create
     to try are removed again."""
     target = Path(folder)
-    created = [path for path in (target, *target.parents) if not path.exists()]
+    created: list[Path] = []
     try:
+        created = [path for path in (target, *target.parents) if not path.exists()]
         if target.exists() and not target.is_dir():
             raise NotADirectoryError(20, "it is a file, not a folder", str(target))
         target.mkdir(parents=True, exist_ok=True)
