@@ -19,7 +19,7 @@ def test_a_run_too_large_to_hold_is_refused_in_one_line() -> None:
 
 
 def test_the_estimate_is_what_a_run_allocates() -> None:
-    experiment = fotsm.paper_case(1).with_changes(T=0.05)
+    experiment = fotsm.paper_case(1).replace(T=0.05)
     result = fotsm.simulate(experiment)
     assert result_bytes(experiment) == sum(a.nbytes for a in (result.t, result.x, result.inputs, result.logs))
 
@@ -33,8 +33,8 @@ def test_the_suggested_sample_period_and_horizon_fit() -> None:
     assert found is not None
     Ts, T = float(found.group(1)), float(found.group(2))
     assert Ts > experiment.Ts and T < experiment.T
-    check_result_fits(experiment.with_changes(controller=experiment.controller.with_sample_period(Ts)), memory)
-    check_result_fits(experiment.with_changes(T=T), memory)
+    check_result_fits(experiment.replace(controller=experiment.controller.with_sample_period(Ts)), memory)
+    check_result_fits(experiment.replace(T=T), memory)
 
 
 @pytest.mark.skipif(not hasattr(os, "sysconf"), reason="the physical memory comes from os.sysconf")

@@ -15,6 +15,7 @@ from fotsm.cli.app import app
 from fotsm.cli.options import parse_numbers
 from fotsm.cli.progress import progress_bar, say, show
 from fotsm.errors import ConfigurationError
+from fotsm.studies.compare.design import PAPER_PLANT, comparison_plant
 from fotsm.studies.compare.disturbance_sweep import (
     DEFAULT_AMPLITUDES,
     DEFAULT_FREQUENCIES,
@@ -25,14 +26,8 @@ from fotsm.studies.compare.disturbance_sweep import (
     render_sweep_report,
     write_sweep,
 )
-from fotsm.studies.compare.study import (
-    PAPER_PLANT,
-    Comparison,
-    compare,
-    comparison_plant,
-    render_table,
-    write_comparison,
-)
+from fotsm.studies.compare.report import render_table, write_comparison
+from fotsm.studies.compare.run import Comparison, compare
 
 
 @app.command("compare")
