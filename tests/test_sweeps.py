@@ -1,5 +1,6 @@
 """Sweeps: sampling, the same rows inline and on Dask, a killed worker, interrupt and resume."""
 
+import csv
 import json
 import logging
 import os
@@ -249,9 +250,11 @@ def test_fotsm_sweep_without_dask_prints_a_summary(tmp_path: Path, capsys, monke
     code, out, err = fotsm_cli(capsys, monkeypatch, "sweep", str(source), "--workers", "0", "--out", str(tmp_path / "out"), "--json")
     summary = json.loads(out)
     assert code == 0 and summary["trajectories"] == 100 and summary["run"]["where"] == "in this process"
-    assert summary["converged"] + summary["stopped_early"] + (100 - summary["converged"] - summary["stopped_early"]) == 100
+    with open(tmp_path / "out" / "results.csv", newline="") as rows:
+        table = list(csv.DictReader(rows))
+    assert summary["converged"] == sum(row["converged"] == "true" for row in table) > 0
+    assert summary["stopped_early"] == sum(row["outcome"] != "ok" for row in table)
     assert summary["t_conv"]["median"] < 2.0 and summary["worst_cases"][0]["file"].startswith("worst/")
-    assert Status.OK == 0
 
 
 def test_fotsm_sweep_prints_its_summary_on_stdout_and_progress_on_stderr(tmp_path: Path, capsys, monkeypatch) -> None:
