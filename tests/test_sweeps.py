@@ -18,7 +18,6 @@ from fotsm.files.experiment_file import (
     parse_config,
     read_experiment_file,
 )
-from fotsm.kernels.status import Status
 from fotsm.metrics import convergence_time
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
 from fotsm.studies.sweep.run import prepare_sweep, run_sweep
