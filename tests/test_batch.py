@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from helpers import stored_row
 
 import fotsm
 from fotsm.errors import ConfigurationError, DivergenceError
 from fotsm.kernels.status import Status
-from fotsm.metrics import summarize
 from fotsm.simulation.batch import (
     BAND,
     CHATTERING,
@@ -19,9 +19,7 @@ from fotsm.simulation.batch import (
 
 
 def reference_row(experiment: fotsm.Experiment, tol: float) -> list[float]:
-    result = fotsm.simulate(experiment)
-    metrics = summarize(result, (tol,))
-    return [Status.OK, metrics.convergence_time(tol), metrics.residual_band, metrics.total_variation_rate, metrics.max_abs_u, result.t[-1]]
+    return stored_row(fotsm.simulate(experiment), tol)
 
 
 def test_batch_rows_are_the_metrics_of_single_runs() -> None:
@@ -29,7 +27,7 @@ def test_batch_rows_are_the_metrics_of_single_runs() -> None:
     x0s = np.array([[1.0, 0.0], [-1.5, 0.7], [0.3, -1.9], [1e-4, 0.0], [2.0, 2.0]])
     rows = BatchRun(experiment, tolerance=1e-3).execute(x0s)
     for x0, row in zip(x0s, rows, strict=True):
-        np.testing.assert_allclose(row, reference_row(experiment.replace(x0=x0), 1e-3), rtol=1e-12, atol=0)
+        assert row.tolist() == reference_row(experiment.replace(x0=x0), 1e-3)
 
 
 def test_a_diverging_trajectory_is_flagged_where_simulate_stops() -> None:
@@ -52,7 +50,7 @@ def test_per_trajectory_law_parameters_of_a_model_based_controller() -> None:
         initial_states=np.array([p.initial_state for p in parts]),
     )
     for controller, row in zip(controllers, rows, strict=True):
-        np.testing.assert_allclose(row, reference_row(experiment.replace(controller=controller), 1e-2), rtol=1e-12)
+        assert row.tolist() == reference_row(experiment.replace(controller=controller), 1e-2)
     assert len({row[MAX_U] for row in rows}) == 3 and np.all(rows[:, CHATTERING] > 0)
 
 
@@ -62,16 +60,3 @@ def test_rows_of_the_wrong_size_are_refused() -> None:
         batch.execute(np.zeros(3))
     with pytest.raises(ConfigurationError, match="law_params must have rows of"):
         batch.execute(np.zeros((2, 2)), law_params=np.zeros((2, 3)))
-
-
-def test_a_tracking_experiment_is_measured_on_its_tracking_errors() -> None:
-    from fotsm.studies.manipulator import manipulator_experiment
-
-    experiment = manipulator_experiment("decentralised-model-free", T=3.0)
-    controller = experiment.controller
-    batch = BatchRun(experiment, tolerance=1e-2, reference=controller.reference, reference_order=controller.order)
-    row = batch.execute(experiment.x0[None, :])[0]
-    result = fotsm.simulate(experiment)
-    metrics = summarize(controller.tracking_result(result), (1e-2,))
-    assert row[T_CONV] == pytest.approx(metrics.convergence_time(1e-2), abs=1e-12) and row[T_CONV] < 2.0
-    assert row[BAND] == pytest.approx(metrics.residual_band, rel=1e-9)

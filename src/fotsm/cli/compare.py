@@ -12,7 +12,8 @@ import typer
 from fotsm._validation import positive
 from fotsm.catalog.paper import DEFAULT_TS, HORIZON
 from fotsm.cli.app import app
-from fotsm.cli.progress import progress_bar, stderr
+from fotsm.cli.options import parse_numbers
+from fotsm.cli.progress import progress_bar, say, show
 from fotsm.errors import ConfigurationError
 from fotsm.studies.compare.design import PAPER_PLANT, comparison_plant
 from fotsm.studies.compare.disturbance_sweep import (
@@ -27,14 +28,6 @@ from fotsm.studies.compare.disturbance_sweep import (
 )
 from fotsm.studies.compare.report import render_table, write_comparison
 from fotsm.studies.compare.run import Comparison, compare
-
-
-def parse_numbers(option: str, text: str) -> list[float]:
-    """A comma-separated list of numbers, e.g. "0.1,1,3"."""
-    try:
-        return [float(item) for item in text.split(",")]
-    except ValueError:
-        raise ConfigurationError(f"{option} must be a comma-separated list of numbers, e.g. 0.1,1,3; got {text!r}") from None
 
 
 @app.command("compare")
@@ -77,5 +70,5 @@ def compare_command(
             outcome = compare(case, plant, Ts, T, progress)
             paths = write_comparison(outcome, out)
             table = "\n".join([*(f"- {line}" for line in outcome.design.rule), "", render_table(outcome)])
-    typer.echo(json.dumps(outcome.as_json(), indent=2) if as_json else table)
-    stderr.print(f"figures and report: {', '.join(str(p) for p in paths)}", soft_wrap=True)
+    show(json.dumps(outcome.as_json(), indent=2) if as_json else table)
+    say(f"figures and report: {', '.join(str(p) for p in paths)}")

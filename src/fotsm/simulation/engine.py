@@ -44,6 +44,7 @@ from fotsm.simulation.loop_models import (
     actuate,
     measure,
 )
+from fotsm.simulation.memory import check_result_fits
 from fotsm.simulation.result import SimulationResult
 
 DEFAULT_DIVERGENCE_BOUND = 1e6
@@ -168,6 +169,7 @@ class PreparedRun:
         self.bound = positive("divergence_bound", divergence_bound)
         if run.T < run.Ts:
             raise ConfigurationError(f"T must be at least one sample period Ts = {run.Ts:g}; got T = {run.T:g}")
+        check_result_fits(run)  # before anything is allocated
         plant, parts = run.plant, run.controller.law_parts()
         prepare = copy_measurement if parts.prepare is None else parts.prepare
         fast = all(is_compiled(f) for f in (plant.advance, prepare, parts.law))

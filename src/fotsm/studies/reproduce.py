@@ -23,6 +23,8 @@ from fotsm._io import finite_or_none
 from fotsm.catalog.paper import CASES, CONTROLLER_KINDS, DEFAULT_TS, paper_case
 from fotsm.controllers.paper.adaptive import P_GAIN
 from fotsm.metrics.convergence import convergence_time
+from fotsm.metrics.online import DWELL_TEXT
+from fotsm.metrics.report import format_time
 from fotsm.metrics.summary import RunMetrics, summarize
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.result import SimulationResult
@@ -96,6 +98,12 @@ def judge(claim: PaperClaim, metrics: RunMetrics) -> tuple[bool, str]:
     return converged and continuous, "; ".join(reasons)
 
 
+def figure_names(case: int) -> tuple[str, str]:
+    """The file names of Case `case`'s state and control figures (the paper's figure numbers)."""
+    state_figure, input_figure = paper_claim(case).figures
+    return f"fig{state_figure:02d}_case{case}_states.png", f"fig{input_figure:02d}_case{case}_control.png"
+
+
 def run_case(case: int, Ts: float = DEFAULT_TS) -> tuple[SimulationResult, CaseOutcome]:
     """Simulate Case `case`, judge the paper's claim, and rerun it with the network frozen
     (W stays 0) to measure what the adaptation contributes."""
@@ -105,7 +113,6 @@ def run_case(case: int, Ts: float = DEFAULT_TS) -> tuple[SimulationResult, CaseO
     frozen = simulate(experiment.replace(controller=experiment.controller.replace(gamma=FROZEN_NETWORK_GAMMA)))
     metrics = summarize(result, TOLERANCES)
     holds, verdict = judge(claim, metrics)
-    state_figure, input_figure = claim.figures
     outcome = CaseOutcome(
         case=case,
         controller=CONTROLLER_KINDS[case],
@@ -114,7 +121,7 @@ def run_case(case: int, Ts: float = DEFAULT_TS) -> tuple[SimulationResult, CaseO
         u_range=(float(np.min(result.u)), float(np.max(result.u))),
         holds=holds,
         verdict=verdict,
-        figures=(f"fig{state_figure:02d}_case{case}_states.png", f"fig{input_figure:02d}_case{case}_control.png"),
+        figures=figure_names(case),
         network_peak=float(np.max(np.abs(result.network_output))),
         t_conv_frozen_network=convergence_time(frozen.t, frozen.x, 1e-3),
     )
@@ -133,10 +140,6 @@ def write_figures(result: SimulationResult, outcome: CaseOutcome, out_dir: Path)
         control_figure(result, f"{label}: control (paper Fig. {control_number})", outcome.claim.figure_u_axis),
         out_dir / outcome.figures[1], dpi=120,
     )
-
-
-def _time(value: float) -> str:
-    return "not reached" if math.isinf(value) else f"{value:.3f} s"
 
 
 def _axis_note(outcome: CaseOutcome) -> str | None:
@@ -166,8 +169,8 @@ def render_report(outcomes: Iterable[CaseOutcome], Ts: float) -> str:
     for o in rows:
         m = o.metrics
         lines.append(
-            f"| {o.case} | {o.controller} | {o.claim.text} | {_time(m.convergence_time(1e-2))} | "
-            f"{_time(m.convergence_time(1e-3))} | {m.max_abs_u:.3f} | {m.total_variation_rate:.3g} / "
+            f"| {o.case} | {o.controller} | {o.claim.text} | {format_time(m.convergence_time(1e-2))} | "
+            f"{format_time(m.convergence_time(1e-3))} | {m.max_abs_u:.3f} | {m.total_variation_rate:.3g} / "
             f"{m.high_frequency_share:.2g} | [{o.u_range[0]:.2f}, {o.u_range[1]:.2f}] | "
             f"{'yes' if o.holds else '**no**'} |"
         )
@@ -187,8 +190,8 @@ def render_report(outcomes: Iterable[CaseOutcome], Ts: float) -> str:
     for o in rows:
         gain = float(paper_case(o.case).controller.law_parts().params[P_GAIN])
         lines.append(
-            f"| {o.case} | {o.network_peak:.2g} | {gain:g} | {_time(o.metrics.convergence_time(1e-3))} | "
-            f"{_time(o.t_conv_frozen_network)} |"
+            f"| {o.case} | {o.network_peak:.2g} | {gain:g} | {format_time(o.metrics.convergence_time(1e-3))} | "
+            f"{format_time(o.t_conv_frozen_network)} |"
         )
     largest_change = max(abs(o.t_conv_frozen_network - o.metrics.convergence_time(1e-3)) for o in rows)
     lines += [
@@ -205,7 +208,8 @@ def render_report(outcomes: Iterable[CaseOutcome], Ts: float) -> str:
         ]
     lines += [
         "",
-        "t_conv (tol) is the last time max_i |x_i| >= tol. Chattering: TV is the total variation of u per",
+        f"t_conv (tol) is the last time max_i |x_i| >= tol, if the state then stays within for at least {DWELL_TEXT}",
+        "(else: not reached). Chattering: TV is the total variation of u per",
         "second; HF share the fraction of the energy of u - mean(u) above 50 Hz. A claim holds when the",
         "state converges (before the paper's deadline, at 1e-3) and u is continuous: its largest step between",
         f"samples is below {100 * CONTINUITY_SHARE:g}% of max |u|.",
@@ -227,7 +231,10 @@ def reproduce(
     Ts: float = DEFAULT_TS,
     on_case_done: Callable[[CaseOutcome], None] | None = None,
 ) -> list[CaseOutcome]:
-    """Run the cases, write their figures and `report.md` under `out_dir`; the outcomes."""
+    """Run the cases, write their figures and `report.md` under `out_dir`; the outcomes.
+
+    The run owns what it writes there: the figures of the cases it did not run (left by an
+    earlier run) are removed, so that every figure in the folder is of this run."""
     folder = Path(out_dir)
     outcomes = []
     for case in cases:
@@ -236,5 +243,7 @@ def reproduce(
         outcomes.append(outcome)
         if on_case_done is not None:
             on_case_done(outcome)
+    ran = {outcome.case for outcome in outcomes}
+    _io.remove_files(folder, [name for case in CASES if case not in ran for name in figure_names(case)])
     _io.write_text(folder / "report.md", render_report(outcomes, Ts))
     return outcomes

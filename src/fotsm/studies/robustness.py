@@ -319,7 +319,7 @@ def batch_run(experiment: Experiment) -> BatchRun:
     tracking = isinstance(controller, TrackingController)
     return BatchRun(
         experiment, TOLERANCE, divergence_bound=DIVERGENCE_BOUND,
-        reference=controller.reference if tracking else None, reference_order=controller.order if tracking else 0,
+        reference=controller.reference if tracking else None,
     )
 
 

@@ -4,10 +4,11 @@ overlay figures of `compare.figures` and the report, atomically).
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 from fotsm import _io
+from fotsm.metrics.online import DWELL_TEXT
+from fotsm.metrics.report import format_time
 from fotsm.studies.compare.design import PAPER_PLANT, format_vector
 from fotsm.studies.compare.figures import overlay_figures
 from fotsm.studies.compare.run import DIVERGENCE_BOUND, S_TOLERANCE, Comparison, Outcome
@@ -17,11 +18,6 @@ def output_stem(study: str, case: int, plant_name: str) -> str:
     """`<study>_case<N>`, with `_<plant>` unless the plant is the paper's."""
     suffix = "" if plant_name == PAPER_PLANT else f"_{plant_name}"
     return f"{study}_case{case}{suffix}"
-
-
-def format_time(value: float | None) -> str:
-    """A time in s, or "never" when the signal had not settled."""
-    return "never" if value is None or math.isinf(value) else f"{value:.3f}"
 
 
 def needs_text(needs: tuple[str, ...]) -> str:
@@ -52,8 +48,8 @@ def render_table(comparison: Comparison) -> str:
             lines.append(f"| {o.contender.label} | {needs_text(o.contender.needs)} | {stopped_text(o)} | | | | | | | |")
             continue
         lines.append(
-            f"| {o.contender.label} | {needs_text(o.contender.needs)} | {format_time(m.convergence_time(1e-2))} | "
-            f"{format_time(m.convergence_time(1e-3))} | {format_time(m.reaching_time)} | {m.total_variation_rate:.3g} | "
+            f"| {o.contender.label} | {needs_text(o.contender.needs)} | {format_time(m.convergence_time(1e-2), '')} | "
+            f"{format_time(m.convergence_time(1e-3), '')} | {format_time(m.reaching_time, '')} | {m.total_variation_rate:.3g} | "
             f"{m.high_frequency_share:.2g} | {m.max_abs_u:.3g} | {m.control_energy:.3g} | {m.residual_band:.2g} |"
         )
     return "\n".join(lines)
@@ -77,7 +73,8 @@ def render_report(comparison: Comparison, figures: list[str]) -> str:
         render_table(comparison),
         "",
         "t_conv (tol): the last time max_i |x_i| >= tol; reaching: the last time |s| >= "
-        f"{S_TOLERANCE:g} (each controller's own s); chattering TV: total variation of u per second; HF share: energy of "
+        f"{S_TOLERANCE:g} (each controller's own s); both 'not reached' unless the signal then stays within for at least "
+        f"{DWELL_TEXT}; chattering TV: total variation of u per second; HF share: energy of "
         "u - mean(u) above 50 Hz; energy: integral of u^2; band: max_i |x_i| over the last 20% of the run. "
         f"A run whose state leaves |x| < {DIVERGENCE_BOUND:g} is stopped.",
         "",
