@@ -36,16 +36,25 @@ def best_of(function, repeats: int = REPEATS) -> float:  # type: ignore[no-untyp
     return min(times)
 
 
-def c_reference(n_samples: int, Ts: float) -> tuple[float, np.ndarray] | None:
-    """Best wall time of the C loop and its final state, or None without a C compiler."""
+def c_loop(n_samples: int, Ts: float, repeats: int = REPEATS) -> list[float] | None:
+    """The C loop's output (best wall time, final x1, x2, last u, best CPU time), or None
+    without a C compiler."""
     compiler = shutil.which("gcc") or shutil.which("cc")
     if compiler is None:
         return None
     with tempfile.TemporaryDirectory() as folder:
         binary = Path(folder) / "case2_loop"
         subprocess.run([compiler, "-O2", "-march=native", "-o", str(binary), str(HERE / "c" / "case2_loop.c"), "-lm"], check=True)
-        fields = subprocess.run([str(binary), str(n_samples), repr(Ts), str(REPEATS)], check=True, capture_output=True, text=True).stdout.split()
-    return float(fields[0]), np.array([float(fields[1]), float(fields[2])])
+        fields = subprocess.run([str(binary), str(n_samples), repr(Ts), str(repeats)], check=True, capture_output=True, text=True).stdout.split()
+    return [float(field) for field in fields]
+
+
+def c_reference(n_samples: int, Ts: float) -> tuple[float, np.ndarray] | None:
+    """Best wall time of the C loop and its final state, or None without a C compiler."""
+    fields = c_loop(n_samples, Ts)
+    if fields is None:
+        return None
+    return fields[0], np.array(fields[1:3])
 
 
 def python_loop(experiment: fotsm.Experiment) -> None:

@@ -5,7 +5,8 @@
  * filter stepped as in fotsm, and the plant x1' = x2, x2' = x2^3 + 0.1 sin(20 t) + u
  * integrated by RK4 over each sample with u held. It stores t, x, u and s at every sample.
  *
- * Usage: case2_loop N_SAMPLES TS REPEATS  -> prints the best wall time (s) and the final state.
+ * Usage: case2_loop N_SAMPLES TS REPEATS  -> prints the best wall time (s), the final state,
+ * the last input and the best CPU time of the process (s; on a shared machine, the time it ran).
  */
 #include <math.h>
 #include <stdio.h>
@@ -83,16 +84,20 @@ int main(int argc, char **argv) {
     int repeats = argc > 3 ? atoi(argv[3]) : 20;
     double *t = malloc(n * sizeof(double)), *x = malloc(2 * n * sizeof(double));
     double *u = malloc(n * sizeof(double)), *s = malloc(n * sizeof(double));
-    double best = 1e300;
+    double best = 1e300, best_cpu = 1e300;
     for (int r = 0; r < repeats; r++) {
-        struct timespec a, b;
+        struct timespec a, b, ca, cb;
         clock_gettime(CLOCK_MONOTONIC, &a);
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ca);
         run(n, Ts, t, x, u, s);
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cb);
         clock_gettime(CLOCK_MONOTONIC, &b);
         double elapsed = (b.tv_sec - a.tv_sec) + 1e-9 * (b.tv_nsec - a.tv_nsec);
+        double cpu = (cb.tv_sec - ca.tv_sec) + 1e-9 * (cb.tv_nsec - ca.tv_nsec);
         if (elapsed < best) best = elapsed;
+        if (cpu < best_cpu) best_cpu = cpu;
     }
-    printf("%.9f %.17g %.17g %.17g\n", best, x[2 * (n - 1)], x[2 * (n - 1) + 1], u[n - 1]);
+    printf("%.9f %.17g %.17g %.17g %.9f\n", best, x[2 * (n - 1)], x[2 * (n - 1) + 1], u[n - 1], best_cpu);
     free(t); free(x); free(u); free(s);
     return 0;
 }
