@@ -83,3 +83,41 @@ def _counting_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped
     u[0] = state[0]
     log[0] = 0.0
     return 0
+
+
+class Delegating:
+    """A controller that is not a SampledController: only ControllerLike's members."""
+
+    def __init__(self, inner: SampledController) -> None:
+        self.inner, self.Ts, self.n_states = inner, inner.Ts, inner.n_states
+
+    @property
+    def n_inputs(self) -> int:
+        return self.inner.n_inputs
+
+    def law_parts(self) -> LawParts:
+        return self.inner.law_parts()
+
+    def step(self, t: float, x: np.ndarray) -> np.ndarray:
+        return self.inner.step(t, x)
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def replace(self, **changes: object) -> "Delegating":
+        return Delegating(self.inner.replace(**changes))
+
+    def explain(self, status: int, t: float, x: np.ndarray, z: np.ndarray) -> fotsm.FotsmError:
+        return self.inner.explain(status, t, x, z)
+
+
+def test_simulate_at_another_sample_period_takes_any_controller_like() -> None:
+    """simulate(..., Ts=) uses only ControllerLike's replace(): it once called
+    SampledController.with_sample_period, an AttributeError for any other controller."""
+    experiment = fotsm.paper_case(2)
+    wrapped = experiment.replace(controller=Delegating(experiment.controller))
+    assert isinstance(wrapped.controller, ControllerLike)
+    coarse = fotsm.simulate(wrapped, Ts=1e-3, T=2.0)
+    direct = fotsm.simulate(experiment, Ts=1e-3, T=2.0)
+    assert coarse.t[1] == pytest.approx(1e-3)
+    np.testing.assert_array_equal(coarse.x, direct.x)

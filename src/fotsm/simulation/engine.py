@@ -179,7 +179,9 @@ def simulate(
         raise ConfigurationError(f"simulate takes an Experiment; got {type(experiment).__name__}")
     run = experiment
     if Ts is not None:
-        run = run.replace(controller=run.controller.with_sample_period(positive("Ts", Ts)))
+        sample_period = positive("Ts", Ts)
+        if sample_period != run.controller.Ts:  # ControllerLike has replace(), not with_sample_period()
+            run = run.replace(controller=run.controller.replace(Ts=sample_period))
     if T is not None:
         run = run.replace(T=positive("T", T))
     if substeps is not None:
