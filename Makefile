@@ -1,11 +1,12 @@
-# Quick start: `make reproduce` (the paper's four cases) and `make test` (the test suite).
+# Quick start: `make reproduce` (the paper's four cases) and `make test` (the test suite);
+# `make docs` builds the documentation site into site/, `make lint` runs ruff and mypy.
 # Each target sets up its own virtual environment in .venv.
 
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: reproduce test benchmark step-latency compare clean
+.PHONY: reproduce test docs lint benchmark step-latency compare clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -33,6 +34,15 @@ compare: $(VENV)/.installed
 test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest -q
 
+# Strict: a broken link or reference, a missing page or a docstring mkdocstrings cannot render fails.
+docs: $(VENV)/.installed-test
+	$(BIN)/python -m mkdocs build --strict --site-dir site
+
+lint: $(VENV)/.installed-test
+	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/ruff format --check src tests benchmarks examples
+	$(BIN)/mypy src
+
 benchmark: $(VENV)/.installed
 	$(BIN)/python benchmarks/engine.py
 
@@ -44,4 +54,4 @@ step-latency: $(VENV)/.installed-bench
 	$(BIN)/python benchmarks/step_latency.py
 
 clean:
-	rm -rf $(VENV) results .pytest_cache .hypothesis
+	rm -rf $(VENV) results site .pytest_cache .hypothesis

@@ -17,6 +17,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - How-to guides:
+      - The command line: cli.md
       - Experiment files: experiment-files.md
       - Monte Carlo sweeps, local and on Dask: sweeping.md
       - Manipulators: manipulators.md
