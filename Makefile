@@ -36,7 +36,7 @@ test: $(VENV)/.installed-test
 
 # Strict: a broken link or reference, a missing page or a docstring mkdocstrings cannot render fails.
 docs: $(VENV)/.installed-test
-	$(BIN)/python -m mkdocs build --strict --site-dir site
+	NO_MKDOCS_2_WARNING=1 $(BIN)/python -m mkdocs build --strict --site-dir site
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check src tests benchmarks examples
