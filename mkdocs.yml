@@ -28,6 +28,7 @@ nav:
       - What the paper claims, what was measured: claims.md
       - Architecture: architecture.md
       - Compiled kernels: kernels.md
+      - "Metrics: what is measured": metrics.md
   - Gallery: gallery.md
   - API reference:
       - The package: reference/index.md
