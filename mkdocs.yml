@@ -1,6 +1,5 @@
 site_name: fotsm
 site_description: Full-order terminal sliding mode control with neural-network adaptation, on a compiled sampled-data engine.
-repo_name: fotsm
 docs_dir: docs
 site_dir: site
 strict: true
