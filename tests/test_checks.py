@@ -112,8 +112,9 @@ class Delegating:
 
 
 def test_simulate_at_another_sample_period_takes_any_controller_like() -> None:
-    """simulate(..., Ts=) uses only ControllerLike's replace(): it once called
-    SampledController.with_sample_period, an AttributeError for any other controller."""
+    """simulate(..., Ts=) uses only ControllerLike's members: it once called
+    SampledController.with_sample_period, and its memory check SampledController.log_names,
+    each an AttributeError for any other controller."""
     experiment = fotsm.paper_case(2)
     wrapped = experiment.replace(controller=Delegating(experiment.controller))
     assert isinstance(wrapped.controller, ControllerLike)

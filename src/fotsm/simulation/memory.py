@@ -56,7 +56,7 @@ def check_result_fits(run: Experiment, memory: int | None = None) -> None:
 
 
 def _values_per_sample(run: Experiment) -> int:
-    return 1 + run.plant.n_states + run.plant.n_inputs + len(run.controller.log_names)
+    return 1 + run.plant.n_states + run.plant.n_inputs + len(run.controller.law_parts().log_names)
 
 
 def _round(value: float, direction: object, digits: int = 3) -> float:
