@@ -117,8 +117,13 @@ def test_shell_block_runs(page_folder: Path, request: pytest.FixtureRequest) -> 
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), *filter(None, [env.get("PYTHONPATH")])])
     for block in chain:
         done = subprocess.run(
-            ["bash", "-euo", "pipefail", "-c", block.source], cwd=page_folder, env=env,
-            capture_output=True, text=True, timeout=SHELL_TIMEOUT, check=False,
+            ["bash", "-euo", "pipefail", "-c", block.source],
+            cwd=page_folder,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=SHELL_TIMEOUT,
+            check=False,
         )
         assert done.returncode == 0, f"{block.where} exited with {done.returncode}:\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}"
 
