@@ -39,6 +39,8 @@ from fotsm.simulation.rk4 import rk4_sample
 '''
 
 _LOADED: dict[str, ModuleType] = {}
+#: The checked expression and parameter values behind each function `compile_scalar` made.
+_SCALAR_EXPRESSIONS: dict[Any, tuple[Expression, tuple[float, ...]]] = {}
 
 
 def cache_folder() -> Path:
@@ -123,7 +125,18 @@ def load_generated(source: str) -> ModuleType:
 def compile_scalar(expression: Expression, parameter_values: Sequence[float] = ()) -> Any:
     """`function(t, x)` compiled by numba (SCALAR_SIGNATURE), parameters fixed at the values."""
     function = load_generated(scalar_module_source(expression, parameter_values)).function
-    return try_compile(function, SCALAR_SIGNATURE, expression.field)
+    compiled = try_compile(function, SCALAR_SIGNATURE, expression.field)
+    _SCALAR_EXPRESSIONS[compiled] = (expression, tuple(float(v) for v in parameter_values))
+    return compiled
+
+
+def scalar_expression(function: object) -> tuple[Expression, tuple[float, ...]] | None:
+    """The checked expression and parameter values of a function made by `compile_scalar`
+    (for code printers that must not read text), or None for any other function."""
+    try:
+        return _SCALAR_EXPRESSIONS.get(function)
+    except TypeError:  # an unhashable callable
+        return None
 
 
 def compile_chain(order: int, parts: Mapping[str, Expression]) -> tuple[Any, Any, dict[str, Any]]:

@@ -1,0 +1,121 @@
+"""`export_c`: a controller (an object, a controller file, or an experiment file's) as the C
+files NAME.h, NAME.c and a README in an output folder."""
+
+from __future__ import annotations
+
+import keyword
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .. import _io
+from ..controllers.base import SampledController
+from ..controllers.persistence import load_controller
+from ..errors import ConfigurationError
+from ..experiments.files import load_experiment
+from ..simulation.experiment import Experiment
+from .laws import law_code
+from .precision import precision_named
+from .program import CFiles, assemble
+
+IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+#: C99's keywords and the names of <math.h>, <stdint.h>, <stddef.h> a prefix could clash with.
+C_RESERVED = {
+    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else", "enum", "extern",
+    "float", "for", "goto", "if", "inline", "int", "long", "register", "restrict", "return", "short", "signed",
+    "sizeof", "static", "struct", "switch", "typedef", "union", "unsigned", "void", "volatile", "while", "math",
+}
+#: The significant length of an external identifier that C99 guarantees, less the longest suffix.
+MAX_NAME = 31 - len("_reset")
+
+
+@dataclass(frozen=True)
+class CExport:
+    """What `export_c` wrote: the folder, the files and the emitted code."""
+
+    folder: Path
+    header: Path
+    source: Path
+    readme: Path
+    files: CFiles
+
+
+def check_name(name: str) -> str:
+    """`name` if it can prefix the exported C names: a C identifier, not a keyword."""
+    if not isinstance(name, str) or not IDENTIFIER.fullmatch(name) or name.lower() in C_RESERVED or keyword.iskeyword(name) or len(name) > MAX_NAME:
+        raise ConfigurationError(
+            f"name must be a C identifier (a letter, then letters, digits or _; at most {MAX_NAME} characters; "
+            f"not a C keyword); got {name!r}"
+        )
+    return name
+
+
+def c_files(controller: SampledController, name: str, precision: str = "double", frozen: bool = False) -> CFiles:
+    """The C files of `controller` (in its current state), without writing them."""
+    prefix = check_name(name)
+    arithmetic = precision_named(precision)
+    law = law_code(controller, arithmetic, prefix, frozen)
+    weights = "frozen at their exported values" if frozen else "adapting on the target as in Python"
+    notes = (
+        f" * Precision: {arithmetic.name} ({arithmetic.ctype}). Network weights, where the law has any: {weights}.\n"
+        f" * State at export: {', '.join(law.state_names) or 'none'}.\n"
+    )
+    return assemble(prefix, law, arithmetic, notes)
+
+
+def export_c(
+    controller: SampledController, name: str, folder: str | Path, precision: str = "double", frozen: bool = False
+) -> CExport:
+    """Write NAME.h, NAME.c and README.md of `controller` into `folder` (created if need be)."""
+    files = c_files(controller, name, precision, frozen)
+    target = Path(folder)
+    paths = (target / f"{name}.h", target / f"{name}.c", target / "README.md")
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        for path, text in zip(paths, (files.header, files.source, readme(files, frozen)), strict=True):
+            _io.write_text(path, text)
+    except OSError as error:
+        raise ConfigurationError(
+            f"cannot write the C files to {str(target)!r} ({error.strerror}); give a writable output folder"
+        ) from None
+    return CExport(target, *paths, files)
+
+
+def load_source(path: str | Path) -> tuple[SampledController, Experiment | None]:
+    """The controller of a controller file (.json, with its learned state) or of an
+    experiment file (.toml, with its experiment, for verification)."""
+    source = Path(path)
+    if source.suffix == ".toml":
+        _, experiment = load_experiment(source)
+        return experiment.controller, experiment
+    return load_controller(source), None
+
+
+def readme(files: CFiles, frozen: bool) -> str:
+    """The README of the output folder: what the files are and how to build and call them."""
+    law, name, precision = files.law, files.name, files.precision
+    single = " -Wdouble-promotion" if precision.name == "single" else ""
+    return f"""# {name}: {law.title}
+
+{law.equations}, exported by fotsm (`fotsm export-c`) in {precision.name} precision
+({precision.ctype}); network weights {"frozen" if frozen else "adapting on the target"}.
+
+- `{name}.h`, `{name}.c`: C99, no heap, no global mutable state; includes only `<math.h>`,
+  `<stdint.h>`, `<stddef.h>`.
+- `{name}_state` is yours: `{name}_init(&state)` sets it to the state at export (learned
+  weights included), `{name}_reset(&state)` to the design's initial state.
+- `int {name}_step(&state, t, x, u)`: one sample at time t from the measured state x
+  ({law.n_states} values), writing u ({law.n_inputs} value(s)). It returns `{name.upper()}_OK` (0),
+  or `{name.upper()}_NONFINITE_INPUT` (1), `{name.upper()}_SINGULAR_INPUT_GAIN` (2),
+  `{name.upper()}_NONFINITE_CONTROL` (3) and then leaves u and the state as they were: u is never NaN.
+- `state.log` holds {", ".join(law.log_names)} of the last good sample.
+
+Build (no warnings with these flags; keep floating-point contraction off, as fotsm's code has it,
+so that the results match Python's):
+
+    cc -std=c99 -O2 -ffp-contract=off -Wall -Wextra -pedantic -Wconversion{single} -c {name}.c
+    arm-none-eabi-gcc -std=c99 -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 -c {name}.c
+
+Link with the math library (`-lm`) where it is separate.
+"""

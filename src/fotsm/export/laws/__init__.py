@@ -1,0 +1,33 @@
+"""The C of each law family, one module each: `paper` (the paper's two laws), `baselines`
+(the chain baselines), `joint` (the decentralised joint-space law). `law_code` picks the
+family of a controller; the kinds it knows are `SUPPORTED_KINDS`."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from ...controllers.base import SampledController
+from ...errors import ConfigurationError
+from ..precision import Precision
+from ..program import LawCode
+from . import paper
+
+Family = Callable[[SampledController, Precision, str, bool], LawCode]
+
+#: controller class: (the registry kinds it serves, the family's emitter)
+FAMILIES: dict[type, tuple[tuple[str, ...], Family]] = {
+    paper.ModelFreeController: (("model-free", "model-free-linear"), paper.paper_law),  # type: ignore[dict-item]
+    paper.ModelBasedController: (("model-based", "model-based-linear"), paper.paper_law),  # type: ignore[dict-item]
+}
+SUPPORTED_KINDS = tuple(kind for kinds, _ in FAMILIES.values() for kind in kinds)
+
+
+def law_code(controller: object, precision: Precision, prefix: str, frozen: bool) -> LawCode:
+    """The C of `controller`'s law, or a refusal that lists the controllers C export knows."""
+    family = FAMILIES.get(type(controller))
+    if family is None:
+        shown = type(controller).__name__
+        raise ConfigurationError(
+            f"C export does not know the controller {shown}; it exports the kinds {', '.join(SUPPORTED_KINDS)}"
+        )
+    return family[1](controller, precision, prefix, frozen)  # type: ignore[arg-type]

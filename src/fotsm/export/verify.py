@@ -1,0 +1,213 @@
+"""Software in the loop: the emitted C against the controller's own `step()`.
+
+- Open loop: the C library (host compiler, called through cffi) and `step()` (by way of
+  `evaluate`, the same compiled law from a given state) are fed the same samples, the
+  measurements of a `simulate()` run and random excursions (with non-finite ones among them),
+  and their u, status and s are compared sample by sample. In double precision each u should
+  be bit-identical; a sample where s has another sign is counted apart (a flipped switching
+  sign is a fault to explain, never a tolerance).
+- Closed loop: the C controller against the engine's plant (`Plant.integrate`, the engine's own
+  sample integrator), a Python loop; its band and convergence time against the engine's run.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import _status
+from ..controllers.base import SampledController
+from ..errors import FotsmError, SingularInputGainError
+from ..metrics.convergence import convergence_time, residual_band
+from ..simulation.engine import simulate
+from ..simulation.experiment import Experiment
+from .program import CFiles
+from .toolchains import build_shared
+
+#: Random excursions per verification, and how often one of them is not finite.
+EXCURSIONS = 2000
+NONFINITE_EVERY = 97
+
+
+class CController:
+    """The emitted code loaded from a shared library: `step(t, x) -> status`, `u`, `log`,
+    `flat_state()` (the state struct's values in `state_names` order)."""
+
+    def __init__(self, files: CFiles, library: Path) -> None:
+        import cffi
+
+        self.files = files
+        self.ffi = cffi.FFI()
+        self.ffi.cdef(files.declarations)
+        self.lib = self.ffi.dlopen(str(library))
+        name = files.name
+        self.state = self.ffi.new(f"{name}_state *")
+        self._x = self.ffi.new(f"{name}_real[]", max(files.law.n_states, 1))
+        self._u = self.ffi.new(f"{name}_real[]", files.law.n_inputs)
+        self._step = getattr(self.lib, f"{name}_step")
+        self._flat = self.ffi.cast(f"{name}_real *", self.state)
+        getattr(self.lib, f"{name}_init")(self.state)
+
+    def reset(self) -> None:
+        """NAME_reset."""
+        getattr(self.lib, f"{self.files.name}_reset")(self.state)
+
+    def step(self, t: float, x: np.ndarray) -> int:
+        """NAME_step at (t, x); the status."""
+        for i, value in enumerate(x):
+            self._x[i] = float(value)
+        return int(self._step(self.state, float(t), self._x, self._u))
+
+    @property
+    def u(self) -> np.ndarray:
+        """The last good control."""
+        return np.array([self._u[i] for i in range(self.files.law.n_inputs)])
+
+    @property
+    def log(self) -> np.ndarray:
+        """The signals logged at the last good sample."""
+        return np.array(list(self.state.log))
+
+    def flat_state(self) -> np.ndarray:
+        """The state's values (without the log), in the controller's `state_names` order."""
+        return np.array([self._flat[i] for i in range(len(self.files.law.state_names))])
+
+
+def load_c_controller(files: CFiles, folder: Path | None = None) -> CController:
+    """Compile `files` with the host compiler (no warnings allowed) and load them."""
+    target = Path(tempfile.mkdtemp(prefix="fotsm-sil-")) if folder is None else folder
+    return CController(files, build_shared(files, target))
+
+
+@dataclass(frozen=True)
+class Agreement:
+    """How the C code's outputs agree with `step()`'s, sample by sample."""
+
+    precision: str
+    samples: int
+    bit_identical: int
+    max_relative: float
+    sign_flips: int
+    status_mismatches: int
+    failed_samples: int
+
+    @property
+    def identical(self) -> bool:
+        """Every good sample bit-identical (u and state), every status the same."""
+        return self.bit_identical == self.samples - self.failed_samples and self.status_mismatches == 0
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "precision": self.precision, "samples": self.samples, "bit_identical": self.bit_identical,
+            "max_relative_difference": self.max_relative, "sign_flips": self.sign_flips,
+            "status_mismatches": self.status_mismatches, "non_ok_samples": self.failed_samples,
+        }
+
+
+def python_status(error: FotsmError) -> int:
+    """The law status behind an error `step()` raised."""
+    if isinstance(error, SingularInputGainError):
+        return _status.SINGULAR_INPUT_GAIN
+    return _status.NONFINITE_INPUT if "input is not finite" in str(error) else _status.NONFINITE_CONTROL
+
+
+def compare(controller: SampledController, c: CController, samples: Iterator[tuple[float, np.ndarray]],
+            frozen: bool = False) -> Agreement:
+    """Feed both the same samples from the exported state; count the agreement."""
+    state = controller.state
+    weights = np.array(c.files.law.weights, dtype=np.int64)
+    exported_weights = state[weights].copy()
+    total = identical = flips = mismatches = failed = 0
+    worst = 0.0
+    s_slots = [i for i, name in enumerate(controller.log_names) if name.startswith("s")]
+    for t, x in samples:
+        total += 1
+        status = c.step(t, x)
+        try:
+            sample = controller.evaluate(t, x, state)
+        except FotsmError as error:
+            expected = python_status(error)
+            mismatches += status != expected
+            failed += 1
+            continue
+        if status != _status.OK:
+            mismatches += 1
+            continue
+        state = sample.state
+        if frozen:
+            state[weights] = exported_weights
+        ours, theirs = c.u, sample.u
+        if np.array_equal(ours, theirs) and np.array_equal(c.flat_state(), state):
+            identical += 1
+        scale = np.maximum(np.abs(theirs), np.finfo(np.float64).tiny)
+        worst = max(worst, float(np.max(np.abs(ours - theirs) / scale)))
+        flips += int(np.any(np.sign(c.log[s_slots]) != np.sign(sample.log[s_slots])))
+    return Agreement(c.files.precision.name, total, identical, worst, flips, mismatches, failed)
+
+
+def trajectory_samples(experiment: Experiment) -> Iterator[tuple[float, np.ndarray]]:
+    """The measured states of a `simulate()` run of `experiment`, sample by sample."""
+    result = simulate(experiment)
+    for k in range(result.t.size - 1):
+        yield float(result.t[k]), result.x[k].copy()
+
+
+def random_excursions(n_states: int, scale: float, seed: int = 1, count: int = EXCURSIONS,
+                      Ts: float = 1e-3) -> Iterator[tuple[float, np.ndarray]]:
+    """Random states around the origin (`scale` wide, with jumps), one NaN or infinity every
+    `NONFINITE_EVERY` samples, at increasing sample times."""
+    generator = np.random.default_rng(seed)
+    t = 0.0
+    for k in range(count):
+        t += Ts * float(generator.uniform(0.5, 1.5))
+        x = generator.normal(0.0, scale, n_states) * (10.0 if k % 13 == 0 else 1.0)
+        if k % NONFINITE_EVERY == NONFINITE_EVERY - 1:
+            x[k % n_states] = math.nan if k % 2 else math.inf
+        yield t, x
+
+
+@dataclass(frozen=True)
+class LoopOutcome:
+    """A closed-loop run's measures: the band (max |x| over the last 20%), t_conv at 1e-3, and
+    how far the states went from the reference run."""
+
+    band: float
+    t_conv: float
+    max_state_difference: float
+    stopped: int
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"band": self.band, "t_conv_1e-3": self.t_conv, "max_state_difference": self.max_state_difference,
+                "stopped_at_sample": self.stopped}
+
+
+def closed_loop(experiment: Experiment, c: CController, measured: Any = None) -> LoopOutcome:
+    """The C controller against the experiment's plant, u held over each sample and the plant
+    advanced by its own sample integrator; against `simulate()` of the same experiment.
+    `measured(t, x)` maps the plant's state to what the controller is measured against (its
+    tracking errors), for the metrics."""
+    reference = simulate(experiment)
+    plant, Ts = experiment.plant, experiment.Ts
+    x = np.array(experiment.x0, dtype=np.float64)
+    states = np.empty((reference.t.size, x.size))
+    states[0] = x
+    stopped = -1
+    for k in range(reference.t.size - 1):
+        t = float(reference.t[k])
+        if c.step(t, x) != _status.OK:
+            stopped = k
+            states = states[: k + 1]
+            break
+        x = plant.integrate(t, x, c.u, Ts, experiment.substeps)
+        states[k + 1] = x
+    t_grid = reference.t[: states.shape[0]]
+    ours = states if measured is None else measured(t_grid, states)
+    theirs = reference.x[: states.shape[0]]
+    difference = float(np.max(np.abs(states - theirs)))
+    return LoopOutcome(residual_band(t_grid, ours), convergence_time(t_grid, ours, 1e-3), difference, stopped)
