@@ -151,7 +151,8 @@ class SampledController:
         controller, so allocates new arrays at every call.
         """
         detached = copy.copy(self)
-        detached._state = vector("state", state, self._parts.initial_state.size).copy()
+        size = self._parts.initial_state.size
+        detached._state = vector("state", state, size).copy() if size or np.size(state) else np.zeros(0)
         detached._work = np.zeros_like(self._work)
         detached._z = np.zeros_like(self._z)
         detached._u = np.zeros_like(self._u)

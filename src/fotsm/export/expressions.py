@@ -23,6 +23,9 @@ MATH = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "t
 HELPERS = {"sign": "sign", "min": "min", "max": "max", "sig": "sig"}
 #: The largest integer exponent multiplied out (as the Python emitter does).
 INTEGER_POWERS = 2**31
+#: Constant float exponents that LLVM folds in numba's code without fast-math (x^0.5 is
+#: `sqrt_power`); every other float power calls pow, as numba's does.
+FOLDED_POWERS = {0.0: "{one}", 1.0: "{base}", 2.0: "({base} * {base})", -1.0: "({one} / {base})"}
 
 
 @dataclass
@@ -77,6 +80,12 @@ class _Printer:
         if isinstance(exponent, ast.Constant) and isinstance(exponent.value, int) and 0 <= exponent.value < INTEGER_POWERS:
             self.helpers.add("ipow")
             return f"{self.prefix}_ipow({self.emit(base)}, {exponent.value}u)"
+        constant = _constant_value(exponent)
+        if constant == 0.5:
+            self.helpers.add("sqrt_power")
+            return f"{self.prefix}_sqrt_power({self.emit(base)})"
+        if constant in FOLDED_POWERS:
+            return FOLDED_POWERS[constant].format(base=self.emit(base), one=self.precision.literal(1.0))
         return f"{self.precision.function('pow')}({self.emit(base)}, {self.emit(exponent)})"
 
     def _name(self, name: str) -> str:
@@ -89,3 +98,13 @@ class _Printer:
             return self.precision.literal(self.values[self.parameters.index(name)])
         self.reads.add("x")
         return f"x[{int(name[1:]) - 1}]"
+
+
+def _constant_value(node: ast.AST) -> float | None:
+    """The value of a numeric constant, or of a negated one; None for anything else."""
+    if isinstance(node, ast.Constant):
+        return float(node.value)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.operand, ast.Constant):
+        value = float(node.operand.value)
+        return -value if isinstance(node.op, ast.USub) else value
+    return None

@@ -50,6 +50,16 @@ static $real ${p}_ipow($real v, unsigned int n)
     return result;
 }
 """),
+    "sqrt_power": ((), """
+/* v^0.5 as LLVM computes a constant power 0.5 in numba's code: |sqrt(v)|, and +inf at -inf. */
+static $real ${p}_sqrt_power($real v)
+{
+    if (isinf(v) && v < $zero) {
+        return -v;
+    }
+    return $fabs($sqrt(v));
+}
+"""),
     "min": ((), """
 /* Python's min(a, b) as numba computes it: b if b < a, else a. */
 static $real ${p}_min($real a, $real b)

@@ -10,7 +10,7 @@ from ...controllers.base import SampledController
 from ...errors import ConfigurationError
 from ..precision import Precision
 from ..program import LawCode
-from . import paper
+from . import baselines, paper
 
 Family = Callable[[SampledController, Precision, str, bool], LawCode]
 
@@ -18,6 +18,10 @@ Family = Callable[[SampledController, Precision, str, bool], LawCode]
 FAMILIES: dict[type, tuple[tuple[str, ...], Family]] = {
     paper.ModelFreeController: (("model-free", "model-free-linear"), paper.paper_law),  # type: ignore[dict-item]
     paper.ModelBasedController: (("model-based", "model-based-linear"), paper.paper_law),  # type: ignore[dict-item]
+    baselines.FengFOTSMController: (("feng-2014",), baselines.baseline_law),  # type: ignore[dict-item]
+    baselines.LinearSlidingModeController: (("linear-smc", "linear-smc-sat"), baselines.baseline_law),  # type: ignore[dict-item]
+    baselines.NonsingularTSMController: (("ntsm",), baselines.baseline_law),  # type: ignore[dict-item]
+    baselines.SuperTwistingController: (("super-twisting",), baselines.baseline_law),  # type: ignore[dict-item]
 }
 SUPPORTED_KINDS = tuple(kind for kinds, _ in FAMILIES.values() for kind in kinds)
 

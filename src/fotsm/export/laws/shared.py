@@ -100,8 +100,10 @@ def derivative_initialiser(estimator: object, Ts: float, precision: Precision) -
 
 
 def require_state_names(controller: SampledController, expected: tuple[str, ...]) -> None:
-    """Refuse a controller whose state is not laid out as the emitter writes it."""
-    if tuple(controller.state_names) != expected:
+    """Refuse a controller whose state is not laid out as the emitter writes it (by its names,
+    or by its size where the controller leaves its entries unnamed)."""
+    unnamed = tuple(f"state{i}" for i in range(len(expected)))
+    if tuple(controller.state_names) not in (expected, unnamed):
         raise ConfigurationError(
             f"C export of {type(controller).__name__} expects the state {', '.join(expected)}; "
             f"this controller has {', '.join(controller.state_names)}"
