@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tempfile
 from collections.abc import Iterator
@@ -23,6 +24,7 @@ import numpy as np
 
 from .. import _status
 from ..controllers.base import SampledController
+from ..controllers.tracking import TrackingController
 from ..errors import FotsmError, SingularInputGainError
 from ..metrics.convergence import convergence_time, residual_band
 from ..simulation.engine import simulate
@@ -174,24 +176,28 @@ def random_excursions(n_states: int, scale: float, seed: int = 1, count: int = E
 
 @dataclass(frozen=True)
 class LoopOutcome:
-    """A closed-loop run's measures: the band (max |x| over the last 20%), t_conv at 1e-3, and
-    how far the states went from the reference run."""
+    """A closed-loop run of the C controller beside the engine's run of the same experiment:
+    the residual band (max |x| over the last 20%, of the tracking errors for a joint-space
+    controller) and t_conv at 1e-3 of each, and how far the states went apart."""
 
     band: float
     t_conv: float
+    engine_band: float
+    engine_t_conv: float
     max_state_difference: float
     stopped: int
 
     def as_dict(self) -> dict[str, Any]:
-        return {"band": self.band, "t_conv_1e-3": self.t_conv, "max_state_difference": self.max_state_difference,
-                "stopped_at_sample": self.stopped}
+        return {
+            "band": self.band, "t_conv_1e-3": self.t_conv, "engine_band": self.engine_band,
+            "engine_t_conv_1e-3": self.engine_t_conv, "max_state_difference": self.max_state_difference,
+            "stopped_at_sample": self.stopped,
+        }
 
 
-def closed_loop(experiment: Experiment, c: CController, measured: Any = None) -> LoopOutcome:
+def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
     """The C controller against the experiment's plant, u held over each sample and the plant
-    advanced by its own sample integrator; against `simulate()` of the same experiment.
-    `measured(t, x)` maps the plant's state to what the controller is measured against (its
-    tracking errors), for the metrics."""
+    advanced by its own sample integrator (`Plant.integrate`), beside `simulate()`."""
     reference = simulate(experiment)
     plant, Ts = experiment.plant, experiment.Ts
     x = np.array(experiment.x0, dtype=np.float64)
@@ -206,8 +212,12 @@ def closed_loop(experiment: Experiment, c: CController, measured: Any = None) ->
             break
         x = plant.integrate(t, x, c.u, Ts, experiment.substeps)
         states[k + 1] = x
-    t_grid = reference.t[: states.shape[0]]
-    ours = states if measured is None else measured(t_grid, states)
-    theirs = reference.x[: states.shape[0]]
-    difference = float(np.max(np.abs(states - theirs)))
-    return LoopOutcome(residual_band(t_grid, ours), convergence_time(t_grid, ours, 1e-3), difference, stopped)
+    ours = dataclasses.replace(reference.truncated(states.shape[0]), x=states)
+    difference = float(np.max(np.abs(states - reference.x[: states.shape[0]])))
+    controller = experiment.controller
+    if isinstance(controller, TrackingController):
+        ours, reference = controller.tracking_result(ours), controller.tracking_result(reference)
+    return LoopOutcome(
+        residual_band(ours.t, ours.x), convergence_time(ours.t, ours.x, 1e-3),
+        residual_band(reference.t, reference.x), convergence_time(reference.t, reference.x, 1e-3), difference, stopped,
+    )

@@ -10,7 +10,7 @@ from ...controllers.base import SampledController
 from ...errors import ConfigurationError
 from ..precision import Precision
 from ..program import LawCode
-from . import baselines, paper
+from . import baselines, joint, paper
 
 Family = Callable[[SampledController, Precision, str, bool], LawCode]
 
@@ -22,6 +22,7 @@ FAMILIES: dict[type, tuple[tuple[str, ...], Family]] = {
     baselines.LinearSlidingModeController: (("linear-smc", "linear-smc-sat"), baselines.baseline_law),  # type: ignore[dict-item]
     baselines.NonsingularTSMController: (("ntsm",), baselines.baseline_law),  # type: ignore[dict-item]
     baselines.SuperTwistingController: (("super-twisting",), baselines.baseline_law),  # type: ignore[dict-item]
+    joint.DecentralisedModelFreeController: (("decentralised-model-free",), joint.decentralised_law),  # type: ignore[dict-item]
 }
 SUPPORTED_KINDS = tuple(kind for kinds, _ in FAMILIES.values() for kind in kinds)
 
