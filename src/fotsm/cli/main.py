@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from . import compare as compare  # noqa: F401  (registers its command)
+from . import export_c as export_c  # noqa: F401  (registers its command)
 from . import reproduce as reproduce  # noqa: F401  (registers its command)
 from . import run as run  # noqa: F401  (registers its command)
 from . import sweep as sweep  # noqa: F401  (registers its command)

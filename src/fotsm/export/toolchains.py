@@ -12,6 +12,8 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import ConfigurationError
 from .program import CFiles
 
@@ -103,3 +105,60 @@ def object_sizes(path: Path) -> Sizes:
     lines = run([tool("arm-none-eabi-size"), str(path)], "arm-none-eabi-size").strip().splitlines()
     text, data, bss = (int(v) for v in lines[-1].split()[:3])
     return Sizes(text, data, bss)
+
+
+#: A test driver (not part of the export): reads samples (t, x) as float64 from stdin, writes
+#: each sample's status and u as float64 to stdout.
+DRIVER = """#include <stdio.h>
+#include "$name.h"
+
+int main(void)
+{
+    $name_state state;
+    double sample[1 + $upper_N_STATES];
+    $name_real x[$upper_N_STATES];
+    $name_real u[$upper_N_INPUTS] = {0};
+    double row[1 + $upper_N_INPUTS];
+    size_t i;
+    $name_init(&state);
+    while (fread(sample, sizeof(double), 1 + $upper_N_STATES, stdin) == 1 + $upper_N_STATES) {
+        for (i = 0; i < $upper_N_STATES; ++i) {
+            x[i] = ($name_real)sample[1 + i];
+        }
+        row[0] = (double)$name_step(&state, ($name_real)sample[0], x, u);
+        for (i = 0; i < $upper_N_INPUTS; ++i) {
+            row[1 + i] = (double)u[i];
+        }
+        fwrite(row, sizeof(double), 1 + $upper_N_INPUTS, stdout);
+    }
+    return 0;
+}
+"""
+
+
+def build_driver(files: CFiles, folder: Path, compiler: str, flags: tuple[str, ...] = ()) -> Path:
+    """The test driver linked with the emitted code by `compiler` (the host's or a cross one)."""
+    source = write_sources(files, folder)
+    driver = folder / "driver.c"
+    driver.write_text(
+        DRIVER.replace("$upper_", files.name.upper() + "_").replace("$name", files.name), encoding="utf-8"
+    )
+    binary = folder / f"{files.name}-driver"
+    run([compiler, *warning_flags(files), *STRICT_FLOATS, "-O2", *flags, str(source), str(driver), "-o", str(binary), "-lm"],
+        f"building the driver of {source.name}")
+    return binary
+
+
+def run_driver(binary: Path, samples: np.ndarray, n_inputs: int, emulator: str | None = None) -> np.ndarray:
+    """The driver's (status, u) rows for `samples` (rows of t, x), natively or under `emulator`."""
+    command = [emulator, str(binary)] if emulator else [str(binary)]
+    completed = subprocess.run(command, input=np.ascontiguousarray(samples, dtype="<f8").tobytes(), capture_output=True, check=False)
+    if completed.returncode != 0:
+        raise ConfigurationError(f"the driver {binary.name} failed: {completed.stderr.decode(errors='replace')[:200]}")
+    return np.frombuffer(completed.stdout, dtype="<f8").reshape(-1, 1 + n_inputs)
+
+
+def emulated_arm_driver(files: CFiles, folder: Path) -> tuple[Path, str]:
+    """The driver for 32-bit ARM Linux (static, hard float) and the emulator that runs it."""
+    binary = build_driver(files, folder, tool("arm-linux-gnueabihf-gcc"), ("-static",))
+    return binary, tool("qemu-arm")

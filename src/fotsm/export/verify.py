@@ -221,3 +221,47 @@ def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
         residual_band(ours.t, ours.x), convergence_time(ours.t, ours.x, 1e-3),
         residual_band(reference.t, reference.x), convergence_time(reference.t, reference.x, 1e-3), difference, stopped,
     )
+
+
+@dataclass(frozen=True)
+class Verification:
+    """The SIL results of one export: open loop on a `simulate()` run's measurements (when
+    there is an experiment) and on random excursions, and the closed loop."""
+
+    trajectory: Agreement | None
+    excursions: Agreement
+    loop: LoopOutcome | None
+
+    @property
+    def passed(self) -> bool:
+        """Double precision: every good sample bit-identical or within `RELATIVE_TOLERANCE`,
+        no flipped sign of s, every status the same. Single precision: the statuses agree and
+        the closed loop ran to the end."""
+        agreements = [a for a in (self.trajectory, self.excursions) if a is not None]
+        if any(a.status_mismatches for a in agreements):
+            return False
+        if agreements[0].precision == "double":
+            return all(a.max_relative <= RELATIVE_TOLERANCE and a.sign_flips == 0 for a in agreements)
+        return self.loop is None or self.loop.stopped < 0
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "passed": self.passed,
+            "trajectory": None if self.trajectory is None else self.trajectory.as_dict(),
+            "excursions": self.excursions.as_dict(),
+            "closed_loop": None if self.loop is None else self.loop.as_dict(),
+        }
+
+
+RELATIVE_TOLERANCE = 1e-12
+
+
+def verify_export(controller: SampledController, files: CFiles, experiment: Experiment | None = None,
+                  frozen: bool = False) -> Verification:
+    """Compile `files` on the host and check them against `controller` (see the module doc);
+    the experiment, when given, supplies the measurements and the closed loop."""
+    trajectory = None if experiment is None else compare(controller, load_c_controller(files), trajectory_samples(experiment), frozen)
+    scale = 1.0 if experiment is None else max(1.0, float(np.max(np.abs(experiment.x0))))
+    excursions = compare(controller, load_c_controller(files), random_excursions(controller.n_states, scale, Ts=controller.Ts), frozen)
+    loop = None if experiment is None or frozen else closed_loop(experiment, load_c_controller(files))
+    return Verification(trajectory, excursions, loop)

@@ -1,0 +1,75 @@
+"""`fotsm export-c SOURCE`: a controller as C99 files for a microcontroller, optionally verified."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..export import export_c, load_source
+from ..export.precision import PRECISIONS
+from ..export.toolchains import ToolchainMissing, build_cortex_m4
+from ..export.verify import verify_export
+from .app import app
+from .options import JsonFlag
+from .progress import say
+
+
+@app.command("export-c")
+def export_c_command(
+    source: Annotated[
+        str,
+        typer.Argument(help="A controller file (.json, with its learned weights) or an experiment file (.toml).",
+                       show_default=False, metavar="SOURCE"),
+    ],
+    name: Annotated[str, typer.Option(help="The C prefix of the files and functions (NAME.h, NAME_step).")] = "fotsm_controller",
+    out: Annotated[Path | None, typer.Option(help="Output folder (default: results/c/NAME).")] = None,
+    precision: Annotated[str, typer.Option(help=f"Arithmetic of the C code: {' or '.join(PRECISIONS)}.")] = "double",
+    frozen: Annotated[bool, typer.Option("--frozen", help="Keep the network weights fixed on the target (default: they adapt).")] = False,
+    verify: Annotated[bool, typer.Option("--verify", help="Compile on this machine and compare with Python sample by sample (SIL).")] = False,
+    as_json: JsonFlag = False,
+) -> None:
+    """Write NAME.h, NAME.c and a README: C99, no heap, state in a struct the caller owns.
+
+    --verify compiles them with the host compiler, feeds them and step() the same samples (a
+    simulate() run's measurements for an experiment file, and random excursions) and runs the
+    closed loop; it exits with 1 when they disagree. With arm-none-eabi-gcc installed it also
+    builds them for a Cortex-M4F and reports the sizes.
+    """
+    controller, experiment = load_source(source)
+    written = export_c(controller, name, out or Path("results/c") / name, precision, frozen)
+    report: dict[str, object] = {"folder": str(written.folder), "files": [str(p) for p in (written.header, written.source, written.readme)]}
+    if verify:
+        verification = verify_export(controller, written.files, experiment, frozen)
+        report["verification"] = verification.as_dict()
+        try:
+            sizes = build_cortex_m4(written.files, written.folder / "cortex-m4")
+            report["cortex_m4"] = {"text": sizes.text, "data": sizes.data, "bss": sizes.bss}
+        except ToolchainMissing as missing:
+            report["cortex_m4"] = f"skipped: {missing}"
+    if as_json:
+        typer.echo(json.dumps(report, indent=2))
+    else:
+        say(f"C files: {', '.join(report['files'])}")  # type: ignore[arg-type]
+        if verify:
+            _say_verification(report)
+    if verify and not report["verification"]["passed"]:  # type: ignore[index]
+        raise typer.Exit(1)
+
+
+def _say_verification(report: dict[str, object]) -> None:
+    verification: dict[str, dict[str, object] | None] = report["verification"]  # type: ignore[assignment]
+    for key in ("trajectory", "excursions"):
+        a = verification[key]
+        if a is not None:
+            say(f"{key}: {a['bit_identical']} of {a['samples']} samples bit-identical ({a['non_ok_samples']} refused by both), "
+                f"max relative difference {a['max_relative_difference']:.3g}, {a['sign_flips']} flipped signs of s, "
+                f"{a['status_mismatches']} status mismatches")
+    loop = verification["closed_loop"]
+    if loop is not None:
+        say(f"closed loop: band {loop['band']:.3g} (engine {loop['engine_band']:.3g}), t_conv(1e-3) "
+            f"{loop['t_conv_1e-3']:.4g} s (engine {loop['engine_t_conv_1e-3']:.4g} s), states apart by at most {loop['max_state_difference']:.3g}")
+    say(f"cortex-m4: {report['cortex_m4']}")
+    say("verification passed" if verification["passed"] else "verification FAILED")
