@@ -120,11 +120,10 @@ def python_status(error: FotsmError) -> int:
 
 
 def compare(controller: SampledController, c: CController, samples: Iterator[tuple[float, np.ndarray]],
-            frozen: bool = False) -> Agreement:
-    """Feed both the same samples from the exported state; count the agreement."""
-    state = controller.state
-    weights = np.array(c.files.law.weights, dtype=np.int64)
-    exported_weights = state[weights].copy()
+            state: np.ndarray | None = None) -> Agreement:
+    """Feed both the same samples, from `state` (the controller's own by default); count
+    the samples where u and the whole state are bit-identical."""
+    state = controller.state if state is None else state.copy()
     total = identical = flips = mismatches = failed = 0
     worst = 0.0
     s_slots = [i for i, name in enumerate(controller.log_names) if name.startswith("s")]
@@ -134,16 +133,13 @@ def compare(controller: SampledController, c: CController, samples: Iterator[tup
         try:
             sample = controller.evaluate(t, x, state)
         except FotsmError as error:
-            expected = python_status(error)
-            mismatches += status != expected
+            mismatches += status != python_status(error)
             failed += 1
             continue
         if status != _status.OK:
             mismatches += 1
             continue
         state = sample.state
-        if frozen:
-            state[weights] = exported_weights
         ours, theirs = c.u, sample.u
         if np.array_equal(ours, theirs) and np.array_equal(c.flat_state(), state):
             identical += 1
@@ -151,6 +147,16 @@ def compare(controller: SampledController, c: CController, samples: Iterator[tup
         worst = max(worst, float(np.max(np.abs(ours - theirs) / scale)))
         flips += int(np.any(np.sign(c.log[s_slots]) != np.sign(sample.log[s_slots])))
     return Agreement(c.files.precision.name, total, identical, worst, flips, mismatches, failed)
+
+
+def frozen_twin(controller: SampledController) -> SampledController:
+    """The controller with weights that cannot move (gamma = `FROZEN_GAMMA`: a step of
+    Ts s phi / gamma is lost in the rounding of any weight that is not exactly 0), the Python
+    reference of code exported with frozen weights."""
+    return controller.replace(gamma=FROZEN_GAMMA)
+
+
+FROZEN_GAMMA = 1e300
 
 
 def trajectory_samples(experiment: Experiment) -> Iterator[tuple[float, np.ndarray]]:
@@ -260,8 +266,10 @@ def verify_export(controller: SampledController, files: CFiles, experiment: Expe
                   frozen: bool = False) -> Verification:
     """Compile `files` on the host and check them against `controller` (see the module doc);
     the experiment, when given, supplies the measurements and the closed loop."""
-    trajectory = None if experiment is None else compare(controller, load_c_controller(files), trajectory_samples(experiment), frozen)
+    reference = frozen_twin(controller) if frozen and files.law.weights else controller
+    state = controller.state
+    trajectory = None if experiment is None else compare(reference, load_c_controller(files), trajectory_samples(experiment), state)
     scale = 1.0 if experiment is None else max(1.0, float(np.max(np.abs(experiment.x0))))
-    excursions = compare(controller, load_c_controller(files), random_excursions(controller.n_states, scale, Ts=controller.Ts), frozen)
+    excursions = compare(reference, load_c_controller(files), random_excursions(controller.n_states, scale, Ts=controller.Ts), state)
     loop = None if experiment is None or frozen else closed_loop(experiment, load_c_controller(files))
     return Verification(trajectory, excursions, loop)

@@ -1,0 +1,252 @@
+"""C export: the emitted C99 against each controller's own step() (software in the loop).
+
+In double precision every good sample must be bit-identical to Python's (u and the whole
+state), with no flipped sign of s and the same status on bad samples; in single precision
+the closed loop must give Python's band and convergence time within stated margins. The
+host compiler builds the code with every warning an error; tests that need the ARM
+toolchains or clang skip with the reason when they are not installed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fotsm
+from fotsm.controllers.registry import build_controller
+from fotsm.errors import ConfigurationError, ControllerFileError
+from fotsm.experiments.compare import comparison_plant, matched_design
+from fotsm.export import c_files, export_c, load_source
+from fotsm.export.laws import SUPPORTED_KINDS
+from fotsm.export.toolchains import (
+    ToolchainMissing,
+    build_cortex_m4,
+    build_driver,
+    build_shared,
+    emulated_arm_driver,
+    host_compiler,
+    run_driver,
+)
+from fotsm.export.verify import closed_loop, compare, frozen_twin, load_c_controller, random_excursions, trajectory_samples
+
+from helpers import fotsm_cli
+
+pytest.importorskip("cffi")
+try:
+    host_compiler()
+except ToolchainMissing as missing:  # pragma: no cover - CI installs gcc
+    pytest.skip(str(missing), allow_module_level=True)
+
+
+def contenders(case: int) -> list[tuple[str, fotsm.SampledController, fotsm.Plant]]:
+    plant = comparison_plant(case)
+    design = matched_design(case, plant)
+    return [(c.label, build_controller(c.kind, plant, 1e-4, **c.params), plant) for c in design.contenders]
+
+
+CHAIN = [(case, label) for case in (1, 2, 3, 4) for label, _, _ in contenders(case)]
+
+
+def assert_identical(agreement: object) -> None:
+    assert agreement.status_mismatches == 0  # type: ignore[attr-defined]
+    assert agreement.sign_flips == 0  # type: ignore[attr-defined]
+    assert agreement.identical, agreement  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize(("case", "label"), CHAIN)
+def test_every_chain_controller_is_bit_identical_in_double(case: int, label: str) -> None:
+    _, controller, plant = next(c for c in contenders(case) if c[0] == label)
+    files = c_files(controller, "law")
+    run = fotsm.Experiment(plant, controller, fotsm.paper_case(case).x0, 0.8)
+    along = compare(controller, load_c_controller(files), trajectory_samples(run))
+    assert along.samples == 8000 and along.failed_samples == 0
+    assert_identical(along)
+    excursions = compare(controller, load_c_controller(files), random_excursions(plant.n_states, 1.0, Ts=1e-4))
+    assert excursions.failed_samples >= excursions.samples // 100  # the non-finite samples, refused by both
+    assert_identical(excursions)
+
+
+def test_the_joint_space_law_is_bit_identical_on_the_two_link_arm() -> None:
+    run = fotsm.manipulator_experiment(T=3.0)
+    files = c_files(run.controller, "arm")
+    assert_identical(compare(run.controller, load_c_controller(files), trajectory_samples(run)))
+    assert_identical(compare(run.controller, load_c_controller(files), random_excursions(4, 1.0)))
+
+
+ODD_PLANT = {
+    "f": "a*sin(x1)*cos(x2) - x2*abs(x2) + exp(-x1**2) + sqrt(1 + x2**2) + abs(x1)**0.5 + (1 + x1**2)**0.25"
+         " + sig(x1, 0.7) + atan2(x2, 1 + x1**2) + tanh(x1) + log(2 + cos(x1)) + max(x1, x2) - min(0, x2)"
+         " + sign(x1)*x2**3 + x1**2.0 + (2 + x2**2)**-1 + 1/(3 + x1**2) + log10(4 + sinh(x1)**2) + cosh(0.1*x2)"
+         " + atan(x1) + asin(0.5*tanh(x2)) + acos(0.2*tanh(x1)) + tan(0.3*tanh(x1)) + t**0",
+    "b": "2 + 0.5*cos(x1 + t) + x2**2/(1 + x2**2)",
+    "parameters": {"a": 1.5},
+}
+
+
+def test_a_plant_from_expressions_outside_the_paper_is_bit_identical() -> None:
+    plant = fotsm.ExpressionSystem(2, f=ODD_PLANT["f"], d="0.2*cos(3*t)", b=ODD_PLANT["b"], parameters=ODD_PLANT["parameters"])
+    controller = build_controller("model-based", plant, 1e-3, alpha="9/16", beta=[10, 7], k_eta=3, gamma=50)
+    files = c_files(controller, "odd")
+    assert "x1**" not in files.source and "sin(x[0])" in files.source
+    run = fotsm.Experiment(plant, controller, [0.8, -0.5], 3.0)
+    assert_identical(compare(controller, load_c_controller(files), trajectory_samples(run)))
+    loop = closed_loop(run, load_c_controller(files))
+    assert loop.max_state_difference == 0.0 and loop.band == loop.engine_band
+
+
+@pytest.mark.parametrize("case", [1, 2, 3, 4, "arm"])
+def test_the_closed_loop_in_double_is_the_engine_run_and_single_keeps_band_and_convergence(case: int | str) -> None:
+    run = fotsm.manipulator_experiment(T=4.0) if case == "arm" else fotsm.paper_case(case).with_changes(T=4.0)
+    double = closed_loop(run, load_c_controller(c_files(run.controller, "d")))
+    assert double.max_state_difference == 0.0 and double.band == double.engine_band
+    single = closed_loop(run, load_c_controller(c_files(run.controller, "s", "single")))
+    assert single.stopped < 0
+    assert abs(single.t_conv - single.engine_t_conv) <= 0.01
+    assert single.band <= 2.0 * single.engine_band + 1e-6
+
+
+def test_frozen_weights_stay_as_exported_and_follow_python_with_weights_that_cannot_move() -> None:
+    run = fotsm.paper_case(2).with_changes(T=1.0)
+    controller = run.controller
+    fotsm.simulate(run)
+    for t, x in trajectory_samples(run):
+        controller.step(t, x)
+    learned = controller.weights
+    assert np.max(np.abs(learned)) > 0
+    files = c_files(controller, "frozen", frozen=True)
+    c = load_c_controller(files)
+    assert_identical(compare(frozen_twin(controller), c, trajectory_samples(run), controller.state))
+    assert np.array_equal(c.flat_state()[4:], learned)
+
+
+def test_a_bad_sample_returns_its_status_and_leaves_u_and_the_state_unchanged() -> None:
+    c = load_c_controller(c_files(fotsm.paper_case(1).controller, "guard"))
+    assert c.step(0.0, np.array([0.5, 0.1])) == 0
+    u, state = c.u, c.flat_state()
+    for bad in (math.nan, math.inf, -math.inf):
+        assert c.step(1e-4, np.array([bad, 0.1])) == 1
+        assert np.array_equal(c.u, u) and np.array_equal(c.flat_state(), state)
+    singular = fotsm.ModelBasedController(fotsm.FOTSMManifold([10, 7], 0.5625), f=0.0, b=0.0, k_eta=3, gamma=50, Ts=1e-4)
+    assert load_c_controller(c_files(singular, "zero_b")).step(0.0, np.array([0.5, 0.1])) == 2
+
+
+def test_init_is_the_exported_state_and_reset_the_design_initial_state() -> None:
+    run = fotsm.paper_case(4).with_changes(T=0.5)
+    controller = run.controller
+    for t, x in trajectory_samples(run):
+        controller.step(t, x)
+    c = load_c_controller(c_files(controller, "resume"))
+    assert np.array_equal(c.flat_state(), controller.state)
+    c.reset()
+    assert np.array_equal(c.flat_state(), controller.law_parts().initial_state)
+
+
+def test_the_code_includes_only_the_allowed_headers_and_has_no_mutable_globals() -> None:
+    for kind_files in (c_files(fotsm.paper_case(1).controller, "mb", "single"), c_files(fotsm.manipulator_experiment().controller, "joint")):
+        includes = set(re.findall(r"#include [<\"]([^>\"]+)", kind_files.header + kind_files.source))
+        assert includes <= {"math.h", "stdint.h", "stddef.h", f"{kind_files.name}.h"}
+        for line in kind_files.source.splitlines():
+            if line.startswith("static ") and "(" not in line:
+                assert line.startswith("static const "), line
+        assert "malloc" not in kind_files.source and "Eq. (2)" in kind_files.source
+
+
+@pytest.mark.skipif(shutil.which("clang") is None, reason="clang is not installed (Debian package clang)")
+@pytest.mark.parametrize("precision", ["double", "single"])
+def test_clang_compiles_every_law_without_warnings(precision: str, tmp_path: Path) -> None:
+    controllers = [controller for case in (2, 3) for _, controller, _ in contenders(case)] + [fotsm.manipulator_experiment().controller]
+    for i, controller in enumerate(controllers):
+        library = build_shared(c_files(controller, f"law{i}", precision), tmp_path / str(i), shutil.which("clang"))
+        assert library.is_file()
+
+
+def arm_tool(name: str) -> str:
+    found = shutil.which(name)
+    if found is None:
+        pytest.skip(f"{name} is not installed (Debian packages gcc-arm-none-eabi, gcc-arm-linux-gnueabihf, qemu-user)")
+    return found
+
+
+def test_single_precision_builds_for_a_cortex_m4_without_warnings(tmp_path: Path) -> None:
+    arm_tool("arm-none-eabi-gcc")
+    sizes = [build_cortex_m4(c_files(controller, f"m4_{i}", "single"), tmp_path / str(i)) for i, (_, controller, _) in enumerate(contenders(2))]
+    assert all(0 < s.text < 8192 and s.bss == 0 for s in sizes)
+
+
+def test_the_emulated_arm_run_agrees_with_the_host_single_precision_run(tmp_path: Path) -> None:
+    arm_tool("arm-linux-gnueabihf-gcc")
+    arm_tool("qemu-arm")
+    for case in (1, 2):
+        run = fotsm.paper_case(case).with_changes(T=1.0)
+        files = c_files(run.controller, "emulated", "single")
+        samples = np.array([[t, *x] for t, x in trajectory_samples(run)])
+        host = run_driver(build_driver(files, tmp_path / f"host{case}", host_compiler()), samples, 1)
+        binary, qemu = emulated_arm_driver(files, tmp_path / f"arm{case}")
+        arm = run_driver(binary, samples, 1, qemu)
+        assert host.shape == arm.shape == (samples.shape[0], 2)
+        assert np.all(host[:, 0] == 0)
+        assert np.allclose(arm, host, rtol=1e-5, atol=1e-6)
+
+
+def test_every_kind_of_the_issue_is_supported() -> None:
+    required = {"model-based", "model-free", "feng-2014", "linear-smc", "linear-smc-sat", "ntsm", "super-twisting",
+                "model-based-linear", "model-free-linear", "decentralised-model-free"}
+    assert required <= set(SUPPORTED_KINDS)
+
+
+def test_export_writes_the_three_files_and_the_cli_verifies(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    written = export_c(fotsm.paper_case(2).controller, "case2", tmp_path / "out")
+    assert {p.name for p in (tmp_path / "out").iterdir()} == {"case2.h", "case2.c", "README.md"}
+    assert "case2_step" in written.readme.read_text()
+    code, out, err = fotsm_cli(capsys, monkeypatch, "export-c", "examples/paper_case2.toml", "--name", "mf", "--out", str(tmp_path / "cli"), "--verify", "--json")
+    assert code == 0, err
+    report = json.loads(out)
+    assert report["verification"]["passed"] and report["verification"]["trajectory"]["bit_identical"] == 100000
+
+
+def one_line_error(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, *arguments: str) -> str:
+    code, _, err = fotsm_cli(capsys, monkeypatch, "export-c", *arguments)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("error: "), err
+    return lines[0]
+
+
+def test_bad_input_gets_one_line_and_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    assert "C identifier" in one_line_error(capsys, monkeypatch, "examples/paper_case2.toml", "--name", "2bad-name", "--out", str(tmp_path))
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"format": "fotsm controller", "vers')
+    assert "not a complete controller file" in one_line_error(capsys, monkeypatch, str(broken), "--out", str(tmp_path))
+    saved = tmp_path / "pd.json"
+    arm = fotsm.feng_two_link_arm()
+    build_controller("computed-torque-pd", arm, 1e-3, reference="feng-2002", kp=100.0, kd=20.0).save(saved)
+    message = one_line_error(capsys, monkeypatch, str(saved), "--out", str(tmp_path))
+    assert "model-free" in message and "ComputedTorquePD" in message
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    assert "writable" in one_line_error(capsys, monkeypatch, "examples/paper_case2.toml", "--out", str(blocked / "sub"))
+    assert "precision" in one_line_error(capsys, monkeypatch, "examples/paper_case2.toml", "--precision", "half", "--out", str(tmp_path))
+
+
+def test_a_python_function_as_model_is_refused_in_one_line() -> None:
+    controller = fotsm.ModelBasedController(fotsm.FOTSMManifold([10, 7], 0.5625), f=lambda t, x: x[1] ** 3, k_eta=3, gamma=50, Ts=1e-4)
+    with pytest.raises(ConfigurationError, match=r"^the model's f is the Python function .*a number, an experiment-file expression") as refused:
+        c_files(controller, "callable")
+    assert "\n" not in str(refused.value)
+
+
+def test_a_controller_file_exports_its_learned_weights(tmp_path: Path) -> None:
+    run = fotsm.paper_case(2).with_changes(T=0.5)
+    for t, x in trajectory_samples(run):
+        run.controller.step(t, x)
+    run.controller.save(tmp_path / "tuned.json")
+    loaded, experiment = load_source(tmp_path / "tuned.json")
+    assert experiment is None
+    assert c_files(loaded, "tuned").source == c_files(run.controller, "tuned").source
+    with pytest.raises(ControllerFileError):
+        load_source(tmp_path / "missing.json")
