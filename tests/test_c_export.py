@@ -13,6 +13,7 @@ import json
 import math
 import re
 import shutil
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -250,3 +251,17 @@ def test_a_controller_file_exports_its_learned_weights(tmp_path: Path) -> None:
     assert c_files(loaded, "tuned").source == c_files(run.controller, "tuned").source
     with pytest.raises(ControllerFileError):
         load_source(tmp_path / "missing.json")
+
+
+def test_the_embedded_example_builds_with_the_cross_compiler(tmp_path: Path) -> None:
+    arm_tool("arm-none-eabi-gcc")
+    if shutil.which("make") is None:
+        pytest.skip("make is not installed")
+    example = Path(__file__).resolve().parents[1] / "examples" / "embedded"
+    folder = tmp_path / "embedded"
+    shutil.copytree(example, folder)
+    controller, _ = load_source(folder / "case2_1khz.toml")
+    export_c(controller, "controller", folder / "generated", "single")
+    built = subprocess.run(["make", "-C", str(folder), "control.elf"], capture_output=True, text=True, check=False)
+    assert built.returncode == 0, built.stderr
+    assert (folder / "control.elf").is_file() and "warning" not in built.stderr
