@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm.controllers.registry import build_controller
+from fotsm.catalog.controllers import build_controller
 from fotsm.errors import ConfigurationError, ControllerFileError
-from fotsm.experiments.compare import comparison_plant, matched_design
+from fotsm.studies.compare.study import comparison_plant, matched_design
 from fotsm.export import c_files, export_c, load_source
 from fotsm.export.laws import SUPPORTED_KINDS
 from fotsm.export.toolchains import (
@@ -225,7 +225,7 @@ def test_bad_input_gets_one_line_and_exit_2(tmp_path: Path, capsys: pytest.Captu
     assert "not a complete controller file" in one_line_error(capsys, monkeypatch, str(broken), "--out", str(tmp_path))
     saved = tmp_path / "pd.json"
     arm = fotsm.feng_two_link_arm()
-    build_controller("computed-torque-pd", arm, 1e-3, reference="feng-2002", kp=100.0, kd=20.0).save(saved)
+    fotsm.save_controller(build_controller("computed-torque-pd", arm, 1e-3, reference="feng-2002", kp=100.0, kd=20.0), saved)
     message = one_line_error(capsys, monkeypatch, str(saved), "--out", str(tmp_path))
     assert "model-free" in message and "ComputedTorquePD" in message
     blocked = tmp_path / "file"
@@ -245,7 +245,7 @@ def test_a_controller_file_exports_its_learned_weights(tmp_path: Path) -> None:
     run = fotsm.paper_case(2).with_changes(T=0.5)
     for t, x in trajectory_samples(run):
         run.controller.step(t, x)
-    run.controller.save(tmp_path / "tuned.json")
+    fotsm.save_controller(run.controller, tmp_path / "tuned.json")
     loaded, experiment = load_source(tmp_path / "tuned.json")
     assert experiment is None
     assert c_files(loaded, "tuned").source == c_files(run.controller, "tuned").source

@@ -9,6 +9,6 @@ the host compiler and compares them sample by sample with Python.
 
 from __future__ import annotations
 
-from .emit import CExport, c_files, export_c, load_source
+from fotsm.export.emit import CExport, c_files, export_c, load_source
 
 __all__ = ["CExport", "c_files", "export_c", "load_source"]

@@ -9,15 +9,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .. import _io
-from ..controllers.base import SampledController
-from ..controllers.persistence import load_controller
-from ..errors import ConfigurationError
-from ..experiments.files import load_experiment
-from ..simulation.experiment import Experiment
-from .laws import law_code
-from .precision import precision_named
-from .program import CFiles, assemble
+from fotsm import _io
+from fotsm.controllers.base import SampledController
+from fotsm.files.controller_file import load_controller
+from fotsm.errors import ConfigurationError
+from fotsm.files.experiment_file import load_experiment
+from fotsm.simulation.experiment import Experiment
+from fotsm.export.laws import law_code
+from fotsm.export.precision import precision_named
+from fotsm.export.program import CFiles, assemble
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 #: C99's keywords and the names of <math.h>, <stdint.h>, <stddef.h> a prefix could clash with.

@@ -14,8 +14,8 @@ import ast
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from ..systems.expressions import CONSTANTS, OPERATORS, UNARY, Expression
-from .precision import Precision
+from fotsm.systems.expressions import CONSTANTS, OPERATORS, UNARY, Expression
+from fotsm.export.precision import Precision
 
 #: Functions of the expression language that are <math.h> functions of the same name.
 MATH = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "exp", "log", "log10", "sqrt"}

@@ -16,13 +16,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .._functions import ScalarFunction
-from ..errors import ConfigurationError
-from ..systems import mismatched, paper
-from ..systems.expressions import parse_expression
-from ..systems.generated import scalar_expression
-from .expressions import CExpression, c_expression
-from .precision import Precision
+from fotsm.kernels.functions import ScalarFunction
+from fotsm.errors import ConfigurationError
+from fotsm.systems import mismatched, paper
+from fotsm.systems.expressions import parse_expression
+from fotsm.systems.generated import scalar_expression
+from fotsm.export.expressions import CExpression, c_expression
+from fotsm.export.precision import Precision
 
 #: fotsm's own plant functions of (t, x): their kernels' operations as checked expressions.
 BUILTIN_FORMS: dict[object, str] = {

@@ -14,7 +14,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from string import Template
 
-from ..errors import ConfigurationError
+from fotsm.errors import ConfigurationError
 
 #: The <math.h> functions the templates and the expression printer call.
 MATH_FUNCTIONS = (

@@ -1,7 +1,7 @@
 """The emitted C files: a law's parts (from its family's module in `fotsm.export.laws`)
 assembled into `NAME.h` and `NAME.c`, in one shape for every law.
 
-- `NAME.h`: the floating type `NAME_real`, the status codes (fotsm's own, `fotsm._status`),
+- `NAME.h`: the floating type `NAME_real`, the status codes (fotsm's own, `fotsm.kernels.status.Status`),
   the sizes, the state struct the caller owns, and the three functions.
 - `NAME.c`: the design as `const` data, the helpers and the law's static functions, then
   `NAME_init` (the state at export: learned weights included), `NAME_reset` (the design's
@@ -17,15 +17,15 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from .. import _status
-from .helpers import helper_source
-from .precision import Precision
+from fotsm.kernels.status import Status
+from fotsm.export.helpers import helper_source
+from fotsm.export.precision import Precision
 
 STATUSES = (
-    ("OK", _status.OK, "the sample is good: u and the state are updated"),
-    ("NONFINITE_INPUT", _status.NONFINITE_INPUT, "a measurement (or a model value) is NaN or infinite"),
-    ("SINGULAR_INPUT_GAIN", _status.SINGULAR_INPUT_GAIN, "the model's b(t, x) is 0: the law cannot divide by it"),
-    ("NONFINITE_CONTROL", _status.NONFINITE_CONTROL, "the computed control is NaN or infinite"),
+    ("OK", Status.OK, "the sample is good: u and the state are updated"),
+    ("NONFINITE_INPUT", Status.NONFINITE_INPUT, "a measurement (or a model value) is NaN or infinite"),
+    ("SINGULAR_INPUT_GAIN", Status.SINGULAR_INPUT_GAIN, "the model's b(t, x) is 0: the law cannot divide by it"),
+    ("NONFINITE_CONTROL", Status.NONFINITE_CONTROL, "the computed control is NaN or infinite"),
 )
 
 
@@ -94,7 +94,7 @@ class CFiles:
 def assemble(name: str, law: LawCode, precision: Precision, notes: str) -> CFiles:
     """NAME.h and NAME.c of `law`."""
     guard = f"{name.upper()}_H"
-    statuses = "\n".join(f"    {name.upper()}_{key} = {value}, /* {meaning} */" for key, value, meaning in STATUSES)
+    statuses = "\n".join(f"    {name.upper()}_{key} = {int(value)}, /* {meaning} */" for key, value, meaning in STATUSES)
     declarations = precision.render(_DECLARATIONS, name, statuses=statuses, types=law.header_types,
                                     members=law.state_members, n_states=str(law.n_states),
                                     n_inputs=str(law.n_inputs), n_logs=str(len(law.log_names)),

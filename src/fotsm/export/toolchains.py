@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigurationError
-from .program import CFiles
+from fotsm.errors import ConfigurationError
+from fotsm.export.program import CFiles
 
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-pedantic", "-Wconversion", "-Werror")
 #: Floating-point contraction (fused multiply-add) off, as numba compiles fotsm's kernels.

@@ -22,15 +22,15 @@ from typing import Any
 
 import numpy as np
 
-from .. import _status
-from ..controllers.base import SampledController
-from ..controllers.tracking import TrackingController
-from ..errors import FotsmError, SingularInputGainError
-from ..metrics.convergence import convergence_time, residual_band
-from ..simulation.engine import simulate
-from ..simulation.experiment import Experiment
-from .program import CFiles
-from .toolchains import build_shared
+from fotsm.kernels.status import Status
+from fotsm.controllers.base import SampledController
+from fotsm.controllers.joint.tracking import TrackingController
+from fotsm.errors import FotsmError, SingularInputGainError
+from fotsm.metrics.convergence import convergence_time, residual_band
+from fotsm.simulation.engine import simulate
+from fotsm.simulation.experiment import Experiment
+from fotsm.export.program import CFiles
+from fotsm.export.toolchains import build_shared
 
 #: Random excursions per verification, and how often one of them is not finite.
 EXCURSIONS = 2000
@@ -115,8 +115,8 @@ class Agreement:
 def python_status(error: FotsmError) -> int:
     """The law status behind an error `step()` raised."""
     if isinstance(error, SingularInputGainError):
-        return _status.SINGULAR_INPUT_GAIN
-    return _status.NONFINITE_INPUT if "input is not finite" in str(error) else _status.NONFINITE_CONTROL
+        return Status.SINGULAR_INPUT_GAIN
+    return Status.NONFINITE_INPUT if "input is not finite" in str(error) else Status.NONFINITE_CONTROL
 
 
 def compare(controller: SampledController, c: CController, samples: Iterator[tuple[float, np.ndarray]],
@@ -136,7 +136,7 @@ def compare(controller: SampledController, c: CController, samples: Iterator[tup
             mismatches += status != python_status(error)
             failed += 1
             continue
-        if status != _status.OK:
+        if status != Status.OK:
             mismatches += 1
             continue
         state = sample.state
@@ -212,7 +212,7 @@ def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
     stopped = -1
     for k in range(reference.t.size - 1):
         t = float(reference.t[k])
-        if c.step(t, x) != _status.OK:
+        if c.step(t, x) != Status.OK:
             stopped = k
             states = states[: k + 1]
             break

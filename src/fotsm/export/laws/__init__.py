@@ -6,11 +6,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from ...controllers.base import SampledController
-from ...errors import ConfigurationError
-from ..precision import Precision
-from ..program import LawCode
-from . import baselines, joint, paper
+from fotsm.controllers.base import SampledController
+from fotsm.errors import ConfigurationError
+from fotsm.export.precision import Precision
+from fotsm.export.program import LawCode
+from fotsm.export.laws import baselines, joint, paper
 
 Family = Callable[[SampledController, Precision, str, bool], LawCode]
 

@@ -10,16 +10,16 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ...controllers.derivative import MEMORY_NAMES
-from ...controllers.feng import FengFOTSMController
-from ...controllers.known_model import KnownModelController
-from ...controllers.linear_smc import LinearSlidingModeController
-from ...controllers.ntsm import NonsingularTSMController
-from ...controllers.super_twisting import SuperTwistingController
-from ..models import c_model_function
-from ..precision import Precision
-from ..program import LawCode
-from .shared import (
+from fotsm.controllers.derivative import MEMORY_NAMES
+from fotsm.controllers.baselines.feng import FengFOTSMController
+from fotsm.controllers.baselines.known_model import KnownModelController
+from fotsm.controllers.baselines.linear_smc import LinearSlidingModeController
+from fotsm.controllers.baselines.ntsm import NonsingularTSMController
+from fotsm.controllers.baselines.super_twisting import SuperTwistingController
+from fotsm.export.models import c_model_function
+from fotsm.export.precision import Precision
+from fotsm.export.program import LawCode
+from fotsm.export.laws.shared import (
     DERIVATIVE_FUNCTIONS,
     DERIVATIVE_TYPES,
     KNOWN_MODEL_FUNCTIONS,

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import math
 
-from ...controllers.multi_joint import DecentralisedModelFreeController
-from ...controllers.tracking import per_joint
-from ...signals import CONSTANT, EXPONENTIAL, MOVE, QUINTIC, SINUSOID
-from ..precision import Precision
-from ..program import LawCode
-from .paper import MODEL_FREE_LOOP, Loop, loop_state_names, loops_code, nest_loops
-from .shared import config_of, require_state_names, state_values
+from fotsm.controllers.joint.multi_joint import DecentralisedModelFreeController
+from fotsm.controllers.joint.tracking import per_joint
+from fotsm.signals import CONSTANT, EXPONENTIAL, MOVE, QUINTIC, SINUSOID
+from fotsm.export.precision import Precision
+from fotsm.export.program import LawCode
+from fotsm.export.laws.paper import MODEL_FREE_LOOP, Loop, loop_state_names, loops_code, nest_loops
+from fotsm.export.laws.shared import config_of, require_state_names, state_values
 
 REFERENCE = """
 /* One term of a reference component (fotsm.signals): kind and three coefficients. */

@@ -14,17 +14,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...controllers.adaptive import AdaptiveFOTSMController
-from ...controllers.derivative import MEMORY_NAMES
-from ...controllers.model_based import ModelBasedController
-from ...controllers.model_free import ModelFreeController
-from ...errors import ConfigurationError
-from ...manifold.surface import FOTSMManifold
-from ...networks.rbf import RBFNetwork
-from ..models import c_model_function
-from ..precision import Precision
-from ..program import LawCode
-from .shared import DERIVATIVE_FUNCTIONS, DERIVATIVE_TYPES, config_of, const_array, derivative_initialiser, require_state_names, state_values
+from fotsm.controllers.paper.adaptive import AdaptiveFOTSMController
+from fotsm.controllers.derivative import MEMORY_NAMES
+from fotsm.controllers.paper.model_based import ModelBasedController
+from fotsm.controllers.paper.model_free import ModelFreeController
+from fotsm.errors import ConfigurationError
+from fotsm.manifold.surface import FOTSMManifold
+from fotsm.networks.rbf import RBFNetwork
+from fotsm.export.models import c_model_function
+from fotsm.export.precision import Precision
+from fotsm.export.program import LawCode
+from fotsm.export.laws.shared import DERIVATIVE_FUNCTIONS, DERIVATIVE_TYPES, config_of, const_array, derivative_initialiser, require_state_names, state_values
 
 LOOP_TYPES = """
 /* The state of one FOTSM loop: the estimator's memory, the integrator u2 of Eq. (8) or the

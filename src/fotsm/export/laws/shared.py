@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from ...controllers.base import SampledController
-from ...controllers.derivative import FILTERED, BackwardDifference, FilteredDifference
-from ...errors import ConfigurationError
-from ..precision import Precision
+from fotsm.controllers.base import SampledController
+from fotsm.controllers.derivative import FILTERED, BackwardDifference, FilteredDifference
+from fotsm.errors import ConfigurationError
+from fotsm.export.precision import Precision
 
 DERIVATIVE_TYPES = """
 /* The estimator of x_n' (fotsm.controllers.derivative): a backward difference, optionally
