@@ -265,3 +265,26 @@ def test_the_embedded_example_builds_with_the_cross_compiler(tmp_path: Path) -> 
     built = subprocess.run(["make", "-C", str(folder), "control.elf"], capture_output=True, text=True, check=False)
     assert built.returncode == 0, built.stderr
     assert (folder / "control.elf").is_file() and "warning" not in built.stderr
+
+
+@pytest.mark.parametrize("order", [1, 3, 5])
+def test_other_orders_and_the_filtered_estimator_are_bit_identical(order: int) -> None:
+    plant = fotsm.ExpressionSystem(order, f=f"0.5*sin(x{order}) - x1", d="0.1*sin(5*t)", b="1.5 + 0.5*cos(x1)")
+    poles = [-2.0 - i for i in range(order)]
+    estimator = fotsm.FilteredDifference(0.01, initial=0.1)
+    manifold = fotsm.FOTSMManifold.from_poles(poles, alpha=0.8 if order < 5 else 0.95)
+    network = fotsm.RBFNetwork.evenly_spaced(order + 1, 3)
+    laws = [
+        fotsm.ModelFreeController(manifold, network, k_eta=5, gamma=20, chi=5, Ts=1e-3, derivative=estimator, initial_u=0.3),
+        fotsm.ModelBasedController(manifold, network, f=plant.f.source, b=plant.b.source, k_eta=3, gamma=20, Ts=1e-3, derivative=estimator),
+        fotsm.FengFOTSMController(manifold, f=plant.f.source, b=plant.b.source, T=2.0, k_d=0.5, k_T=0.2, eta=1.0, Ts=1e-3, derivative=estimator),
+        fotsm.LinearSlidingModeController(fotsm.beta_from_poles(poles[1:]) if order > 1 else [], K=2.0, q=1.0, boundary_layer=0.05,
+                                          f=plant.f.source, b=plant.b.source, Ts=1e-3),
+        fotsm.SuperTwistingController(fotsm.beta_from_poles(poles[1:]) if order > 1 else [], k1=3.0, k2=2.0,
+                                      f=plant.f.source, b=plant.b.source, Ts=1e-3),
+    ]
+    for i, controller in enumerate(laws):
+        files = c_files(controller, f"order{order}_{i}")
+        run = fotsm.Experiment(plant, controller, [0.5] * order, 2.0)
+        assert_identical(compare(controller, load_c_controller(files), trajectory_samples(run)))
+        assert_identical(compare(controller, load_c_controller(files), random_excursions(order, 0.5, seed=order)))
