@@ -21,7 +21,12 @@ import numpy as np
 
 import fotsm
 from fotsm.export import c_files
-from fotsm.export.toolchains import STRICT_FLOATS, host_compiler, warning_flags, write_sources
+from fotsm.export.toolchains import (
+    STRICT_FLOATS,
+    host_compiler,
+    warning_flags,
+    write_sources,
+)
 
 TIMING_LOOP = """#define _POSIX_C_SOURCE 199309L
 #include <stdio.h>

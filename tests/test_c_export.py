@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import fotsm_cli
 
 import fotsm
 from fotsm.catalog.controllers import build_controller
 from fotsm.errors import ConfigurationError, ControllerFileError
-from fotsm.studies.compare.study import comparison_plant, matched_design
 from fotsm.export import c_files, export_c, load_source
 from fotsm.export.laws import SUPPORTED_KINDS
 from fotsm.export.toolchains import (
@@ -34,9 +34,15 @@ from fotsm.export.toolchains import (
     host_compiler,
     run_driver,
 )
-from fotsm.export.verify import closed_loop, compare, frozen_twin, load_c_controller, random_excursions, trajectory_samples
-
-from helpers import fotsm_cli
+from fotsm.export.verify import (
+    closed_loop,
+    compare,
+    frozen_twin,
+    load_c_controller,
+    random_excursions,
+    trajectory_samples,
+)
+from fotsm.studies.compare.study import comparison_plant, matched_design
 
 pytest.importorskip("cffi")
 try:

@@ -8,13 +8,13 @@ from typing import Annotated
 
 import typer
 
+from fotsm.cli.app import app
+from fotsm.cli.options import JsonFlag
+from fotsm.cli.progress import say
 from fotsm.export import export_c, load_source
 from fotsm.export.precision import PRECISIONS
 from fotsm.export.toolchains import ToolchainMissing, build_cortex_m4
 from fotsm.export.verify import verify_export
-from fotsm.cli.app import app
-from fotsm.cli.options import JsonFlag
-from fotsm.cli.progress import say
 
 
 @app.command("export-c")

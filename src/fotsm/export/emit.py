@@ -7,17 +7,16 @@ import keyword
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from fotsm import _io
 from fotsm.controllers.base import SampledController
-from fotsm.files.controller_file import load_controller
 from fotsm.errors import ConfigurationError
-from fotsm.files.experiment_file import load_experiment
-from fotsm.simulation.experiment import Experiment
 from fotsm.export.laws import law_code
 from fotsm.export.precision import precision_named
 from fotsm.export.program import CFiles, assemble
+from fotsm.files.controller_file import load_controller
+from fotsm.files.experiment_file import load_experiment
+from fotsm.simulation.experiment import Experiment
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 #: C99's keywords and the names of <math.h>, <stdint.h>, <stddef.h> a prefix could clash with.

@@ -14,8 +14,8 @@ import ast
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from fotsm.systems.expressions import CONSTANTS, OPERATORS, UNARY, Expression
 from fotsm.export.precision import Precision
+from fotsm.systems.expressions import CONSTANTS, OPERATORS, UNARY, Expression
 
 #: Functions of the expression language that are <math.h> functions of the same name.
 MATH = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "exp", "log", "log10", "sqrt"}
@@ -55,7 +55,7 @@ class _Printer:
 
     def emit(self, node: ast.AST) -> str:
         if isinstance(node, ast.Constant):
-            return self.precision.literal(float(node.value))
+            return self.precision.literal(float(node.value))  # type: ignore[arg-type]
         if isinstance(node, ast.Name):
             return self._name(node.id)
         if isinstance(node, ast.BinOp):
@@ -103,8 +103,8 @@ class _Printer:
 def _constant_value(node: ast.AST) -> float | None:
     """The value of a numeric constant, or of a negated one; None for anything else."""
     if isinstance(node, ast.Constant):
-        return float(node.value)
+        return float(node.value)  # type: ignore[arg-type]
     if isinstance(node, ast.UnaryOp) and isinstance(node.operand, ast.Constant):
-        value = float(node.operand.value)
+        value = float(node.operand.value)  # type: ignore[arg-type]
         return -value if isinstance(node.op, ast.USub) else value
     return None

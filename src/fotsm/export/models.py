@@ -16,13 +16,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fotsm.kernels.functions import ScalarFunction
 from fotsm.errors import ConfigurationError
+from fotsm.export.expressions import CExpression, c_expression
+from fotsm.export.precision import Precision
+from fotsm.kernels.functions import ScalarFunction
 from fotsm.systems import mismatched, paper
 from fotsm.systems.expressions import parse_expression
 from fotsm.systems.generated import scalar_expression
-from fotsm.export.expressions import CExpression, c_expression
-from fotsm.export.precision import Precision
 
 #: fotsm's own plant functions of (t, x): their kernels' operations as checked expressions.
 BUILTIN_FORMS: dict[object, str] = {
@@ -34,6 +34,15 @@ BUILTIN_FORMS: dict[object, str] = {
     mismatched.weak_state_dependent_gain: "0.5 + 0.3*sin(x1 + x2)**2",
 }
 ALLOWED = "a number, an experiment-file expression, or a function of fotsm's built-in plants"
+#: The first lines of NAME_step of a law that knows the model: z = [x, f(t, x), b(t, x)], as the
+#: model-based controller's `prepare` writes it for every law given a model.
+MODEL_INPUT = """    ${p}_real z[${P}_N_STATES + 2];
+    for (i = 0; i < ${P}_N_STATES; ++i) {
+        z[i] = x[i];
+    }
+    z[${P}_N_STATES] = ${p}_model_f(t, x);
+    z[${P}_N_STATES + 1] = ${p}_model_b(t, x);
+"""
 
 
 @dataclass(frozen=True)
@@ -79,3 +88,10 @@ def _builtin_form(source: object) -> str | None:
     except TypeError:  # an unhashable callable
         return None
 
+
+
+def model_code(f: ScalarFunction, b: ScalarFunction, n_states: int, precision: Precision, prefix: str) -> tuple[str, set[str]]:
+    """(the C functions `${p}_model_f`, `${p}_model_b`, the helpers they call)."""
+    functions = [c_model_function(key, function, n_states, precision, prefix) for key, function in (("f", f), ("b", b))]
+    helpers = set().union(*(function.expression.helpers for function in functions))
+    return "".join(function.source(precision, prefix) for function in functions), helpers

@@ -17,9 +17,9 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from fotsm.kernels.status import Status
 from fotsm.export.helpers import helper_source
 from fotsm.export.precision import Precision
+from fotsm.kernels.status import Status
 
 STATUSES = (
     ("OK", Status.OK, "the sample is good: u and the state are updated"),

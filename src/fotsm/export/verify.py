@@ -22,15 +22,15 @@ from typing import Any
 
 import numpy as np
 
-from fotsm.kernels.status import Status
 from fotsm.controllers.base import SampledController
 from fotsm.controllers.joint.tracking import TrackingController
 from fotsm.errors import FotsmError, SingularInputGainError
+from fotsm.export.program import CFiles
+from fotsm.export.toolchains import build_shared
+from fotsm.kernels.status import Status
 from fotsm.metrics.convergence import convergence_time, residual_band
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.experiment import Experiment
-from fotsm.export.program import CFiles
-from fotsm.export.toolchains import build_shared
 
 #: Random excursions per verification, and how often one of them is not finite.
 EXCURSIONS = 2000
@@ -42,7 +42,7 @@ class CController:
     `flat_state()` (the state struct's values in `state_names` order)."""
 
     def __init__(self, files: CFiles, library: Path) -> None:
-        import cffi
+        import cffi  # type: ignore[import-untyped]
 
         self.files = files
         self.ffi = cffi.FFI()

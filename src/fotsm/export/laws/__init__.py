@@ -8,9 +8,9 @@ from collections.abc import Callable
 
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
+from fotsm.export.laws import baselines, joint, paper
 from fotsm.export.precision import Precision
 from fotsm.export.program import LawCode
-from fotsm.export.laws import baselines, joint, paper
 
 Family = Callable[[SampledController, Precision, str, bool], LawCode]
 

@@ -10,15 +10,12 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from fotsm.controllers.derivative import MEMORY_NAMES
 from fotsm.controllers.baselines.feng import FengFOTSMController
 from fotsm.controllers.baselines.known_model import KnownModelController
 from fotsm.controllers.baselines.linear_smc import LinearSlidingModeController
 from fotsm.controllers.baselines.ntsm import NonsingularTSMController
 from fotsm.controllers.baselines.super_twisting import SuperTwistingController
-from fotsm.export.models import c_model_function
-from fotsm.export.precision import Precision
-from fotsm.export.program import LawCode
+from fotsm.controllers.derivative import MEMORY_NAMES
 from fotsm.export.laws.shared import (
     DERIVATIVE_FUNCTIONS,
     DERIVATIVE_TYPES,
@@ -29,14 +26,11 @@ from fotsm.export.laws.shared import (
     require_state_names,
     state_values,
 )
+from fotsm.export.models import MODEL_INPUT, model_code
+from fotsm.export.precision import Precision
+from fotsm.export.program import LawCode
 
-KNOWN_MODEL_STEP = """    ${p}_real z[${P}_N_STATES + 2];
-    for (i = 0; i < ${P}_N_STATES; ++i) {
-        z[i] = x[i];
-    }
-    z[${P}_N_STATES] = ${p}_model_f(t, x);
-    z[${P}_N_STATES + 1] = ${p}_model_b(t, x);
-    status = ${p}_law(z, &next, out);
+KNOWN_MODEL_STEP = MODEL_INPUT + """    status = ${p}_law(z, &next, out);
 """
 
 LINEAR_SURFACE = """
@@ -245,10 +239,8 @@ def baseline_law(controller: KnownModelController, precision: Precision, prefix:
     baseline, values, data = BUILDERS[type(controller)](controller, precision, prefix)  # type: ignore[operator]
     require_state_names(controller, baseline.state_names)
     n = controller.n_states
-    model = [c_model_function(key, function, n, precision, prefix) for key, function in (("f", controller.model_f), ("b", controller.model_b))]
-    helpers = set(baseline.helpers) | {"all_finite"}
-    for function in model:
-        helpers |= function.expression.helpers
+    model, model_helpers = model_code(controller.model_f, controller.model_b, n, precision, prefix)
+    helpers = set(baseline.helpers) | {"all_finite"} | model_helpers
     P = prefix.upper()
     parts = [precision.render(KNOWN_MODEL_FUNCTIONS, prefix, P=P)]
     if baseline.needs_derivative:
@@ -256,7 +248,7 @@ def baseline_law(controller: KnownModelController, precision: Precision, prefix:
     parts.append(data)
     if baseline.needs_surface:
         parts.append(precision.render(LINEAR_SURFACE, prefix, P=P))
-    parts += [function.source(precision, prefix) for function in model]
+    parts.append(model)
     parts.append(precision.render(baseline.template, prefix, P=P, **values))
     exported, initial = state_values(controller)
     return LawCode(

@@ -10,11 +10,17 @@ import math
 
 from fotsm.controllers.joint.multi_joint import DecentralisedModelFreeController
 from fotsm.controllers.joint.tracking import per_joint
-from fotsm.signals import CONSTANT, EXPONENTIAL, MOVE, QUINTIC, SINUSOID
+from fotsm.export.laws.paper import (
+    MODEL_FREE_LOOP,
+    Loop,
+    loop_state_names,
+    loops_code,
+    nest_loops,
+)
+from fotsm.export.laws.shared import config_of, require_state_names, state_values
 from fotsm.export.precision import Precision
 from fotsm.export.program import LawCode
-from fotsm.export.laws.paper import MODEL_FREE_LOOP, Loop, loop_state_names, loops_code, nest_loops
-from fotsm.export.laws.shared import config_of, require_state_names, state_values
+from fotsm.signals import CONSTANT, EXPONENTIAL, MOVE, QUINTIC, SINUSOID
 
 REFERENCE = """
 /* One term of a reference component (fotsm.signals): kind and three coefficients. */

@@ -14,17 +14,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fotsm.controllers.paper.adaptive import AdaptiveFOTSMController
 from fotsm.controllers.derivative import MEMORY_NAMES
+from fotsm.controllers.paper.adaptive import AdaptiveFOTSMController
 from fotsm.controllers.paper.model_based import ModelBasedController
 from fotsm.controllers.paper.model_free import ModelFreeController
 from fotsm.errors import ConfigurationError
-from fotsm.manifold.surface import FOTSMManifold
-from fotsm.networks.rbf import RBFNetwork
-from fotsm.export.models import c_model_function
+from fotsm.export.laws.shared import (
+    DERIVATIVE_FUNCTIONS,
+    DERIVATIVE_TYPES,
+    config_of,
+    const_array,
+    derivative_initialiser,
+    require_state_names,
+    state_values,
+)
+from fotsm.export.models import MODEL_INPUT, model_code
 from fotsm.export.precision import Precision
 from fotsm.export.program import LawCode
-from fotsm.export.laws.shared import DERIVATIVE_FUNCTIONS, DERIVATIVE_TYPES, config_of, const_array, derivative_initialiser, require_state_names, state_values
+from fotsm.manifold.surface import FOTSMManifold
+from fotsm.networks.rbf import RBFNetwork
 
 LOOP_TYPES = """
 /* The state of one FOTSM loop: the estimator's memory, the integrator u2 of Eq. (8) or the
@@ -166,13 +174,7 @@ static int ${p}_model_based(const ${p}_fotsm_design *d, const $real *z, ${p}_fot
 MODEL_FREE_STEP = """    status = ${p}_model_free(&${p}_design[0], x, &next.loop[0], out, next.log);
 """
 
-MODEL_BASED_STEP = """    ${p}_real z[${P}_N_STATES + 2];
-    for (i = 0; i < ${P}_N_STATES; ++i) {
-        z[i] = x[i];
-    }
-    z[${P}_N_STATES] = ${p}_model_f(t, x);
-    z[${P}_N_STATES + 1] = ${p}_model_b(t, x);
-    status = ${p}_model_based(&${p}_design[0], z, &next.loop[0], out, next.log);
+MODEL_BASED_STEP = MODEL_INPUT + """    status = ${p}_model_based(&${p}_design[0], z, &next.loop[0], out, next.log);
 """
 
 
@@ -268,11 +270,10 @@ def paper_law(controller: AdaptiveFOTSMController, precision: Precision, prefix:
     require_state_names(controller, names)
     types, definitions = loops_code([loop], precision, prefix, frozen)
     helpers = {"sign", "sig", "all_finite"}
-    if model_based:
-        model = [c_model_function(key, function, n, precision, prefix) for key, function in (("f", controller.model_f), ("b", controller.model_b))]
-        for function in model:
-            helpers |= function.expression.helpers
-        definitions += "".join(function.source(precision, prefix) for function in model) + precision.render(MODEL_BASED_LOOP, prefix, P=prefix.upper())
+    if isinstance(controller, ModelBasedController):
+        model, model_helpers = model_code(controller.model_f, controller.model_b, n, precision, prefix)
+        helpers |= model_helpers
+        definitions += model + precision.render(MODEL_BASED_LOOP, prefix, P=prefix.upper())
         step = precision.render(MODEL_BASED_STEP, prefix, P=prefix.upper())
         title, equations = "the model-based adaptive FOTSM controller", "Eqs. (6)-(9) of Cao et al. (2018)"
     else:

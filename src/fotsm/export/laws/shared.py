@@ -11,7 +11,11 @@ from typing import Any
 import numpy as np
 
 from fotsm.controllers.base import SampledController
-from fotsm.controllers.derivative import FILTERED, BackwardDifference, FilteredDifference
+from fotsm.controllers.derivative import (
+    FILTERED,
+    BackwardDifference,
+    FilteredDifference,
+)
 from fotsm.errors import ConfigurationError
 from fotsm.export.precision import Precision
 
