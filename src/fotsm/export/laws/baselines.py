@@ -47,6 +47,20 @@ static $real ${p}_linear_surface(const $real *x, $real *drift)
     }
     return s;
 }
+
+/* A law on that surface that cancels the model: u = b^-1 (-f - sum c_i x_{i+1} + v), v of the law. */
+static int ${p}_law(const $real *z, ${p}_state *state, $real *u)
+{
+    size_t n = ${P}_N_STATES;
+    $real drift;
+    $real s;
+    int status = ${p}_model_input_status(z, n);
+    if (status != ${P}_OK) {
+        return status;
+    }
+    s = ${p}_linear_surface(z, &drift);
+    return ${p}_set_control(u, (-z[n] - drift + ${p}_surface_control(s, state)) / z[n + 1]);
+}
 """
 
 FENG = """
@@ -92,19 +106,11 @@ static $real ${p}_switching($real s, $real width)
     return ${p}_min($one, ${p}_max(-$one, s / width));
 }
 
-/* One sample of the linear sliding mode law, u = b^-1 (-f - sum c_i x_{i+1} - q s - K sw(s)). */
-static int ${p}_law(const $real *z, ${p}_state *state, $real *u)
+/* v of the linear sliding mode law: -q s - K sw(s), so that u = b^-1 (-f - sum c_i x_{i+1} - q s - K sw(s)). */
+static $real ${p}_surface_control($real s, ${p}_state *state)
 {
-    size_t n = ${P}_N_STATES;
-    $real drift;
-    $real s;
-    int status = ${p}_model_input_status(z, n);
-    if (status != ${P}_OK) {
-        return status;
-    }
-    s = ${p}_linear_surface(z, &drift);
     state->log[0] = s;
-    return ${p}_set_control(u, (-z[n] - drift + (-${p}_q * s - ${p}_K * ${p}_switching(s, ${p}_layer))) / z[n + 1]);
+    return -${p}_q * s - ${p}_K * ${p}_switching(s, ${p}_layer);
 }
 """
 
@@ -133,22 +139,14 @@ static const $real ${p}_Ts = $Ts; /* the sample period (s) */
 static const $real ${p}_k1 = $k1;
 static const $real ${p}_k2 = $k2;
 
-/* One sample of the super-twisting law: v = -k1 sig^{1/2}(s) + w, w' = -k2 sgn(s). */
-static int ${p}_law(const $real *z, ${p}_state *state, $real *u)
+/* v of the super-twisting law: -k1 sig^{1/2}(s) + w, with w' = -k2 sgn(s) stepped by Euler. */
+static $real ${p}_surface_control($real s, ${p}_state *state)
 {
-    size_t n = ${P}_N_STATES;
-    $real drift;
-    $real s;
-    int status = ${p}_model_input_status(z, n);
-    if (status != ${P}_OK) {
-        return status;
-    }
-    s = ${p}_linear_surface(z, &drift);
     state->w -= ${p}_Ts * ${p}_k2 * ${p}_sign(s);
     state->log[0] = s;
     state->log[1] = state->w;
     /* sig^{1/2}(s): numba's code computes the constant power 0.5 as a square root */
-    return ${p}_set_control(u, (-z[n] - drift + (-${p}_k1 * (${p}_sign(s) * ${p}_sqrt_power($fabs(s))) + state->w)) / z[n + 1]);
+    return -${p}_k1 * (${p}_sign(s) * ${p}_sqrt_power($fabs(s))) + state->w;
 }
 """
 
@@ -245,11 +243,9 @@ def baseline_law(controller: KnownModelController, precision: Precision, prefix:
     parts = [precision.render(KNOWN_MODEL_FUNCTIONS, prefix, P=P)]
     if baseline.needs_derivative:
         parts.insert(0, precision.render(DERIVATIVE_TYPES + DERIVATIVE_FUNCTIONS, prefix))
-    parts.append(data)
+    parts += [data, model, precision.render(baseline.template, prefix, P=P, **values)]
     if baseline.needs_surface:
         parts.append(precision.render(LINEAR_SURFACE, prefix, P=P))
-    parts.append(model)
-    parts.append(precision.render(baseline.template, prefix, P=P, **values))
     exported, initial = state_values(controller)
     return LawCode(
         title=baseline.title, equations=baseline.equations, n_states=n, n_inputs=1, state_names=baseline.state_names,
