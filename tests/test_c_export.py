@@ -79,11 +79,14 @@ def test_every_chain_controller_is_bit_identical_in_double(case: int, label: str
     assert_identical(excursions)
 
 
-def test_the_joint_space_law_is_bit_identical_on_the_two_link_arm() -> None:
-    run = fotsm.manipulator_experiment(T=3.0)
+@pytest.mark.parametrize(("kind", "model_scale"), [("decentralised-model-free", 1.0), ("multi-joint-model-based", 1.0), ("multi-joint-model-based", 0.7)])
+def test_the_joint_space_laws_are_bit_identical_on_the_two_link_arm(kind: str, model_scale: float) -> None:
+    run = fotsm.manipulator_experiment(kind, model_scale=model_scale, T=3.0)
     files = c_files(run.controller, "arm")
     assert_identical(compare(run.controller, load_c_controller(files), trajectory_samples(run)))
     assert_identical(compare(run.controller, load_c_controller(files), random_excursions(4, 1.0)))
+    loop = closed_loop(run, load_c_controller(files))
+    assert loop.max_state_difference == 0.0 and loop.t_conv == loop.engine_t_conv
 
 
 ODD_PLANT = {
@@ -167,7 +170,8 @@ def test_the_code_includes_only_the_allowed_headers_and_has_no_mutable_globals()
 @pytest.mark.skipif(shutil.which("clang") is None, reason="clang is not installed (Debian package clang)")
 @pytest.mark.parametrize("precision", ["double", "single"])
 def test_clang_compiles_every_law_without_warnings(precision: str, tmp_path: Path) -> None:
-    controllers = [controller for case in (2, 3) for _, controller, _ in contenders(case)] + [fotsm.manipulator_experiment().controller]
+    controllers = [controller for case in (2, 3) for _, controller, _ in contenders(case)]
+    controllers += [fotsm.manipulator_experiment(kind).controller for kind in ("decentralised-model-free", "multi-joint-model-based")]
     for i, controller in enumerate(controllers):
         library = build_shared(c_files(controller, f"law{i}", precision), tmp_path / str(i), shutil.which("clang"))
         assert library.is_file()
@@ -182,7 +186,9 @@ def arm_tool(name: str) -> str:
 
 def test_single_precision_builds_for_a_cortex_m4_without_warnings(tmp_path: Path) -> None:
     arm_tool("arm-none-eabi-gcc")
-    sizes = [build_cortex_m4(c_files(controller, f"m4_{i}", "single"), tmp_path / str(i)) for i, (_, controller, _) in enumerate(contenders(2))]
+    controllers = [controller for _, controller, _ in contenders(2)]
+    controllers += [fotsm.manipulator_experiment(kind).controller for kind in ("decentralised-model-free", "multi-joint-model-based")]
+    sizes = [build_cortex_m4(c_files(controller, f"m4_{i}", "single"), tmp_path / str(i)) for i, controller in enumerate(controllers)]
     assert all(0 < s.text < 8192 and s.bss == 0 for s in sizes)
 
 
@@ -203,7 +209,7 @@ def test_the_emulated_arm_run_agrees_with_the_host_single_precision_run(tmp_path
 
 def test_every_kind_of_the_issue_is_supported() -> None:
     required = {"model-based", "model-free", "feng-2014", "linear-smc", "linear-smc-sat", "ntsm", "super-twisting",
-                "model-based-linear", "model-free-linear", "decentralised-model-free"}
+                "model-based-linear", "model-free-linear", "decentralised-model-free", "multi-joint-model-based"}
     assert required <= set(SUPPORTED_KINDS)
 
 

@@ -1,12 +1,22 @@
 """The C of each law family, one module each: `paper` (the paper's two laws), `baselines`
-(the chain baselines), `joint` (the decentralised joint-space law). `law_code` picks the
-family of a controller; the kinds it knows are `SUPPORTED_KINDS`."""
+(the chain baselines), `joint` (the joint-space laws of Remark 7). `law_code` picks the
+family of a controller; the catalog's kinds it knows are `SUPPORTED_KINDS`."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
 from fotsm.controllers.base import SampledController
+from fotsm.controllers.baselines.feng import FengFOTSMController
+from fotsm.controllers.baselines.linear_smc import LinearSlidingModeController
+from fotsm.controllers.baselines.ntsm import NonsingularTSMController
+from fotsm.controllers.baselines.super_twisting import SuperTwistingController
+from fotsm.controllers.joint.multi_joint import (
+    DecentralisedModelFreeController,
+    MultiJointModelBasedController,
+)
+from fotsm.controllers.paper.model_based import ModelBasedController
+from fotsm.controllers.paper.model_free import ModelFreeController
 from fotsm.errors import ConfigurationError
 from fotsm.export.laws import baselines, joint, paper
 from fotsm.export.precision import Precision
@@ -14,15 +24,16 @@ from fotsm.export.program import LawCode
 
 Family = Callable[[SampledController, Precision, str, bool], LawCode]
 
-#: controller class: (the registry kinds it serves, the family's emitter)
+#: controller class: (the catalog's kinds it serves, the family's emitter)
 FAMILIES: dict[type, tuple[tuple[str, ...], Family]] = {
-    paper.ModelFreeController: (("model-free", "model-free-linear"), paper.paper_law),  # type: ignore[dict-item]
-    paper.ModelBasedController: (("model-based", "model-based-linear"), paper.paper_law),  # type: ignore[dict-item]
-    baselines.FengFOTSMController: (("feng-2014",), baselines.baseline_law),  # type: ignore[dict-item]
-    baselines.LinearSlidingModeController: (("linear-smc", "linear-smc-sat"), baselines.baseline_law),  # type: ignore[dict-item]
-    baselines.NonsingularTSMController: (("ntsm",), baselines.baseline_law),  # type: ignore[dict-item]
-    baselines.SuperTwistingController: (("super-twisting",), baselines.baseline_law),  # type: ignore[dict-item]
-    joint.DecentralisedModelFreeController: (("decentralised-model-free",), joint.decentralised_law),  # type: ignore[dict-item]
+    ModelFreeController: (("model-free", "model-free-linear"), paper.paper_law),  # type: ignore[dict-item]
+    ModelBasedController: (("model-based", "model-based-linear"), paper.paper_law),  # type: ignore[dict-item]
+    FengFOTSMController: (("feng-2014",), baselines.baseline_law),  # type: ignore[dict-item]
+    LinearSlidingModeController: (("linear-smc", "linear-smc-sat"), baselines.baseline_law),  # type: ignore[dict-item]
+    NonsingularTSMController: (("ntsm",), baselines.baseline_law),  # type: ignore[dict-item]
+    SuperTwistingController: (("super-twisting",), baselines.baseline_law),  # type: ignore[dict-item]
+    DecentralisedModelFreeController: (("decentralised-model-free",), joint.joint_law),  # type: ignore[dict-item]
+    MultiJointModelBasedController: (("multi-joint-model-based",), joint.joint_law),  # type: ignore[dict-item]
 }
 SUPPORTED_KINDS = tuple(kind for kinds, _ in FAMILIES.values() for kind in kinds)
 
