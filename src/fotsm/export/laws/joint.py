@@ -173,7 +173,7 @@ def joint_law(controller: MultiJointFOTSM, precision: Precision, prefix: str, fr
     types, definitions = loops_code(loops, precision, prefix, frozen)
     P = prefix.upper()
     errors = precision.render(ERRORS, prefix, P=P)
-    if model_based:
+    if isinstance(controller, MultiJointModelBasedController):
         law = manipulator_model_code(controller.model, precision, prefix) + precision.render(MODEL_BASED_LOOP, prefix, P=P)
         step = precision.render(MODEL_BASED_STEP, prefix, P=P, errors=errors)
         title = "the multi-joint model-based FOTSM controller"
