@@ -27,13 +27,15 @@ class SimulationError(FotsmError, RuntimeError):
     """A simulation stopped: the state diverged, or a value became non-finite.
 
     `t` is the time of the last sample reached and `x` the last state, so that the failing
-    run can be examined or rerun up to that point.
+    run can be examined or rerun up to that point; `status` is the status code of the law or
+    the run that stopped (`fotsm.kernels.status.Status`), when one did.
     """
 
-    def __init__(self, message: str, *, t: float, x: object) -> None:
+    def __init__(self, message: str, *, t: float, x: object, status: int | None = None) -> None:
         super().__init__(message)
         self.t = t
         self.x = x
+        self.status = status
 
 
 class DivergenceError(SimulationError):

@@ -197,15 +197,16 @@ class SampledController:
         if status == Status.NONFINITE_INPUT:
             extra = self._describe_knowledge(z)
             return NonFiniteError(
-                f"the controller's input is not finite {where}{extra}", t=t, x=x.copy()
+                f"the controller's input is not finite {where}{extra}", t=t, x=x.copy(), status=status
             )
         if status == Status.SINGULAR_INPUT_GAIN:
             return SingularInputGainError(
                 f"b(t, x) = 0 {where}: {self.law_name} divides by b, which must not vanish",
                 t=t,
                 x=x.copy(),
+                status=status,
             )
-        return NonFiniteError(f"the control became non-finite {where}", t=t, x=x.copy())
+        return NonFiniteError(f"the control became non-finite {where}", t=t, x=x.copy(), status=status)
 
     def _describe_knowledge(self, z: np.ndarray) -> str:
         """Names the model values in z, for error messages (none by default)."""

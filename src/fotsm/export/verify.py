@@ -24,7 +24,7 @@ import numpy as np
 
 from fotsm.controllers.base import SampledController
 from fotsm.controllers.joint.tracking import TrackingController
-from fotsm.errors import FotsmError, SingularInputGainError
+from fotsm.errors import FotsmError, SimulationError
 from fotsm.export.program import CFiles
 from fotsm.export.toolchains import build_shared
 from fotsm.kernels.status import Status
@@ -112,11 +112,9 @@ class Agreement:
         }
 
 
-def python_status(error: FotsmError) -> int:
-    """The law status behind an error `step()` raised."""
-    if isinstance(error, SingularInputGainError):
-        return Status.SINGULAR_INPUT_GAIN
-    return Status.NONFINITE_INPUT if "input is not finite" in str(error) else Status.NONFINITE_CONTROL
+def python_status(error: FotsmError) -> int | None:
+    """The law status behind an error `step()` raised (None for an error of another kind)."""
+    return error.status if isinstance(error, SimulationError) else None
 
 
 def compare(controller: SampledController, c: CController, samples: Iterator[tuple[float, np.ndarray]],
