@@ -42,6 +42,7 @@ from fotsm.export.verify import (
     random_excursions,
     trajectory_samples,
 )
+from fotsm.kernels.status import Status
 from fotsm.studies.compare.study import comparison_plant, matched_design
 
 pytest.importorskip("cffi")
@@ -165,6 +166,8 @@ def test_the_code_includes_only_the_allowed_headers_and_has_no_mutable_globals()
             if line.startswith("static ") and "(" not in line:
                 assert line.startswith("static const "), line
         assert "malloc" not in kind_files.source and "Eq. (2)" in kind_files.source
+        for status in (Status.OK, Status.NONFINITE_INPUT, Status.SINGULAR_INPUT_GAIN, Status.NONFINITE_CONTROL):
+            assert f"{kind_files.name.upper()}_{status.name} = {int(status)}," in kind_files.header
 
 
 @pytest.mark.skipif(shutil.which("clang") is None, reason="clang is not installed (Debian package clang)")
