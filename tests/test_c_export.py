@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import fotsm_cli
+from helpers import CASE2_FILE, fotsm_cli
 
 import fotsm
 from fotsm.catalog.controllers import build_controller
@@ -256,7 +256,7 @@ def test_a_python_function_as_model_is_refused_in_one_line() -> None:
     assert "\n" not in str(refused.value)
 
 
-def test_a_controller_file_exports_its_learned_weights(tmp_path: Path) -> None:
+def test_a_controller_file_exports_its_learned_weights(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     run = fotsm.paper_case(2).with_changes(T=0.5)
     for t, x in trajectory_samples(run):
         run.controller.step(t, x)
@@ -266,6 +266,13 @@ def test_a_controller_file_exports_its_learned_weights(tmp_path: Path) -> None:
     assert c_files(loaded, "tuned").source == c_files(run.controller, "tuned").source
     with pytest.raises(ControllerFileError):
         load_source(tmp_path / "missing.json")
+    plant_file = tmp_path / "case2.toml"
+    plant_file.write_text(CASE2_FILE)
+    code, out, err = fotsm_cli(capsys, monkeypatch, "export-c", str(tmp_path / "tuned.json"), "--out", str(tmp_path / "c"),
+                               "--verify", "--experiment", str(plant_file), "--json")
+    assert code == 0, err
+    verification = json.loads(out)["verification"]
+    assert verification["trajectory"]["bit_identical"] == 30000 and verification["closed_loop"]["max_state_difference"] == 0.0
 
 
 def test_the_embedded_example_builds_with_the_cross_compiler(tmp_path: Path) -> None:

@@ -11,6 +11,7 @@ import typer
 from fotsm.cli.app import app
 from fotsm.cli.options import JsonFlag
 from fotsm.cli.progress import say
+from fotsm.errors import ConfigurationError
 from fotsm.export import export_c, load_source
 from fotsm.export.precision import PRECISIONS
 from fotsm.export.toolchains import ToolchainMissing, build_cortex_m4
@@ -29,16 +30,27 @@ def export_c_command(
     precision: Annotated[str, typer.Option(help=f"Arithmetic of the C code: {' or '.join(PRECISIONS)}.")] = "double",
     frozen: Annotated[bool, typer.Option("--frozen", help="Keep the network weights fixed on the target (default: they adapt).")] = False,
     verify: Annotated[bool, typer.Option("--verify", help="Compile on this machine and compare with Python sample by sample (SIL).")] = False,
+    plant_from: Annotated[
+        str | None,
+        typer.Option("--experiment", metavar="FILE.toml",
+                     help="--verify of a controller file: run it on this experiment file's plant and initial state."),
+    ] = None,
     as_json: JsonFlag = False,
 ) -> None:
     """Write NAME.h, NAME.c and a README: C99, no heap, state in a struct the caller owns.
 
     --verify compiles them with the host compiler, feeds them and step() the same samples (a
-    simulate() run's measurements for an experiment file, and random excursions) and runs the
+    simulate() run's measurements for an experiment file, or for a controller file on the plant
+    of --experiment, and random excursions) and runs the
     closed loop; it exits with 1 when they disagree. With arm-none-eabi-gcc installed it also
     builds them for a Cortex-M4F and reports the sizes.
     """
     controller, experiment = load_source(source)
+    if plant_from is not None:
+        experiment = load_source(plant_from)[1]
+        if experiment is None:
+            raise ConfigurationError(f"--experiment must be an experiment file (.toml); got {plant_from!r}")
+        experiment = experiment.with_changes(controller=controller)
     written = export_c(controller, name, out or Path("results/c") / name, precision, frozen)
     report: dict[str, object] = {"folder": str(written.folder), "files": [str(p) for p in (written.header, written.source, written.readme)]}
     if verify:

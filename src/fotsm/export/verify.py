@@ -201,8 +201,10 @@ class LoopOutcome:
 
 def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
     """The C controller against the experiment's plant, u held over each sample and the plant
-    advanced by its own sample integrator (`Plant.integrate`), beside `simulate()`."""
+    advanced by its own sample integrator (`Plant.integrate`), beside `simulate()`; both start
+    from the design's initial state (`NAME_reset`), as the engine does."""
     reference = simulate(experiment)
+    c.reset()
     plant, Ts = experiment.plant, experiment.Ts
     x = np.array(experiment.x0, dtype=np.float64)
     states = np.empty((reference.t.size, x.size))
