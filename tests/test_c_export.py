@@ -134,6 +134,8 @@ def test_frozen_weights_stay_as_exported_and_follow_python_with_weights_that_can
     c = load_c_controller(files)
     assert_identical(compare(frozen_twin(controller), c, trajectory_samples(run), controller.state))
     assert np.array_equal(c.flat_state()[4:], learned)
+    single = load_c_controller(c_files(controller, "frozen_single", "single", frozen=True))
+    assert single.step(0.0, np.array([0.5, 0.1])) == 0 and np.allclose(single.flat_state()[4:], learned, rtol=1e-6)
 
 
 def test_a_bad_sample_returns_its_status_and_leaves_u_and_the_state_unchanged() -> None:

@@ -47,8 +47,6 @@ typedef struct {
 LOOP_FUNCTIONS = """$derivative
 /* The design of one FOTSM loop, as fotsm discretises it at Ts. */
 typedef struct {
-    size_t order;                   /* n */
-    size_t nodes;                   /* l, the network's nodes */
     ${p}_derivative_design derivative;
     $real gain;                     /* k + eta, Eqs. (8), (28) */
     $real rate;                     /* Ts / gamma, the Euler step of Eqs. (9), (29) */
@@ -62,10 +60,10 @@ typedef struct {
 /* phi_i(y) = exp(-|y - nu_i|^2 / (2 omega_i^2)), Eq. (5). */
 static void ${p}_gaussian_features(const ${p}_fotsm_design *d, const $real *y, $real *phi)
 {
-    size_t dim = d->order + 1;
+    size_t dim = ${P}_LOOP_ORDER + 1;
     size_t i;
     size_t j;
-    for (i = 0; i < d->nodes; ++i) {
+    for (i = 0; i < ${P}_LOOP_NODES; ++i) {
         $real distance_sq = $zero;
         for (j = 0; j < dim; ++j) {
             $real delta = y[j] - d->centres[i * dim + j];
@@ -80,7 +78,7 @@ static $real ${p}_adapt_weights(const ${p}_fotsm_design *d, $real *W, const $rea
 {
     $real output = $zero;
     size_t i;
-$adapt_declare    for (i = 0; i < d->nodes; ++i) {
+$adapt_declare    for (i = 0; i < ${P}_LOOP_NODES; ++i) {
 $adapt_line        output += W[i] * phi[i];
     }
     return output;
@@ -92,7 +90,7 @@ static $real ${p}_adaptive_update(const ${p}_fotsm_design *d, const $real *x, ${
 {
     $real y[${P}_LOOP_ORDER + 1];
     $real phi[${P}_LOOP_NODES];
-    size_t n = d->order;
+    size_t n = ${P}_LOOP_ORDER;
     size_t i;
     $real xn_dot = ${p}_estimate_derivative(&d->derivative, x[n - 1], loop->memory);
     $real s;
@@ -108,12 +106,11 @@ static $real ${p}_adaptive_update(const ${p}_fotsm_design *d, const $real *x, ${
 }
 
 /* Log s, W^T phi and |W|; the status of the control u. */
-static int ${p}_finish_sample(const ${p}_fotsm_design *d, $real s, $real output, const ${p}_fotsm_state *loop,
-                              $real u, $real *log)
+static int ${p}_finish_sample($real s, $real output, const ${p}_fotsm_state *loop, $real u, $real *log)
 {
     $real norm_sq = $zero;
     size_t i;
-    for (i = 0; i < d->nodes; ++i) {
+    for (i = 0; i < ${P}_LOOP_NODES; ++i) {
         norm_sq += loop->W[i] * loop->W[i];
     }
     log[0] = s;
@@ -132,7 +129,7 @@ static int ${p}_model_free(const ${p}_fotsm_design *d, const $real *z, ${p}_fots
     $real s;
     $real tau;
     $real a;
-    if (!${p}_all_finite(z, d->order)) {
+    if (!${p}_all_finite(z, ${P}_LOOP_ORDER)) {
         return ${P}_NONFINITE_INPUT;
     }
     s = ${p}_adaptive_update(d, z, loop, &terms, &output);
@@ -140,7 +137,7 @@ static int ${p}_model_free(const ${p}_fotsm_design *d, const $real *z, ${p}_fots
     a = d->filter;
     loop->integral = a * loop->integral + ($one - a) * tau; /* Eq. (23) */
     u[0] = loop->integral;
-    return ${p}_finish_sample(d, s, output, loop, u[0], log);
+    return ${p}_finish_sample(s, output, loop, u[0], log);
 }
 """
 
@@ -148,7 +145,7 @@ MODEL_BASED_LOOP = """
 /* One sample of the model-based law, Eqs. (6)-(9); z = [x_1..x_n, f(t, x), b(t, x)]. */
 static int ${p}_model_based(const ${p}_fotsm_design *d, const $real *z, ${p}_fotsm_state *loop, $real *u, $real *log)
 {
-    size_t n = d->order;
+    size_t n = ${P}_LOOP_ORDER;
     $real f;
     $real b;
     $real terms;
@@ -167,7 +164,7 @@ static int ${p}_model_based(const ${p}_fotsm_design *d, const $real *z, ${p}_fot
     loop->integral += d->derivative.Ts * (-output - d->gain * ${p}_sign(s)); /* Eq. (8) */
     u1 = -f - terms;                          /* Eq. (7) */
     u[0] = (u1 + loop->integral) / b;         /* Eq. (6) */
-    return ${p}_finish_sample(d, s, output, loop, u[0], log);
+    return ${p}_finish_sample(s, output, loop, u[0], log);
 }
 """
 
@@ -204,15 +201,17 @@ def loops_code(loops: Sequence[Loop], precision: Precision, prefix: str, frozen:
     """(header types, C definitions) of the loops' designs and the shared loop functions."""
     nodes = {loop.network.n_nodes for loop in loops}
     orders = {loop.manifold.order for loop in loops}
-    if len(nodes) > 1:
-        raise ConfigurationError(f"C export needs the same number of network nodes on every joint; got {sorted(nodes)}")
+    if len(nodes) > 1 or len(orders) > 1:
+        raise ConfigurationError(
+            f"C export needs the same network size and manifold order on every joint; got nodes {sorted(nodes)}, orders {sorted(orders)}"
+        )
     adapt_doc = (
         "The weights stay as exported (frozen on the target)"
         if frozen
         else "One Euler step of Eq. (9)/(29), W <- W + (Ts / gamma) s phi"
     )
     adapt_line = "" if frozen else "        W[i] += d->rate * s * phi[i];\n"
-    adapt_declare = "    (void)s;\n" if frozen else ""
+    adapt_declare = "    (void)d;\n    (void)s;\n" if frozen else ""
     types = precision.render(LOOP_TYPES, prefix, nodes=str(nodes.pop()))
     data, entries = [], []
     for j, loop in enumerate(loops):
@@ -228,8 +227,7 @@ def loops_code(loops: Sequence[Loop], precision: Precision, prefix: str, frozen:
         for key, (values, comment) in arrays.items():
             data.append(const_array(f"{prefix}_{key}{j}", values, precision, comment + label))
         entries.append(
-            "    {" + f"{loop.manifold.order}u, {loop.network.n_nodes}u, "
-            f"{derivative_initialiser(loop.derivative, loop.Ts, precision)}, "
+            "    {" + f"{derivative_initialiser(loop.derivative, loop.Ts, precision)}, "
             f"{precision.literals([loop.k_eta, rate, loop.chi, decay])}, "
             + ", ".join(f"{prefix}_{key}{j}" for key in arrays) + "}"
         )
