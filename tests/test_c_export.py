@@ -43,7 +43,7 @@ from fotsm.export.verify import (
     trajectory_samples,
 )
 from fotsm.kernels.status import Status
-from fotsm.studies.compare.study import comparison_plant, matched_design
+from fotsm.studies.compare.design import comparison_plant, matched_design
 
 pytest.importorskip("cffi")
 try:
@@ -113,7 +113,7 @@ def test_a_plant_from_expressions_outside_the_paper_is_bit_identical() -> None:
 
 @pytest.mark.parametrize("case", [1, 2, 3, 4, "arm"])
 def test_the_closed_loop_in_double_is_the_engine_run_and_single_keeps_band_and_convergence(case: int | str) -> None:
-    run = fotsm.manipulator_experiment(T=4.0) if case == "arm" else fotsm.paper_case(case).with_changes(T=4.0)
+    run = fotsm.manipulator_experiment(T=4.0) if case == "arm" else fotsm.paper_case(case).replace(T=4.0)
     double = closed_loop(run, load_c_controller(c_files(run.controller, "d")))
     assert double.max_state_difference == 0.0 and double.band == double.engine_band
     single = closed_loop(run, load_c_controller(c_files(run.controller, "s", "single")))
@@ -123,7 +123,7 @@ def test_the_closed_loop_in_double_is_the_engine_run_and_single_keeps_band_and_c
 
 
 def test_frozen_weights_stay_as_exported_and_follow_python_with_weights_that_cannot_move() -> None:
-    run = fotsm.paper_case(2).with_changes(T=1.0)
+    run = fotsm.paper_case(2).replace(T=1.0)
     controller = run.controller
     fotsm.simulate(run)
     for t, x in trajectory_samples(run):
@@ -150,7 +150,7 @@ def test_a_bad_sample_returns_its_status_and_leaves_u_and_the_state_unchanged() 
 
 
 def test_init_is_the_exported_state_and_reset_the_design_initial_state() -> None:
-    run = fotsm.paper_case(4).with_changes(T=0.5)
+    run = fotsm.paper_case(4).replace(T=0.5)
     controller = run.controller
     for t, x in trajectory_samples(run):
         controller.step(t, x)
@@ -201,7 +201,7 @@ def test_the_emulated_arm_run_agrees_with_the_host_single_precision_run(tmp_path
     arm_tool("arm-linux-gnueabihf-gcc")
     arm_tool("qemu-arm")
     for case in (1, 2):
-        run = fotsm.paper_case(case).with_changes(T=1.0)
+        run = fotsm.paper_case(case).replace(T=1.0)
         files = c_files(run.controller, "emulated", "single")
         samples = np.array([[t, *x] for t, x in trajectory_samples(run)])
         host = run_driver(build_driver(files, tmp_path / f"host{case}", host_compiler()), samples, 1)
@@ -259,7 +259,7 @@ def test_a_python_function_as_model_is_refused_in_one_line() -> None:
 
 
 def test_a_controller_file_exports_its_learned_weights(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
-    run = fotsm.paper_case(2).with_changes(T=0.5)
+    run = fotsm.paper_case(2).replace(T=0.5)
     for t, x in trajectory_samples(run):
         run.controller.step(t, x)
     fotsm.save_controller(run.controller, tmp_path / "tuned.json")

@@ -50,7 +50,7 @@ def export_c_command(
         experiment = load_source(plant_from)[1]
         if experiment is None:
             raise ConfigurationError(f"--experiment must be an experiment file (.toml); got {plant_from!r}")
-        experiment = experiment.with_changes(controller=controller)
+        experiment = experiment.replace(controller=controller)
     written = export_c(controller, name, out or Path("results/c") / name, precision, frozen)
     report: dict[str, object] = {"folder": str(written.folder), "files": [str(p) for p in (written.header, written.source, written.readme)]}
     if verify:

@@ -174,8 +174,7 @@ class SampledController:
         controller, so allocates new arrays at every call.
         """
         detached = copy.copy(self)
-        size = self._parts.initial_state.size
-        detached._state = vector("state", state, size).copy() if size or np.size(state) else np.zeros(0)
+        detached._state = self._checked_state(state).copy()
         detached._work = np.zeros_like(self._work)
         detached._z = np.zeros_like(self._z)
         detached._u = np.zeros_like(self._u)
@@ -202,7 +201,12 @@ class SampledController:
     @state.setter
     def state(self, value: Any) -> None:
         """Set the internal state (one saved earlier, of the same size and layout)."""
-        self._state[:] = vector("state", value, self._parts.initial_state.size)
+        self._state[:] = self._checked_state(value)
+
+    def _checked_state(self, value: Any) -> np.ndarray:
+        """`value` as a state of this controller (empty for a law without state)."""
+        size = self._parts.initial_state.size
+        return vector("state", value, size) if size or np.size(value) else np.zeros(0)
 
     @property
     def config(self) -> dict[str, Any]:

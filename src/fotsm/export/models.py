@@ -28,7 +28,6 @@ from fotsm.systems.generated import scalar_expression
 BUILTIN_FORMS: dict[object, str] = {
     paper.cubic_velocity: "x2**3",
     paper.fifth_of_cubic_velocity: "0.2*x2**3",
-    paper.paper_disturbance: "0.1*sin(20*t)",
     mismatched.pendulum_with_friction: "x2**3 + 10*sin(x1) - 2*x2*abs(x2)",
     mismatched.third_order_with_friction: "0.2*x2**3 + 10*sin(x1) - x3*abs(x3)",
     mismatched.weak_state_dependent_gain: "0.5 + 0.3*sin(x1 + x2)**2",

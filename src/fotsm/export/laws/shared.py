@@ -91,7 +91,7 @@ static int ${p}_set_control($real *u, $real value)
 
 def config_of(controller: SampledController) -> Mapping[str, Any]:
     """The controller's design parameters (the keyword arguments that rebuild it)."""
-    return controller._config
+    return controller.config
 
 
 def derivative_initialiser(estimator: object, Ts: float, precision: Precision) -> str:
