@@ -87,7 +87,10 @@ def load_source(path: str | Path) -> tuple[SampledController, Experiment | None]
     source = Path(path)
     if source.suffix == ".toml":
         _, experiment = load_experiment(source)
-        return experiment.controller, experiment
+        controller = experiment.controller
+        if not isinstance(controller, SampledController):
+            raise ConfigurationError(f"{source}: C export takes fotsm's own controllers; got {type(controller).__name__}")
+        return controller, experiment
     return load_controller(source), None
 
 
