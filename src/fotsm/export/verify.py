@@ -30,6 +30,7 @@ from fotsm.export.toolchains import build_shared
 from fotsm.kernels.status import Status
 from fotsm.metrics.convergence import convergence_time, residual_band
 from fotsm.simulation.engine import simulate
+from fotsm.simulation.result import SimulationResult
 from fotsm.simulation.experiment import Experiment
 
 #: Random excursions per verification, and how often one of them is not finite.
@@ -157,9 +158,18 @@ def frozen_twin(controller: SampledController) -> SampledController:
 FROZEN_GAMMA = 1e300
 
 
+def engine_run(experiment: Experiment) -> SimulationResult:
+    """`simulate(experiment)`, or the part it ran when the run stopped (diverged)."""
+    try:
+        return simulate(experiment)
+    except SimulationError as stopped:
+        return stopped.result  # type: ignore[attr-defined, no-any-return]
+
+
 def trajectory_samples(experiment: Experiment) -> Iterator[tuple[float, np.ndarray]]:
-    """The measured states of a `simulate()` run of `experiment`, sample by sample."""
-    result = simulate(experiment)
+    """The measured states of a `simulate()` run of `experiment` (as far as it ran), sample by
+    sample."""
+    result = engine_run(experiment)
     for k in range(result.t.size - 1):
         yield float(result.t[k]), result.x[k].copy()
 
@@ -203,7 +213,7 @@ def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
     """The C controller against the experiment's plant, u held over each sample and the plant
     advanced by its own sample integrator (`Plant.integrate`), beside `simulate()`; both start
     from the design's initial state (`NAME_reset`), as the engine does."""
-    reference = simulate(experiment)
+    reference = engine_run(experiment)
     c.reset()
     plant, Ts = experiment.plant, experiment.Ts
     x = np.array(experiment.x0, dtype=np.float64)
