@@ -30,8 +30,8 @@ from fotsm.export.toolchains import build_shared
 from fotsm.kernels.status import Status
 from fotsm.metrics.convergence import convergence_time, residual_band
 from fotsm.simulation.engine import simulate
-from fotsm.simulation.result import SimulationResult
 from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.result import SimulationResult
 
 #: Random excursions per verification, and how often one of them is not finite.
 EXCURSIONS = 2000
