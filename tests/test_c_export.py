@@ -41,6 +41,7 @@ from fotsm.export.verify import (
     load_c_controller,
     random_excursions,
     trajectory_samples,
+    verify_export,
 )
 from fotsm.kernels.status import Status
 from fotsm.studies.compare.design import comparison_plant, matched_design
@@ -312,3 +313,14 @@ def test_other_orders_and_the_filtered_estimator_are_bit_identical(order: int) -
         run = fotsm.Experiment(plant, controller, [0.5] * order, 2.0)
         assert_identical(compare(controller, load_c_controller(files), trajectory_samples(run)))
         assert_identical(compare(controller, load_c_controller(files), random_excursions(order, 0.5, seed=order)))
+
+
+def test_a_run_that_diverges_is_compared_as_far_as_the_engine_ran_it() -> None:
+    plant = fotsm.ExpressionSystem(2, f="50*x1 + 10*x2", b=1)
+    controller = build_controller("model-free", plant, 1e-3, alpha="9/16", beta=[10, 7], k_eta=1, gamma=50, chi=5)
+    run = fotsm.Experiment(plant, controller, [1.0, 0.0], 20.0)
+    with pytest.raises(fotsm.SimulationError):
+        fotsm.simulate(run)
+    verification = verify_export(controller, c_files(controller, "unstable"), run)
+    assert 0 < verification.trajectory.samples < 20000  # type: ignore[union-attr]
+    assert verification.passed and verification.loop.max_state_difference == 0.0  # type: ignore[union-attr]
