@@ -1,5 +1,6 @@
 """Sweeps: sampling, the same rows inline and on Dask, a killed worker, interrupt and resume."""
 
+import csv
 import json
 import logging
 import os
@@ -17,7 +18,6 @@ from fotsm.files.experiment_file import (
     parse_config,
     read_experiment_file,
 )
-from fotsm.kernels.status import Status
 from fotsm.metrics import convergence_time
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
 from fotsm.studies.sweep.run import prepare_sweep, run_sweep
@@ -124,6 +124,8 @@ def test_trajectories_are_spread_over_the_grid_as_evenly_as_possible() -> None:
         (("[sweep.system.parameters.frequency]", "[sweep.system.parameters.mass]"), "sweep.system.parameters.mass: [system.parameters] has no 'mass'"),
         (("[sweep.controller.k_eta]\ndistribution = \"uniform\"\nlow = 10", "[sweep.controller.gamma]\ndistribution = \"uniform\"\nlow = -10"),
          "sweep.controller.gamma: at gamma = -10 (the low end of its distribution): controller: gamma must be > 0"),
+        (("[sweep.controller.k_eta]\ndistribution = \"uniform\"\nlow = 10\nhigh = 60", "[sweep.controller.gamma]\ndistribution = \"grid\"\nvalues = [-10, 50]"),
+         "sweep.controller.gamma: at gamma = -10 (the smallest value of its grid): controller: gamma must be > 0"),
         (("[sweep.controller.k_eta]", "[sweep.controller.kp]"), "unknown parameter(s) kp for controller 'model-free'"),
         (("worst_cases = 3", 'heatmap = ["controller.chi"]'), "sweep.heatmap: 'controller.chi' is not a swept column"),
         (("std = 4", "std = -4"), "sweep.system.parameters.frequency.std.0 must be greater than or equal to 0"),
@@ -207,6 +209,8 @@ def test_worst_cases_rerun_alone_with_their_parameters(inline_results) -> None:
     table = read_results(folder / "results.csv")
     assert len(summary["worst_cases"]) == 3 and summary["worst_cases"][0]["outcome"] == "diverged"
     assert summary["diverged"] == int(table["diverged"].sum()) > 0
+    assert np.all(np.isinf(table["t_conv"][table["diverged"]]))  # written "not reached", read back as inf
+    assert ",not reached," in (folder / "results.csv").read_text()
     for case in summary["worst_cases"]:
         loaded = read_experiment_file(folder / case["file"])
         assert loaded.config.sweep is None
@@ -245,9 +249,22 @@ def test_fotsm_sweep_without_dask_prints_a_summary(tmp_path: Path, capsys, monke
     code, out, err = fotsm_cli(capsys, monkeypatch, "sweep", str(source), "--workers", "0", "--out", str(tmp_path / "out"), "--json")
     summary = json.loads(out)
     assert code == 0 and summary["trajectories"] == 100 and summary["run"]["where"] == "in this process"
-    assert summary["converged"] + summary["stopped_early"] + (100 - summary["converged"] - summary["stopped_early"]) == 100
+    with open(tmp_path / "out" / "results.csv", newline="") as rows:
+        table = list(csv.DictReader(rows))
+    assert summary["converged"] == sum(row["converged"] == "true" for row in table) > 0
+    assert summary["stopped_early"] == sum(row["outcome"] != "ok" for row in table)
     assert summary["t_conv"]["median"] < 2.0 and summary["worst_cases"][0]["file"].startswith("worst/")
-    assert Status.OK == 0
+
+
+def test_fotsm_sweep_prints_its_summary_on_stdout_and_progress_on_stderr(tmp_path: Path, capsys, monkeypatch) -> None:
+    text = SWEEP.replace("trajectories = 800", "trajectories = 50").rstrip("\n")
+    source = write(tmp_path, text)
+    code, out, err = fotsm_cli(capsys, monkeypatch, "sweep", str(source), "--workers", "0", "--out", str(tmp_path / "out"))
+    assert code == 0 and "small sweep: 50 trajectories in 1 chunk, in this process" in err.splitlines()
+    summary, *worst = out.splitlines()
+    assert summary.endswith(f"diverged; results in {tmp_path / 'out'}") and " of 50 trajectories converged " in summary
+    assert len(worst) == 3 and all(line.startswith("  worst: trajectory ") for line in worst)
+    assert (tmp_path / "out" / "experiment.toml").read_text() == text + "\n"
 
 
 def test_the_example_sweep_file_is_valid(tmp_path: Path) -> None:
