@@ -10,7 +10,7 @@ import typer
 
 from fotsm.cli.app import app
 from fotsm.cli.options import JsonFlag
-from fotsm.cli.progress import say
+from fotsm.cli.progress import say, show
 from fotsm.errors import ConfigurationError
 from fotsm.export import export_c, load_source
 from fotsm.export.precision import PRECISIONS
@@ -62,26 +62,28 @@ def export_c_command(
         except ToolchainMissing as missing:
             report["cortex_m4"] = f"skipped: {missing}"
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        show(json.dumps(report, indent=2))
     else:
-        say(f"C files: {', '.join(report['files'])}")  # type: ignore[arg-type]
         if verify:
-            _say_verification(report)
+            _show_verification(report)
+        say(f"C files: {', '.join(report['files'])}")  # type: ignore[arg-type]
     if verify and not report["verification"]["passed"]:  # type: ignore[index]
         raise typer.Exit(1)
 
 
-def _say_verification(report: dict[str, object]) -> None:
+def _show_verification(report: dict[str, object]) -> None:
     verification: dict[str, dict[str, object] | None] = report["verification"]  # type: ignore[assignment]
     for key in ("trajectory", "excursions"):
         a = verification[key]
         if a is not None:
-            say(f"{key}: {a['bit_identical']} of {a['samples']} samples bit-identical ({a['non_ok_samples']} refused by both), "
+            show(f"{key}: {a['bit_identical']} of {a['samples']} samples bit-identical ({a['non_ok_samples']} refused by both), "
                 f"max relative difference {a['max_relative_difference']:.3g}, {a['sign_flips']} flipped signs of s, "
                 f"{a['status_mismatches']} status mismatches")
     loop = verification["closed_loop"]
     if loop is not None:
-        say(f"closed loop: band {loop['band']:.3g} (engine {loop['engine_band']:.3g}), t_conv(1e-3) "
+        show(f"closed loop: band {loop['band']:.3g} (engine {loop['engine_band']:.3g}), t_conv(1e-3) "
             f"{loop['t_conv_1e-3']:.4g} s (engine {loop['engine_t_conv_1e-3']:.4g} s), states apart by at most {loop['max_state_difference']:.3g}")
-    say(f"cortex-m4: {report['cortex_m4']}")
-    say("verification passed" if verification["passed"] else "verification FAILED")
+    sizes = report["cortex_m4"]
+    shown = f"text {sizes['text']} B, data {sizes['data']} B, bss {sizes['bss']} B" if isinstance(sizes, dict) else sizes
+    show(f"Cortex-M4F build: {shown}")
+    show("verification passed" if verification["passed"] else "verification FAILED")
