@@ -248,7 +248,7 @@ def test_bad_input_gets_one_line_and_exit_2(tmp_path: Path, capsys: pytest.Captu
     assert "model-free" in message and "ComputedTorquePD" in message
     blocked = tmp_path / "file"
     blocked.write_text("")
-    assert "writable" in one_line_error(capsys, monkeypatch, "examples/paper_case2.toml", "--out", str(blocked / "sub"))
+    assert "cannot write there" in one_line_error(capsys, monkeypatch, "examples/paper_case2.toml", "--out", str(blocked / "sub"))
     assert "precision" in one_line_error(capsys, monkeypatch, "examples/paper_case2.toml", "--precision", "half", "--out", str(tmp_path))
 
 

@@ -68,16 +68,10 @@ def export_c(
 ) -> CExport:
     """Write NAME.h, NAME.c and README.md of `controller` into `folder` (created if need be)."""
     files = c_files(controller, name, precision, frozen)
-    target = Path(folder)
+    target = _io.check_writable_folder(folder, "the output folder")
     paths = (target / f"{name}.h", target / f"{name}.c", target / "README.md")
-    try:
-        target.mkdir(parents=True, exist_ok=True)
-        for path, text in zip(paths, (files.header, files.source, readme(files, frozen)), strict=True):
-            _io.write_text(path, text)
-    except OSError as error:
-        raise ConfigurationError(
-            f"cannot write the C files to {str(target)!r} ({error.strerror}); give a writable output folder"
-        ) from None
+    for path, text in zip(paths, (files.header, files.source, readme(files, frozen)), strict=True):
+        _io.write_text(path, text)
     return CExport(target, *paths, files)
 
 

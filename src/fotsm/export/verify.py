@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import tempfile
 from collections.abc import Iterator
@@ -29,6 +28,7 @@ from fotsm.export.program import CFiles
 from fotsm.export.toolchains import build_shared
 from fotsm.kernels.status import Status
 from fotsm.metrics.convergence import convergence_time, residual_band
+from fotsm.metrics.tracking import angle_error_result
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.experiment import Experiment
 from fotsm.simulation.result import SimulationResult
@@ -191,8 +191,9 @@ def random_excursions(n_states: int, scale: float, seed: int = 1, count: int = E
 @dataclass(frozen=True)
 class LoopOutcome:
     """A closed-loop run of the C controller beside the engine's run of the same experiment:
-    the residual band (max |x| over the last 20%, of the tracking errors for a joint-space
-    controller) and t_conv at 1e-3 of each, and how far the states went apart."""
+    the residual band (max |x| over the last 20%; of the angle errors q_i - q_d,i for a
+    joint-space controller, as `fotsm.metrics.tracking` measures them) and t_conv at 1e-3 of
+    each, and how far the states went apart."""
 
     band: float
     t_conv: float
@@ -228,11 +229,11 @@ def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
             break
         x = plant.integrate(t, x, c.u, Ts, experiment.substeps)
         states[k + 1] = x
-    ours = dataclasses.replace(reference.truncated(states.shape[0]), x=states)
+    ours = reference.truncated(states.shape[0]).replace(x=states)
     difference = float(np.max(np.abs(states - reference.x[: states.shape[0]])))
     controller = experiment.controller
     if isinstance(controller, TrackingController):
-        ours, reference = controller.tracking_result(ours), controller.tracking_result(reference)
+        ours, reference = angle_error_result(ours, controller.reference), angle_error_result(reference, controller.reference)
     return LoopOutcome(
         residual_band(ours.t, ours.x), convergence_time(ours.t, ours.x, 1e-3),
         residual_band(reference.t, reference.x), convergence_time(reference.t, reference.x, 1e-3), difference, stopped,
