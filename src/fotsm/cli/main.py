@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from fotsm.cli import compare as compare  # noqa: F401  (registers its command)
+from fotsm.cli import export_c as export_c  # noqa: F401  (registers its command)
 from fotsm.cli import reproduce as reproduce  # noqa: F401  (registers its command)
 from fotsm.cli import robustness as robustness  # noqa: F401  (registers its command)
 from fotsm.cli import run as run  # noqa: F401  (registers its command)
