@@ -28,6 +28,7 @@ nav:
       - Architecture: architecture.md
       - Compiled kernels: kernels.md
       - "Metrics: what is measured": metrics.md
+      - "Performance: where the time goes": performance.md
   - Gallery: gallery.md
   - API reference:
       - The package: reference/index.md

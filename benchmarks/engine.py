@@ -45,7 +45,9 @@ def c_loop(n_samples: int, Ts: float, repeats: int = REPEATS) -> list[float] | N
     with tempfile.TemporaryDirectory() as folder:
         binary = Path(folder) / "case2_loop"
         subprocess.run([compiler, "-O2", "-march=native", "-o", str(binary), str(HERE / "c" / "case2_loop.c"), "-lm"], check=True)
-        fields = subprocess.run([str(binary), str(n_samples), repr(Ts), str(repeats)], check=True, capture_output=True, text=True).stdout.split()
+        fields = subprocess.run(
+            [str(binary), str(n_samples), repr(Ts), str(repeats)], check=True, capture_output=True, text=True
+        ).stdout.split()
     return [float(field) for field in fields]
 
 
@@ -105,7 +107,10 @@ def main() -> None:
         print(f"  simulate() / C                         {end_to_end / c_seconds:9.2f} x")
         print(f"  final state, engine vs C               {agreement:9.2e}   (the same loop; FMA rounding may differ)")
     print(f"  Python step() loop / engine            {python_seconds / engine_loop:9.1f} x")
-    for name, controller in (("model-free (Case 2)", experiment.controller), ("model-based (Case 1)", fotsm.paper_case(1).controller)):
+    for name, controller in (
+        ("model-free (Case 2)", experiment.controller),
+        ("model-based (Case 1)", fotsm.paper_case(1).controller),
+    ):
         median, p99 = step_latency(controller)
         print(f"  step() latency, {name:<22} median {median:5.2f} us   p99 {p99:5.2f} us")
 

@@ -80,20 +80,26 @@ def main() -> None:
     prototype = best_times({"prototype": lambda: run_block(FAST, block, n, experiment.Ts)}, repeats)["prototype"]
     load_after = os.getloadavg()
     print(f"Case 2, Ts = {experiment.Ts:g} s, T = {experiment.T:g} s: {n} samples; best of {repeats}")
-    print(f"load average (1, 5, 15 min) before {load_before[0]:.2f} {load_before[1]:.2f} {load_before[2]:.2f}, "
-          f"after {load_after[0]:.2f} {load_after[1]:.2f} {load_after[2]:.2f} on {os.cpu_count()} cores")
+    print(
+        f"load average (1, 5, 15 min) before {load_before[0]:.2f} {load_before[1]:.2f} {load_before[2]:.2f}, "
+        f"after {load_after[0]:.2f} {load_after[1]:.2f} {load_after[2]:.2f} on {os.cpu_count()} cores"
+    )
     if c_fields is None:
         print("no C compiler: no C reference")
         c_wall = c_cpu = float("nan")
     else:
         c_wall, c_cpu = c_fields[0], c_fields[4]
     print(f"  {'':<40} {'models':>6} {'wall ns/sample':>15} {'CPU ns/sample':>14} {'wall / C':>9} {'CPU / C':>8}")
-    print(f"  {'plain C loop (gcc -O2 -march=native)':<40} {'off':>6} {1e9 * c_wall / n:15.1f} {1e9 * c_cpu / n:14.1f} {1:9.2f} {1:8.2f}")
+    print(
+        f"  {'plain C loop (gcc -O2 -march=native)':<40} {'off':>6} {1e9 * c_wall / n:15.1f} {1e9 * c_cpu / n:14.1f} {1:9.2f} {1:8.2f}"
+    )
     for name in measured["off"]:
         for models, table in measured.items():
             trajectories = BATCH if "batch" in name else 1
             wall, cpu = (seconds / trajectories for seconds in table[name])
-            print(f"  {name:<40} {models:>6} {1e9 * wall / n:15.1f} {1e9 * cpu / n:14.1f} {wall / c_wall:9.2f} {cpu / c_cpu:8.2f}")
+            print(
+                f"  {name:<40} {models:>6} {1e9 * wall / n:15.1f} {1e9 * cpu / n:14.1f} {wall / c_wall:9.2f} {cpu / c_cpu:8.2f}"
+            )
     wall, cpu = (seconds / PROTOTYPE_BLOCK for seconds in prototype)
     name = f"SoA prototype, {PROTOTYPE_BLOCK} trajectories"
     print(f"  {name:<40} {'off':>6} {1e9 * wall / n:15.1f} {1e9 * cpu / n:14.1f} {wall / c_wall:9.2f} {cpu / c_cpu:8.2f}")

@@ -123,8 +123,16 @@ def make_block(fastmath: bool) -> Any:
 FAST, STRICT = make_block(True), make_block(False)
 
 
-def run_block(kernel: Any, x0s: np.ndarray, n_samples: int, Ts: float, shared_exp: bool = True, use_pow: bool = False,
-              tol: float = 1e-3, tail_start: float = np.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def run_block(
+    kernel: Any,
+    x0s: np.ndarray,
+    n_samples: int,
+    Ts: float,
+    shared_exp: bool = True,
+    use_pow: bool = False,
+    tol: float = 1e-3,
+    tail_start: float = np.inf,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(last sample outside tol or -1, tail peak of max|x_i|, alive) of each row of x0s."""
     rows = x0s.shape[0]
     alive, last, band = np.ones(rows), np.full(rows, -1.0), np.zeros(rows)
@@ -178,8 +186,10 @@ def measure_agreement(n_trajectories: int) -> None:
     print(f"Case 2, Ts = {Ts:g} s, {n_trajectories} trajectories: t_conv within one sample / band within 10%")
     print("  prototype (fastmath, shared exp) vs exact batch kernel   {:.4f} / {:.4f}".format(*agreement(fast, exact, Ts)))
     print("  exact kernel from x0 one ulp away vs exact batch kernel  {:.4f} / {:.4f}".format(*agreement(moved, exact, Ts)))
-    print(f"  band of the exact kernel: {exact[:, BAND].min():.3g} to {exact[:, BAND].max():.3g}; "
-          f"of the prototype {fast[:, BAND].min():.3g} to {fast[:, BAND].max():.3g}")
+    print(
+        f"  band of the exact kernel: {exact[:, BAND].min():.3g} to {exact[:, BAND].max():.3g}; "
+        f"of the prototype {fast[:, BAND].min():.3g} to {fast[:, BAND].max():.3g}"
+    )
 
 
 def main() -> None:
