@@ -62,6 +62,7 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 REQUIRED_ARGUMENTS: dict[str, tuple[str, ...]] = {
     "reproduce": ("--case", "1"),
     "compare": ("--case", "1"),
+    "robustness": ("--case", "1"),
     "run": (str(EXAMPLES / "paper_case2.toml"),),
     "sweep": (str(EXAMPLES / "sweep_case2.toml"), "--workers", "0"),
 }

@@ -12,7 +12,7 @@ import typer
 from fotsm._validation import positive
 from fotsm.catalog.paper import HORIZON
 from fotsm.cli.app import app
-from fotsm.cli.progress import progress_bar, stderr
+from fotsm.cli.progress import progress_bar, say, show
 from fotsm.studies.robustness import SEEDS, render_report, robustness, study_target, write_robustness
 
 
@@ -38,5 +38,5 @@ def robustness_command(
 
         study = robustness(case, seeds, T, progress)
         paths = write_robustness(study, out)
-    typer.echo(json.dumps(study.as_json(), indent=1) if as_json else render_report(study))
-    stderr.print(f"figures and report: {', '.join(str(p) for p in paths)}", soft_wrap=True)
+    show(json.dumps(study.as_json(), indent=1) if as_json else render_report(study))
+    say(f"figures and report: {', '.join(str(p) for p in paths)}")
