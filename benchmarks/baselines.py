@@ -37,7 +37,9 @@ def main() -> None:
     reference = timings["model-free (paper)"][0]
     print(f"Case 2 plant, Ts = {TS:g} s, T = 10 s, compiled engine loop, best of {REPEATS}")
     for label, (seconds, n) in timings.items():
-        print(f"  {label:<26} {1e3 * seconds:8.2f} ms  {1e9 * seconds / n:7.1f} ns/sample  {seconds / reference:5.2f} x model-free")
+        print(
+            f"  {label:<26} {1e3 * seconds:8.2f} ms  {1e9 * seconds / n:7.1f} ns/sample  {seconds / reference:5.2f} x model-free"
+        )
     started = time.perf_counter()
     compare(2)
     print(f"  compare --case 2 (10 controllers, no figures)        {time.perf_counter() - started:6.2f} s")

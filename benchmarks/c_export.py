@@ -72,7 +72,20 @@ def c_nanoseconds(precision: str, states: str, calls: int, folder: Path) -> floa
     loop = folder / f"loop_{precision}.c"
     loop.write_text(TIMING_LOOP.replace("$name", files.name), encoding="utf-8")
     binary = folder / f"loop_{precision}"
-    subprocess.run([host_compiler(), *(flag for flag in warning_flags(files) if flag != "-Werror"), *STRICT_FLOATS, "-O2", str(source), str(loop), "-o", str(binary), "-lm"], check=True)
+    subprocess.run(
+        [
+            host_compiler(),
+            *(flag for flag in warning_flags(files) if flag != "-Werror"),
+            *STRICT_FLOATS,
+            "-O2",
+            str(source),
+            str(loop),
+            "-o",
+            str(binary),
+            "-lm",
+        ],
+        check=True,
+    )
     output = subprocess.run([str(binary), str(calls)], input=states, capture_output=True, text=True, check=True).stdout
     return float(output.split()[0])
 

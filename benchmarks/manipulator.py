@@ -75,7 +75,9 @@ def main() -> None:
     prepared.execute()
     engine = best_of(prepared.execute)
     python_seconds = python_loop(experiment)
-    print(f"  Python loop of step() + integrate(), model free      {1e3 * python_seconds:9.2f} ms   ({python_seconds / engine:.0f} x the engine)")
+    print(
+        f"  Python loop of step() + integrate(), model free      {1e3 * python_seconds:9.2f} ms   ({python_seconds / engine:.0f} x the engine)"
+    )
 
 
 if __name__ == "__main__":

@@ -36,9 +36,7 @@ def trajectory(n_calls: int) -> tuple[np.ndarray, np.ndarray]:
     return times, states
 
 
-def latencies(
-    call: Callable[..., object], times: np.ndarray, states: np.ndarray, extra: tuple[object, ...] = ()
-) -> np.ndarray:
+def latencies(call: Callable[..., object], times: np.ndarray, states: np.ndarray, extra: tuple[object, ...] = ()) -> np.ndarray:
     """Nanoseconds of each `call(t, x, *extra)` along the trajectory, after 1000 warm-up calls.
 
     The argument tuples are made before the timed loop, so that it times the call alone.

@@ -99,7 +99,7 @@ def run_real_time(
     paused: step() allocates nothing, and a collection would stall a tick for milliseconds.
     """
     period = controller.Ts
-    n_ticks = max(1, int(round(seconds / period)))
+    n_ticks = max(1, round(seconds / period))
     latency, lateness = np.empty(n_ticks), np.empty(n_ticks)
     x = np.array(x0, dtype=np.float64)
     misses = 0

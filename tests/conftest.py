@@ -10,7 +10,7 @@ import pytest
 matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-import fotsm  # noqa: E402
+import fotsm
 
 
 @pytest.fixture(scope="session")

@@ -27,6 +27,11 @@ KIND_EXAMPLES: dict[str, tuple[str, dict[str, Any]]] = {
     "computed-torque-pd": ("manipulator-2link", {"reference": "feng-2002", "kp": 100, "kd": [20, 25]}),
     "joint-linear-smc": (
         "manipulator-2link",
-        {"reference": {"kind": "sinusoids", "offset": 1.0, "amplitude": 0.2, "omega": 2.0}, "lam": 5, "k": 10, "boundary_layer": 0.1},
+        {
+            "reference": {"kind": "sinusoids", "offset": 1.0, "amplitude": 0.2, "omega": 2.0},
+            "lam": 5,
+            "k": 10,
+            "boundary_layer": 0.1,
+        },
     ),
 }

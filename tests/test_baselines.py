@@ -59,12 +59,12 @@ def test_feng_two_samples_by_hand() -> None:
     terms = 10 * sig_power(0.5, 9 / 23) + 7 * sig_power(-0.4, 9 / 16)
     a, gain = math.exp(-5 * TS), (1 - math.exp(-5 * TS)) / 5
     u_n = gain * -3.0 * np.sign(terms)  # x_n' = 0 at the first sample, so s = terms
-    assert controller.step(0.0, X) == pytest.approx((-(-0.4) ** 3 - terms + u_n) / 2.0, rel=1e-13)
+    assert controller.step(0.0, X) == pytest.approx((-((-0.4) ** 3) - terms + u_n) / 2.0, rel=1e-13)
     x1 = np.array([0.499, -0.41])
     terms1 = 10 * sig_power(0.499, 9 / 23) + 7 * sig_power(-0.41, 9 / 16)
     s1 = (-0.41 + 0.4) / TS + terms1
     u_n = a * u_n + gain * -3.0 * np.sign(s1)
-    assert controller.step(TS, x1) == pytest.approx((-(-0.41) ** 3 - terms1 + u_n) / 2.0, rel=1e-13)
+    assert controller.step(TS, x1) == pytest.approx((-((-0.41) ** 3) - terms1 + u_n) / 2.0, rel=1e-13)
     assert controller.s == pytest.approx(s1, rel=1e-13) and controller.signal("u_n") == pytest.approx(u_n, rel=1e-13)
     assert controller.switching_gain == 3.0
 
@@ -81,7 +81,7 @@ def test_feng_with_T_0_is_the_papers_integrator_without_the_network() -> None:
 def test_linear_smc_one_sample_by_hand(layer: float | None, switch: float | None) -> None:
     s = -0.4 + 2 * 0.5
     switched = np.sign(s) if switch is not None else min(1.0, s / 0.5)
-    expected = (-(-0.4) ** 3 - 2 * -0.4 - 5 * s - 3 * switched) / 2.0
+    expected = (-((-0.4) ** 3) - 2 * -0.4 - 5 * s - 3 * switched) / 2.0
     assert linear_smc(boundary_layer=layer).step(0.0, X) == pytest.approx(expected, rel=1e-13)
 
 
@@ -168,12 +168,22 @@ def test_feng_refuses_a_manifold_that_is_not_one() -> None:
     ("kind", "params", "error", "message"),
     [
         ("ntsm", {"beta": 2, "p": 23, "q": 16, "K": 3}, ConfigurationError, "is for second-order plants; the plant has 3 states"),
-        ("model-based-linear", {"alpha": 0.5, "beta": [80, 66, 15], "k_eta": 3, "gamma": 50}, ConfigurationError, "every alpha_i = 1"),
+        (
+            "model-based-linear",
+            {"alpha": 0.5, "beta": [80, 66, 15], "k_eta": 3, "gamma": 50},
+            ConfigurationError,
+            "every alpha_i = 1",
+        ),
         ("linear-smc", {"poles": [-2], "K": 3}, ConfigurationError, "needs 2 gains \\(or poles\\); got 1"),
         ("linear-smc", {"c": [10, 7], "poles": [-2, -5], "K": 3}, ConfigurationError, "exactly one of c or poles"),
         ("linear-smc-sat", {"poles": [-2, -5], "K": 3}, ConfigurationError, "needs boundary_layer"),
         ("super-twisting", {"poles": [-2, -5], "k1": 1, "k2": 1, "k3": 1}, ConfigurationError, "unknown parameter\\(s\\) k3"),
-        ("feng-2014", {"alpha": 0.8, "beta": [1, 1, 1], "T": 5, "k_d": 2, "k_T": 0.5, "eta": 1}, NotHurwitzError, "is not Hurwitz"),
+        (
+            "feng-2014",
+            {"alpha": 0.8, "beta": [1, 1, 1], "T": 5, "k_d": 2, "k_T": 0.5, "eta": 1},
+            NotHurwitzError,
+            "is not Hurwitz",
+        ),
     ],
 )
 def test_the_registry_refuses_bad_parameters_by_name(kind: str, params: dict, error: type, message: str) -> None:

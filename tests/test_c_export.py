@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import CASE2_FILE, fotsm_cli
 
 import fotsm
 from fotsm.catalog.controllers import build_controller
@@ -45,6 +44,7 @@ from fotsm.export.verify import (
 )
 from fotsm.kernels.status import Status
 from fotsm.studies.compare.design import comparison_plant, matched_design
+from helpers import CASE2_FILE, fotsm_cli
 
 pytest.importorskip("cffi")
 try:
@@ -81,7 +81,10 @@ def test_every_chain_controller_is_bit_identical_in_double(case: int, label: str
     assert_identical(excursions)
 
 
-@pytest.mark.parametrize(("kind", "model_scale"), [("decentralised-model-free", 1.0), ("multi-joint-model-based", 1.0), ("multi-joint-model-based", 0.7)])
+@pytest.mark.parametrize(
+    ("kind", "model_scale"),
+    [("decentralised-model-free", 1.0), ("multi-joint-model-based", 1.0), ("multi-joint-model-based", 0.7)],
+)
 def test_the_joint_space_laws_are_bit_identical_on_the_two_link_arm(kind: str, model_scale: float) -> None:
     run = fotsm.manipulator_experiment(kind, model_scale=model_scale, T=3.0)
     files = c_files(run.controller, "arm")
@@ -93,9 +96,9 @@ def test_the_joint_space_laws_are_bit_identical_on_the_two_link_arm(kind: str, m
 
 ODD_PLANT = {
     "f": "a*sin(x1)*cos(x2) - x2*abs(x2) + exp(-x1**2) + sqrt(1 + x2**2) + abs(x1)**0.5 + (1 + x1**2)**0.25"
-         " + sig(x1, 0.7) + atan2(x2, 1 + x1**2) + tanh(x1) + log(2 + cos(x1)) + max(x1, x2) - min(0, x2)"
-         " + sign(x1)*x2**3 + x1**2.0 + (2 + x2**2)**-1 + 1/(3 + x1**2) + log10(4 + sinh(x1)**2) + cosh(0.1*x2)"
-         " + atan(x1) + asin(0.5*tanh(x2)) + acos(0.2*tanh(x1)) + tan(0.3*tanh(x1)) + t**0",
+    " + sig(x1, 0.7) + atan2(x2, 1 + x1**2) + tanh(x1) + log(2 + cos(x1)) + max(x1, x2) - min(0, x2)"
+    " + sign(x1)*x2**3 + x1**2.0 + (2 + x2**2)**-1 + 1/(3 + x1**2) + log10(4 + sinh(x1)**2) + cosh(0.1*x2)"
+    " + atan(x1) + asin(0.5*tanh(x2)) + acos(0.2*tanh(x1)) + tan(0.3*tanh(x1)) + t**0",
     "b": "2 + 0.5*cos(x1 + t) + x2**2/(1 + x2**2)",
     "parameters": {"a": 1.5},
 }
@@ -162,7 +165,10 @@ def test_init_is_the_exported_state_and_reset_the_design_initial_state() -> None
 
 
 def test_the_code_includes_only_the_allowed_headers_and_has_no_mutable_globals() -> None:
-    for kind_files in (c_files(fotsm.paper_case(1).controller, "mb", "single"), c_files(fotsm.manipulator_experiment().controller, "joint")):
+    for kind_files in (
+        c_files(fotsm.paper_case(1).controller, "mb", "single"),
+        c_files(fotsm.manipulator_experiment().controller, "joint"),
+    ):
         includes = set(re.findall(r"#include [<\"]([^>\"]+)", kind_files.header + kind_files.source))
         assert includes <= {"math.h", "stdint.h", "stddef.h", f"{kind_files.name}.h"}
         for line in kind_files.source.splitlines():
@@ -177,7 +183,9 @@ def test_the_code_includes_only_the_allowed_headers_and_has_no_mutable_globals()
 @pytest.mark.parametrize("precision", ["double", "single"])
 def test_clang_compiles_every_law_without_warnings(precision: str, tmp_path: Path) -> None:
     controllers = [controller for case in (2, 3) for _, controller, _ in contenders(case)]
-    controllers += [fotsm.manipulator_experiment(kind).controller for kind in ("decentralised-model-free", "multi-joint-model-based")]
+    controllers += [
+        fotsm.manipulator_experiment(kind).controller for kind in ("decentralised-model-free", "multi-joint-model-based")
+    ]
     for i, controller in enumerate(controllers):
         library = build_shared(c_files(controller, f"law{i}", precision), tmp_path / str(i), shutil.which("clang"))
         assert library.is_file()
@@ -193,8 +201,12 @@ def arm_tool(name: str) -> str:
 def test_single_precision_builds_for_a_cortex_m4_without_warnings(tmp_path: Path) -> None:
     arm_tool("arm-none-eabi-gcc")
     controllers = [controller for _, controller, _ in contenders(2)]
-    controllers += [fotsm.manipulator_experiment(kind).controller for kind in ("decentralised-model-free", "multi-joint-model-based")]
-    sizes = [build_cortex_m4(c_files(controller, f"m4_{i}", "single"), tmp_path / str(i)) for i, controller in enumerate(controllers)]
+    controllers += [
+        fotsm.manipulator_experiment(kind).controller for kind in ("decentralised-model-free", "multi-joint-model-based")
+    ]
+    sizes = [
+        build_cortex_m4(c_files(controller, f"m4_{i}", "single"), tmp_path / str(i)) for i, controller in enumerate(controllers)
+    ]
     assert all(0 < s.text < 8192 and s.bss == 0 for s in sizes)
 
 
@@ -214,16 +226,40 @@ def test_the_emulated_arm_run_agrees_with_the_host_single_precision_run(tmp_path
 
 
 def test_every_kind_of_the_issue_is_supported() -> None:
-    required = {"model-based", "model-free", "feng-2014", "linear-smc", "linear-smc-sat", "ntsm", "super-twisting",
-                "model-based-linear", "model-free-linear", "decentralised-model-free", "multi-joint-model-based"}
+    required = {
+        "model-based",
+        "model-free",
+        "feng-2014",
+        "linear-smc",
+        "linear-smc-sat",
+        "ntsm",
+        "super-twisting",
+        "model-based-linear",
+        "model-free-linear",
+        "decentralised-model-free",
+        "multi-joint-model-based",
+    }
     assert required <= set(SUPPORTED_KINDS)
 
 
-def test_export_writes_the_three_files_and_the_cli_verifies(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+def test_export_writes_the_three_files_and_the_cli_verifies(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     written = export_c(fotsm.paper_case(2).controller, "case2", tmp_path / "out")
     assert {p.name for p in (tmp_path / "out").iterdir()} == {"case2.h", "case2.c", "README.md"}
     assert "case2_step" in written.readme.read_text()
-    code, out, err = fotsm_cli(capsys, monkeypatch, "export-c", "examples/paper_case2.toml", "--name", "mf", "--out", str(tmp_path / "cli"), "--verify", "--json")
+    code, out, err = fotsm_cli(
+        capsys,
+        monkeypatch,
+        "export-c",
+        "examples/paper_case2.toml",
+        "--name",
+        "mf",
+        "--out",
+        str(tmp_path / "cli"),
+        "--verify",
+        "--json",
+    )
     assert code == 0, err
     report = json.loads(out)
     assert report["verification"]["passed"] and report["verification"]["trajectory"]["bit_identical"] == 100000
@@ -236,8 +272,12 @@ def one_line_error(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.Monke
     return lines[0]
 
 
-def test_bad_input_gets_one_line_and_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
-    assert "C identifier" in one_line_error(capsys, monkeypatch, "examples/paper_case2.toml", "--name", "2bad-name", "--out", str(tmp_path))
+def test_bad_input_gets_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    assert "C identifier" in one_line_error(
+        capsys, monkeypatch, "examples/paper_case2.toml", "--name", "2bad-name", "--out", str(tmp_path)
+    )
     broken = tmp_path / "broken.json"
     broken.write_text('{"format": "fotsm controller", "vers')
     assert "not a complete controller file" in one_line_error(capsys, monkeypatch, str(broken), "--out", str(tmp_path))
@@ -249,17 +289,25 @@ def test_bad_input_gets_one_line_and_exit_2(tmp_path: Path, capsys: pytest.Captu
     blocked = tmp_path / "file"
     blocked.write_text("")
     assert "cannot write there" in one_line_error(capsys, monkeypatch, "examples/paper_case2.toml", "--out", str(blocked / "sub"))
-    assert "precision" in one_line_error(capsys, monkeypatch, "examples/paper_case2.toml", "--precision", "half", "--out", str(tmp_path))
+    assert "precision" in one_line_error(
+        capsys, monkeypatch, "examples/paper_case2.toml", "--precision", "half", "--out", str(tmp_path)
+    )
 
 
 def test_a_python_function_as_model_is_refused_in_one_line() -> None:
-    controller = fotsm.ModelBasedController(fotsm.FOTSMManifold([10, 7], 0.5625), f=lambda t, x: x[1] ** 3, k_eta=3, gamma=50, Ts=1e-4)
-    with pytest.raises(ConfigurationError, match=r"^the model's f is the Python function .*a number, an experiment-file expression") as refused:
+    controller = fotsm.ModelBasedController(
+        fotsm.FOTSMManifold([10, 7], 0.5625), f=lambda t, x: x[1] ** 3, k_eta=3, gamma=50, Ts=1e-4
+    )
+    with pytest.raises(
+        ConfigurationError, match=r"^the model's f is the Python function .*a number, an experiment-file expression"
+    ) as refused:
         c_files(controller, "callable")
     assert "\n" not in str(refused.value)
 
 
-def test_a_controller_file_exports_its_learned_weights(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_controller_file_exports_its_learned_weights(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     run = fotsm.paper_case(2).replace(T=0.5)
     for t, x in trajectory_samples(run):
         run.controller.step(t, x)
@@ -271,8 +319,18 @@ def test_a_controller_file_exports_its_learned_weights(tmp_path: Path, capsys: p
         load_source(tmp_path / "missing.json")
     plant_file = tmp_path / "case2.toml"
     plant_file.write_text(CASE2_FILE)
-    code, out, err = fotsm_cli(capsys, monkeypatch, "export-c", str(tmp_path / "tuned.json"), "--out", str(tmp_path / "c"),
-                               "--verify", "--experiment", str(plant_file), "--json")
+    code, out, err = fotsm_cli(
+        capsys,
+        monkeypatch,
+        "export-c",
+        str(tmp_path / "tuned.json"),
+        "--out",
+        str(tmp_path / "c"),
+        "--verify",
+        "--experiment",
+        str(plant_file),
+        "--json",
+    )
     assert code == 0, err
     verification = json.loads(out)["verification"]
     assert verification["trajectory"]["bit_identical"] == 30000 and verification["closed_loop"]["max_state_difference"] == 0.0
@@ -301,12 +359,24 @@ def test_other_orders_and_the_filtered_estimator_are_bit_identical(order: int) -
     network = fotsm.RBFNetwork.evenly_spaced(order + 1, 3)
     laws = [
         fotsm.ModelFreeController(manifold, network, k_eta=5, gamma=20, chi=5, Ts=1e-3, derivative=estimator, initial_u=0.3),
-        fotsm.ModelBasedController(manifold, network, f=plant.f.source, b=plant.b.source, k_eta=3, gamma=20, Ts=1e-3, derivative=estimator),
-        fotsm.FengFOTSMController(manifold, f=plant.f.source, b=plant.b.source, T=2.0, k_d=0.5, k_T=0.2, eta=1.0, Ts=1e-3, derivative=estimator),
-        fotsm.LinearSlidingModeController(fotsm.beta_from_poles(poles[1:]) if order > 1 else [], K=2.0, q=1.0, boundary_layer=0.05,
-                                          f=plant.f.source, b=plant.b.source, Ts=1e-3),
-        fotsm.SuperTwistingController(fotsm.beta_from_poles(poles[1:]) if order > 1 else [], k1=3.0, k2=2.0,
-                                      f=plant.f.source, b=plant.b.source, Ts=1e-3),
+        fotsm.ModelBasedController(
+            manifold, network, f=plant.f.source, b=plant.b.source, k_eta=3, gamma=20, Ts=1e-3, derivative=estimator
+        ),
+        fotsm.FengFOTSMController(
+            manifold, f=plant.f.source, b=plant.b.source, T=2.0, k_d=0.5, k_T=0.2, eta=1.0, Ts=1e-3, derivative=estimator
+        ),
+        fotsm.LinearSlidingModeController(
+            fotsm.beta_from_poles(poles[1:]) if order > 1 else [],
+            K=2.0,
+            q=1.0,
+            boundary_layer=0.05,
+            f=plant.f.source,
+            b=plant.b.source,
+            Ts=1e-3,
+        ),
+        fotsm.SuperTwistingController(
+            fotsm.beta_from_poles(poles[1:]) if order > 1 else [], k1=3.0, k2=2.0, f=plant.f.source, b=plant.b.source, Ts=1e-3
+        ),
     ]
     for i, controller in enumerate(laws):
         files = c_files(controller, f"order{order}_{i}")

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from kinds import KIND_EXAMPLES
 
 import fotsm
 from fotsm.catalog.controllers import KINDS, build_controller
@@ -12,6 +11,7 @@ from fotsm.errors import ConfigurationError
 from fotsm.simulation.checks import check_controller, check_plant
 from fotsm.simulation.experiment import Experiment
 from fotsm.systems.base import Plant, PlantLike
+from kinds import KIND_EXAMPLES
 
 
 @pytest.mark.parametrize("case", [1, 2, 3, 4])
@@ -48,7 +48,7 @@ def test_an_object_missing_a_member_is_named() -> None:
     class NoDynamics:
         rhs = advance = params = state_names = input_names = name = n_states = n_inputs = check = integrate = None
 
-    with pytest.raises(ConfigurationError, match="must subclass fotsm.Plant \\(it has no 'dynamics'\\)"):
+    with pytest.raises(ConfigurationError, match=r"must subclass fotsm.Plant \(it has no 'dynamics'\)"):
         check_plant(NoDynamics())
     with pytest.raises(ConfigurationError, match="controller must be a fotsm SampledController \\(it has no 'Ts'\\)"):
         Experiment(builtin_plant("paper-2nd-order"), object(), [0.0, 0.0], T=1.0)

@@ -26,15 +26,27 @@ def test_compare_case_2_writes_the_figures_the_table_and_json(tmp_path: Path, mo
     record = json.loads(out)
     assert record["case"] == 2 and record["switching_gain"] == 40.0 and len(record["gain_rule"]) >= 5
     rows = {row["name"]: row for row in record["controllers"]}
-    assert {"model-free (paper)", "model-based (paper)", "feng-2014", "linear-smc", "linear-smc-sat", "ntsm",
-            "super-twisting", "model-free, linear", "model-based, linear"} <= set(rows)
+    assert {
+        "model-free (paper)",
+        "model-based (paper)",
+        "feng-2014",
+        "linear-smc",
+        "linear-smc-sat",
+        "ntsm",
+        "super-twisting",
+        "model-free, linear",
+        "model-based, linear",
+    } <= set(rows)
     paper = rows["model-free (paper)"]
     assert paper["needs"] == [] and paper["t_conv_1e-3"] < 2.0 and paper["failure"] is None
     assert {"t_conv_1e-3", "chattering", "max_abs_u", "needs", "reaching_time", "control_energy"} <= set(paper)
     assert rows["linear-smc"]["chattering"] > 100 * paper["chattering"]
     assert rows["feng-2014"]["needs"] == ["model f, b", "bound on |d'|", "bound on |d|"]
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "compare_case2.md", "compare_case2_control.png", "compare_case2_sliding.png", "compare_case2_states.png",
+        "compare_case2.md",
+        "compare_case2_control.png",
+        "compare_case2_sliding.png",
+        "compare_case2_states.png",
     ]
     report = (tmp_path / "compare_case2.md").read_text()
     assert "## Gain rule" in report and "| model-free (paper) | nothing (x only) |" in report
@@ -51,8 +63,20 @@ def test_compare_case_4_prints_the_rule_and_the_table(tmp_path: Path, monkeypatc
 
 def test_compare_on_a_mismatched_plant(tmp_path: Path, monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
     code, out, err = fotsm(
-        monkeypatch, capsys, "compare", "--case", "1", "--plant", "mismatch-2nd-order", "--Ts", "1e-3", "--T", "4",
-        "--out", str(tmp_path), "--json",
+        monkeypatch,
+        capsys,
+        "compare",
+        "--case",
+        "1",
+        "--plant",
+        "mismatch-2nd-order",
+        "--Ts",
+        "1e-3",
+        "--T",
+        "4",
+        "--out",
+        str(tmp_path),
+        "--json",
     )
     assert code == 0, err
     record = json.loads(out)
@@ -68,8 +92,23 @@ def test_compare_on_a_mismatched_plant(tmp_path: Path, monkeypatch, capsys) -> N
 
 def test_disturbance_sweep_writes_its_map_and_table(tmp_path: Path, monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
     code, out, err = fotsm(
-        monkeypatch, capsys, "compare", "--case", "2", "--disturbance-sweep", "--amplitudes", "0.1,3",
-        "--frequencies", "20,200", "--Ts", "1e-3", "--T", "5", "--out", str(tmp_path), "--json",
+        monkeypatch,
+        capsys,
+        "compare",
+        "--case",
+        "2",
+        "--disturbance-sweep",
+        "--amplitudes",
+        "0.1,3",
+        "--frequencies",
+        "20,200",
+        "--Ts",
+        "1e-3",
+        "--T",
+        "5",
+        "--out",
+        str(tmp_path),
+        "--json",
     )
     assert code == 0, err
     record = json.loads(out)
@@ -86,7 +125,10 @@ def test_disturbance_sweep_writes_its_map_and_table(tmp_path: Path, monkeypatch,
         (("compare", "--case", "5"), "Invalid value for '--case'"),
         (("compare", "--case", "2", "--Ts", "0"), "--Ts must be > 0; got 0"),
         (("compare", "--case", "2", "--T", "-1"), "--T must be > 0; got -1"),
-        (("compare", "--case", "2", "--plant", "pendulum"), "plant must be 'paper' or one of mismatch-2nd-order, paper-2nd-order for Case 2; got 'pendulum'"),
+        (
+            ("compare", "--case", "2", "--plant", "pendulum"),
+            "plant must be 'paper' or one of mismatch-2nd-order, paper-2nd-order for Case 2; got 'pendulum'",
+        ),
         (("compare", "--case", "2", "--plant", "manipulator-2link"), "states no disturbance bounds"),
         (("compare", "--case", "3", "--plant", "mismatch-2nd-order"), "has 2 states, but Case 3 is of order 3"),
         (("compare", "--case", "2", "--amplitudes", "1"), "--amplitudes and --frequencies need --disturbance-sweep"),
@@ -95,7 +137,9 @@ def test_disturbance_sweep_writes_its_map_and_table(tmp_path: Path, monkeypatch,
         (("compare", "--case", "2", "--disturbance-sweep", "--tol", "0"), "--tol must be > 0; got 0"),
     ],
 )
-def test_bad_input_prints_one_line_and_exits_2(arguments: tuple[str, ...], message: str, tmp_path: Path, monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_bad_input_prints_one_line_and_exits_2(
+    arguments: tuple[str, ...], message: str, tmp_path: Path, monkeypatch, capsys
+) -> None:  # type: ignore[no-untyped-def]
     monkeypatch.chdir(tmp_path)
     code, out, err = fotsm(monkeypatch, capsys, *arguments)
     assert code == 2 and out == ""

@@ -50,7 +50,9 @@ def test_the_linear_full_order_manifold_converges_only_asymptotically(case: int,
     the terminal manifold's cost per decade falls towards 0."""
     experiment = fotsm.paper_case(case)
     linear = fotsm.simulate(experiment.replace(controller=with_linear_manifold(experiment.controller)))
-    fotsm_times = np.diff([convergence_time(paper_results[case].t, paper_results[case].x, tol) for tol in (1e-2, 1e-3, 1e-4, 1e-5)])
+    fotsm_times = np.diff(
+        [convergence_time(paper_results[case].t, paper_results[case].x, tol) for tol in (1e-2, 1e-3, 1e-4, 1e-5)]
+    )
     linear_times = np.diff([convergence_time(linear.t, linear.x, tol) for tol in (1e-2, 1e-3, 1e-4)])
     assert np.all((0.9 < linear_times) & (linear_times < 1.4))
     assert np.all(fotsm_times < 0.3) and fotsm_times[-1] < 0.1 and np.all(np.diff(fotsm_times) < 0)

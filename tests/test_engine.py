@@ -87,7 +87,9 @@ def test_samples_are_exact_multiples_of_ts() -> None:
 def test_a_user_function_returning_nan_is_named() -> None:
     plant = fotsm.ChainSystem(2, f=lambda t, x: np.sqrt(1.0 - t))
     experiment = fotsm.Experiment(plant, fotsm.paper_case(2).controller.with_sample_period(1e-3), [1.0, 0.0], T=2.0)
-    with pytest.raises(NonFiniteError, match=r"non-finite between t = 1 and 1.001 s.*f\(t, x\) returned nan at t = 1.0005") as error:
+    with pytest.raises(
+        NonFiniteError, match=r"non-finite between t = 1 and 1.001 s.*f\(t, x\) returned nan at t = 1.0005"
+    ) as error:
         fotsm.simulate(experiment)
     assert error.value.t == pytest.approx(1.0)
     assert error.value.result.t[-1] == pytest.approx(1.001)

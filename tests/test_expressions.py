@@ -113,7 +113,7 @@ def test_malicious_or_foreign_syntax_is_refused_and_runs_nothing(template: str, 
     ],
 )
 def test_the_error_points_at_the_expression_and_says_what_is_allowed(text: str, reason: str) -> None:
-    with pytest.raises(ConfigurationError, match="^system.f = .* is not allowed: ") as refused:
+    with pytest.raises(ConfigurationError, match=r"^system\.f = .* is not allowed: ") as refused:
         parse_expression("system.f", text, 2)
     assert reason in str(refused.value)
 
@@ -135,7 +135,7 @@ def test_a_parameter_must_be_a_plain_name_and_used() -> None:
         ExpressionSystem(2, f="x1", parameters={"x1": 1.0})
     with pytest.raises(ConfigurationError, match="'__class__' cannot name a parameter"):
         ExpressionSystem(2, f="x1", parameters={"__class__": 1.0})
-    with pytest.raises(ConfigurationError, match="system.parameters.m is not used by f, d or b"):
+    with pytest.raises(ConfigurationError, match=r"system\.parameters\.m is not used by f, d or b"):
         ExpressionSystem(2, f="x1", parameters={"m": 1.0})
 
 

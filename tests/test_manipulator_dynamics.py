@@ -23,17 +23,26 @@ def random_arm(n: int, seed: int, *, gravity: float = G, friction: bool = True, 
     links = []
     for _ in range(n):
         length = rng.uniform(0.3, 1.2)
-        links.append(Link(
-            mass=rng.uniform(0.3, 3.0), length=length, com=rng.uniform(0.0, length), inertia=rng.uniform(0.0, 0.3),
-            rotor_inertia=rng.uniform(0.0, 0.5),
-            viscous=rng.uniform(0.1, 1.0) if friction else 0.0, coulomb=rng.uniform(0.1, 0.8) if friction else 0.0,
-        ))
+        links.append(
+            Link(
+                mass=rng.uniform(0.3, 3.0),
+                length=length,
+                com=rng.uniform(0.0, length),
+                inertia=rng.uniform(0.0, 0.3),
+                rotor_inertia=rng.uniform(0.0, 0.5),
+                viscous=rng.uniform(0.1, 1.0) if friction else 0.0,
+                coulomb=rng.uniform(0.1, 0.8) if friction else 0.0,
+            )
+        )
     return PlanarManipulator(links, gravity=gravity, payload=payload, coulomb_velocity=0.05)
 
 
 # --- an independent model: the bodies' positions and velocities, by plain kinematics ----------
 
-def body_kinematics(arm: PlanarManipulator, q: np.ndarray, qd: np.ndarray) -> list[tuple[float, np.ndarray, np.ndarray, float, float, float]]:
+
+def body_kinematics(
+    arm: PlanarManipulator, q: np.ndarray, qd: np.ndarray
+) -> list[tuple[float, np.ndarray, np.ndarray, float, float, float]]:
     """(mass, position, velocity, inertia, angular rate) of every link's centre, and the payload."""
     bodies = []
     joint, joint_velocity = np.zeros(2), np.zeros(2)
@@ -83,11 +92,14 @@ def test_coriolis_matrix_gives_the_bias_of_the_dynamics() -> None:
     np.testing.assert_allclose(arm.coriolis_matrix(q, qd) @ qd, arm.bias_torques(q, qd), rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize(("arm", "x0"), [
-    (feng_two_link_arm().replace(gravity=0.0, disturbance=None), [1.0, 1.5, 2.0, -3.0]),
-    (random_arm(3, seed=21, gravity=0.0, friction=False), [0.3, -0.8, 1.2, 1.5, -2.0, 2.5]),
-    (random_arm(3, seed=22, gravity=G, friction=False), [0.3, -0.8, 1.2, 1.5, -2.0, 2.5]),
-])
+@pytest.mark.parametrize(
+    ("arm", "x0"),
+    [
+        (feng_two_link_arm().replace(gravity=0.0, disturbance=None), [1.0, 1.5, 2.0, -3.0]),
+        (random_arm(3, seed=21, gravity=0.0, friction=False), [0.3, -0.8, 1.2, 1.5, -2.0, 2.5]),
+        (random_arm(3, seed=22, gravity=G, friction=False), [0.3, -0.8, 1.2, 1.5, -2.0, 2.5]),
+    ],
+)
 def test_total_energy_is_conserved_without_input_and_friction(arm: PlanarManipulator, x0: list[float]) -> None:
     """Kinetic (and potential) energy measured from the bodies' motion, not from M."""
     x = np.array(x0)
@@ -105,13 +117,14 @@ def test_total_energy_is_conserved_without_input_and_friction(arm: PlanarManipul
 
 # --- a second derivation: the Euler-Lagrange equations by sympy ---------------------------------
 
+
 @functools.cache
 def lagrangian_dynamics(n: int) -> tuple[object, object]:
     """M(q, params) and h(q, qd, params) (so that M qdd + h = tau) from T - V, symbolically,
     as numeric functions of (q, qd, masses, lengths, coms, inertias, rotors, payload, g)."""
     q = sp.symbols(f"q1:{n + 1}")
     qd = sp.symbols(f"qd1:{n + 1}")
-    m, l, c, inertia, rotor = (sp.symbols(f"{name}1:{n + 1}") for name in ("m", "l", "c", "I", "J"))
+    m, length, c, inertia, rotor = (sp.symbols(f"{name}1:{n + 1}") for name in ("m", "length", "c", "I", "J"))
     payload, g = sp.symbols("m_p g")
     t = sp.Symbol("t")
     angles = [sp.Function(f"q{i + 1}")(t) for i in range(n)]
@@ -126,7 +139,7 @@ def lagrangian_dynamics(n: int) -> tuple[object, object]:
         kinetic += m[i] * (velocity.T * velocity)[0] / 2 + inertia[i] * angle.diff(t) ** 2 / 2
         kinetic += rotor[i] * angles[i].diff(t) ** 2 / 2
         potential += m[i] * g * centre[1]
-        joint = joint + l[i] * direction
+        joint = joint + length[i] * direction
     tip_velocity = joint.diff(t)
     kinetic += payload * (tip_velocity.T * tip_velocity)[0] / 2
     potential += payload * g * joint[1]
@@ -145,7 +158,7 @@ def lagrangian_dynamics(n: int) -> tuple[object, object]:
         equations.append(sp.expand(euler_lagrange.subs(replacements)))
     mass = sp.Matrix(n, n, lambda i, j: equations[i].coeff(accelerations[j]))
     rest = sp.Matrix([equations[i].subs({a: 0 for a in accelerations}) for i in range(n)])
-    arguments = (q, qd, m, l, c, inertia, rotor, payload, g)
+    arguments = (q, qd, m, length, c, inertia, rotor, payload, g)
     return sp.lambdify(arguments, mass, "numpy"), sp.lambdify(arguments, rest, "numpy")
 
 
@@ -178,10 +191,12 @@ def test_the_benchmark_is_the_published_model_with_gravity_on_cos_q1() -> None:
     for _ in range(10):
         q, qd = RNG.uniform(-np.pi, np.pi, 2), RNG.uniform(-3, 3, 2)
         c2, h = np.cos(q[1]), m2 * r1 * r2 * np.sin(q[1])
-        published = np.array([
-            [(m1 + m2) * r1**2 + m2 * r2**2 + 2 * m2 * r1 * r2 * c2 + j1, m2 * r2**2 + m2 * r1 * r2 * c2],
-            [m2 * r2**2 + m2 * r1 * r2 * c2, m2 * r2**2 + j2],
-        ])
+        published = np.array(
+            [
+                [(m1 + m2) * r1**2 + m2 * r2**2 + 2 * m2 * r1 * r2 * c2 + j1, m2 * r2**2 + m2 * r1 * r2 * c2],
+                [m2 * r2**2 + m2 * r1 * r2 * c2, m2 * r2**2 + j2],
+            ]
+        )
         coriolis = np.array([-h * (qd[1] ** 2 + 2 * qd[0] * qd[1]), h * qd[0] ** 2])
         gravity = G * np.array([(m1 + m2) * r1 * np.cos(q[0]) + m2 * r2 * np.cos(q.sum()), m2 * r2 * np.cos(q.sum())])
         np.testing.assert_allclose(arm.mass_matrix(q), published, rtol=1e-13)
@@ -190,7 +205,9 @@ def test_the_benchmark_is_the_published_model_with_gravity_on_cos_q1() -> None:
 
 def test_a_payload_change_adds_a_point_mass_at_the_tip_at_its_time() -> None:
     arm = feng_two_link_arm().with_payload_change(0.75, 5.0)
-    heavier = feng_two_link_arm().replace(links=(arm.links[0], Link(mass=2.25, length=0.8, com=0.8, inertia=0.0, rotor_inertia=5.0)))
+    heavier = feng_two_link_arm().replace(
+        links=(arm.links[0], Link(mass=2.25, length=0.8, com=0.8, inertia=0.0, rotor_inertia=5.0))
+    )
     q = np.array([0.4, 1.1])
     assert arm.payload_at(4.999) == 0.0 and arm.payload_at(5.0) == 0.75
     np.testing.assert_allclose(arm.mass_matrix(q, t=4.999), feng_two_link_arm().mass_matrix(q), rtol=1e-14)
@@ -206,17 +223,23 @@ def test_the_disturbance_enters_as_a_joint_torque() -> None:
     np.testing.assert_allclose(arm.dynamics(t, x, [1.0, 2.0]), calm.dynamics(t, x, np.array([1.0, 2.0]) + d), rtol=1e-12)
 
 
-@pytest.mark.parametrize(("build", "message"), [
-    (lambda: Link(mass=-1.0, length=1.0), "mass must be > 0; got -1"),
-    (lambda: Link(mass=1.0, length=0.5, com=0.7), r"com must lie on the link, in \[0, length = 0.5\]; got 0.7"),
-    (lambda: Link(mass=1.0, length=1.0, viscous=-0.1), "viscous must be >= 0; got -0.1"),
-    (lambda: PlanarManipulator([]), "links must be a non-empty sequence of Link"),
-    (lambda: PlanarManipulator([Link(1.0, 1.0)], payload=[(0.0, 0.0), (0.0, 1.0)]), "times must increase strictly"),
-    (lambda: PlanarManipulator([Link(1.0, 1.0)], payload=-2.0), "payload must be >= 0; got -2"),
-    (lambda: PlanarManipulator([Link(1.0, 1.0)], disturbance=SignalVector.zeros(2)), "disturbance must be a SignalVector of 1 components"),
-    (lambda: PlanarManipulator([Link(1.0, 1.0, com=0.0, inertia=0.0)]), "the mass matrix is singular at q = 0"),
-    (lambda: feng_two_link_arm().replace(mass=3.0), "unknown manipulator field"),
-])
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (lambda: Link(mass=-1.0, length=1.0), "mass must be > 0; got -1"),
+        (lambda: Link(mass=1.0, length=0.5, com=0.7), r"com must lie on the link, in \[0, length = 0.5\]; got 0.7"),
+        (lambda: Link(mass=1.0, length=1.0, viscous=-0.1), "viscous must be >= 0; got -0.1"),
+        (lambda: PlanarManipulator([]), "links must be a non-empty sequence of Link"),
+        (lambda: PlanarManipulator([Link(1.0, 1.0)], payload=[(0.0, 0.0), (0.0, 1.0)]), "times must increase strictly"),
+        (lambda: PlanarManipulator([Link(1.0, 1.0)], payload=-2.0), "payload must be >= 0; got -2"),
+        (
+            lambda: PlanarManipulator([Link(1.0, 1.0)], disturbance=SignalVector.zeros(2)),
+            "disturbance must be a SignalVector of 1 components",
+        ),
+        (lambda: PlanarManipulator([Link(1.0, 1.0, com=0.0, inertia=0.0)]), "the mass matrix is singular at q = 0"),
+        (lambda: feng_two_link_arm().replace(mass=3.0), "unknown manipulator field"),
+    ],
+)
 def test_bad_parameters_are_named(build: object, message: str) -> None:
     with pytest.raises(ConfigurationError, match=message):
         build()  # type: ignore[operator]

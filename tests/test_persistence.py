@@ -67,8 +67,16 @@ def test_model_functions_are_given_again_and_checked(tmp_path: Path) -> None:
     manifold = fotsm.FOTSMManifold([10, 7], alphas=["9/23", "9/16"])
     network = fotsm.RBFNetwork.evenly_spaced(3, 4, (-2.0, 2.0), width=0.7)
     original = fotsm.ModelBasedController(
-        manifold, network, f=lambda t, x: x[1] ** 3, b=lambda x, t: 2.0 + np.cos(x[0]), k_eta=3.0, gamma=50.0, Ts=1e-3,
-        derivative=fotsm.FilteredDifference(0.01), initial_u2=0.1, initial_weights=[0.1, 0.0, -0.1, 0.2],
+        manifold,
+        network,
+        f=lambda t, x: x[1] ** 3,
+        b=lambda x, t: 2.0 + np.cos(x[0]),
+        k_eta=3.0,
+        gamma=50.0,
+        Ts=1e-3,
+        derivative=fotsm.FilteredDifference(0.01),
+        initial_u2=0.1,
+        initial_weights=[0.1, 0.0, -0.1, 0.2],
     )
     for k in range(50):
         original.step(k * 1e-3, [1.0 - k * 1e-3, -0.1])
@@ -100,10 +108,12 @@ def test_load_state_refuses_another_controller_network_size_or_tuning(tmp_path: 
     with pytest.raises(ControllerFileError, match="holds a ModelFreeController, not a ModelBasedController"):
         load_controller_state(fotsm.paper_case(1, Ts=1e-3).controller, path)
     bigger = fotsm.ModelFreeController(manifold, fotsm.RBFNetwork.evenly_spaced(3, 7), k_eta=40, gamma=50, chi=5, Ts=1e-3)
-    with pytest.raises(ControllerFileError, match=r"saved state \(9 entries: .*W5\) does not fit .*\(11 entries: .*W7\); .*another network size"):
+    with pytest.raises(
+        ControllerFileError, match=r"saved state \(9 entries: .*W5\) does not fit .*\(11 entries: .*W7\); .*another network size"
+    ):
         load_controller_state(bigger, path)
     retuned = experiment.controller.replace(gamma=20.0)
-    with pytest.raises(ControllerFileError, match="gamma: 50.0 in the file, 20.0 here"):
+    with pytest.raises(ControllerFileError, match=r"gamma: 50\.0 in the file, 20\.0 here"):
         load_controller_state(retuned, path)
     fresh = experiment.controller.replace()
     load_controller_state(fresh, path)
@@ -128,7 +138,7 @@ def test_corrupt_edited_newer_and_foreign_files_are_refused(tmp_path: Path) -> N
     refused(json.dumps({**document, "version": 2}), "format version 2, written by a newer fotsm; this one reads version 1")
     refused(json.dumps({"format": "something else"}), "is not a fotsm controller file")
     refused(json.dumps({key: value for key, value in document.items() if key != "probes"}), "lacks probes")
-    with pytest.raises(ControllerFileError, match="cannot read the controller file .*missing.json"):
+    with pytest.raises(ControllerFileError, match=r"cannot read the controller file .*missing\.json"):
         load_controller(tmp_path / "missing.json")
 
 

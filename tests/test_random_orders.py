@@ -31,8 +31,7 @@ def _model_based(beta: np.ndarray, alpha: float) -> fotsm.ModelBasedController:
 
 
 PLANTS = {
-    n: fotsm.ChainSystem(n, f=lambda t, x: 0.5 * np.sin(x[0]), d=lambda t, x: 0.1 * np.sin(2 * t), b=1.5)
-    for n in range(1, 6)
+    n: fotsm.ChainSystem(n, f=lambda t, x: 0.5 * np.sin(x[0]), d=lambda t, x: 0.1 * np.sin(2 * t), b=1.5) for n in range(1, 6)
 }
 
 

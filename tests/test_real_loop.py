@@ -34,12 +34,18 @@ def traced_memory(call: Callable[[float], object], times: list[float]) -> tuple[
 
 def model_based_with_own_model() -> fotsm.SampledController:
     manifold = fotsm.FOTSMManifold([10, 7], 9 / 16)
-    return fotsm.ModelBasedController(manifold, f=lambda t, x: -np.sin(x[0]), b=lambda t, x: 2.0 + np.cos(x[0]), k_eta=3.0, gamma=50.0, Ts=1e-3)
+    return fotsm.ModelBasedController(
+        manifold, f=lambda t, x: -np.sin(x[0]), b=lambda t, x: 2.0 + np.cos(x[0]), k_eta=3.0, gamma=50.0, Ts=1e-3
+    )
 
 
 @pytest.mark.parametrize(
     "make",
-    [lambda: fotsm.paper_case(1, Ts=1e-3).controller, lambda: fotsm.paper_case(2, Ts=1e-3).controller, model_based_with_own_model],
+    [
+        lambda: fotsm.paper_case(1, Ts=1e-3).controller,
+        lambda: fotsm.paper_case(2, Ts=1e-3).controller,
+        model_based_with_own_model,
+    ],
     ids=["model-based (Case 1)", "model-free (Case 2)", "model-based, compiled user model"],
 )
 def test_step_allocates_nothing_per_call(make: Callable[[], fotsm.SampledController]) -> None:

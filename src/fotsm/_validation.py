@@ -82,9 +82,7 @@ def vector(name: str, value: object, size: int | None = None) -> np.ndarray:
     try:
         array = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ConfigurationError(
-            f"{name} must be a sequence of real numbers; got {_describe(value)}"
-        ) from None
+        raise ConfigurationError(f"{name} must be a sequence of real numbers; got {_describe(value)}") from None
     if array.ndim != 1:
         shape = "a scalar" if array.ndim == 0 else f"shape {array.shape}"
         expected = f"{size} numbers" if size is not None else "a flat sequence of numbers"
@@ -110,7 +108,8 @@ def protocol_members(protocol: type) -> tuple[str, ...]:
     properties, in the order written."""
     annotated = [name for name in getattr(protocol, "__annotations__", {}) if not name.startswith("_")]
     defined = [
-        name for name, member in vars(protocol).items()
+        name
+        for name, member in vars(protocol).items()
         if not name.startswith("_") and (inspect.isfunction(member) or isinstance(member, property))
     ]
     return tuple(dict.fromkeys([*annotated, *defined]))

@@ -86,9 +86,7 @@ def signal_derivative(t, packed, component, order):  # type: ignore[no-untyped-d
     total = 0.0
     for j in range(first, last):
         at = base + TERM_SIZE * j
-        total += term_derivative(
-            packed[at + TERM_KIND], packed[at + TERM_A], packed[at + TERM_B], packed[at + TERM_C], t, order
-        )
+        total += term_derivative(packed[at + TERM_KIND], packed[at + TERM_A], packed[at + TERM_B], packed[at + TERM_C], t, order)
     return total
 
 
@@ -123,9 +121,7 @@ class Signal:
     @classmethod
     def sinusoid(cls, amplitude: float, omega: float, phase: float = 0.0) -> Signal:
         """$A \\sin(\\omega t + \\varphi)$, omega in rad/s; `phase` = pi/2 gives a cosine."""
-        return cls(
-            ((SINUSOID, real_number("amplitude", amplitude), non_negative("omega", omega), real_number("phase", phase)),)
-        )
+        return cls(((SINUSOID, real_number("amplitude", amplitude), non_negative("omega", omega), real_number("phase", phase)),))
 
     @classmethod
     def move(cls, start: float, end: float, t0: float, duration: float) -> Signal:
@@ -194,14 +190,10 @@ class SignalVector:
         return cls([Signal()] * positive_int("size", size))
 
     @classmethod
-    def sinusoids(
-        cls, offset: object, amplitude: object, omega: object, phase: object = 0.0
-    ) -> SignalVector:
+    def sinusoids(cls, offset: object, amplitude: object, omega: object, phase: object = 0.0) -> SignalVector:
         """Component i: offset_i + amplitude_i sin(omega_i t + phase_i); numbers broadcast."""
         columns = _broadcast(offset=offset, amplitude=amplitude, omega=omega, phase=phase)
-        return cls(
-            [Signal.constant(o) + Signal.sinusoid(a, w, p) for o, a, w, p in zip(*columns.values(), strict=True)]
-        )
+        return cls([Signal.constant(o) + Signal.sinusoid(a, w, p) for o, a, w, p in zip(*columns.values(), strict=True)])
 
     @classmethod
     def point_to_point(cls, start: object, end: object, t0: float, duration: float) -> SignalVector:

@@ -60,7 +60,10 @@ def paper_case(case: int, Ts: float = DEFAULT_TS) -> Experiment:
     kind = CONTROLLER_KINDS[case]
     controller = build_controller(kind, plant, Ts, **paper_design(case), n_nodes=N_NODES, node_range=NODE_RANGE)
     return Experiment(
-        plant, controller, INITIAL_STATES[order], HORIZON,
+        plant,
+        controller,
+        INITIAL_STATES[order],
+        HORIZON,
         name=f"case {case}",
         description=f"Case {case}: {kind} controller on the {plant.name}",
     )

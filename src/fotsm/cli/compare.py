@@ -34,11 +34,15 @@ from fotsm.studies.compare.run import Comparison, compare
 def compare_command(
     case: Annotated[int, typer.Option(min=1, max=4, help="The paper case (1-4) whose plant and gains to compare on.")],
     out: Annotated[Path, typer.Option(help="Folder for the figures and the report.")] = Path("results/compare"),
-    plant: Annotated[str, typer.Option(help="'paper', or a built-in plant of the case's order, e.g. mismatch-2nd-order.")] = PAPER_PLANT,
+    plant: Annotated[
+        str, typer.Option(help="'paper', or a built-in plant of the case's order, e.g. mismatch-2nd-order.")
+    ] = PAPER_PLANT,
     Ts: Annotated[float, typer.Option("--Ts", help="Sample period (s), > 0.")] = DEFAULT_TS,
     T: Annotated[float, typer.Option("--T", help="Horizon (s), > 0.")] = HORIZON,
     sweep: Annotated[bool, typer.Option("--disturbance-sweep", help="Sweep d = A sin(omega t) over a grid instead.")] = False,
-    amplitudes: Annotated[str | None, typer.Option(help="Sweep amplitudes A, comma-separated (with --disturbance-sweep).")] = None,
+    amplitudes: Annotated[
+        str | None, typer.Option(help="Sweep amplitudes A, comma-separated (with --disturbance-sweep).")
+    ] = None,
     frequencies: Annotated[str | None, typer.Option(help="Sweep frequencies omega in rad/s, comma-separated.")] = None,
     tol: Annotated[float, typer.Option(help="Sweep: converged when max|x| stays below tol over the last 20%.")] = SWEEP_TOL,
     as_json: Annotated[bool, typer.Option("--json", help="Print the results as one JSON object.")] = False,
@@ -54,7 +58,9 @@ def compare_command(
     if not sweep and (amplitudes is not None or frequencies is not None):
         raise ConfigurationError("--amplitudes and --frequencies need --disturbance-sweep")
     grid_a = grid_values("--amplitudes", DEFAULT_AMPLITUDES if amplitudes is None else parse_numbers("--amplitudes", amplitudes))
-    grid_w = grid_values("--frequencies", DEFAULT_FREQUENCIES if frequencies is None else parse_numbers("--frequencies", frequencies))
+    grid_w = grid_values(
+        "--frequencies", DEFAULT_FREQUENCIES if frequencies is None else parse_numbers("--frequencies", frequencies)
+    )
     with progress_bar() as bar:
         task = bar.add_task(f"case {case}: {'disturbance sweep' if sweep else 'comparison'}", total=None)
 

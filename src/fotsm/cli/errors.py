@@ -64,8 +64,12 @@ def os_error_message(error: OSError) -> str:
 
 
 def show_warning(
-    message: Warning | str, category: type[Warning], filename: str, lineno: int,
-    file: TextIO | None = None, line: str | None = None,
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
 ) -> None:
     """`warnings.showwarning` for the CLI: fotsm's warnings as one `warning: ...` line on
     stderr, without the source path; other warnings as Python shows them."""

@@ -22,18 +22,28 @@ from fotsm.export.verify import verify_export
 def export_c_command(
     source: Annotated[
         str,
-        typer.Argument(help="A controller file (.json, with its learned weights) or an experiment file (.toml).",
-                       show_default=False, metavar="SOURCE"),
+        typer.Argument(
+            help="A controller file (.json, with its learned weights) or an experiment file (.toml).",
+            show_default=False,
+            metavar="SOURCE",
+        ),
     ],
     name: Annotated[str, typer.Option(help="The C prefix of the files and functions (NAME.h, NAME_step).")] = "fotsm_controller",
     out: Annotated[Path | None, typer.Option(help="Output folder (default: results/c/NAME).")] = None,
     precision: Annotated[str, typer.Option(help=f"Arithmetic of the C code: {' or '.join(PRECISIONS)}.")] = "double",
-    frozen: Annotated[bool, typer.Option("--frozen", help="Keep the network weights fixed on the target (default: they adapt).")] = False,
-    verify: Annotated[bool, typer.Option("--verify", help="Compile on this machine and compare with Python sample by sample (SIL).")] = False,
+    frozen: Annotated[
+        bool, typer.Option("--frozen", help="Keep the network weights fixed on the target (default: they adapt).")
+    ] = False,
+    verify: Annotated[
+        bool, typer.Option("--verify", help="Compile on this machine and compare with Python sample by sample (SIL).")
+    ] = False,
     plant_from: Annotated[
         str | None,
-        typer.Option("--experiment", metavar="FILE.toml",
-                     help="--verify of a controller file: run it on this experiment file's plant and initial state."),
+        typer.Option(
+            "--experiment",
+            metavar="FILE.toml",
+            help="--verify of a controller file: run it on this experiment file's plant and initial state.",
+        ),
     ] = None,
     as_json: JsonFlag = False,
 ) -> None:
@@ -52,7 +62,10 @@ def export_c_command(
             raise ConfigurationError(f"--experiment must be an experiment file (.toml); got {plant_from!r}")
         experiment = experiment.replace(controller=controller)
     written = export_c(controller, name, out or Path("results/c") / name, precision, frozen)
-    report: dict[str, object] = {"folder": str(written.folder), "files": [str(p) for p in (written.header, written.source, written.readme)]}
+    report: dict[str, object] = {
+        "folder": str(written.folder),
+        "files": [str(p) for p in (written.header, written.source, written.readme)],
+    }
     if verify:
         verification = verify_export(controller, written.files, experiment, frozen)
         report["verification"] = verification.as_dict()
@@ -76,13 +89,17 @@ def _show_verification(report: dict[str, object]) -> None:
     for key in ("trajectory", "excursions"):
         a = verification[key]
         if a is not None:
-            show(f"{key}: {a['bit_identical']} of {a['samples']} samples bit-identical ({a['non_ok_samples']} refused by both), "
+            show(
+                f"{key}: {a['bit_identical']} of {a['samples']} samples bit-identical ({a['non_ok_samples']} refused by both), "
                 f"max relative difference {a['max_relative_difference']:.3g}, {a['sign_flips']} flipped signs of s, "
-                f"{a['status_mismatches']} status mismatches")
+                f"{a['status_mismatches']} status mismatches"
+            )
     loop = verification["closed_loop"]
     if loop is not None:
-        show(f"closed loop: band {loop['band']:.3g} (engine {loop['engine_band']:.3g}), t_conv(1e-3) "
-            f"{loop['t_conv_1e-3']:.4g} s (engine {loop['engine_t_conv_1e-3']:.4g} s), states apart by at most {loop['max_state_difference']:.3g}")
+        show(
+            f"closed loop: band {loop['band']:.3g} (engine {loop['engine_band']:.3g}), t_conv(1e-3) "
+            f"{loop['t_conv_1e-3']:.4g} s (engine {loop['engine_t_conv_1e-3']:.4g} s), states apart by at most {loop['max_state_difference']:.3g}"
+        )
     sizes = report["cortex_m4"]
     shown = f"text {sizes['text']} B, data {sizes['data']} B, bss {sizes['bss']} B" if isinstance(sizes, dict) else sizes
     show(f"Cortex-M4F build: {shown}")

@@ -43,6 +43,6 @@ def show(line: str) -> None:
 
 
 def counted(number: int, noun: str, plural: str | None = None) -> str:
-    """"1 chunk", "3 chunks": the number and the noun, plural (`noun` + "s" unless given)
+    """ "1 chunk", "3 chunks": the number and the noun, plural (`noun` + "s" unless given)
     unless the number is 1."""
     return f"{number} {noun if number == 1 else plural or noun + 's'}"

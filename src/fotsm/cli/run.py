@@ -35,7 +35,8 @@ def run_command(
         str,
         typer.Argument(
             help=f"An experiment file (.toml), or a built-in experiment: {', '.join(BUILTIN_TARGETS)}.",
-            show_default=False, metavar="TARGET",
+            show_default=False,
+            metavar="TARGET",
         ),
     ],
     controller: Annotated[
@@ -54,7 +55,11 @@ def run_command(
     T: Annotated[float | None, typer.Option("--T", help=f"manipulator: horizon (s), > 0 [{HORIZON:g}].")] = None,
     x0: Annotated[
         str | None,
-        typer.Option("--x0", metavar="Q1,Q2[,DQ1,DQ2]", help="manipulator: the initial joint angles (rad, at rest), optionally with the velocities, e.g. 3,2.5 [1,1.5]."),
+        typer.Option(
+            "--x0",
+            metavar="Q1,Q2[,DQ1,DQ2]",
+            help="manipulator: the initial joint angles (rad, at rest), optionally with the velocities, e.g. 3,2.5 [1,1.5].",
+        ),
     ] = None,
     out: OutFolder = None,
     as_json: JsonFlag = False,
@@ -67,13 +72,23 @@ def run_command(
     benchmark under the joint-space controllers (default: results/manipulator).
     """
     manipulator_options = {
-        "--controller": controller, "--payload-change": payload_change, "--model-scale": model_scale, "--Ts": Ts, "--T": T, "--x0": x0,
+        "--controller": controller,
+        "--payload-change": payload_change,
+        "--model-scale": model_scale,
+        "--Ts": Ts,
+        "--T": T,
+        "--x0": x0,
     }
     if target in BUILTIN_TARGETS:
         _run_manipulator(
-            controller, payload_change, 1.0 if model_scale is None else model_scale,
-            DEFAULT_TS if Ts is None else Ts, HORIZON if T is None else T,
-            None if x0 is None else parse_numbers("--x0", x0), Path("results/manipulator") if out is None else out, as_json,
+            controller,
+            payload_change,
+            1.0 if model_scale is None else model_scale,
+            DEFAULT_TS if Ts is None else Ts,
+            HORIZON if T is None else T,
+            None if x0 is None else parse_numbers("--x0", x0),
+            Path("results/manipulator") if out is None else out,
+            as_json,
         )
         return
     if not target.endswith(".toml"):
@@ -104,8 +119,14 @@ def _run_file(target: str, out: Path | None, as_json: bool) -> None:
 
 
 def _run_manipulator(
-    controller: list[str] | None, payload_change: str | None, model_scale: float, Ts: float, T: float,
-    x0: list[float] | None, out: Path, as_json: bool,
+    controller: list[str] | None,
+    payload_change: str | None,
+    model_scale: float,
+    Ts: float,
+    T: float,
+    x0: list[float] | None,
+    out: Path,
+    as_json: bool,
 ) -> None:
     names = list(controller or CONTROLLERS)
     for name in names:
@@ -126,7 +147,11 @@ def _run_manipulator(
         outcomes = run_manipulator(names, out, payload_change=change, model_scale=model_scale, Ts=Ts, T=T, x0=state, on_done=done)
     if as_json:
         record = {
-            "experiment": "manipulator", "Ts": Ts, "T": T, "x0": list(state), "model_scale": model_scale,
+            "experiment": "manipulator",
+            "Ts": Ts,
+            "T": T,
+            "x0": list(state),
+            "model_scale": model_scale,
             "payload_change": None if change is None else {"mass": change.mass, "at": change.at},
             "controllers": [o.as_json() for o in outcomes],
         }

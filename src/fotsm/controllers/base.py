@@ -232,9 +232,7 @@ class SampledController:
         where = f"at t = {t:.6g} s, x = {format_array(x)}"
         if status == Status.NONFINITE_INPUT:
             extra = self._describe_knowledge(z)
-            return NonFiniteError(
-                f"the controller's input is not finite {where}{extra}", t=t, x=x.copy(), status=status
-            )
+            return NonFiniteError(f"the controller's input is not finite {where}{extra}", t=t, x=x.copy(), status=status)
         if status == Status.SINGULAR_INPUT_GAIN:
             return SingularInputGainError(
                 f"b(t, x) = 0 {where}: {self.law_name} divides by b, which must not vanish",

@@ -21,9 +21,41 @@ from fotsm.simulation.experiment import Experiment
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 #: C99's keywords and the names of <math.h>, <stdint.h>, <stddef.h> a prefix could clash with.
 C_RESERVED = {
-    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else", "enum", "extern",
-    "float", "for", "goto", "if", "inline", "int", "long", "register", "restrict", "return", "short", "signed",
-    "sizeof", "static", "struct", "switch", "typedef", "union", "unsigned", "void", "volatile", "while", "math",
+    "auto",
+    "break",
+    "case",
+    "char",
+    "const",
+    "continue",
+    "default",
+    "do",
+    "double",
+    "else",
+    "enum",
+    "extern",
+    "float",
+    "for",
+    "goto",
+    "if",
+    "inline",
+    "int",
+    "long",
+    "register",
+    "restrict",
+    "return",
+    "short",
+    "signed",
+    "sizeof",
+    "static",
+    "struct",
+    "switch",
+    "typedef",
+    "union",
+    "unsigned",
+    "void",
+    "volatile",
+    "while",
+    "math",
 }
 #: The significant length of an external identifier that C99 guarantees, less the longest suffix.
 MAX_NAME = 31 - len("_reset")
@@ -42,7 +74,13 @@ class CExport:
 
 def check_name(name: str) -> str:
     """`name` if it can prefix the exported C names: a C identifier, not a keyword."""
-    if not isinstance(name, str) or not IDENTIFIER.fullmatch(name) or name.lower() in C_RESERVED or keyword.iskeyword(name) or len(name) > MAX_NAME:
+    if (
+        not isinstance(name, str)
+        or not IDENTIFIER.fullmatch(name)
+        or name.lower() in C_RESERVED
+        or keyword.iskeyword(name)
+        or len(name) > MAX_NAME
+    ):
         raise ConfigurationError(
             f"name must be a C identifier (a letter, then letters, digits or _; at most {MAX_NAME} characters; "
             f"not a C keyword); got {name!r}"

@@ -12,7 +12,9 @@ from fotsm.export.precision import Precision
 
 #: name: (the helpers it calls, its template)
 HELPERS: dict[str, tuple[tuple[str, ...], str]] = {
-    "sign": ((), """
+    "sign": (
+        (),
+        """
 /* np.sign as numba computes it: 1 for v > 0, -1 for v < 0, else v itself (0, -0 or NaN). */
 static $real ${p}_sign($real v)
 {
@@ -24,8 +26,11 @@ static $real ${p}_sign($real v)
     }
     return v;
 }
-"""),
-    "sig": (("sign",), """
+""",
+    ),
+    "sig": (
+        ("sign",),
+        """
 /* The sign-preserving power sig^a(v) = |v|^a sgn(v) of Eq. (2). */
 static $real ${p}_sig($real v, $real a)
 {
@@ -34,8 +39,11 @@ static $real ${p}_sig($real v, $real a)
     }
     return ${p}_sign(v) * $pow($fabs(v), a);
 }
-"""),
-    "ipow": ((), """
+""",
+    ),
+    "ipow": (
+        (),
+        """
 /* v^n for a whole n, by the square-and-multiply loop that numba uses for an integer power. */
 static $real ${p}_ipow($real v, unsigned int n)
 {
@@ -49,8 +57,11 @@ static $real ${p}_ipow($real v, unsigned int n)
     }
     return result;
 }
-"""),
-    "sqrt_power": ((), """
+""",
+    ),
+    "sqrt_power": (
+        (),
+        """
 /* v^0.5 as LLVM computes a constant power 0.5 in numba's code: |sqrt(v)|, and +inf at -inf. */
 static $real ${p}_sqrt_power($real v)
 {
@@ -59,22 +70,31 @@ static $real ${p}_sqrt_power($real v)
     }
     return $fabs($sqrt(v));
 }
-"""),
-    "min": ((), """
+""",
+    ),
+    "min": (
+        (),
+        """
 /* Python's min(a, b) as numba computes it: b if b < a, else a. */
 static $real ${p}_min($real a, $real b)
 {
     return (b < a) ? b : a;
 }
-"""),
-    "max": ((), """
+""",
+    ),
+    "max": (
+        (),
+        """
 /* Python's max(a, b) as numba computes it: b if b > a, else a. */
 static $real ${p}_max($real a, $real b)
 {
     return (b > a) ? b : a;
 }
-"""),
-    "all_finite": ((), """
+""",
+    ),
+    "all_finite": (
+        (),
+        """
 /* Whether the n values v[0..n-1] are all finite (neither NaN nor infinite). */
 static int ${p}_all_finite(const $real *v, size_t n)
 {
@@ -86,7 +106,8 @@ static int ${p}_all_finite(const $real *v, size_t n)
     }
     return 1;
 }
-"""),
+""",
+    ),
 }
 
 

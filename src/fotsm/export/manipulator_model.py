@@ -136,8 +136,14 @@ def manipulator_model_code(model: PlanarManipulator, precision: Precision, prefi
         for name, values in zip(LINK_VALUES, columns, strict=True)
     )
     data += const_array(f"{prefix}_payload_times", [time for time, _ in model.payload], precision, "payload schedule: times (s)")
-    data += const_array(f"{prefix}_payload_masses", [mass for _, mass in model.payload], precision, "payload schedule: masses (kg)")
+    data += const_array(
+        f"{prefix}_payload_masses", [mass for _, mass in model.payload], precision, "payload schedule: masses (kg)"
+    )
     return data + precision.render(
-        MODEL, prefix, P=prefix.upper(), gravity=precision.literal(model.gravity),
-        coulomb_velocity=precision.literal(model.coulomb_velocity), payload_entries=f"{len(model.payload)}u",
+        MODEL,
+        prefix,
+        P=prefix.upper(),
+        gravity=precision.literal(model.gravity),
+        coulomb_velocity=precision.literal(model.coulomb_velocity),
+        payload_entries=f"{len(model.payload)}u",
     )

@@ -58,7 +58,11 @@ class CModelFunction:
         return precision.render(
             "\n/* The model's $name(t, x) = $comment */\n"
             "static $real ${p}_model_$name($real t, const $real *x)\n{\n$unused    return $body;\n}\n",
-            prefix, name=self.name, comment=self.comment, unused=unused, body=self.expression.text,
+            prefix,
+            name=self.name,
+            comment=self.comment,
+            unused=unused,
+            body=self.expression.text,
         )
 
 
@@ -86,7 +90,6 @@ def _builtin_form(source: object) -> str | None:
         return BUILTIN_FORMS.get(source)
     except TypeError:  # an unhashable callable
         return None
-
 
 
 def model_code(f: ScalarFunction, b: ScalarFunction, n_states: int, precision: Precision, prefix: str) -> tuple[str, set[str]]:

@@ -18,8 +18,22 @@ from fotsm.errors import ConfigurationError
 
 #: The <math.h> functions the templates and the expression printer call.
 MATH_FUNCTIONS = (
-    "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh",
-    "exp", "log", "log10", "sqrt", "fabs", "pow",
+    "sin",
+    "cos",
+    "tan",
+    "asin",
+    "acos",
+    "atan",
+    "atan2",
+    "sinh",
+    "cosh",
+    "tanh",
+    "exp",
+    "log",
+    "log10",
+    "sqrt",
+    "fabs",
+    "pow",
 )
 
 
@@ -55,8 +69,15 @@ class Precision:
     def render(self, template: str, prefix: str, **values: str) -> str:
         """`template` with the type, the prefix, the math functions and `values` filled in."""
         mapping = {name: self.function(name) for name in MATH_FUNCTIONS}
-        mapping.update(real=f"{prefix}_real", p=prefix, ctype=self.ctype, one=self.literal(1.0),
-                       zero=self.literal(0.0), half=self.literal(0.5), **values)
+        mapping.update(
+            real=f"{prefix}_real",
+            p=prefix,
+            ctype=self.ctype,
+            one=self.literal(1.0),
+            zero=self.literal(0.0),
+            half=self.literal(0.5),
+            **values,
+        )
         return Template(template).substitute(mapping)
 
 

@@ -95,18 +95,34 @@ def assemble(name: str, law: LawCode, precision: Precision, notes: str) -> CFile
     """NAME.h and NAME.c of `law`."""
     guard = f"{name.upper()}_H"
     statuses = "\n".join(f"    {name.upper()}_{key} = {int(value)}, /* {meaning} */" for key, value, meaning in STATUSES)
-    declarations = precision.render(_DECLARATIONS, name, statuses=statuses, types=law.header_types,
-                                    members=law.state_members, n_states=str(law.n_states),
-                                    n_inputs=str(law.n_inputs), n_logs=str(len(law.log_names)),
-                                    n_state=str(len(law.state_names)), P=name.upper())
+    declarations = precision.render(
+        _DECLARATIONS,
+        name,
+        statuses=statuses,
+        types=law.header_types,
+        members=law.state_members,
+        n_states=str(law.n_states),
+        n_inputs=str(law.n_inputs),
+        n_logs=str(len(law.log_names)),
+        n_state=str(len(law.state_names)),
+        P=name.upper(),
+    )
     logs = ", ".join(f"{i}: {n}" for i, n in enumerate(law.log_names))
-    header = precision.render(_HEADER, name, guard=guard, title=law.title, notes=notes,
-                              declarations=declarations, logs=logs, P=name.upper())
+    header = precision.render(
+        _HEADER, name, guard=guard, title=law.title, notes=notes, declarations=declarations, logs=logs, P=name.upper()
+    )
     unused_time = "" if law.reads_time else "    (void)t;\n"
     source = precision.render(
-        _SOURCE, name, title=law.title, equations=law.equations, helpers=helper_source(law.helpers, precision, name),
-        definitions=law.definitions, exported=law.initialiser(law.exported_state, precision),
-        initial=law.initialiser(law.initial_state, precision), step=law.step, unused_time=unused_time,
+        _SOURCE,
+        name,
+        title=law.title,
+        equations=law.equations,
+        helpers=helper_source(law.helpers, precision, name),
+        definitions=law.definitions,
+        exported=law.initialiser(law.exported_state, precision),
+        initial=law.initialiser(law.initial_state, precision),
+        step=law.step,
+        unused_time=unused_time,
         P=name.upper(),
     )
     return CFiles(name, header, source, declarations, law, precision)

@@ -86,8 +86,10 @@ def build_shared(files: CFiles, folder: Path, compiler: str | None = None) -> Pa
     source = write_sources(files, folder)
     library = folder / f"lib{files.name}.so"
     cc = compiler or host_compiler()
-    run([cc, *warning_flags(files), *STRICT_FLOATS, "-O2", "-fPIC", "-shared", str(source), "-o", str(library), "-lm"],
-        f"compiling {source.name}")
+    run(
+        [cc, *warning_flags(files), *STRICT_FLOATS, "-O2", "-fPIC", "-shared", str(source), "-o", str(library), "-lm"],
+        f"compiling {source.name}",
+    )
     return library
 
 
@@ -95,8 +97,10 @@ def build_cortex_m4(files: CFiles, folder: Path) -> Sizes:
     """Compile for a Cortex-M4F (no warnings allowed) and return its sections' sizes."""
     source = write_sources(files, folder)
     target = folder / f"{files.name}.o"
-    run([tool("arm-none-eabi-gcc"), *warning_flags(files), *CORTEX_M4, "-c", str(source), "-o", str(target)],
-        f"the Cortex-M4 build of {source.name}")
+    run(
+        [tool("arm-none-eabi-gcc"), *warning_flags(files), *CORTEX_M4, "-c", str(source), "-o", str(target)],
+        f"the Cortex-M4 build of {source.name}",
+    )
     return object_sizes(target)
 
 
@@ -140,19 +144,21 @@ def build_driver(files: CFiles, folder: Path, compiler: str, flags: tuple[str, .
     """The test driver linked with the emitted code by `compiler` (the host's or a cross one)."""
     source = write_sources(files, folder)
     driver = folder / "driver.c"
-    driver.write_text(
-        DRIVER.replace("$upper_", files.name.upper() + "_").replace("$name", files.name), encoding="utf-8"
-    )
+    driver.write_text(DRIVER.replace("$upper_", files.name.upper() + "_").replace("$name", files.name), encoding="utf-8")
     binary = folder / f"{files.name}-driver"
-    run([compiler, *warning_flags(files), *STRICT_FLOATS, "-O2", *flags, str(source), str(driver), "-o", str(binary), "-lm"],
-        f"building the driver of {source.name}")
+    run(
+        [compiler, *warning_flags(files), *STRICT_FLOATS, "-O2", *flags, str(source), str(driver), "-o", str(binary), "-lm"],
+        f"building the driver of {source.name}",
+    )
     return binary
 
 
 def run_driver(binary: Path, samples: np.ndarray, n_inputs: int, emulator: str | None = None) -> np.ndarray:
     """The driver's (status, u) rows for `samples` (rows of t, x), natively or under `emulator`."""
     command = [emulator, str(binary)] if emulator else [str(binary)]
-    completed = subprocess.run(command, input=np.ascontiguousarray(samples, dtype="<f8").tobytes(), capture_output=True, check=False)
+    completed = subprocess.run(
+        command, input=np.ascontiguousarray(samples, dtype="<f8").tobytes(), capture_output=True, check=False
+    )
     if completed.returncode != 0:
         raise ConfigurationError(f"the driver {binary.name} failed: {completed.stderr.decode(errors='replace')[:200]}")
     return np.frombuffer(completed.stdout, dtype="<f8").reshape(-1, 1 + n_inputs)

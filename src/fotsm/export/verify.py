@@ -107,9 +107,13 @@ class Agreement:
 
     def as_dict(self) -> dict[str, Any]:
         return {
-            "precision": self.precision, "samples": self.samples, "bit_identical": self.bit_identical,
-            "max_relative_difference": self.max_relative, "sign_flips": self.sign_flips,
-            "status_mismatches": self.status_mismatches, "non_ok_samples": self.failed_samples,
+            "precision": self.precision,
+            "samples": self.samples,
+            "bit_identical": self.bit_identical,
+            "max_relative_difference": self.max_relative,
+            "sign_flips": self.sign_flips,
+            "status_mismatches": self.status_mismatches,
+            "non_ok_samples": self.failed_samples,
         }
 
 
@@ -118,8 +122,9 @@ def python_status(error: FotsmError) -> int | None:
     return error.status if isinstance(error, SimulationError) else None
 
 
-def compare(controller: SampledController, c: CController, samples: Iterator[tuple[float, np.ndarray]],
-            state: np.ndarray | None = None) -> Agreement:
+def compare(
+    controller: SampledController, c: CController, samples: Iterator[tuple[float, np.ndarray]], state: np.ndarray | None = None
+) -> Agreement:
     """Feed both the same samples, from `state` (the controller's own by default); count
     the samples where u and the whole state are bit-identical."""
     state = controller.state if state is None else state.copy()
@@ -174,8 +179,9 @@ def trajectory_samples(experiment: Experiment) -> Iterator[tuple[float, np.ndarr
         yield float(result.t[k]), result.x[k].copy()
 
 
-def random_excursions(n_states: int, scale: float, seed: int = 1, count: int = EXCURSIONS,
-                      Ts: float = 1e-3) -> Iterator[tuple[float, np.ndarray]]:
+def random_excursions(
+    n_states: int, scale: float, seed: int = 1, count: int = EXCURSIONS, Ts: float = 1e-3
+) -> Iterator[tuple[float, np.ndarray]]:
     """Random states around the origin (`scale` wide, with jumps), one NaN or infinity every
     `NONFINITE_EVERY` samples, at increasing sample times."""
     generator = np.random.default_rng(seed)
@@ -204,8 +210,11 @@ class LoopOutcome:
 
     def as_dict(self) -> dict[str, Any]:
         return {
-            "band": self.band, "t_conv_1e-3": self.t_conv, "engine_band": self.engine_band,
-            "engine_t_conv_1e-3": self.engine_t_conv, "max_state_difference": self.max_state_difference,
+            "band": self.band,
+            "t_conv_1e-3": self.t_conv,
+            "engine_band": self.engine_band,
+            "engine_t_conv_1e-3": self.engine_t_conv,
+            "max_state_difference": self.max_state_difference,
             "stopped_at_sample": self.stopped,
         }
 
@@ -235,8 +244,12 @@ def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
     if isinstance(controller, TrackingController):
         ours, reference = angle_error_result(ours, controller.reference), angle_error_result(reference, controller.reference)
     return LoopOutcome(
-        residual_band(ours.t, ours.x), convergence_time(ours.t, ours.x, 1e-3),
-        residual_band(reference.t, reference.x), convergence_time(reference.t, reference.x, 1e-3), difference, stopped,
+        residual_band(ours.t, ours.x),
+        convergence_time(ours.t, ours.x, 1e-3),
+        residual_band(reference.t, reference.x),
+        convergence_time(reference.t, reference.x, 1e-3),
+        difference,
+        stopped,
     )
 
 
@@ -273,14 +286,19 @@ class Verification:
 RELATIVE_TOLERANCE = 1e-12
 
 
-def verify_export(controller: SampledController, files: CFiles, experiment: Experiment | None = None,
-                  frozen: bool = False) -> Verification:
+def verify_export(
+    controller: SampledController, files: CFiles, experiment: Experiment | None = None, frozen: bool = False
+) -> Verification:
     """Compile `files` on the host and check them against `controller` (see the module doc);
     the experiment, when given, supplies the measurements and the closed loop."""
     reference = frozen_twin(controller) if frozen and files.law.weights else controller
     state = controller.state
-    trajectory = None if experiment is None else compare(reference, load_c_controller(files), trajectory_samples(experiment), state)
+    trajectory = (
+        None if experiment is None else compare(reference, load_c_controller(files), trajectory_samples(experiment), state)
+    )
     scale = 1.0 if experiment is None else max(1.0, float(np.max(np.abs(experiment.x0))))
-    excursions = compare(reference, load_c_controller(files), random_excursions(controller.n_states, scale, Ts=controller.Ts), state)
+    excursions = compare(
+        reference, load_c_controller(files), random_excursions(controller.n_states, scale, Ts=controller.Ts), state
+    )
     loop = None if experiment is None or frozen else closed_loop(experiment, load_c_controller(files))
     return Verification(trajectory, excursions, loop)

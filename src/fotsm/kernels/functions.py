@@ -48,9 +48,7 @@ class ScalarFunction:
         try:
             value = self.call(t, x)
         except Exception as error:
-            raise ConfigurationError(
-                f"{self.name}(t, x) raised {type(error).__name__} {where}: {error}"
-            ) from None
+            raise ConfigurationError(f"{self.name}(t, x) raised {type(error).__name__} {where}: {error}") from None
         if isinstance(value, bool) or not isinstance(value, Real | np.floating | np.integer):
             raise ConfigurationError(f"{self.name}(t, x) must return a real number; got {value!r} {where}")
         if not math.isfinite(float(value)):
@@ -113,7 +111,5 @@ def _takes_state_first(name: str, function: Callable[..., float]) -> bool:
     positional = [p for p in parameters if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
     required = [p for p in positional if p.default is p.empty]
     if not any(p.kind == p.VAR_POSITIONAL for p in parameters) and (len(positional) < 2 or len(required) > 2):
-        raise ConfigurationError(
-            f"{name} must be a function of (t, x); got one of {len(positional)} positional argument(s)"
-        )
+        raise ConfigurationError(f"{name} must be a function of (t, x); got one of {len(positional)} positional argument(s)")
     return [p.name for p in positional[:2]] == ["x", "t"]

@@ -45,9 +45,7 @@ def reference_counting(value: str | None) -> bool:
     0 or 1 is named in a warning and leaves it off."""
     setting = (value or "0").strip() or "0"
     if setting not in ("0", "1"):
-        warnings.warn(
-            f"{NRT_VARIABLE} must be 0 or 1; got {value!r}: reference counting stays off", FotsmWarning, stacklevel=2
-        )
+        warnings.warn(f"{NRT_VARIABLE} must be 0 or 1; got {value!r}: reference counting stays off", FotsmWarning, stacklevel=2)
     return setting == "1"
 
 
@@ -143,9 +141,7 @@ def compile_cached(function: Callable[..., Any], signature: Any) -> Any:
     return njit(signature, cache=True, error_model="numpy", nogil=True)(function)
 
 
-def try_compile(
-    function: Callable[..., Any], signature: Any, what: str, *, glue: bool = False
-) -> Callable[..., Any]:
+def try_compile(function: Callable[..., Any], signature: Any, what: str, *, glue: bool = False) -> Callable[..., Any]:
     """Return `function` compiled for `signature`, or, if numba cannot, `function` itself.
 
     A user function that numba cannot compile still works, through the Python engine; the
@@ -164,8 +160,7 @@ def try_compile(
         dispatcher.compile(signature)
     except Exception as error:  # numba raises many kinds; any of them means "not compilable"
         warnings.warn(
-            f"{what} could not be compiled by numba ({_first_reason(error)}); the Python engine runs it, "
-            "about 100x slower",
+            f"{what} could not be compiled by numba ({_first_reason(error)}); the Python engine runs it, about 100x slower",
             PerformanceWarning,
             stacklevel=3,
         )
@@ -200,9 +195,7 @@ def interpreted(function: Any, _memo: dict[int, Any] | None = None) -> Callable[
     if key in memo:
         return memo[key]
     namespace = dict(source.__globals__)
-    twin = pytypes.FunctionType(
-        source.__code__, namespace, source.__name__, source.__defaults__, source.__closure__
-    )
+    twin = pytypes.FunctionType(source.__code__, namespace, source.__name__, source.__defaults__, source.__closure__)
     memo[key] = twin
     for name in source.__code__.co_names:
         value = namespace.get(name)

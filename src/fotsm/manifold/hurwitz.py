@@ -73,7 +73,5 @@ def beta_from_poles(poles: Sequence[complex] | np.ndarray) -> np.ndarray:
         raise ConfigurationError(f"poles must all have negative real parts; got {roots.tolist()}")
     coefficients = np.poly(roots)
     if np.max(np.abs(coefficients.imag)) > 1e-9 * np.max(np.abs(coefficients)):
-        raise ConfigurationError(
-            f"complex poles must come in conjugate pairs so that beta is real; got {roots.tolist()}"
-        )
+        raise ConfigurationError(f"complex poles must come in conjugate pairs so that beta is real; got {roots.tolist()}")
     return np.ascontiguousarray(coefficients.real[1:][::-1])

@@ -86,7 +86,11 @@ class JointMetrics:
 
 
 def joint_metrics(
-    result: SimulationResult, reference: SignalVector, transient: float, tol: float, change_at: float | None = None,
+    result: SimulationResult,
+    reference: SignalVector,
+    transient: float,
+    tol: float,
+    change_at: float | None = None,
 ) -> tuple[JointMetrics, ...]:
     """Every joint's metrics, with $e_i = q_i - q_{d,i}$ and $\\tau_i$ its torque:
 
@@ -107,21 +111,25 @@ def joint_metrics(
         recovery = None
         if change_at is not None and np.any(after):
             recovery = max(0.0, _window_time(t[after], errors[after, i], tol) - change)
-        records.append(JointMetrics(
-            joint=i + 1,
-            rms_error=float(np.sqrt(np.mean(errors[steady, i] ** 2))) if np.any(steady) else math.nan,
-            max_error=float(np.max(errors[steady, i])) if np.any(steady) else math.nan,
-            convergence_time=_window_time(t[before], errors[before, i], tol),
-            recovery_time=recovery,
-            chattering=total_variation_rate(t[steady], torque[steady]) if np.count_nonzero(steady) > 1 else math.nan,
-            high_frequency_share=high_frequency_share(torque[steady], result.Ts) if np.any(steady) else math.nan,
-            max_torque=max_abs_control(torque),
-        ))
+        records.append(
+            JointMetrics(
+                joint=i + 1,
+                rms_error=float(np.sqrt(np.mean(errors[steady, i] ** 2))) if np.any(steady) else math.nan,
+                max_error=float(np.max(errors[steady, i])) if np.any(steady) else math.nan,
+                convergence_time=_window_time(t[before], errors[before, i], tol),
+                recovery_time=recovery,
+                chattering=total_variation_rate(t[steady], torque[steady]) if np.count_nonzero(steady) > 1 else math.nan,
+                high_frequency_share=high_frequency_share(torque[steady], result.Ts) if np.any(steady) else math.nan,
+                max_torque=max_abs_control(torque),
+            )
+        )
     return tuple(records)
 
 
 def joint_convergence_times(
-    result: SimulationResult, reference: SignalVector, tolerances: tuple[float, ...],
+    result: SimulationResult,
+    reference: SignalVector,
+    tolerances: tuple[float, ...],
 ) -> list[dict[float, float]]:
     """Per joint, the convergence time of its angle error at each tolerance (inf: not reached)."""
     errors = np.abs(angle_errors(result, reference))

@@ -51,9 +51,7 @@ class RBFNetwork:
     def __init__(self, centres: Sequence[Sequence[float]] | np.ndarray, widths: float | Sequence[float]) -> None:
         nodes = np.array(centres, dtype=np.float64)
         if nodes.ndim != 2 or nodes.shape[0] == 0 or nodes.shape[1] == 0:
-            raise ConfigurationError(
-                f"centres must be a 2-D array of shape (n_nodes, dim); got shape {nodes.shape}"
-            )
+            raise ConfigurationError(f"centres must be a 2-D array of shape (n_nodes, dim); got shape {nodes.shape}")
         if not np.all(np.isfinite(nodes)):
             raise ConfigurationError("centres must be finite")
         if np.ndim(widths) == 0:
@@ -80,7 +78,7 @@ class RBFNetwork:
         `ranges` is one (lo, hi) pair for every input, or a single pair for all of them.
         """
         d = positive_int("dim", dim)
-        l = positive_int("n_nodes", n_nodes)
+        nodes = positive_int("n_nodes", n_nodes)
         bounds = np.array(ranges, dtype=np.float64)
         if bounds.shape == (2,):
             bounds = np.tile(bounds, (d, 1))
@@ -88,9 +86,9 @@ class RBFNetwork:
             raise ConfigurationError(
                 f"ranges must be one (lo, hi) pair with lo < hi, or {d} such pairs; got {np.asarray(ranges).tolist()}"
             )
-        fractions = np.linspace(0.0, 1.0, l) if l > 1 else np.array([0.5])
+        fractions = np.linspace(0.0, 1.0, nodes) if nodes > 1 else np.array([0.5])
         centres = bounds[:, 0] + fractions[:, None] * (bounds[:, 1] - bounds[:, 0])
-        spacing = (bounds[:, 1] - bounds[:, 0]) / max(l - 1, 2)
+        spacing = (bounds[:, 1] - bounds[:, 0]) / max(nodes - 1, 2)
         shared = float(np.linalg.norm(spacing)) if width is None else positive("width", width)
         return cls(centres, shared)
 

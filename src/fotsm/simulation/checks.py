@@ -46,9 +46,7 @@ def check_plant(plant: Any, x: Any = None, u: Any = None, t: float = 0.0) -> Non
         raise _problem(name, "integrate() over a short sample does not follow the rhs")
 
 
-def check_controller(
-    controller: Any, x: Any = None, t: float = 0.0, n_steps: int = 10, plant: PlantLike | None = None
-) -> None:
+def check_controller(controller: Any, x: Any = None, t: float = 0.0, n_steps: int = 10, plant: PlantLike | None = None) -> None:
     """Check a controller from the state x (ones by default): finite controls of the right size,
     the same sequence after `reset()`, x left unchanged, and the compiled engine agreeing with
     `step()` over `n_steps` samples on `plant` (by default a chain of integrators, for a
@@ -60,7 +58,8 @@ def check_controller(
         raise _problem(name, "its law's params and state must be float64 arrays")
     if not _logs_sliding_variables(parts.log_names, controller.n_inputs):
         raise _problem(
-            name, f"its logged signals must start with 's' (one input) or hold s1..s{controller.n_inputs} (one per "
+            name,
+            f"its logged signals must start with 's' (one input) or hold s1..s{controller.n_inputs} (one per "
             f"input, or none for a law without a sliding variable); got {parts.log_names}",
         )
     state = np.ones(controller.n_states) if x is None else vector("x", x, controller.n_states)

@@ -129,14 +129,22 @@ def manipulator_experiment(
         params["model_scale"] = scale
     law = build_controller(name, arm, positive("Ts", Ts), **params)  # the model knows no payload change
     return Experiment(
-        plant, law, initial_state(x0, arm.n_joints), positive("T", T), substeps=positive_int("substeps", substeps),
-        name=name, description=f"{name} on the {plant.name}",
+        plant,
+        law,
+        initial_state(x0, arm.n_joints),
+        positive("T", T),
+        substeps=positive_int("substeps", substeps),
+        name=name,
+        description=f"{name} on the {plant.name}",
     )
 
 
 def tracking_figure(
-    result: SimulationResult, reference: SignalVector, title: str,
-    payload_change: PayloadChange | None = None, tol: float = TOLERANCE,
+    result: SimulationResult,
+    reference: SignalVector,
+    title: str,
+    payload_change: PayloadChange | None = None,
+    tol: float = TOLERANCE,
 ) -> Figure:
     """Joint angles against the reference, |tracking errors| on a log scale, and the torques."""
     n = reference.size
@@ -185,7 +193,13 @@ def figure_name(controller: str) -> str:
 
 
 def run_one(
-    controller: str, out_dir: Path, *, payload_change: PayloadChange | None, model_scale: float, Ts: float, T: float,
+    controller: str,
+    out_dir: Path,
+    *,
+    payload_change: PayloadChange | None,
+    model_scale: float,
+    Ts: float,
+    T: float,
     x0: Sequence[float] = FENG_INITIAL_STATE,
 ) -> ManipulatorOutcome:
     """Simulate one controller, measure it and write its figure."""
@@ -195,7 +209,8 @@ def run_one(
     scale_note = f", nominal model x {model_scale:g}" if controller in WITH_MODEL and model_scale != 1.0 else ""
     _io.save_figure(
         tracking_figure(result, reference, f"{controller} on the two-link arm{scale_note}", payload_change),
-        out_dir / figure_name(controller), dpi=100,
+        out_dir / figure_name(controller),
+        dpi=100,
     )
     change_at = None if payload_change is None else payload_change.at
     metrics = joint_metrics(result, reference, TRANSIENT, TOLERANCE, change_at)
@@ -220,7 +235,12 @@ def render_table(outcomes: Iterable[ManipulatorOutcome], payload_change: Payload
 
 
 def render_report(
-    outcomes: Sequence[ManipulatorOutcome], *, payload_change: PayloadChange | None, model_scale: float, Ts: float, T: float,
+    outcomes: Sequence[ManipulatorOutcome],
+    *,
+    payload_change: PayloadChange | None,
+    model_scale: float,
+    Ts: float,
+    T: float,
     x0: Sequence[float] = FENG_INITIAL_STATE,
 ) -> str:
     """report.md: the setting, the table and the figures."""
@@ -278,4 +298,3 @@ def run_manipulator(
     report = render_report(outcomes, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T, x0=x0)
     _io.write_text(folder / "report.md", report)
     return outcomes
-

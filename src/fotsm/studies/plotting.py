@@ -41,9 +41,7 @@ def states_figure(result: SimulationResult, title: str, tols: Sequence[float] = 
     return figure
 
 
-def control_figure(
-    result: SimulationResult, title: str, reference_range: tuple[float, float] | None = None
-) -> Figure:
+def control_figure(result: SimulationResult, title: str, reference_range: tuple[float, float] | None = None) -> Figure:
     """The control against time; `reference_range` (e.g. a paper figure's axis) as dashed lines."""
     figure = Figure(figsize=(7.5, 3.8), layout="constrained")
     axis = figure.subplots()

@@ -92,8 +92,7 @@ def judge(claim: PaperClaim, metrics: RunMetrics) -> tuple[bool, str]:
     share = metrics.max_jump_u / metrics.max_abs_u if metrics.max_abs_u > 0 else 0.0
     continuous = share <= CONTINUITY_SHARE
     reasons.append(
-        f"largest step of u {metrics.max_jump_u:.3g} = {100 * share:.2g}% of max|u| "
-        f"({'continuous' if continuous else 'a jump'})"
+        f"largest step of u {metrics.max_jump_u:.3g} = {100 * share:.2g}% of max|u| ({'continuous' if continuous else 'a jump'})"
     )
     return converged and continuous, "; ".join(reasons)
 
@@ -134,11 +133,13 @@ def write_figures(result: SimulationResult, outcome: CaseOutcome, out_dir: Path)
     label = f"Case {outcome.case} ({outcome.controller})"
     _io.save_figure(
         states_figure(result, f"{label}: states (paper Fig. {state_number})", TOLERANCES),
-        out_dir / outcome.figures[0], dpi=120,
+        out_dir / outcome.figures[0],
+        dpi=120,
     )
     _io.save_figure(
         control_figure(result, f"{label}: control (paper Fig. {control_number})", outcome.claim.figure_u_axis),
-        out_dir / outcome.figures[1], dpi=120,
+        out_dir / outcome.figures[1],
+        dpi=120,
     )
 
 

@@ -88,7 +88,9 @@ def write_trajectory(result: SimulationResult, path: Path) -> None:
     """Every signal at every sample, one column each, as CSV (12 significant digits)."""
     columns = result.columns()
     table = np.column_stack(list(columns.values()))
-    _io.write_with(path, lambda stream: np.savetxt(stream, table, fmt="%.12g", delimiter=",", header=",".join(columns), comments=""))
+    _io.write_with(
+        path, lambda stream: np.savetxt(stream, table, fmt="%.12g", delimiter=",", header=",".join(columns), comments="")
+    )
 
 
 def run_experiment_file(path: str | Path, out_dir: str | Path | None = None) -> FileRun:

@@ -132,7 +132,8 @@ class Plant:
         if not math.isfinite(state.sum()):
             raise NonFiniteError(
                 f"the state became non-finite over [{t:g}, {t + Ts:g}] s from x = {format_array(x)}, u = {format_array(u)}",
-                t=float(t), x=np.array(x, dtype=np.float64),
+                t=float(t),
+                x=np.array(x, dtype=np.float64),
             )
         return state
 

@@ -189,7 +189,12 @@ def _check(node: ast.AST, depth: int, names: _Names, refuse) -> None:  # type: i
             refuse(f"dunder names such as {node.id!r} are not allowed{where}")
         if node.id in FUNCTIONS:
             refuse(f"the function {node.id!r} must be called, as {node.id}(...){where}")
-        if node.id not in CONSTANTS and node.id != "t" and node.id not in names.parameters and _state_index(node.id, names.n_states) is None:
+        if (
+            node.id not in CONSTANTS
+            and node.id != "t"
+            and node.id not in names.parameters
+            and _state_index(node.id, names.n_states) is None
+        ):
             refuse(f"unknown name {node.id!r}{where}; allowed: {names.allowed()}")
     elif isinstance(node, ast.BinOp):
         if type(node.op) not in OPERATORS:
@@ -257,4 +262,3 @@ class _Emitter:
             index = self.parameters.index(name)
             return f"params[{index}]" if self.values is None else repr(self.values[index])
         return f"x[{int(name[1:]) - 1}]"
-

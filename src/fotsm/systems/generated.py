@@ -71,7 +71,12 @@ def chain_module_source(order: int, parts: Mapping[str, Expression]) -> str:
     for name in ("f", "d", "b"):
         expression = parts[name]
         lines += [
-            "", _comment(expression), "@kernel", f"def {name}(t, x, params):", f"    return {expression.python_source()}", "",
+            "",
+            _comment(expression),
+            "@kernel",
+            f"def {name}(t, x, params):",
+            f"    return {expression.python_source()}",
+            "",
         ]
     lines += [
         "",
@@ -92,15 +97,17 @@ def chain_module_source(order: int, parts: Mapping[str, Expression]) -> str:
 
 def scalar_module_source(expression: Expression, parameter_values: Sequence[float]) -> str:
     """A module with `function(t, x)`, the expression with its parameters fixed at the values."""
-    return "\n".join([
-        _HEADER,
-        "",
-        _comment(expression),
-        "@njit(**JIT_OPTIONS)",
-        "def function(t, x):",
-        f"    return {expression.python_source(parameter_values)}",
-        "",
-    ])
+    return "\n".join(
+        [
+            _HEADER,
+            "",
+            _comment(expression),
+            "@njit(**JIT_OPTIONS)",
+            "def function(t, x):",
+            f"    return {expression.python_source(parameter_values)}",
+            "",
+        ]
+    )
 
 
 def load_generated(source: str) -> ModuleType:

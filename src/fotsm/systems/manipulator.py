@@ -16,6 +16,7 @@ docstring for the model as published, its oddities and the model used here.
 from __future__ import annotations
 
 import functools
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -88,8 +89,11 @@ class Link(Replaceable):
         """The link with mass, inertias and friction multiplied by `factor` (lengths kept)."""
         gain = positive("factor", factor)
         return self.replace(
-            mass=gain * self.mass, inertia=gain * self.inertia, rotor_inertia=gain * self.rotor_inertia,  # type: ignore[operator]
-            viscous=gain * self.viscous, coulomb=gain * self.coulomb,
+            mass=gain * self.mass,
+            inertia=gain * self.inertia,
+            rotor_inertia=gain * self.rotor_inertia,  # type: ignore[operator]
+            viscous=gain * self.viscous,
+            coulomb=gain * self.coulomb,
         )
 
 
@@ -104,16 +108,14 @@ def payload_schedule(payload: PayloadLike) -> tuple[tuple[float, float], ...]:
     try:
         entries = [(float(time), float(mass)) for time, mass in payload]  # type: ignore[union-attr]
     except (TypeError, ValueError):
-        raise ConfigurationError(
-            f"payload must be a mass (kg) or a sequence of (time, mass) pairs; got {payload!r}"
-        ) from None
+        raise ConfigurationError(f"payload must be a mass (kg) or a sequence of (time, mass) pairs; got {payload!r}") from None
     if not entries:
         raise ConfigurationError("payload schedule must not be empty")
     for time, mass in entries:
         real_number("payload time", time)
         non_negative("payload mass", mass)
     times = [time for time, _ in entries]
-    if any(later <= earlier for earlier, later in zip(times, times[1:], strict=False)):
+    if any(later <= earlier for earlier, later in itertools.pairwise(times)):
         raise ConfigurationError(f"payload schedule times must increase strictly; got {times}")
     return tuple(entries)
 
@@ -166,8 +168,11 @@ class PlanarManipulator(Plant):
 
     def _pack(self) -> np.ndarray:
         header = dict(
-            joints=len(self.links), gravity=self.gravity, coulomb_velocity=self.coulomb_velocity,
-            payload_entries=len(self.payload), disturbance=NO_DISTURBANCE,
+            joints=len(self.links),
+            gravity=self.gravity,
+            coulomb_velocity=self.coulomb_velocity,
+            payload_entries=len(self.payload),
+            disturbance=NO_DISTURBANCE,
         )
         if self.disturbance is not None:
             header["disturbance"] = PARAMS.start("disturbance_signal", **header)
@@ -193,8 +198,12 @@ class PlanarManipulator(Plant):
     def config(self) -> dict[str, Any]:
         """The constructor's arguments: links, gravity, payload, disturbance, coulomb_velocity, name."""
         return {
-            "links": self.links, "gravity": self.gravity, "payload": self.payload, "disturbance": self.disturbance,
-            "coulomb_velocity": self.coulomb_velocity, "name": self.name,
+            "links": self.links,
+            "gravity": self.gravity,
+            "payload": self.payload,
+            "disturbance": self.disturbance,
+            "coulomb_velocity": self.coulomb_velocity,
+            "name": self.name,
         }
 
     def replace(self, **changes: Any) -> PlanarManipulator:
@@ -311,9 +320,10 @@ def feng_two_link_arm() -> PlanarManipulator:
     return PlanarManipulator(links, gravity=9.81, disturbance=feng_disturbance(), name="two-link arm (Feng, Yu, Man 2002)")
 
 
-def uniform_arm(n: int, *, mass: float = 1.0, length: float = 0.5, gravity: float = 9.81, **link_options: Any) -> PlanarManipulator:
+def uniform_arm(
+    n: int, *, mass: float = 1.0, length: float = 0.5, gravity: float = 9.81, **link_options: Any
+) -> PlanarManipulator:
     """n equal uniform links (rods of `mass` and `length`), for examples and tests."""
     count = positive_int("n", n)
     links = tuple(Link(mass=mass, length=length, **link_options) for _ in range(count))
     return PlanarManipulator(links, gravity=gravity, name=f"{count}-link uniform arm")
-

@@ -41,7 +41,11 @@ LINK_FIELDS = ("mass", "length", "com", "inertia", "rotor_inertia", "viscous", "
 LINK_BLOCKS = len(LINK_FIELDS)
 NO_DISTURBANCE = -1.0  # the "disturbance" field when there is none
 PARAMS = Layout(
-    "joints", "gravity", "coulomb_velocity", "payload_entries", "disturbance",
+    "joints",
+    "gravity",
+    "coulomb_velocity",
+    "payload_entries",
+    "disturbance",
     blocks=(
         *(Block(name, "joints") for name in LINK_FIELDS),
         Block("payload_times", "payload_entries"),
@@ -61,8 +65,12 @@ def link_blocks(params):  # type: ignore[no-untyped-def]
     n = int(params[P_JOINTS])
     at = HEADER
     return (
-        params[at : at + n], params[at + n : at + 2 * n], params[at + 2 * n : at + 3 * n],
-        params[at + 3 * n : at + 4 * n], params[at + 4 * n : at + 5 * n], params[at + 5 * n : at + 6 * n],
+        params[at : at + n],
+        params[at + n : at + 2 * n],
+        params[at + 2 * n : at + 3 * n],
+        params[at + 3 * n : at + 4 * n],
+        params[at + 4 * n : at + 5 * n],
+        params[at + 5 * n : at + 6 * n],
         params[at + 6 * n : at + 7 * n],
     )
 
@@ -107,7 +115,7 @@ def mass_matrix(params, t, q, out):  # type: ignore[no-untyped-def]
     Links are visited from the tip, carrying the mass beyond: $s_k$ and $a_{kk}$ of link k,
     then $a_{jk} = l_j s_k$ for the links j < k before it."""
     n = int(params[P_JOINTS])
-    mass, length, com, inertia, rotor, viscous, coulomb = link_blocks(params)
+    mass, length, com, inertia, rotor, _viscous, _coulomb = link_blocks(params)
     beyond = payload_mass(params, t)
     for k in range(n - 1, -1, -1):
         moment = mass[k] * com[k] + beyond * length[k]
@@ -131,7 +139,7 @@ def coriolis_gravity_torques(params, t, q, qd, out):  # type: ignore[no-untyped-
     $g\\,s_k\\cos\\theta_k + \\sum_j a_{kj}\\sin(\\theta_k - \\theta_j)\\,\\omega_j^2$, summed pair by
     pair from the tip, then $L^T$."""
     n = int(params[P_JOINTS])
-    mass, length, com, inertia, rotor, viscous, coulomb = link_blocks(params)
+    mass, length, com, _inertia, _rotor, _viscous, _coulomb = link_blocks(params)
     beyond = payload_mass(params, t)
     for j in range(n):
         out[j] = 0.0
@@ -157,7 +165,7 @@ def coriolis_gravity_torques(params, t, q, qd, out):  # type: ignore[no-untyped-
 def add_friction_torques(params, qd, out):  # type: ignore[no-untyped-def]
     """out += F(q'): viscous plus Coulomb friction, the sign smoothed over v_c."""
     n = int(params[P_JOINTS])
-    mass, length, com, inertia, rotor, viscous, coulomb = link_blocks(params)
+    _mass, _length, _com, _inertia, _rotor, viscous, coulomb = link_blocks(params)
     smoothing = params[P_COULOMB_VELOCITY]
     for j in range(n):
         out[j] += viscous[j] * qd[j]

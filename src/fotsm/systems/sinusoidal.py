@@ -77,7 +77,12 @@ class SinusoidallyDisturbedChain(Plant):
     def with_disturbance(self, amplitude: float, frequency: float) -> SinusoidallyDisturbedChain:
         """The same plant (the same compiled rhs) with another disturbance."""
         return SinusoidallyDisturbedChain(
-            self.order, self.f.source, self.b.source, amplitude=amplitude, frequency=frequency, name=self.name  # type: ignore[arg-type]
+            self.order,
+            self.f.source,
+            self.b.source,
+            amplitude=amplitude,
+            frequency=frequency,
+            name=self.name,  # type: ignore[arg-type]
         )
 
     def check(self, t: float, x: np.ndarray) -> None:

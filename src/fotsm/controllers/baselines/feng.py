@@ -58,7 +58,12 @@ from fotsm.manifold.surface import FOTSMManifold
 #: The law's parameters: n, Ts, the switching gain k_d + k_T + eta, the filter's e^{-T Ts} and
 #: input gain, the derivative estimator's (mode, coefficient, initial), then the manifold.
 PARAMS = Layout(
-    "order", "Ts", "gain", "filter", "filter_gain", *ESTIMATOR.fields,
+    "order",
+    "Ts",
+    "gain",
+    "filter",
+    "filter_gain",
+    *ESTIMATOR.fields,
     blocks=(Block("beta", "order"), Block("alphas", "order")),
 )
 P_ORDER, P_TS, P_GAIN, P_FILTER, P_FILTER_GAIN, P_ESTIMATOR = PARAMS.offsets(
@@ -119,9 +124,14 @@ class FengFOTSMController(KnownModelController):
         pole = non_negative("T", T)
         self.switching_gain = non_negative("k_d", k_d) + non_negative("k_T", k_T) + positive("eta", eta)
         params = PARAMS.pack(
-            order=manifold.order, Ts=period, gain=self.switching_gain, filter=math.exp(-pole * period),
+            order=manifold.order,
+            Ts=period,
+            gain=self.switching_gain,
+            filter=math.exp(-pole * period),
             filter_gain=-math.expm1(-pole * period) / pole if pole > 0 else period,
-            **estimator_fields(derivative, period), beta=manifold.beta, alphas=manifold.alphas,
+            **estimator_fields(derivative, period),
+            beta=manifold.beta,
+            alphas=manifold.alphas,
         )
         self.manifold = manifold
         super().__init__(
@@ -134,7 +144,15 @@ class FengFOTSMController(KnownModelController):
             Ts=period,
             n_states=manifold.order,
             config=dict(
-                manifold=manifold, f=f, b=b, T=T, k_d=k_d, k_T=k_T, eta=eta, Ts=Ts,
-                derivative=derivative, initial_un=initial_un,
+                manifold=manifold,
+                f=f,
+                b=b,
+                T=T,
+                k_d=k_d,
+                k_T=k_T,
+                eta=eta,
+                Ts=Ts,
+                derivative=derivative,
+                initial_un=initial_un,
             ),
         )

@@ -151,6 +151,13 @@ class LinearSurfaceController(KnownModelController):
     ) -> None:
         self.c = surface_gains(c)
         super().__init__(
-            law=law, params=layout.pack(**header, c=self.c), initial_state=initial_state, log_names=log_names,
-            f=f, b=b, Ts=Ts, n_states=self.c.size + 1, config=config,
+            law=law,
+            params=layout.pack(**header, c=self.c),
+            initial_state=initial_state,
+            log_names=log_names,
+            f=f,
+            b=b,
+            Ts=Ts,
+            n_states=self.c.size + 1,
+            config=config,
         )

@@ -76,7 +76,14 @@ class LinearSlidingModeController(LinearSurfaceController):
     ) -> None:
         self.boundary_layer = None if boundary_layer is None else positive("boundary_layer", boundary_layer)
         super().__init__(
-            c, layout=PARAMS, header=dict(K=positive("K", K), q=non_negative("q", q), boundary_layer=self.boundary_layer or 0.0),
-            law=linear_smc_law, initial_state=np.zeros(0), log_names=("s",), f=f, b=b, Ts=Ts,
+            c,
+            layout=PARAMS,
+            header=dict(K=positive("K", K), q=non_negative("q", q), boundary_layer=self.boundary_layer or 0.0),
+            law=linear_smc_law,
+            initial_state=np.zeros(0),
+            log_names=("s",),
+            f=f,
+            b=b,
+            Ts=Ts,
             config=dict(c=c, K=K, q=q, boundary_layer=boundary_layer, f=f, b=b, Ts=Ts),
         )

@@ -86,8 +86,14 @@ class SuperTwistingController(LinearSurfaceController):
         initial_w: float = 0.0,
     ) -> None:
         super().__init__(
-            c, layout=PARAMS, header=dict(Ts=positive("Ts", Ts), k1=positive("k1", k1), k2=positive("k2", k2)),
-            law=super_twisting_law, initial_state=STATE.pack(w=real_number("initial_w", initial_w)),
-            log_names=("s", "w"), f=f, b=b, Ts=Ts,
+            c,
+            layout=PARAMS,
+            header=dict(Ts=positive("Ts", Ts), k1=positive("k1", k1), k2=positive("k2", k2)),
+            law=super_twisting_law,
+            initial_state=STATE.pack(w=real_number("initial_w", initial_w)),
+            log_names=("s", "w"),
+            f=f,
+            b=b,
+            Ts=Ts,
             config=dict(c=c, k1=k1, k2=k2, f=f, b=b, Ts=Ts, initial_w=initial_w),
         )

@@ -88,15 +88,29 @@ class _ModelBaseline(TrackingController):
     needs = ("reference q_d and its derivatives", "nominal model M, C, G, F")
 
     def _build(
-        self, law: object, reference: SignalVector, model: PlanarManipulator, layout: Layout,
-        gains: dict[str, list[float]], log_names: tuple[str, ...], Ts: float, config: dict[str, object],
+        self,
+        law: object,
+        reference: SignalVector,
+        model: PlanarManipulator,
+        layout: Layout,
+        gains: dict[str, list[float]],
+        log_names: tuple[str, ...],
+        Ts: float,
+        config: dict[str, object],
     ) -> None:
         prepare_params = tracking_params(reference, 2, model)
         m = reference.size
         params = layout.pack(joints=m, **gains)
         parts = LawParts(
-            law=law, params=params, initial_state=np.zeros(0), work_size=m, log_names=log_names,  # type: ignore[arg-type]
-            n_inputs=m, prepare=track_with_model, prepare_params=prepare_params, z_size=model_z_size(m),
+            law=law,
+            params=params,
+            initial_state=np.zeros(0),
+            work_size=m,
+            log_names=log_names,  # type: ignore[arg-type]
+            n_inputs=m,
+            prepare=track_with_model,
+            prepare_params=prepare_params,
+            z_size=model_z_size(m),
         )
         self.model = model
         self._set_tracking(reference, 2)
@@ -108,14 +122,25 @@ class ComputedTorquePD(_ModelBaseline):
     per joint): the error dynamics of an exact model are e'' + kd e' + kp e = 0 per joint."""
 
     def __init__(
-        self, reference: SignalVector, model: PlanarManipulator, *, kp: float | Sequence[float],
-        kd: float | Sequence[float], Ts: float,
+        self,
+        reference: SignalVector,
+        model: PlanarManipulator,
+        *,
+        kp: float | Sequence[float],
+        kd: float | Sequence[float],
+        Ts: float,
     ) -> None:
         m = require_reference(reference).size
         kps = [positive("kp", v) for v in per_joint("kp", kp, m)]
         kds = [positive("kd", v) for v in per_joint("kd", kd, m)]
         self._build(
-            computed_torque_law, reference, model, PD_PARAMS, dict(kp=kps, kd=kds), (), Ts,
+            computed_torque_law,
+            reference,
+            model,
+            PD_PARAMS,
+            dict(kp=kps, kd=kds),
+            (),
+            Ts,
             dict(reference=reference, model=model, kp=kp, kd=kd, Ts=Ts),
         )
 
@@ -125,8 +150,14 @@ class JointLinearSMC(_ModelBaseline):
     layer `boundary_layer` >= 0 (numbers or one per joint; 0 is the discontinuous sgn)."""
 
     def __init__(
-        self, reference: SignalVector, model: PlanarManipulator, *, lam: float | Sequence[float],
-        k: float | Sequence[float], Ts: float, boundary_layer: float | Sequence[float] = 0.0,
+        self,
+        reference: SignalVector,
+        model: PlanarManipulator,
+        *,
+        lam: float | Sequence[float],
+        k: float | Sequence[float],
+        Ts: float,
+        boundary_layer: float | Sequence[float] = 0.0,
     ) -> None:
         m = require_reference(reference).size
         slopes = [positive("lam", v) for v in per_joint("lam", lam, m)]
@@ -134,6 +165,12 @@ class JointLinearSMC(_ModelBaseline):
         layers = [non_negative("boundary_layer", v) for v in per_joint("boundary_layer", boundary_layer, m)]
         log_names = tuple(f"s{i}" for i in range(1, m + 1))
         self._build(
-            linear_smc_law, reference, model, SMC_PARAMS, dict(lam=slopes, k=gains, boundary_layer=layers), log_names, Ts,
+            linear_smc_law,
+            reference,
+            model,
+            SMC_PARAMS,
+            dict(lam=slopes, k=gains, boundary_layer=layers),
+            log_names,
+            Ts,
             dict(reference=reference, model=model, lam=lam, k=k, Ts=Ts, boundary_layer=boundary_layer),
         )

@@ -57,7 +57,8 @@ from fotsm.systems.manipulator import PlanarManipulator
 #: each joint's block starts in the parameters, the state and the work array, and where the
 #: last ends), then the joints' own law parameters.
 JOINTS = Layout(
-    "joints", "order",
+    "joints",
+    "order",
     blocks=(
         Block("params_table", lambda h: int(h["joints"]) + 1),
         Block("state_table", lambda h: int(h["joints"]) + 1),
@@ -97,7 +98,12 @@ def decentralised_model_free_law(t, z, params, state, work, u, log):  # type: ig
     for i in range(m):
         joint_params, joint_state, joint_work = joint_views(params, state, work, i)
         status = model_free_law(
-            t, z[r * i : r * (i + 1)], joint_params, joint_state, joint_work, u[i : i + 1],
+            t,
+            z[r * i : r * (i + 1)],
+            joint_params,
+            joint_state,
+            joint_work,
+            u[i : i + 1],
             log[JOINT_LOGS * i : JOINT_LOGS * (i + 1)],
         )
         if status != Status.OK:
@@ -124,7 +130,12 @@ def multi_joint_model_based_law(t, z, params, state, work, u, log):  # type: ign
         chain[r + 1] = 1.0
         joint_params, joint_state, joint_work = joint_views(params, state, work, i)
         status = model_based_law(
-            t, chain, joint_params, joint_state, joint_work, virtual[i : i + 1],
+            t,
+            chain,
+            joint_params,
+            joint_state,
+            joint_work,
+            virtual[i : i + 1],
             log[JOINT_LOGS * i : JOINT_LOGS * (i + 1)],
         )
         if status != Status.OK:
@@ -136,9 +147,7 @@ def multi_joint_model_based_law(t, z, params, state, work, u, log):  # type: ign
     return Status.OK
 
 
-def stack_joint_laws(
-    joints: Sequence[LawParts], order: int, leading_work: int
-) -> tuple[np.ndarray, np.ndarray, int]:
+def stack_joint_laws(joints: Sequence[LawParts], order: int, leading_work: int) -> tuple[np.ndarray, np.ndarray, int]:
     """The stacked law parameters, initial state and work size of per-joint law parts: a
     header, the tables of each joint's block offsets, then the blocks in joint order."""
     m = len(joints)
@@ -148,7 +157,8 @@ def stack_joint_laws(
 
     work_table = offsets([p.work_size for p in joints], leading_work)
     params = JOINTS.pack(
-        joints=m, order=order,
+        joints=m,
+        order=order,
         params_table=offsets([p.params.size for p in joints], JOINTS.start("joint_params", joints=m, order=order)),
         state_table=offsets([p.initial_state.size for p in joints], 0),
         work_table=work_table,
@@ -201,18 +211,33 @@ class MultiJointFOTSM(TrackingController):
     networks: list[RBFNetwork]
 
     def _build(
-        self, law: object, joints: tuple[list[LawParts], list[FOTSMManifold], list[RBFNetwork]], *,
-        reference: SignalVector, leading_work: int, prepare: object, prepare_params: np.ndarray, z_size: int,
-        Ts: float, config: dict[str, Any],
+        self,
+        law: object,
+        joints: tuple[list[LawParts], list[FOTSMManifold], list[RBFNetwork]],
+        *,
+        reference: SignalVector,
+        leading_work: int,
+        prepare: object,
+        prepare_params: np.ndarray,
+        z_size: int,
+        Ts: float,
+        config: dict[str, Any],
     ) -> None:
         """Stack the joints' law parts (`_joint_parts`) under `law`, and set up the controller."""
         parts, self.manifolds, self.networks = joints
         m, order = reference.size, self.manifolds[0].order
         params, state, work_size = stack_joint_laws(parts, order, leading_work)
         stacked = LawParts(
-            law=law, params=params, initial_state=state, work_size=work_size,  # type: ignore[arg-type]
-            log_names=adaptive_log_names(m), n_inputs=m, prepare=prepare, prepare_params=prepare_params,  # type: ignore[arg-type]
-            z_size=z_size, state_names=joint_state_names(parts),
+            law=law,
+            params=params,
+            initial_state=state,
+            work_size=work_size,  # type: ignore[arg-type]
+            log_names=adaptive_log_names(m),
+            n_inputs=m,
+            prepare=prepare,
+            prepare_params=prepare_params,  # type: ignore[arg-type]
+            z_size=z_size,
+            state_names=joint_state_names(parts),
         )
         self._set_tracking(reference, order)
         super().__init__(Ts=Ts, n_states=m * order, parts=stacked, config=config)
@@ -253,16 +278,39 @@ class DecentralisedModelFreeController(MultiJointFOTSM):
     ) -> None:
         m = require_reference(reference).size
         joints = _joint_parts(
-            model_free_law, m, manifold, network, ("initial_u", initial_u), Ts=Ts, k_eta=k_eta, gamma=gamma,
-            chi=chi, derivative=derivative, initial_weights=None, integral_name="u_filter",
+            model_free_law,
+            m,
+            manifold,
+            network,
+            ("initial_u", initial_u),
+            Ts=Ts,
+            k_eta=k_eta,
+            gamma=gamma,
+            chi=chi,
+            derivative=derivative,
+            initial_weights=None,
+            integral_name="u_filter",
         )
         order = joints[1][0].order
         self._build(
-            decentralised_model_free_law, joints, reference=reference, leading_work=0, prepare=track_errors,
-            prepare_params=tracking_params(reference, order), z_size=m * order, Ts=Ts,
+            decentralised_model_free_law,
+            joints,
+            reference=reference,
+            leading_work=0,
+            prepare=track_errors,
+            prepare_params=tracking_params(reference, order),
+            z_size=m * order,
+            Ts=Ts,
             config=dict(
-                reference=reference, manifold=manifold, network=network, k_eta=k_eta, gamma=gamma, chi=chi,
-                Ts=Ts, derivative=derivative, initial_u=initial_u,
+                reference=reference,
+                manifold=manifold,
+                network=network,
+                k_eta=k_eta,
+                gamma=gamma,
+                chi=chi,
+                Ts=Ts,
+                derivative=derivative,
+                initial_u=initial_u,
             ),
         )
 
@@ -295,17 +343,40 @@ class MultiJointModelBasedController(MultiJointFOTSM):
         prepare_params = tracking_params(reference, 2, model)
         m = reference.size
         joints = _joint_parts(
-            model_based_law, m, manifold, network, ("initial_u2", initial_u2), Ts=Ts, k_eta=k_eta, gamma=gamma,
-            chi=0.0, derivative=derivative, initial_weights=None, integral_name="u2",
+            model_based_law,
+            m,
+            manifold,
+            network,
+            ("initial_u2", initial_u2),
+            Ts=Ts,
+            k_eta=k_eta,
+            gamma=gamma,
+            chi=0.0,
+            derivative=derivative,
+            initial_weights=None,
+            integral_name="u2",
         )
         if joints[1][0].order != 2:
             raise ConfigurationError(f"a manipulator's joints have order 2; the manifold has order {joints[1][0].order}")
         self.model = model
         self._build(
-            multi_joint_model_based_law, joints, reference=reference, leading_work=m + 4 * m,  # v, then each [e, e', 0, 1]
-            prepare=track_with_model, prepare_params=prepare_params, z_size=model_z_size(m), Ts=Ts,
+            multi_joint_model_based_law,
+            joints,
+            reference=reference,
+            leading_work=m + 4 * m,  # v, then each [e, e', 0, 1]
+            prepare=track_with_model,
+            prepare_params=prepare_params,
+            z_size=model_z_size(m),
+            Ts=Ts,
             config=dict(
-                reference=reference, model=model, manifold=manifold, network=network, k_eta=k_eta,
-                gamma=gamma, Ts=Ts, derivative=derivative, initial_u2=initial_u2,
+                reference=reference,
+                model=model,
+                manifold=manifold,
+                network=network,
+                k_eta=k_eta,
+                gamma=gamma,
+                Ts=Ts,
+                derivative=derivative,
+                initial_u2=initial_u2,
             ),
         )

@@ -36,7 +36,9 @@ NO_MODEL = -1.0
 #: The `prepare` parameters: m, the order r, the offset of the model's parameters (`NO_MODEL`
 #: without one), then the packed reference and, with a model, the model's parameters.
 TRACKING = Layout(
-    "joints", "order", "model",
+    "joints",
+    "order",
+    "model",
     blocks=(
         Block("reference", lambda h: None if h["model"] == NO_MODEL else int(h["model"]) - TRACKING.size),
         Block("model_params", lambda h: 0 if h["model"] == NO_MODEL else None),
@@ -116,9 +118,7 @@ def tracking_params(reference: SignalVector, order: int, model: PlanarManipulato
     if not isinstance(model, PlanarManipulator):
         raise ConfigurationError(f"model must be a PlanarManipulator (the nominal model); got {model!r}")
     if model.n_joints != reference.size:
-        raise ConfigurationError(
-            f"the model has {model.n_joints} joints but the reference has {reference.size} components"
-        )
+        raise ConfigurationError(f"the model has {model.n_joints} joints but the reference has {reference.size} components")
     return TRACKING.pack(
         joints=reference.size, order=order, model=T_HEADER + packed.size, reference=packed, model_params=model.params
     )

@@ -30,8 +30,11 @@ from fotsm.export.models import MODEL_INPUT, model_code
 from fotsm.export.precision import Precision
 from fotsm.export.program import LawCode
 
-KNOWN_MODEL_STEP = MODEL_INPUT + """    status = ${p}_law(z, &next, out);
+KNOWN_MODEL_STEP = (
+    MODEL_INPUT
+    + """    status = ${p}_law(z, &next, out);
 """
+)
 
 LINEAR_SURFACE = """
 /* s = x_n + sum_{i<n} c_i x_i, and the state's part of s', sum_{i<n} c_i x_{i+1}. */
@@ -173,49 +176,82 @@ def _feng(controller: FengFOTSMController, precision: Precision, prefix: str) ->
     gain = -math.expm1(-pole * period) / pole if pole > 0 else period
     values = {
         "derivative_design": derivative_initialiser(config["derivative"], period, precision),
-        "gain": precision.literal(controller.switching_gain), "filter": precision.literal(decay),
+        "gain": precision.literal(controller.switching_gain),
+        "filter": precision.literal(decay),
         "filter_gain": precision.literal(gain),
     }
     data = const_array(f"{prefix}_beta", controller.manifold.beta, precision, "beta_1..beta_n of Eq. (2)")
     data += const_array(f"{prefix}_alphas", controller.manifold.alphas, precision, "alpha_1..alpha_n of Eq. (3)")
     baseline = Baseline(
-        "Feng, Han and Yu's full-order sliding mode controller", "Feng, Han, Yu, Automatica 50 (2014)", FENG,
+        "Feng, Han and Yu's full-order sliding mode controller",
+        "Feng, Han, Yu, Automatica 50 (2014)",
+        FENG,
         f"    {prefix}_real memory[3]; /* x_n' estimator: seen, previous x_n, previous estimate */\n"
         f"    {prefix}_real u_n;       /* the filter u_n' + T u_n = v */",
-        (*MEMORY_NAMES, "u_n"), lambda v: [v[0:3], v[3]], frozenset({"sign", "sig"}), needs_derivative=True,
+        (*MEMORY_NAMES, "u_n"),
+        lambda v: [v[0:3], v[3]],
+        frozenset({"sign", "sig"}),
+        needs_derivative=True,
     )
     return baseline, values, data
 
 
-def _linear_smc(controller: LinearSlidingModeController, precision: Precision, prefix: str) -> tuple[Baseline, dict[str, str], str]:
+def _linear_smc(
+    controller: LinearSlidingModeController, precision: Precision, prefix: str
+) -> tuple[Baseline, dict[str, str], str]:
     config = config_of(controller)
-    values = {"K": precision.literal(config["K"]), "q": precision.literal(config["q"]),
-              "layer": precision.literal(controller.boundary_layer or 0.0)}
+    values = {
+        "K": precision.literal(config["K"]),
+        "q": precision.literal(config["q"]),
+        "layer": precision.literal(controller.boundary_layer or 0.0),
+    }
     baseline = Baseline(
-        "the linear sliding mode controller", "Utkin (1977), Slotine and Li (1991), boundary layer of Slotine and Sastry (1983)",
-        LINEAR_SMC, "", (), lambda v: [], frozenset({"sign", "min", "max"}), needs_surface=True,
+        "the linear sliding mode controller",
+        "Utkin (1977), Slotine and Li (1991), boundary layer of Slotine and Sastry (1983)",
+        LINEAR_SMC,
+        "",
+        (),
+        lambda v: [],
+        frozenset({"sign", "min", "max"}),
+        needs_surface=True,
     )
     return baseline, values, _surface(controller, precision, prefix)
 
 
 def _ntsm(controller: NonsingularTSMController, precision: Precision, prefix: str) -> tuple[Baseline, dict[str, str], str]:
     config = config_of(controller)
-    values = {"beta": precision.literal(config["beta"]), "ratio": precision.literal(float(controller.ratio)),
-              "K": precision.literal(config["K"]), "two": precision.literal(2.0)}
+    values = {
+        "beta": precision.literal(config["beta"]),
+        "ratio": precision.literal(float(controller.ratio)),
+        "K": precision.literal(config["K"]),
+        "two": precision.literal(2.0),
+    }
     baseline = Baseline(
-        "the nonsingular terminal sliding mode controller", "Feng, Yu and Man, Automatica 38 (2002)", NTSM, "", (),
-        lambda v: [], frozenset({"sign", "sig"}),
+        "the nonsingular terminal sliding mode controller",
+        "Feng, Yu and Man, Automatica 38 (2002)",
+        NTSM,
+        "",
+        (),
+        lambda v: [],
+        frozenset({"sign", "sig"}),
     )
     return baseline, values, ""
 
 
-def _super_twisting(controller: SuperTwistingController, precision: Precision, prefix: str) -> tuple[Baseline, dict[str, str], str]:
+def _super_twisting(
+    controller: SuperTwistingController, precision: Precision, prefix: str
+) -> tuple[Baseline, dict[str, str], str]:
     config = config_of(controller)
     values = {"Ts": precision.literal(config["Ts"]), "k1": precision.literal(config["k1"]), "k2": precision.literal(config["k2"])}
     baseline = Baseline(
-        "the super-twisting controller", "Levant, Int. J. Control 58 (1993)", SUPER_TWISTING,
-        f"    {prefix}_real w; /* the integral term w' = -k2 sgn(s) */", ("w",), lambda v: [v[0]],
-        frozenset({"sign", "sqrt_power"}), needs_surface=True,
+        "the super-twisting controller",
+        "Levant, Int. J. Control 58 (1993)",
+        SUPER_TWISTING,
+        f"    {prefix}_real w; /* the integral term w' = -k2 sgn(s) */",
+        ("w",),
+        lambda v: [v[0]],
+        frozenset({"sign", "sqrt_power"}),
+        needs_surface=True,
     )
     return baseline, values, _surface(controller, precision, prefix)
 
@@ -248,8 +284,18 @@ def baseline_law(controller: KnownModelController, precision: Precision, prefix:
         parts.append(precision.render(LINEAR_SURFACE, prefix, P=P))
     exported, initial = state_values(controller)
     return LawCode(
-        title=baseline.title, equations=baseline.equations, n_states=n, n_inputs=1, state_names=baseline.state_names,
-        log_names=controller.log_names, exported_state=exported, initial_state=initial, header_types="",
-        state_members=baseline.members, nest=baseline.nest, definitions="".join(parts),
-        step=precision.render(KNOWN_MODEL_STEP, prefix, P=P), helpers=helpers,
+        title=baseline.title,
+        equations=baseline.equations,
+        n_states=n,
+        n_inputs=1,
+        state_names=baseline.state_names,
+        log_names=controller.log_names,
+        exported_state=exported,
+        initial_state=initial,
+        header_types="",
+        state_members=baseline.members,
+        nest=baseline.nest,
+        definitions="".join(parts),
+        step=precision.render(KNOWN_MODEL_STEP, prefix, P=P),
+        helpers=helpers,
     )

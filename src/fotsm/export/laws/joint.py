@@ -162,8 +162,15 @@ def joint_law(controller: MultiJointFOTSM, precision: Precision, prefix: str, fr
     model_based = isinstance(controller, MultiJointModelBasedController)
     values = {key: per_joint(key, config.get(key, 0.0), m) for key in ("k_eta", "gamma", "chi")}
     loops = [
-        Loop(controller.manifolds[i], controller.networks[i], float(config["Ts"]), float(values["k_eta"][i]),
-             float(values["gamma"][i]), float(values["chi"][i]), config["derivative"])
+        Loop(
+            controller.manifolds[i],
+            controller.networks[i],
+            float(config["Ts"]),
+            float(values["k_eta"][i]),
+            float(values["gamma"][i]),
+            float(values["chi"][i]),
+            config["derivative"],
+        )
         for i in range(m)
     ]
     nodes = controller.networks[0].n_nodes
@@ -185,11 +192,23 @@ def joint_law(controller: MultiJointFOTSM, precision: Precision, prefix: str, fr
         equations = "Eqs. (23), (28), (29) of Cao et al. (2018) on each joint's tracking errors (Remark 7)"
     exported, initial = state_values(controller)
     return LawCode(
-        title=title, equations=equations, n_states=m * r, n_inputs=m, state_names=names,
-        log_names=controller.log_names, exported_state=exported, initial_state=initial, header_types=types,
-        state_members=f"    {prefix}_fotsm_state loop[{m}];", nest=lambda v: nest_loops(v, m, nodes),
-        definitions=f"\nenum {{ {P}_JOINTS = {m}, {P}_ORDER = {r} }};\n" + definitions + reference_code(controller, precision, prefix) + law,
-        step=step, helpers={"sign", "sig", "all_finite", "ipow"},
+        title=title,
+        equations=equations,
+        n_states=m * r,
+        n_inputs=m,
+        state_names=names,
+        log_names=controller.log_names,
+        exported_state=exported,
+        initial_state=initial,
+        header_types=types,
+        state_members=f"    {prefix}_fotsm_state loop[{m}];",
+        nest=lambda v: nest_loops(v, m, nodes),
+        definitions=f"\nenum {{ {P}_JOINTS = {m}, {P}_ORDER = {r} }};\n"
+        + definitions
+        + reference_code(controller, precision, prefix)
+        + law,
+        step=step,
+        helpers={"sign", "sig", "all_finite", "ipow"},
         weights=tuple(i for i, key in enumerate(names) if key.startswith("W")),
     )
 
@@ -202,8 +221,16 @@ def reference_code(controller: MultiJointFOTSM, precision: Precision, prefix: st
             terms.append("    {" + f"{int(kind)}, {precision.literals([a, b, c])}" + "}")
         starts.append(len(terms))
     return precision.render(
-        REFERENCE, prefix, n_terms=str(max(len(terms), 1)), terms=",\n".join(terms) or "    {0, 0, 0, 0}",
-        n_starts=str(len(starts)), starts=", ".join(f"{s}u" for s in starts), quintic=precision.literals(QUINTIC),
-        constant=str(CONSTANT), exponential=str(EXPONENTIAL), sinusoid=str(SINUSOID), move=str(MOVE),
+        REFERENCE,
+        prefix,
+        n_terms=str(max(len(terms), 1)),
+        terms=",\n".join(terms) or "    {0, 0, 0, 0}",
+        n_starts=str(len(starts)),
+        starts=", ".join(f"{s}u" for s in starts),
+        quintic=precision.literals(QUINTIC),
+        constant=str(CONSTANT),
+        exponential=str(EXPONENTIAL),
+        sinusoid=str(SINUSOID),
+        move=str(MOVE),
         half_pi=precision.literal(0.5 * math.pi),
     )

@@ -123,4 +123,3 @@ def const_array(name: str, values: object, precision: Precision, comment: str) -
     """A `static const` array of the file (at least one entry, as C requires)."""
     numbers = [float(v) for v in np.ravel(np.asarray(values, dtype=np.float64))] or [0.0]
     return f"\n/* {comment} */\nstatic const {precision.ctype} {name}[{len(numbers)}] = {{{precision.literals(numbers)}}};\n"
-

@@ -97,7 +97,9 @@ def comparison_plant(case: int, plant_name: str = PAPER_PLANT) -> SinusoidallyDi
         return paper_plant(order)
     if plant_name not in BUILTIN_PLANTS:
         accepted = [name for name in sorted(BUILTIN_PLANTS) if _is_comparable(name, order)]
-        raise ConfigurationError(f"plant must be {PAPER_PLANT!r} or one of {', '.join(accepted)} for Case {case}; got {plant_name!r}")
+        raise ConfigurationError(
+            f"plant must be {PAPER_PLANT!r} or one of {', '.join(accepted)} for Case {case}; got {plant_name!r}"
+        )
     plant = builtin_plant(plant_name)
     if not isinstance(plant, SinusoidallyDisturbedChain):
         raise ConfigurationError(
@@ -162,57 +164,84 @@ def matched_design(case: int, plant: SinusoidallyDisturbedChain) -> MatchedDesig
         extra = model if kind == "model-based" else {}
         k = float(gains["k_eta"])  # type: ignore[arg-type]
         limit = (
-            DisturbanceLimit("A omega < k + eta", _rate, k) if kind == "model-based"
+            DisturbanceLimit("A omega < k + eta", _rate, k)
+            if kind == "model-based"
             else DisturbanceLimit("at rest: A sqrt(omega^2 + chi^2) < chi (k + eta)", _filtered(chi), chi * k)
         )
         rows = [
             Contender(f"{kind} (paper)", kind, {**manifold, **gains, **extra}, f"Case {design_case} gains", limit),
-            Contender(f"{kind}, linear", f"{kind}-linear", {"beta": beta, **gains, **extra}, f"Case {design_case} gains, alpha_i = 1", limit),
+            Contender(
+                f"{kind}, linear",
+                f"{kind}-linear",
+                {"beta": beta, **gains, **extra},
+                f"Case {design_case} gains, alpha_i = 1",
+                limit,
+            ),
         ]
         if k != gain:
             matched_limit = DisturbanceLimit(limit.text, limit.factor, limit.limit * gain / k)
             rows.append(
-                Contender(f"{kind}, k+eta = {gain:g}", kind, {**manifold, **gains, "k_eta": gain, **extra}, f"Case {design_case} gains but k + eta = K", matched_limit)
+                Contender(
+                    f"{kind}, k+eta = {gain:g}",
+                    kind,
+                    {**manifold, **gains, "k_eta": gain, **extra},
+                    f"Case {design_case} gains but k + eta = K",
+                    matched_limit,
+                )
             )
         return rows
 
     own_kind = CONTROLLER_KINDS[case]
-    other_kind, other_case = (("model-free", model_free_case) if own_kind == "model-based" else ("model-based", model_based_case))
+    other_kind, other_case = ("model-free", model_free_case) if own_kind == "model-based" else ("model-based", model_based_case)
     contenders = paper_rows(own_kind, case) + paper_rows(other_kind, other_case)
     contenders += [
         Contender(
-            "feng-2014", "feng-2014",
+            "feng-2014",
+            "feng-2014",
             {**manifold, "T": chi, "k_d": k_d, "k_T": k_T, "eta": gain - k_d - k_T, **model},
             f"T = {chi:g}, k_d = {k_d:g}, k_T = {k_T:g}, eta = {gain - k_d - k_T:g}",
             DisturbanceLimit("A sqrt(omega^2 + T^2) < K", _filtered(chi), gain),
         ),
         Contender(
-            "linear-smc", "linear-smc", {"c": c.tolist(), "q": q, "K": gain, **model},
-            f"c = {format_vector(c)}, q = {q:g}, K = {gain:g}", DisturbanceLimit("A < K", _amplitude, gain),
+            "linear-smc",
+            "linear-smc",
+            {"c": c.tolist(), "q": q, "K": gain, **model},
+            f"c = {format_vector(c)}, q = {q:g}, K = {gain:g}",
+            DisturbanceLimit("A < K", _amplitude, gain),
         ),
         Contender(
-            "linear-smc-sat", "linear-smc-sat", {"c": c.tolist(), "q": q, "K": gain, "boundary_layer": layer, **model},
-            f"c = {format_vector(c)}, q = {q:g}, K = {gain:g}, phi = {layer:.3g}", DisturbanceLimit("A < K", _amplitude, gain),
+            "linear-smc-sat",
+            "linear-smc-sat",
+            {"c": c.tolist(), "q": q, "K": gain, "boundary_layer": layer, **model},
+            f"c = {format_vector(c)}, q = {q:g}, K = {gain:g}, phi = {layer:.3g}",
+            DisturbanceLimit("A < K", _amplitude, gain),
         ),
     ]
     if n == 2:
         contenders.append(
             Contender(
-                "ntsm", "ntsm", {"beta": slowest, "p": ratio.numerator, "q": ratio.denominator, "K": gain, **model},
-                f"beta = {slowest:g}, p/q = {ratio}, K = {gain:g}", DisturbanceLimit("A < K", _amplitude, gain),
+                "ntsm",
+                "ntsm",
+                {"beta": slowest, "p": ratio.numerator, "q": ratio.denominator, "K": gain, **model},
+                f"beta = {slowest:g}, p/q = {ratio}, K = {gain:g}",
+                DisturbanceLimit("A < K", _amplitude, gain),
             )
         )
     contenders.append(
         Contender(
-            "super-twisting", "super-twisting", {"c": c.tolist(), "k1": k1, "k2": k2, **model},
-            f"c = {format_vector(c)}, k1 = {k1:.3g}, k2 = {k2:g}", DisturbanceLimit("A omega < k2 / 1.1", _rate, k2 / 1.1),
+            "super-twisting",
+            "super-twisting",
+            {"c": c.tolist(), "k1": k1, "k2": k2, **model},
+            f"c = {format_vector(c)}, k1 = {k1:.3g}, k2 = {k2:g}",
+            DisturbanceLimit("A omega < k2 / 1.1", _rate, k2 / 1.1),
         )
     )
     rule = (
         f"K = {gain:g}: the switching gain k + eta of the paper's Case {case} controller, used by every baseline",
         f"full-order manifold of Case {case}: beta = {format_vector(beta)}, alpha = {alpha} ('linear': every alpha_i = 1, Remark 6)",
         f"surface s = x_n + c^T x of the n - 1 slowest poles of beta (c = {format_vector(c)}); the linear SMC's reaching term "
-        f"q s takes the fastest pole (q = {q:g})" + (f"; NTSM: beta = {slowest:g} (the slowest pole), p/q = 2 - alpha = {ratio}" if n == 2 else ""),
+        f"q s takes the fastest pole (q = {q:g})"
+        + (f"; NTSM: beta = {slowest:g} (the slowest pole), p/q = 2 - alpha = {ratio}" if n == 2 else ""),
         f"Feng: T = chi = {chi:g}, the true bounds k_d = sup|d'| = {k_d:g} and k_T = T sup|d| = {k_T:g} of the plant, eta = K - k_d - k_T",
         f"super-twisting: k2 = K, k1 = 1.5 sqrt(K / 1.1) (Levant's tuning for L = K / 1.1); boundary layer phi = K / (10 p_max) = {layer:.3g}",
         "the paper's controllers keep the gains of Tables 1-3; the paper's other law also runs with k + eta = K",
@@ -223,5 +252,3 @@ def matched_design(case: int, plant: SinusoidallyDisturbedChain) -> MatchedDesig
 
 def format_vector(values: Any) -> str:
     return "[" + ", ".join(f"{float(v):g}" for v in values) + "]"
-
-

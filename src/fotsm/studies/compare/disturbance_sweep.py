@@ -123,8 +123,11 @@ class DisturbanceSweep:
             "case": self.case,
             "plant": self.plant_name,
             "sweep": {
-                "amplitudes": list(self.amplitudes), "frequencies_rad_s": list(self.frequencies),
-                "Ts": self.Ts, "T": self.T, "tol": self.tol,
+                "amplitudes": list(self.amplitudes),
+                "frequencies_rad_s": list(self.frequencies),
+                "Ts": self.Ts,
+                "T": self.T,
+                "tol": self.tol,
             },
             "gain_rule": list(self.rule),
             "controllers": [
@@ -162,8 +165,11 @@ def adaptation_probe(contenders: Sequence[Contender]) -> Contender:
     paper = next(c for c in contenders if c.label == "model-based (paper)")
     gamma = float(paper.params["gamma"]) / FAST_ADAPTATION
     return Contender(
-        f"model-based, gamma1 = {gamma:g}", paper.kind, {**paper.params, "gamma": gamma},
-        f"{paper.design}, adaptation {FAST_ADAPTATION:g} times faster", paper.limit,
+        f"model-based, gamma1 = {gamma:g}",
+        paper.kind,
+        {**paper.params, "gamma": gamma},
+        f"{paper.design}, adaptation {FAST_ADAPTATION:g} times faster",
+        paper.limit,
     )
 
 
@@ -231,9 +237,15 @@ def sweep_figure(sweep: DisturbanceSweep) -> Figure:
         stopped = [p for p in row.points if p.failure]
         ran = [p for p in row.points if not p.failure]
         mappable = axis.scatter(
-            [p.frequency for p in ran], [p.amplitude for p in ran], c=[max(p.residual_band, 1e-7) for p in ran],
-            cmap=palette, norm=norm, s=110, marker="s",
-            edgecolors=["none" if p.converged else "tab:red" for p in ran], linewidths=1.6,
+            [p.frequency for p in ran],
+            [p.amplitude for p in ran],
+            c=[max(p.residual_band, 1e-7) for p in ran],
+            cmap=palette,
+            norm=norm,
+            s=110,
+            marker="s",
+            edgecolors=["none" if p.converged else "tab:red" for p in ran],
+            linewidths=1.6,
         )
         axis.scatter([p.frequency for p in stopped], [p.amplitude for p in stopped], marker="x", color="tab:red", s=60)
         axis.plot(dense, [row.contender.limit.amplitude_limit(w) for w in dense], "k--", linewidth=0.8)
@@ -244,7 +256,7 @@ def sweep_figure(sweep: DisturbanceSweep) -> Figure:
         axis.set_ylim(min(sweep.amplitudes) / 2, max(sweep.amplitudes) * 2)
         axis.set_xlim(dense[0], dense[-1])
         axis.tick_params(labelsize="x-small")
-    for axis in axes.flat[len(sweep.rows):]:
+    for axis in axes.flat[len(sweep.rows) :]:
         axis.set_visible(False)
     for axis in axes[-1]:
         axis.set_xlabel("omega (rad/s)", fontsize="small")
@@ -299,13 +311,23 @@ def render_sweep_report(sweep: DisturbanceSweep, figure_name: str) -> str:
         )
     shares = [row for row in sweep.rows if any(p.network_share is not None for p in row.points)]
     if shares:
-        lines += ["", "## The network's share of d'", "", "1 - RMS(W^T phi - d') / RMS(d') over the last 20% of each run "
-                  "(1: the network has learnt d'; 0: it explains none of it).", ""]
+        lines += [
+            "",
+            "## The network's share of d'",
+            "",
+            "1 - RMS(W^T phi - d') / RMS(d') over the last 20% of each run "
+            "(1: the network has learnt d'; 0: it explains none of it).",
+            "",
+        ]
         for row in shares:
             lines += [f"### {row.contender.label}", "", _grid_header(sweep)]
             for amplitude in sweep.amplitudes:
                 cells = [p for p in row.points if p.amplitude == amplitude]
-                lines.append(f"| {amplitude:g} | " + " | ".join("-" if p.network_share is None else f"{p.network_share:.2f}" for p in cells) + " |")
+                lines.append(
+                    f"| {amplitude:g} | "
+                    + " | ".join("-" if p.network_share is None else f"{p.network_share:.2f}" for p in cells)
+                    + " |"
+                )
             lines.append("")
     lines += ["", "## Residual bands", "", "Bold: not converged.", ""]
     for row in sweep.rows:
