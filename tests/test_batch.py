@@ -13,7 +13,10 @@ from fotsm.simulation.batch import BAND, CHATTERING, MAX_U, STATUS, T_CONV, T_EN
 def reference_row(experiment: fotsm.Experiment, tol: float) -> list[float]:
     result = fotsm.simulate(experiment)
     metrics = summarize(result, (tol,))
-    return [_status.OK, metrics.convergence_time(tol), metrics.residual_band, metrics.total_variation_rate, metrics.max_abs_u, result.t[-1]]
+    return [
+        _status.OK, metrics.convergence_time(tol), metrics.residual_band, metrics.total_variation_rate, metrics.max_abs_u,
+        result.t[-1], metrics.control_energy,
+    ]
 
 
 def test_batch_rows_are_the_metrics_of_single_runs() -> None:

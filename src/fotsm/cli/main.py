@@ -6,6 +6,7 @@ from . import compare as compare  # noqa: F401  (registers its command)
 from . import reproduce as reproduce  # noqa: F401  (registers its command)
 from . import run as run  # noqa: F401  (registers its command)
 from . import sweep as sweep  # noqa: F401  (registers its command)
+from . import tune as tune  # noqa: F401  (registers its command)
 from .app import app
 from .errors import run_command_line
 

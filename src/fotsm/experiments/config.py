@@ -25,6 +25,7 @@ Ts = 1e-4
 T = 10.0
 [metrics]                        # optional: the tolerances of the convergence times
 [sweep]                          # for fotsm sweep: see SweepTable
+[tune]                           # for fotsm tune: see TuneTable (its scenarios are [sweep]'s)
 ```
 
 Every table refuses unknown fields, and a bad value is reported in one line that names the
@@ -39,6 +40,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 
 MAX_ORDER = 50
 DISTRIBUTIONS = ("uniform", "normal", "grid")
+Objective = Literal["t_conv", "chattering", "energy", "max_abs_u"]
 
 
 class Table(BaseModel):
@@ -220,6 +222,68 @@ class SweepTable(Table):
     network: dict[str, Distribution] = {}
 
 
+class FreeParameter(Table):
+    """[tune.free.NAME]: a controller parameter the tuner chooses, within [low, high] (one pair,
+    or one per component of a vector such as poles), searched on a linear or a log scale."""
+
+    low: Numbers
+    high: Numbers
+    scale: Literal["linear", "log"] = "linear"
+
+    @model_validator(mode="after")
+    def _ordered(self) -> FreeParameter:
+        _same_length("low", self.low, "high", self.high)
+        for low, high in zip(_broadcast(self.low, self.high), _broadcast(self.high, self.low), strict=True):
+            if low >= high:
+                raise ValueError(f"bounds [{low:g}, {high:g}] are in the wrong order: low must be below high")
+            if self.scale == "log" and low <= 0:
+                raise ValueError(f"a log scale needs bounds > 0; got low = {low:g}")
+        return self
+
+
+class TuneConstraints(Table):
+    """[tune.constraints]: what every scenario must meet (max|u|, residual band, convergence
+    by a deadline), and the share of scenarios that must meet it."""
+
+    max_abs_u: float | None = Field(None, gt=0)
+    residual_band: float | None = Field(None, gt=0)
+    deadline: float | None = Field(None, gt=0)
+    success_rate: float = Field(1.0, gt=0, le=1)
+
+
+class TuneTable(Table):
+    """[tune]: the free parameters (`[tune.free.NAME]`), the objectives (one, several weighted
+    into one by `weights`, or several for a Pareto front), the statistic over the scenarios
+    that each objective takes, the constraints, the optuna sampler, the number of trials and
+    the seed, and the validation sweep (scenarios and seed; default 10x [sweep]'s, seed + 1)."""
+
+    free: dict[str, FreeParameter] = Field(min_length=1)
+    objectives: list[Objective] = Field(["t_conv"], min_length=1)
+    weights: list[Annotated[float, Field(gt=0)]] | None = None
+    statistic: Literal["mean", "median", "p90", "max"] = "mean"
+    constraints: TuneConstraints = TuneConstraints()
+    sampler: Literal["tpe", "cmaes", "nsga2", "random"] | None = None
+    trials: int = Field(100, ge=1, le=1_000_000)
+    seed: int = Field(0, ge=0)
+    validation_scenarios: int | None = Field(None, ge=1, le=100_000_000)
+    validation_seed: int | None = Field(None, ge=0)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> TuneTable:
+        if len(set(self.objectives)) != len(self.objectives):
+            raise ValueError(f"objectives = {self.objectives} names one twice; give each once")
+        if self.weights is not None and len(self.weights) != len(self.objectives):
+            raise ValueError(f"weights has {len(self.weights)} entries for {len(self.objectives)} objective(s): give one per objective")
+        if self.sampler == "cmaes" and self.pareto:
+            raise ValueError("sampler 'cmaes' minimises one objective: give weights, or use 'nsga2' or 'tpe' for a Pareto front")
+        return self
+
+    @property
+    def pareto(self) -> bool:
+        """Several objectives without weights: a Pareto front."""
+        return len(self.objectives) > 1 and self.weights is None
+
+
 class ExperimentConfig(Table):
     """A whole experiment file."""
 
@@ -231,6 +295,7 @@ class ExperimentConfig(Table):
     simulation: SimulationTable
     metrics: MetricsTable = MetricsTable()
     sweep: SweepTable | None = None
+    tune: TuneTable | None = None
 
 
 def _same_length(name_a: str, a: list[float], name_b: str, b: list[float]) -> None:

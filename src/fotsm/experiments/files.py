@@ -149,8 +149,8 @@ def load_experiment(path: str | Path) -> tuple[ExperimentFile, Experiment]:
 
 
 def config_document(config: ExperimentConfig) -> dict[str, Any]:
-    """The configuration as plain TOML values, without its [sweep] table."""
-    return config.model_dump(exclude_none=True, exclude={"sweep"})
+    """The configuration as plain TOML values, without its [sweep] and [tune] tables."""
+    return config.model_dump(exclude_none=True, exclude={"sweep", "tune"})
 
 
 def config_toml(document: Mapping[str, Any]) -> str:

@@ -25,8 +25,8 @@ from .experiment import Experiment
 from .rk4 import max_abs
 
 #: The columns of `BatchRun.execute`'s result.
-METRICS = ("status", "t_conv", "residual_band", "chattering", "max_abs_u", "t_end")
-STATUS, T_CONV, BAND, CHATTERING, MAX_U, T_END = range(len(METRICS))
+METRICS = ("status", "t_conv", "residual_band", "chattering", "max_abs_u", "t_end", "energy")
+STATUS, T_CONV, BAND, CHATTERING, MAX_U, T_END, ENERGY = range(len(METRICS))
 
 
 @kernel
@@ -70,12 +70,14 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     last sample time with max|x_i| >= tol (t0 if none, inf if the last), the residual band the
     peak of max|x_i| from `tail_start`, the chattering index the total variation of u per
     second; with a reference, of the tracking errors instead of x (see `measured_magnitude`).
-    A run stopped early (status != OK) has t_conv = band = inf.
+    The control energy is $\\int u^T u\\,dt$ with u held over each sample, as
+    `fotsm.metrics.control_energy`. A run stopped early (status != OK) has t_conv = band = inf.
     """
     last_outside = -1
     band = 0.0
     variation = 0.0
     peak_u = 0.0
+    energy = 0.0
     status = _status.OK
     k_end = n_samples - 1
     for k in range(n_samples):
@@ -96,6 +98,8 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
             u_previous[i] = u[i]
         if k + 1 == n_samples:
             break
+        for i in range(u.size):
+            energy += u[i] * u[i] * Ts
         status = hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound)
         if status != _status.OK:
             k_end = k + 1
@@ -115,6 +119,7 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     out[CHATTERING] = variation / duration if duration > 0 else 0.0
     out[MAX_U] = peak_u
     out[T_END] = t_end
+    out[ENERGY] = energy
 
 
 @compiled(

@@ -10,17 +10,20 @@ another worker; each chunk's result comes back once.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import logging
 import os
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from types import TracebackType
-from typing import Any
+from typing import Any, TypeVar
 
 from ..errors import ConfigurationError
 from .study import ChunkResult, run_chunk
 
 CONNECT_TIMEOUT = "5s"
 SCHEMES = ("tcp", "tls", "ws", "wss")
+Item = TypeVar("Item")
+Outcome = TypeVar("Outcome")
 
 
 def scheduler_address(address: str) -> str:
@@ -53,13 +56,20 @@ class InlineExecutor:
         for index in indices:
             yield run_chunk(config_json, index)
 
+    def map_unordered(self, function: Callable[[Item], Outcome], items: Iterator[Item]) -> Iterator[tuple[Item, Outcome]]:
+        """Each item with its outcome, one after the other; the next item is drawn only after
+        the previous outcome has been consumed."""
+        for item in items:
+            yield item, function(item)
+
 
 class DaskExecutor:
     """Runs the chunks as Dask tasks, yielding results as they finish.
 
     With `scheduler` (an address such as tcp://host:8786) it connects to that cluster, whose
     workers must have fotsm installed; otherwise it starts a local cluster of `workers`
-    processes (all cores by default) with one thread each, and stops it afterwards.
+    processes (all cores by default) with one thread each, and stops it afterwards. Entered
+    again while open, it keeps the same cluster until the outermost `with` ends.
     """
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
@@ -71,6 +81,7 @@ class DaskExecutor:
         self.workers = workers or os.cpu_count() or 1
         self.client: Any = None
         self.cluster: Any = None
+        self.depth = 0
 
     @property
     def description(self) -> str:
@@ -80,26 +91,35 @@ class DaskExecutor:
         return f"on a local Dask cluster of {self.workers} worker process(es)"
 
     def __enter__(self) -> DaskExecutor:
+        if self.client is None:  # else entered again (a tune's trials, then its validation sweep)
+            self.client, self.cluster = self._connect()
+        self.depth += 1
+        return self
+
+    def _connect(self) -> tuple[Any, Any]:
+        """A client of the cluster at the scheduler's address, or of a new local cluster."""
         from distributed import Client, LocalCluster
 
         if self.scheduler is not None:
             try:
-                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+                return Client(self.scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False), None
             except (OSError, TimeoutError, ValueError, TypeError) as error:
                 raise ConfigurationError(f"cannot reach the Dask scheduler at {self.scheduler!r}: {error}") from None
-            return self
-        self.cluster = LocalCluster(
+        cluster = LocalCluster(
             n_workers=self.workers, threads_per_worker=1, processes=True,
             dashboard_address=":0", silence_logs=logging.ERROR,
         )
-        self.client = Client(self.cluster, set_as_default=False)
-        return self
+        return Client(cluster, set_as_default=False), cluster
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None) -> None:
+        self.depth -= 1
+        if self.depth > 0:
+            return
         if self.client is not None:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+        self.client = self.cluster = None
 
     def run(self, config_json: str, indices: Iterable[int]) -> Iterator[ChunkResult]:
         """Submit every chunk, then yield each result as it finishes."""
@@ -112,3 +132,29 @@ class DaskExecutor:
                 yield future.result()
         finally:
             self.client.cancel(futures)
+
+    def map_unordered(self, function: Callable[[Item], Outcome], items: Iterator[Item]) -> Iterator[tuple[Item, Outcome]]:
+        """Each item with its outcome as the tasks finish, one task in flight per worker thread:
+        a new item is drawn from `items` only after an outcome has been consumed, so a caller
+        that chooses items from the outcomes so far (an optimiser's ask and tell) sees them."""
+        from distributed import as_completed
+
+        slots = max(1, sum(self.client.nthreads().values()))
+        pending: dict[Any, Item] = {}
+        finished = as_completed(loop=self.client.loop)
+
+        def submit(item: Item) -> None:
+            future = self.client.submit(function, item, pure=False)
+            pending[future] = item
+            finished.add(future)
+
+        for item in itertools.islice(items, slots):
+            submit(item)
+        try:
+            for future in finished:
+                item = pending.pop(future)
+                yield item, future.result()
+                for following in itertools.islice(items, 1):
+                    submit(following)
+        finally:
+            self.client.cancel(list(pending))

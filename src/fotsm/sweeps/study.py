@@ -17,6 +17,7 @@ import functools
 import hashlib
 import math
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -28,13 +29,21 @@ from ..controllers.base import LawParts
 from ..controllers.tracking import TrackingController
 from ..errors import AdmissibilityWarning, ConfigurationError
 from ..experiments.config import ExperimentConfig, Grid
-from ..experiments.files import MODEL_PARAMETERS, build_experiment, controller_parameters, located, make_controller
+from ..experiments.files import (
+    MODEL_PARAMETERS,
+    build_experiment,
+    controller_parameters,
+    located,
+    make_controller,
+)
 from ..simulation.batch import BAND, METRICS, STATUS, T_CONV, BatchRun
 from .sampling import SweptParameter, check_samplable, grid_size, sample, sample_range
 
 #: About this many samples per task (0.3 s at 150 ns a sample): far more than scheduling costs.
 SAMPLES_PER_CHUNK = 2_000_000
 MAX_CHUNK = 10_000
+#: The controllers built per distinct parameter values that a study keeps (a tuner meets many).
+MEMO_LIMIT = 100_000
 #: The status of a trajectory whose parameters the controller refused.
 INVALID = -1
 OUTCOMES = {
@@ -149,10 +158,10 @@ class Study:
         for column in self.spec.heatmap or ():
             if column not in self.columns:
                 raise ConfigurationError(f"sweep.heatmap: {column!r} is not a swept column; the swept columns are {', '.join(self.columns)}")
-        self.config_json = config.model_dump_json()
+        self.config_json = config.model_dump_json(exclude={"tune"})  # a sweep does not depend on [tune]
         identity = f"{self.config_json}|{__version__}|{self.n_trajectories}|{self.chunk_size}"
         self.fingerprint = hashlib.sha256(identity.encode("utf-8")).hexdigest()
-        self._parts_memo: dict[tuple[float, ...], LawParts | str] = {}
+        self._parts_memo: dict[tuple[tuple[str, Any], ...], LawParts | str] = {}
 
     def _count(self) -> int:
         points = grid_size(self.parameters)
@@ -191,13 +200,13 @@ class Study:
                 name = parameter.path.split(".", 1)[1]
                 value = parameter.plain(bound)
                 with located(f"sweep.{parameter.path}: at {name} = {value} (the {end} end of its distribution)"):
-                    self._parts_for({name: value})
+                    self.parts_for({name: value})
         self.batch.execute(self.experiment.x0)
 
     def _controller_parameters(self) -> list[SweptParameter]:
         return [p for p in self.parameters if p.path.startswith(CONTROLLER_SECTIONS)]
 
-    def _parts_for(self, overrides: dict[str, Any]) -> LawParts:
+    def parts_for(self, overrides: dict[str, Any]) -> LawParts:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", AdmissibilityWarning)
             parts = make_controller(self.config, self.plant, self.base_params, overrides).law_parts()
@@ -212,17 +221,24 @@ class Study:
                 )
         return parts
 
-    def _row_parts(self, overrides: dict[str, Any], key: tuple[float, ...]) -> LawParts | str:
+    def _row_parts(self, overrides: dict[str, Any]) -> LawParts | str:
         """The law's parts for one trajectory, or the reason the controller refused its values."""
+        key = tuple((name, tuple(value) if isinstance(value, list) else value) for name, value in overrides.items())
         if key not in self._parts_memo:
+            if len(self._parts_memo) >= MEMO_LIMIT:
+                self._parts_memo.clear()
             try:
-                self._parts_memo[key] = self._parts_for(overrides)
+                self._parts_memo[key] = self.parts_for(overrides)
             except ConfigurationError as error:
                 self._parts_memo[key] = str(error)
         return self._parts_memo[key]
 
-    def arrays(self, values: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """The batch kernel's per-trajectory rows for these values, and which rows are valid."""
+    def arrays(self, values: np.ndarray, fixed: Mapping[str, Any] | None = None) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """The batch kernel's per-trajectory rows for these values, and which rows are valid.
+
+        `fixed` replaces controller parameters in every row (a tuner's candidate); the rows'
+        own swept controller parameters are applied on top of it.
+        """
         rows = values.shape[0]
         x0s = np.tile(self.experiment.x0, (rows, 1))
         plant_params = self.plant.params[None, :]
@@ -240,14 +256,17 @@ class Study:
                 plant_params[:, index] = values[:, columns.start]
             else:
                 controller.append((parameter, columns))
-        valid = np.ones(rows, dtype=bool)
-        base = self.base_parts
+        fixed = dict(fixed or {})
+        base = self._row_parts(fixed) if fixed else self.base_parts
+        valid = np.full(rows, not isinstance(base, str))
+        if isinstance(base, str):
+            base = self.base_parts
         law = {"law_params": base.params[None, :], "initial_states": base.initial_state[None, :], "prepare_params": base.prepare_params[None, :]}
-        if controller:
+        if controller and valid.any():
             law = {key: np.empty((rows, matrix.shape[1])) for key, matrix in law.items()}
             for j in range(rows):
-                overrides = {p.path.split(".", 1)[1]: p.plain(values[j, c]) for p, c in controller}
-                parts = self._row_parts(overrides, tuple(v for _, c in controller for v in values[j, c]))
+                overrides = {**fixed, **{p.path.split(".", 1)[1]: p.plain(values[j, c]) for p, c in controller}}
+                parts = self._row_parts(overrides)
                 if isinstance(parts, str):
                     valid[j] = False
                     parts = base
@@ -256,18 +275,27 @@ class Study:
                 )
         return {"x0s": x0s, "plant_params": np.ascontiguousarray(plant_params), **law}, valid
 
-    def run_chunk(self, index: int) -> ChunkResult:
-        """Sample, build and run chunk `index`; invalid rows get status `INVALID`."""
-        start, stop = self.bounds(index)
-        values = sample(self.parameters, self.spec.seed, start, stop)
-        arrays, valid = self.arrays(values)
-        metrics = np.full((stop - start, len(METRICS)), np.nan)
+    def run_values(self, values: np.ndarray, fixed: Mapping[str, Any] | None = None) -> np.ndarray:
+        """The metrics (`METRICS`) of the trajectories of these sampled values, with the
+        controller parameters `fixed` in every row; invalid rows get status `INVALID`."""
+        arrays, valid = self.arrays(values, fixed)
+        metrics = np.full((values.shape[0], len(METRICS)), np.nan)
         metrics[:, STATUS] = INVALID
         metrics[:, T_CONV] = metrics[:, BAND] = np.inf
         if valid.any():
             picked = {key: matrix if matrix.shape[0] == 1 else matrix[valid] for key, matrix in arrays.items()}
             metrics[valid] = self.batch.execute(**picked)
-        return ChunkResult(index, start, values, metrics)
+        return metrics
+
+    def sample(self, start: int, stop: int) -> np.ndarray:
+        """The swept values of trajectories start..stop-1 (one column per component)."""
+        return sample(self.parameters, self.spec.seed, start, stop)
+
+    def run_chunk(self, index: int) -> ChunkResult:
+        """Sample, build and run chunk `index`; invalid rows get status `INVALID`."""
+        start, stop = self.bounds(index)
+        values = self.sample(start, stop)
+        return ChunkResult(index, start, values, self.run_values(values))
 
 
 @functools.lru_cache(maxsize=4)

@@ -1,0 +1,84 @@
+"""`fotsm tune FILE.toml`: the controller's free parameters of an experiment file's [tune] table,
+optimised by optuna over the [sweep] scenarios, resumably, then validated on fresh scenarios."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated
+
+import typer
+from optuna.trial import FrozenTrial
+
+from fotsm.cli.app import app
+from fotsm.cli.options import ExperimentFileArgument, JsonFlag, OutFolder
+from fotsm.cli.progress import progress_bar, say
+from fotsm.studies.tune.report import violations
+from fotsm.studies.tune.run import prepare_tune, run_tune
+from fotsm.sweeps.sweep import executor_for
+
+INFEASIBLE = 1
+
+
+@app.command("tune")
+def tune_command(
+    file: ExperimentFileArgument,
+    storage: Annotated[
+        str | None, typer.Option(help="An optuna storage URL to share the study, such as postgresql://host/db (default: sqlite in --out).")
+    ] = None,
+    trials: Annotated[int | None, typer.Option(min=1, help="Trials in all (default: [tune] trials); more continues a finished study.")] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Address of a running Dask scheduler, such as tcp://host:8786 (default: a local cluster).")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(min=0, help="Worker processes of the local cluster (default: all cores); 0 runs without Dask, in this process.")
+    ] = None,
+    out: OutFolder = None,
+    as_json: JsonFlag = False,
+) -> None:
+    """Tune a controller's gains against objectives and constraints (the \\[tune] table).
+
+    Every candidate runs the same \\[sweep] scenarios; the study is stored (SQLite in --out), so an interrupted tune resumes when run again.
+
+    Writes into --out (default: results/<file name>-tune): tuned.toml, report.md, figures, and a validation sweep on fresh scenarios. Exits with 1 when no design meets the constraints.
+    """
+    prepared = prepare_tune(file, out, storage)
+    executor = executor_for(scheduler, workers)
+    problem = prepared.problem
+    total = problem.tune.trials if trials is None else trials
+    bar = progress_bar()
+    task = bar.add_task("trials", total=total)
+
+    def start(done: int) -> None:
+        if done:
+            say(f"resuming: {done} of {total} trials are already in the study {prepared.study_name}")
+        say(f"{prepared.file.name}: {total} trials of {problem.n_scenarios} scenarios each, {executor.description}")
+        bar.update(task, completed=min(done, total))
+        bar.start()
+
+    def advance(trial: FrozenTrial) -> None:
+        bar.advance(task, 1)
+
+    try:
+        outcome = run_tune(prepared, executor, trials, on_trial=advance, on_start=start)
+    except KeyboardInterrupt:
+        say(f"the trials told so far are saved in {prepared.storage}; run the same command to resume")
+        raise
+    finally:
+        if bar.live.is_started:
+            bar.stop()
+    summary, choice = outcome.summary, outcome.choice
+    if as_json:
+        typer.echo(json.dumps(summary, indent=2))
+    elif choice.feasible:
+        validation = outcome.validation
+        assert validation is not None
+        say(
+            f"trial {choice.trial.number} meets the constraints in {choice.score.success_rate:.1%} of the tuning scenarios "
+            f"and in {validation.tuned.success_rate:.1%} of {validation.scenarios} fresh ones; "
+            f"{prepared.folder / summary['tuned_file']}, report in {prepared.folder / 'report.md'}"
+        )
+    if not choice.feasible:
+        say(f"no design meets the constraints; the least infeasible (trial {choice.trial.number}) violates:")
+        for text in violations(choice.score, problem.tune.constraints):
+            say(f"  {text}")
+        raise typer.Exit(INFEASIBLE)
