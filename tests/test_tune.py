@@ -19,7 +19,8 @@ from fotsm.studies.tune.problem import TuneProblem
 from fotsm.studies.tune.run import LEAST_INFEASIBLE, TUNED
 from fotsm.studies.tune.scoring import score
 from fotsm.studies.tune.search import completed, open_study
-from fotsm.sweeps.execution import InlineExecutor
+from fotsm.studies.tune.selection import pareto_front, score_of
+from fotsm.sweeps.execution import DaskExecutor, InlineExecutor
 from fotsm.sweeps.sweep import prepare_sweep
 
 TUNE = CASE2_FILE.replace("T = 3.0", "T = 2.0") + """
@@ -187,3 +188,15 @@ def test_trials_change_runtime_parameters_only(tmp_path: Path) -> None:
     assert compiling.buffer == []
     assert len({problem.study.parts_for(design).law for design in designs}) == 1  # one law kernel: gains are its parameters
     assert not np.array_equal(first, second)
+
+
+def test_a_pareto_front_on_two_dask_workers(tmp_path: Path) -> None:
+    pareto = TUNE.replace("weights = [1.0, 0.001]", 'sampler = "nsga2"').replace("trials = 8", "trials = 6")
+    prepared = prepare_tune(write(tmp_path, pareto), tmp_path / "out")
+    outcome = run_tune(prepared, DaskExecutor(workers=2))
+    assert outcome.summary["run"]["where"] == "on a local Dask cluster of 2 worker process(es)"
+    trials = completed(open_study(prepared.problem, prepared.storage, prepared.study_name))
+    assert len(trials) == 6 and all(len(t.values) == 2 for t in trials)
+    feasible = [t for t in trials if score_of(t).feasible]
+    assert outcome.choice.trial in pareto_front(feasible)
+    assert outcome.validation is not None and outcome.validation.scenarios == 16
