@@ -21,9 +21,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
 from fotsm.studies.tune import prepare_tune
 from fotsm.studies.tune.search import open_study, run_trials
-from fotsm.sweeps.execution import DaskExecutor, InlineExecutor
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "tune_case2.toml"
 

@@ -7,21 +7,21 @@ from pathlib import Path
 import numpy as np
 import optuna
 import pytest
-from numba.core import event
 from helpers import CASE2_FILE, fotsm_cli
+from numba.core import event
 
 import fotsm
 from fotsm.errors import ConfigurationError
-from fotsm.experiments.config import TuneConstraints
-from fotsm.experiments.files import load_experiment, read_experiment_file
+from fotsm.files.experiment_file import load_experiment, read_experiment_file
+from fotsm.files.experiment_schema import TuneConstraints
+from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
+from fotsm.studies.sweep.run import prepare_sweep
 from fotsm.studies.tune import prepare_tune, run_tune
 from fotsm.studies.tune.problem import TuneProblem
 from fotsm.studies.tune.run import LEAST_INFEASIBLE, TUNED
 from fotsm.studies.tune.scoring import score
 from fotsm.studies.tune.search import completed, open_study
 from fotsm.studies.tune.selection import pareto_front, score_of
-from fotsm.sweeps.execution import DaskExecutor, InlineExecutor
-from fotsm.sweeps.sweep import prepare_sweep
 
 TUNE = CASE2_FILE.replace("T = 3.0", "T = 2.0") + """
 [sweep]
@@ -172,7 +172,7 @@ def test_an_interrupted_tune_resumes_to_the_total(tmp_path: Path) -> None:
 def test_infeasible_constraints_report_the_least_infeasible_design_and_exit_1(tmp_path: Path, capsys, monkeypatch) -> None:
     path = write(tmp_path, TUNE.replace("trials = 8", "trials = 3").replace("max_abs_u = 100.0", "max_abs_u = 1.0"))
     code, out, err = fotsm_cli(capsys, monkeypatch, "tune", str(path), "--workers", "0", "--out", str(tmp_path / "out"))
-    assert code == 1
+    assert (code, out) == (1, "")
     assert "no design meets the constraints; the least infeasible" in err and "max |u| <= 1: the 100% quantile is" in err
     assert (tmp_path / "out" / LEAST_INFEASIBLE).is_file() and not (tmp_path / "out" / TUNED).exists()
     report = (tmp_path / "out" / "report.md").read_text(encoding="utf-8")

@@ -12,9 +12,9 @@ from optuna.trial import FrozenTrial
 from fotsm.cli.app import app
 from fotsm.cli.options import ExperimentFileArgument, JsonFlag, OutFolder
 from fotsm.cli.progress import progress_bar, say
-from fotsm.studies.tune.report import violations
+from fotsm.studies.sweep.run import executor_for
+from fotsm.studies.tune.report import verdict, violations
 from fotsm.studies.tune.run import prepare_tune, run_tune
-from fotsm.sweeps.sweep import executor_for
 
 INFEASIBLE = 1
 
@@ -72,11 +72,8 @@ def tune_command(
     elif choice.feasible:
         validation = outcome.validation
         assert validation is not None
-        say(
-            f"trial {choice.trial.number} meets the constraints in {choice.score.success_rate:.1%} of the tuning scenarios "
-            f"and in {validation.tuned.success_rate:.1%} of {validation.scenarios} fresh ones; "
-            f"{prepared.folder / summary['tuned_file']}, report in {prepared.folder / 'report.md'}"
-        )
+        say(f"trial {choice.trial.number}: {prepared.folder / summary['tuned_file']}, report in {prepared.folder / 'report.md'}")
+        say(verdict(validation.tuned.success_rate, choice.score.success_rate, problem.tune.constraints.success_rate).replace("**", ""))
     if not choice.feasible:
         say(f"no design meets the constraints; the least infeasible (trial {choice.trial.number}) violates:")
         for text in violations(choice.score, problem.tune.constraints):

@@ -1,1 +1,2 @@
-"""Studies built on the library: reproductions, comparisons, sweeps, tuning."""
+"""The application layer: the paper's reproduction, controller comparisons, the manipulator
+study, Monte Carlo sweeps of experiment files, gain tuning, and `fotsm run` of a file."""

@@ -21,15 +21,15 @@ from typing import Any
 
 import numpy as np
 
-from fotsm import _status
 from fotsm.errors import ConfigurationError
-from fotsm.experiments.config import ExperimentConfig, TuneTable
-from fotsm.experiments.files import located
+from fotsm.files.experiment_file import located
+from fotsm.files.experiment_schema import ExperimentConfig, TuneTable
+from fotsm.kernels.status import Status
 from fotsm.manifold.hurwitz import closed_loop_poles
 from fotsm.simulation.batch import BAND, CHATTERING, ENERGY, MAX_U, STATUS, T_CONV
+from fotsm.studies.sweep.study import Study
 from fotsm.studies.tune.scoring import Scenarios, Score, score
 from fotsm.studies.tune.space import SearchSpace
-from fotsm.sweeps.study import Study
 
 
 def given_parameters(config: ExperimentConfig) -> dict[str, Any]:
@@ -141,7 +141,7 @@ def scenario_columns(metrics: np.ndarray, converged: np.ndarray) -> Scenarios:
     return {
         "t_conv": metrics[:, T_CONV], "residual_band": metrics[:, BAND], "chattering": metrics[:, CHATTERING],
         "max_abs_u": metrics[:, MAX_U], "energy": metrics[:, ENERGY],
-        "ok": metrics[:, STATUS] == _status.OK, "converged": converged,
+        "ok": metrics[:, STATUS] == Status.OK, "converged": converged,
     }
 
 

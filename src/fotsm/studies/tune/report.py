@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from fotsm import _io
-from fotsm.experiments.config import TuneConstraints
+from fotsm.files.experiment_schema import TuneConstraints
 from fotsm.studies.tune.scoring import OBJECTIVES, Score
 
 REPORT = "report.md"
@@ -56,7 +56,7 @@ def _score_rows(columns: list[Mapping[str, Any]], statistic: str) -> list[str]:
     rows = []
     for name, label in OBJECTIVES.items():
         rows.append(f"| {label.replace('|', chr(92) + '|')}, {statistic} | " + " | ".join(_number(c["objectives"].get(name)) for c in columns) + " |")
-    rows.append("| success rate (all constraints met) | " + " | ".join(f"{c['success_rate']:.1%}" for c in columns) + " |")
+    rows.append("| success rate (all constraints met) | " + " | ".join(f"{c['success_rate']:.2%}" for c in columns) + " |")
     for name in columns[0]["missed"]:
         rows.append(f"| scenarios missing: {name} | " + " | ".join(f"{c['missed'][name]:.1%}" for c in columns) + " |")
     for name in columns[0]["constraints"]:
@@ -74,21 +74,23 @@ def _requirements(summary: Mapping[str, Any]) -> str:
 def _validation_lines(summary: Mapping[str, Any]) -> list[str]:
     validation, chosen = summary["validation"], summary["chosen"]
     required = summary["constraints"]["success_rate"]
-    rate, tuning_rate = validation["tuned"]["success_rate"], chosen["success_rate"]
     lines = [
         "", f"## Validation: {validation['scenarios']} fresh scenarios (seed {validation['seed']})", "",
         "| | start | tuned |", "|---|---|---|", *_score_rows([validation["start"], validation["tuned"]], summary["statistic"]),
         "", "(Control energy is not in a sweep's results, so validation does not show it.)", "",
     ]
-    if rate < required or rate < tuning_rate:
-        lines.append(
-            f"**Validation falls short of the tuning score:** {rate:.1%} of the fresh scenarios meet the constraints, "
-            f"against {tuning_rate:.1%} of the tuning scenarios (required: {required:.1%}). The design is fitted to the "
-            "tuning scenarios: raise [sweep] trajectories, or tighten the constraints' margins."
-        )
-    else:
-        lines.append(f"Validation holds: {rate:.1%} of the fresh scenarios meet the constraints (tuning: {tuning_rate:.1%}, required: {required:.1%}).")
-    return lines
+    return [*lines, verdict(validation["tuned"]["success_rate"], chosen["success_rate"], required)]
+
+
+def verdict(rate: float, tuning_rate: float, required: float) -> str:
+    """What validation says of the design: it holds, it meets the requirement below the tuning
+    score, or it falls short of the requirement (fitted to the tuning scenarios)."""
+    shares = f"{rate:.2%} of the fresh scenarios meet the constraints, against {tuning_rate:.2%} of the tuning scenarios (required: {required:.2%})"
+    if rate < required:
+        return f"**Validation falls short of the tuning score:** {shares}. The design is fitted to the tuning scenarios: raise [sweep] trajectories, or add margin to the constraints."
+    if rate < tuning_rate:
+        return f"Validation meets the requirement below the tuning score: {shares}."
+    return f"Validation holds: {shares}."
 
 
 def report_text(summary: Mapping[str, Any], limits: TuneConstraints) -> str:

@@ -30,13 +30,17 @@ from optuna.trial import FrozenTrial
 
 from fotsm import _io
 from fotsm.errors import ConfigurationError
-from fotsm.experiments.files import (
+from fotsm.files.experiment_file import (
     ExperimentFile,
     config_toml,
     located,
     parse_config,
     read_experiment_file,
 )
+from fotsm.kernels.status import Status
+from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
+from fotsm.studies.sweep.run import prepare_sweep, run_sweep
+from fotsm.studies.sweep.store import MANIFEST, read_results
 from fotsm.studies.tune.figures import (
     front_figure,
     history_figure,
@@ -54,9 +58,6 @@ from fotsm.studies.tune.search import (
     study_name,
 )
 from fotsm.studies.tune.selection import DESIGN, Choice, choose, score_of
-from fotsm.sweeps.execution import DaskExecutor, InlineExecutor
-from fotsm.sweeps.store import MANIFEST, read_results
-from fotsm.sweeps.sweep import prepare_sweep, run_sweep
 
 TUNED = "tuned.toml"
 LEAST_INFEASIBLE = "least-infeasible.toml"
@@ -176,7 +177,7 @@ def validate(prepared: PreparedTune, tuned: Path, executor: InlineExecutor | Das
         sweep = _sweep_folder(path, folder)
         summary = run_sweep(sweep, executor)
         table = read_results(folder / "results.csv")
-        scenarios = {**table, "ok": table["outcome"] == "ok"}
+        scenarios = {**table, "ok": table["outcome"] == Status.OK.outcome}
         scores[name] = (score(scenarios, problem.tune.constraints, problem.tune.statistic, problem.horizon), summary)
     (tuned_score, summary), (start_score, _) = scores[VALIDATION], scores[VALIDATION_START]
     return Validation(summary["trajectories"], summary["seed"], tuned_score, start_score)

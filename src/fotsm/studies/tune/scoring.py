@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fotsm.experiments.config import TuneConstraints
+from fotsm.files.experiment_schema import TuneConstraints
 
 #: The objectives a tune can minimise, and what they are.
 OBJECTIVES = {

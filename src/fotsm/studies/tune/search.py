@@ -28,11 +28,11 @@ import optuna
 from optuna.trial import FrozenTrial, TrialState
 
 from fotsm.errors import ConfigurationError
-from fotsm.experiments.config import ExperimentConfig, TuneTable
+from fotsm.files.experiment_schema import ExperimentConfig, TuneTable
+from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
 from fotsm.studies.tune.problem import TuneProblem, evaluate
 from fotsm.studies.tune.scoring import Score
 from fotsm.studies.tune.selection import DESIGN, SCORE
-from fotsm.sweeps.execution import DaskExecutor, InlineExecutor
 
 PENALTY = 1e3
 

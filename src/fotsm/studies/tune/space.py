@@ -17,7 +17,7 @@ from typing import Any
 import optuna
 
 from fotsm.errors import ConfigurationError
-from fotsm.experiments.config import FreeParameter, TuneTable
+from fotsm.files.experiment_schema import FreeParameter, TuneTable
 
 #: A parameter and the other form of the same thing in a controller's parameters.
 ALTERNATIVES = {"poles": "beta", "beta": "poles", "alpha": "alphas", "alphas": "alpha"}
