@@ -11,12 +11,16 @@
   excluded: running the same file again resumes it, and raising `trials` continues it.
 - Trials are asked one at a time and scored as tasks on the executor, as many in flight as it
   has workers; each is told as soon as it is scored. Interrupted, the trials in flight are told
-  FAIL (they do not count), so a resumed study runs exactly the trials still missing.
+  FAIL (they do not count), so a resumed study runs exactly the trials still missing; Ctrl-C
+  is held off while a trial is asked or told, so none is left half recorded.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import signal
+import threading
 import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -127,28 +131,47 @@ def run_trials(
 
     def candidates() -> Iterator[Candidate]:
         for _ in range(missing):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            with interrupts_deferred():
                 trial = study.ask(space.distributions())
-            in_flight[trial.number] = trial
+                in_flight[trial.number] = trial
             yield Candidate(trial.number, space.overrides(trial.params))
 
     ran = 0
     try:
         for candidate, metrics in executor.map_unordered(partial(_score_task, problem.config_json), candidates()):
-            trial = in_flight.pop(candidate.number)
             result = problem.score(metrics)
-            trial.set_user_attr(SCORE, result.as_dict())
-            trial.set_user_attr(DESIGN, candidate.design)
-            for name, value in result.constraints.items():
-                trial.set_constraint(name, value)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            with interrupts_deferred():
+                trial = in_flight.pop(candidate.number)
+                trial.set_user_attr(SCORE, result.as_dict())
+                trial.set_user_attr(DESIGN, candidate.design)
+                for name, value in result.constraints.items():
+                    trial.set_constraint(name, value)
                 frozen = study.tell(trial, objective(tune, result))
             ran += 1
             if on_trial is not None:
                 on_trial(frozen)
     finally:
-        for trial in in_flight.values():
-            study.tell(trial, state=TrialState.FAIL)
+        with interrupts_deferred():
+            for trial in in_flight.values():
+                study.tell(trial, state=TrialState.FAIL)
     return ran
+
+
+@contextlib.contextmanager
+def interrupts_deferred() -> Iterator[None]:
+    """Hold off Ctrl-C (SIGINT) until the block is done, then raise it: a trial is asked and
+    recorded as in flight, or told, as a whole, so none is left RUNNING in the storage.
+    (Only the main thread receives signals; elsewhere the block runs as it is.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda number, frame: received.append(number))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if received:
+        raise KeyboardInterrupt
