@@ -16,8 +16,9 @@ from fotsm.files.experiment_file import load_experiment, read_experiment_file
 from fotsm.files.experiment_schema import TuneConstraints
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
 from fotsm.studies.sweep.run import prepare_sweep
+from fotsm.studies.sweep.study import Study
 from fotsm.studies.tune import prepare_tune, run_tune
-from fotsm.studies.tune.problem import TuneProblem
+from fotsm.studies.tune.problem import TuneProblem, design_config
 from fotsm.studies.tune.run import LEAST_INFEASIBLE, TUNED
 from fotsm.studies.tune.scoring import score
 from fotsm.studies.tune.search import completed, open_study
@@ -200,3 +201,21 @@ def test_a_pareto_front_on_two_dask_workers(tmp_path: Path) -> None:
     feasible = [t for t in trials if score_of(t).feasible]
     assert outcome.choice.trial in pareto_front(feasible)
     assert outcome.validation is not None and outcome.validation.scenarios == 16
+
+
+def test_any_swept_field_is_a_scenario_dimension(tmp_path: Path) -> None:
+    swept = TUNE.replace("[tune]\n", """[sweep.system.parameters.amplitude]
+distribution = "uniform"
+low = 0.0
+high = 2.0
+[sweep.controller.gamma]
+distribution = "grid"
+values = [5.0, 50.0]
+[tune]
+""")
+    problem = TuneProblem(read_experiment_file(write(tmp_path, swept)).config)
+    assert problem.study.columns == ("system.x0_1", "system.x0_2", "system.parameters.amplitude", "controller.gamma")
+    assert set(problem.values[:, 3]) == {5.0, 50.0}
+    design = {"poles": [-3.0, -4.0], "k_eta": 20.0, "alpha": 0.7}
+    alone = Study(design_config(problem.config, problem.sweep, design, problem.space.replaced))
+    np.testing.assert_array_equal(problem.metrics(design), alone.run_values(problem.values))  # the design, then each row's own draws

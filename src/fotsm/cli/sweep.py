@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import json
-from typing import Annotated
 
 import typer
 
 from fotsm.cli.app import app
-from fotsm.cli.options import ExperimentFileArgument, JsonFlag, OutFolder
+from fotsm.cli.options import (
+    ExperimentFileArgument,
+    JsonFlag,
+    OutFolder,
+    SchedulerOption,
+    WorkersOption,
+)
 from fotsm.cli.progress import progress_bar, say
 from fotsm.studies.sweep.run import executor_for, prepare_sweep, run_sweep
 from fotsm.studies.sweep.study import ChunkResult
@@ -17,12 +22,8 @@ from fotsm.studies.sweep.study import ChunkResult
 @app.command("sweep")
 def sweep_command(
     file: ExperimentFileArgument,
-    scheduler: Annotated[
-        str | None, typer.Option(help="Address of a running Dask scheduler, such as tcp://host:8786 (default: a local cluster).")
-    ] = None,
-    workers: Annotated[
-        int | None, typer.Option(min=0, help="Worker processes of the local cluster (default: all cores); 0 runs without Dask, in this process.")
-    ] = None,
+    scheduler: SchedulerOption = None,
+    workers: WorkersOption = None,
     out: OutFolder = None,
     as_json: JsonFlag = False,
 ) -> None:

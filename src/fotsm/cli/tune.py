@@ -10,7 +10,13 @@ import typer
 from optuna.trial import FrozenTrial
 
 from fotsm.cli.app import app
-from fotsm.cli.options import ExperimentFileArgument, JsonFlag, OutFolder
+from fotsm.cli.options import (
+    ExperimentFileArgument,
+    JsonFlag,
+    OutFolder,
+    SchedulerOption,
+    WorkersOption,
+)
 from fotsm.cli.progress import progress_bar, say
 from fotsm.studies.sweep.run import executor_for
 from fotsm.studies.tune.report import verdict, violations
@@ -26,12 +32,8 @@ def tune_command(
         str | None, typer.Option(help="An optuna storage URL to share the study, such as postgresql://host/db (default: sqlite in --out).")
     ] = None,
     trials: Annotated[int | None, typer.Option(min=1, help="Trials in all (default: [tune] trials); more continues a finished study.")] = None,
-    scheduler: Annotated[
-        str | None, typer.Option(help="Address of a running Dask scheduler, such as tcp://host:8786 (default: a local cluster).")
-    ] = None,
-    workers: Annotated[
-        int | None, typer.Option(min=0, help="Worker processes of the local cluster (default: all cores); 0 runs without Dask, in this process.")
-    ] = None,
+    scheduler: SchedulerOption = None,
+    workers: WorkersOption = None,
     out: OutFolder = None,
     as_json: JsonFlag = False,
 ) -> None:

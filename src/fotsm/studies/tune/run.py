@@ -34,13 +34,13 @@ from fotsm.files.experiment_file import (
     ExperimentFile,
     config_toml,
     located,
-    parse_config,
     read_experiment_file,
 )
 from fotsm.kernels.status import Status
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
 from fotsm.studies.sweep.run import prepare_sweep, run_sweep
 from fotsm.studies.sweep.store import MANIFEST, read_results
+from fotsm.studies.sweep.study import Study
 from fotsm.studies.tune.figures import (
     front_figure,
     history_figure,
@@ -126,8 +126,8 @@ def prepare_tune(path: str | Path, out_dir: str | Path | None = None, storage: s
         problem.check()
     folder = _writable_folder(Path(default_folder(path) if out_dir is None else out_dir))
     prepared = PreparedTune(loaded, problem, folder, storage or f"sqlite:///{(folder / DATABASE).resolve()}")
-    with located(str(path)):
-        parse_config(config_toml(design_config(loaded.config, prepared.validation_sweep).model_dump(exclude_none=True)))
+    with located(f"{path}: tune.validation_scenarios"):
+        Study(design_config(loaded.config, prepared.validation_sweep))  # the validation sweep can be drawn
     return prepared
 
 
