@@ -219,3 +219,11 @@ values = [5.0, 50.0]
     design = {"poles": [-3.0, -4.0], "k_eta": 20.0, "alpha": 0.7}
     alone = Study(design_config(problem.config, problem.sweep, design, problem.space.replaced))
     np.testing.assert_array_equal(problem.metrics(design), alone.run_values(problem.values))  # the design, then each row's own draws
+
+
+@pytest.mark.parametrize("example", ["tune_case2.toml", "tune_case3.toml"])
+def test_the_example_tune_files_are_valid(example: str) -> None:
+    path = Path(__file__).resolve().parents[1] / "examples" / example
+    problem = TuneProblem(read_experiment_file(path).config)
+    problem.check()
+    assert problem.n_scenarios in (150, 300) and "poles" in problem.tune.free and problem.space.replaced == ("beta", "alphas")
