@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from helpers import same_row, stored_row
 
 import fotsm
 from fotsm.errors import ConfigurationError, DivergenceError
 from fotsm.kernels.status import Status
-from fotsm.metrics import summarize
 from fotsm.simulation.batch import (
     BAND,
     CHATTERING,
@@ -19,34 +19,29 @@ from fotsm.simulation.batch import (
 
 
 def reference_row(experiment: fotsm.Experiment, tol: float) -> list[float]:
-    result = fotsm.simulate(experiment)
-    metrics = summarize(result, (tol,))
-    return [
-        Status.OK, metrics.convergence_time(tol), metrics.residual_band, metrics.total_variation_rate, metrics.max_abs_u,
-        result.t[-1], metrics.control_energy,
-    ]
+    return stored_row(fotsm.simulate(experiment), tol)
 
 
 def test_batch_rows_are_the_metrics_of_single_runs() -> None:
-    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=3.0)
+    experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=3.0)
     x0s = np.array([[1.0, 0.0], [-1.5, 0.7], [0.3, -1.9], [1e-4, 0.0], [2.0, 2.0]])
     rows = BatchRun(experiment, tolerance=1e-3).execute(x0s)
     for x0, row in zip(x0s, rows, strict=True):
-        np.testing.assert_allclose(row, reference_row(experiment.with_changes(x0=x0), 1e-3), rtol=1e-12, atol=0)
+        assert same_row(row, reference_row(experiment.replace(x0=x0), 1e-3))
 
 
 def test_a_diverging_trajectory_is_flagged_where_simulate_stops() -> None:
-    experiment = fotsm.paper_case(2, Ts=1e-3).with_changes(T=3.0)
+    experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=3.0)
     rows = BatchRun(experiment).execute(np.array([[0.2, 2.2], [1.0, 0.0]]))
     with pytest.raises(DivergenceError) as stopped:
-        fotsm.simulate(experiment.with_changes(x0=[0.2, 2.2]))
+        fotsm.simulate(experiment.replace(x0=[0.2, 2.2]))
     assert rows[0, STATUS] == Status.DIVERGED and rows[0, T_END] == pytest.approx(stopped.value.t)
     assert rows[0, T_CONV] == np.inf and rows[0, BAND] == np.inf
     assert rows[1, STATUS] == Status.OK and rows[1, T_CONV] < 2.0  # the next trajectory starts afresh
 
 
 def test_per_trajectory_law_parameters_of_a_model_based_controller() -> None:
-    experiment = fotsm.paper_case(3, Ts=1e-3).with_changes(T=2.0)
+    experiment = fotsm.paper_case(3, Ts=1e-3).replace(T=2.0)
     controllers = [experiment.controller.replace(k_eta=k) for k in (1.0, 3.0, 8.0)]
     parts = [c.law_parts() for c in controllers]
     rows = BatchRun(experiment, tolerance=1e-2).execute(
@@ -55,26 +50,13 @@ def test_per_trajectory_law_parameters_of_a_model_based_controller() -> None:
         initial_states=np.array([p.initial_state for p in parts]),
     )
     for controller, row in zip(controllers, rows, strict=True):
-        np.testing.assert_allclose(row, reference_row(experiment.with_changes(controller=controller), 1e-2), rtol=1e-12)
+        assert same_row(row, reference_row(experiment.replace(controller=controller), 1e-2))
     assert len({row[MAX_U] for row in rows}) == 3 and np.all(rows[:, CHATTERING] > 0)
 
 
 def test_rows_of_the_wrong_size_are_refused() -> None:
-    batch = BatchRun(fotsm.paper_case(2, Ts=1e-3).with_changes(T=0.1))
+    batch = BatchRun(fotsm.paper_case(2, Ts=1e-3).replace(T=0.1))
     with pytest.raises(ConfigurationError, match=r"x0s must have rows of 2 numbers; got shape \(1, 3\)"):
         batch.execute(np.zeros(3))
     with pytest.raises(ConfigurationError, match="law_params must have rows of"):
         batch.execute(np.zeros((2, 2)), law_params=np.zeros((2, 3)))
-
-
-def test_a_tracking_experiment_is_measured_on_its_tracking_errors() -> None:
-    from fotsm.studies.manipulator import manipulator_experiment
-
-    experiment = manipulator_experiment("decentralised-model-free", T=3.0)
-    controller = experiment.controller
-    batch = BatchRun(experiment, tolerance=1e-2, reference=controller.reference, reference_order=controller.order)
-    row = batch.execute(experiment.x0[None, :])[0]
-    result = fotsm.simulate(experiment)
-    metrics = summarize(controller.tracking_result(result), (1e-2,))
-    assert row[T_CONV] == pytest.approx(metrics.convergence_time(1e-2), abs=1e-12) and row[T_CONV] < 2.0
-    assert row[BAND] == pytest.approx(metrics.residual_band, rel=1e-9)

@@ -1,13 +1,17 @@
-"""Atomic writes: a result file is either complete or absent, never half written."""
+"""Atomic writes: a result file is either complete or absent, never half written; and the one
+rule by which results become JSON numbers (`finite_or_none`)."""
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
+
+from fotsm.errors import OutputError
 
 
 @contextlib.contextmanager
@@ -25,6 +29,42 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(temporary)
         raise
+
+
+def check_writable_folder(folder: str | os.PathLike[str], what: str = "--out") -> Path:
+    """`folder`, once a file could be written in it; else an `OutputError` that names the folder
+    and the operating system's reason. Leaves nothing behind: the folders it had to create
+    to try are removed again."""
+    target = Path(folder)
+    created: list[Path] = []
+    try:
+        created = [path for path in (target, *target.parents) if not path.exists()]
+        if target.exists() and not target.is_dir():
+            raise NotADirectoryError(20, "it is a file, not a folder", str(target))
+        target.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(prefix=".fotsm-probe.", dir=target):
+            pass
+    except OSError as error:
+        raise OutputError(f"{what} {str(target)!r}: cannot write there: {error.strerror or error}") from None
+    finally:
+        for path in created:  # deepest first
+            with contextlib.suppress(OSError):
+                path.rmdir()
+    return target
+
+
+def remove_files(folder: str | os.PathLike[str], names: Iterable[str]) -> None:
+    """Delete the files `names` of `folder` that exist (the outputs of an earlier run that
+    this one does not write again)."""
+    for name in names:
+        with contextlib.suppress(FileNotFoundError):
+            (Path(folder) / name).unlink()
+
+
+def text_file_copy(source: str | os.PathLike[str], target: str | os.PathLike[str]) -> None:
+    """Write the text of `source` to `target` atomically, ending with a newline."""
+    text = Path(source).read_text(encoding="utf-8")
+    write_text(target, text if text.endswith("\n") else text + "\n")
 
 
 def _umask() -> int:
@@ -50,3 +90,14 @@ def save_figure(figure: Any, path: str | os.PathLike[str], **options: Any) -> No
     target = Path(path)
     with atomic_path(target) as temporary:
         figure.savefig(temporary, format=target.suffix.lstrip(".") or "png", **options)
+
+
+def finite_or_none(value: float | None) -> float | None:
+    """A result as a JSON number: None (null) for a missing, infinite (never reached) or NaN
+    value, else the value as a float."""
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def finite_record(record: Mapping[str, Any]) -> dict[str, Any]:
+    """`record` with each float value through `finite_or_none`; other values as they are."""
+    return {key: finite_or_none(value) if isinstance(value, float) else value for key, value in record.items()}

@@ -19,6 +19,10 @@ class ControllerFileError(ConfigurationError):
     """A controller file cannot be read, or does not fit the controller it is loaded into."""
 
 
+class OutputError(FotsmError, OSError):
+    """Results cannot be written: the output folder cannot be created or written to."""
+
+
 class NotHurwitzError(ConfigurationError):
     """The manifold gains beta do not give a Hurwitz polynomial (Eq. 2)."""
 
@@ -54,6 +58,10 @@ class FotsmWarning(UserWarning):
 
 class AdmissibilityWarning(FotsmWarning):
     """A manifold exponent alpha lies outside the admissible range found for its beta."""
+
+
+class NumbaVersionWarning(FotsmWarning):
+    """The installed numba is outside the versions fotsm's compile options were tested with."""
 
 
 class PerformanceWarning(FotsmWarning):

@@ -17,7 +17,7 @@ from fotsm.cli.options import (
     SchedulerOption,
     WorkersOption,
 )
-from fotsm.cli.progress import progress_bar, say
+from fotsm.cli.progress import progress_bar, say, show
 from fotsm.studies.sweep.run import executor_for
 from fotsm.studies.tune.report import verdict, violations
 from fotsm.studies.tune.run import prepare_tune, run_tune
@@ -70,12 +70,12 @@ def tune_command(
             bar.stop()
     summary, choice = outcome.summary, outcome.choice
     if as_json:
-        typer.echo(json.dumps(summary, indent=2))
+        show(json.dumps(summary, indent=2))
     elif choice.feasible:
         validation = outcome.validation
         assert validation is not None
-        say(f"trial {choice.trial.number}: {prepared.folder / summary['tuned_file']}, report in {prepared.folder / 'report.md'}")
-        say(verdict(validation.tuned.success_rate, choice.score.success_rate, problem.tune.constraints.success_rate).replace("**", ""))
+        show(f"trial {choice.trial.number}: {prepared.folder / summary['tuned_file']}, report in {prepared.folder / 'report.md'}")
+        show(verdict(validation.tuned.success_rate, choice.score.success_rate, problem.tune.constraints.success_rate).replace("**", ""))
     if not choice.feasible:
         say(f"no design meets the constraints; the least infeasible (trial {choice.trial.number}) violates:")
         for text in violations(choice.score, problem.tune.constraints):

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
+from fotsm._io import finite_record
 from fotsm.metrics.chattering import (
     control_energy,
     high_frequency_share,
@@ -22,7 +23,8 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class RunMetrics:
-    """Metrics of one run; times are inf when the signal had not settled by the end."""
+    """Metrics of one run; times are inf (`NOT_REACHED`) unless the signal stays within its
+    tolerance over the dwell of `fotsm.metrics.online`."""
 
     convergence_times: dict[float, float]
     reaching_time: float
@@ -37,12 +39,12 @@ class RunMetrics:
         """The convergence time at one of the summarised tolerances."""
         return self.convergence_times[tol]
 
-    def as_dict(self) -> dict[str, object]:
-        """JSON-ready: tolerances become `t_conv_<tol>` keys, inf becomes None."""
+    def as_json(self) -> dict[str, object]:
+        """JSON-ready: tolerances become `t_conv_<tol>` keys, inf (not reached) becomes None."""
         record = asdict(self)
         times = record.pop("convergence_times")
         flat = {f"t_conv_{tol:g}": value for tol, value in times.items()} | record
-        return {key: (None if isinstance(v, float) and math.isinf(v) else v) for key, v in flat.items()}
+        return finite_record(flat)
 
 
 def summarize(

@@ -17,12 +17,14 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from fotsm._validation import (
+    Replaceable,
+    check_changes,
     format_array,
     non_negative,
     positive,
@@ -35,13 +37,9 @@ from fotsm.kernels.jit import RHS_SIGNATURE, compile_cached
 from fotsm.signals import SignalVector, feng_disturbance
 from fotsm.systems.base import Plant
 from fotsm.systems.manipulator_kernels import (
-    HEADER,
+    LINK_FIELDS,
     NO_DISTURBANCE,
-    P_COULOMB_VELOCITY,
-    P_DISTURBANCE,
-    P_GRAVITY,
-    P_JOINTS,
-    P_PAYLOAD_ENTRIES,
+    PARAMS,
     bias_torques,
     coriolis_gravity_torques,
     manipulator_rhs,
@@ -53,7 +51,7 @@ DEFAULT_COULOMB_VELOCITY = 1e-2
 
 
 @dataclass(frozen=True)
-class Link:
+class Link(Replaceable):
     """A rigid link and its revolute joint.
 
     `com` is the distance of the centre of mass from the joint along the link (default: the
@@ -89,8 +87,8 @@ class Link:
     def scaled(self, factor: float) -> Link:
         """The link with mass, inertias and friction multiplied by `factor` (lengths kept)."""
         gain = positive("factor", factor)
-        return replace(
-            self, mass=gain * self.mass, inertia=gain * self.inertia, rotor_inertia=gain * self.rotor_inertia,  # type: ignore[operator]
+        return self.replace(
+            mass=gain * self.mass, inertia=gain * self.inertia, rotor_inertia=gain * self.rotor_inertia,  # type: ignore[operator]
             viscous=gain * self.viscous, coulomb=gain * self.coulomb,
         )
 
@@ -167,20 +165,16 @@ class PlanarManipulator(Plant):
         self._require_positive_definite()
 
     def _pack(self) -> np.ndarray:
-        n = len(self.links)
-        header = np.zeros(HEADER)
-        header[P_JOINTS] = n
-        header[P_GRAVITY] = self.gravity
-        header[P_COULOMB_VELOCITY] = self.coulomb_velocity
-        header[P_PAYLOAD_ENTRIES] = len(self.payload)
-        blocks = np.array([link.values() for link in self.links]).T.ravel()
-        schedule = np.array(self.payload).T.ravel()
-        body = np.concatenate([header, blocks, schedule])
-        if self.disturbance is None:
-            body[P_DISTURBANCE] = NO_DISTURBANCE
-            return body
-        body[P_DISTURBANCE] = body.size
-        return np.concatenate([body, self.disturbance.packed()])
+        header = dict(
+            joints=len(self.links), gravity=self.gravity, coulomb_velocity=self.coulomb_velocity,
+            payload_entries=len(self.payload), disturbance=NO_DISTURBANCE,
+        )
+        if self.disturbance is not None:
+            header["disturbance"] = PARAMS.start("disturbance_signal", **header)
+        times, masses = np.array(self.payload).T
+        links = dict(zip(LINK_FIELDS, np.array([link.values() for link in self.links]).T, strict=True))
+        signal = np.zeros(0) if self.disturbance is None else self.disturbance.packed()
+        return PARAMS.pack(**header, **links, payload_times=times, payload_masses=masses, disturbance_signal=signal)
 
     def _require_positive_definite(self) -> None:
         matrix = self.mass_matrix(np.zeros(self.n_joints))
@@ -195,34 +189,31 @@ class PlanarManipulator(Plant):
         """n, the number of links and joints."""
         return len(self.links)
 
-    def _config(self) -> dict[str, Any]:
-        return dict(
-            gravity=self.gravity, payload=self.payload, disturbance=self.disturbance,
-            coulomb_velocity=self.coulomb_velocity, name=self.name,
-        )
+    @property
+    def config(self) -> dict[str, Any]:
+        """The constructor's arguments: links, gravity, payload, disturbance, coulomb_velocity, name."""
+        return {
+            "links": self.links, "gravity": self.gravity, "payload": self.payload, "disturbance": self.disturbance,
+            "coulomb_velocity": self.coulomb_velocity, "name": self.name,
+        }
 
-    def with_changes(self, **changes: Any) -> PlanarManipulator:
+    def replace(self, **changes: Any) -> PlanarManipulator:
         """A copy with some of links, gravity, payload, disturbance, coulomb_velocity, name changed."""
-        config = {"links": self.links, **self._config()}
-        unknown = set(changes) - set(config)
-        if unknown:
-            raise ConfigurationError(
-                f"unknown manipulator parameter(s) {', '.join(sorted(unknown))}; allowed: {', '.join(sorted(config))}"
-            )
-        config.update(changes)
-        return PlanarManipulator(config.pop("links"), **config)
+        config = self.config
+        check_changes("manipulator", changes, config)
+        return PlanarManipulator(**{**config, **changes})
 
     def with_payload_change(self, mass: float, at: float) -> PlanarManipulator:
         """The arm whose tip payload steps to `mass` (kg) at time `at` (s) (the schedule extended)."""
         time = real_number("payload change time", at)
         kept = tuple(entry for entry in self.payload if entry[0] < time)
-        return self.with_changes(payload=(*kept, (time, non_negative("payload mass", mass))))
+        return self.replace(payload=(*kept, (time, non_negative("payload mass", mass))))
 
     def scaled(self, factor: float, name: str | None = None) -> PlanarManipulator:
         """The arm with every mass, inertia, friction coefficient and payload times `factor`:
         a wrong nominal model for a controller (0.7 underestimates them by 30%)."""
         gain = positive("factor", factor)
-        return self.with_changes(
+        return self.replace(
             links=tuple(link.scaled(gain) for link in self.links),
             payload=tuple((time, gain * mass) for time, mass in self.payload),
             name=name or f"{self.name} (parameters x {gain:g})",

@@ -1,8 +1,9 @@
 """Every trajectory's parameters, drawn from the distributions of a [sweep] table.
 
 - Grids are crossed: a vector's components, then the grids of all parameters, in the order
-  the file gives them. Trajectory i takes grid point i mod G, so every grid point gets
-  N / G trajectories (N must be a multiple of G).
+  the file gives them. Trajectory i takes grid point i mod G, which spreads the N trajectories
+  over the G grid points as evenly as possible: each gets floor(N / G) of them, and the first
+  N mod G points one more.
 - Random draws are made in blocks of `BLOCK` trajectories, each block from its own generator
   seeded by (seed, the parameter's path, the block's number): trajectory i's values depend
   on the file and the seed only, not on how the trajectories are split into tasks, nor on
@@ -100,6 +101,16 @@ def sample_range(parameter: SweptParameter) -> tuple[np.ndarray, np.ndarray]:
         return mean - 3 * std, mean + 3 * std
     points = grid_points(parameter)
     return points.min(axis=0), points.max(axis=0)
+
+
+def range_end_names(parameter: SweptParameter) -> tuple[str, str]:
+    """What the two bounds of `sample_range` are, in words, for messages."""
+    distribution = parameter.distribution
+    if isinstance(distribution, Grid):
+        return "the smallest value of its grid", "the largest value of its grid"
+    if isinstance(distribution, Normal):
+        return "its mean - 3 std", "its mean + 3 std"
+    return "the low end of its distribution", "the high end of its distribution"
 
 
 def _block(parameter: SweptParameter, seed: int, block: int) -> np.ndarray:

@@ -42,6 +42,7 @@ from fotsm.studies.sweep.sampling import (
     SweptParameter,
     check_samplable,
     grid_size,
+    range_end_names,
     sample,
     sample_range,
 )
@@ -146,7 +147,6 @@ class Study:
         self.batch = BatchRun(
             self.experiment, self.spec.tolerance, divergence_bound=config.simulation.divergence_bound,
             reference=self.experiment.controller.reference if tracking else None,
-            reference_order=self.experiment.controller.order if tracking else 0,
         )
         self.chunk_size = _chunk_size(self.spec.chunk_size, self.batch.n_samples, self.n_trajectories)
         self.n_chunks = math.ceil(self.n_trajectories / self.chunk_size)
@@ -167,10 +167,6 @@ class Study:
             if randomised:
                 raise ConfigurationError("sweep.trajectories is required when a distribution is random (uniform, normal)")
             return points
-        if given % points:
-            raise ConfigurationError(
-                f"sweep.trajectories = {given} is not a multiple of the {points} grid points; give a multiple of {points}"
-            )
         return given
 
     def bounds(self, index: int) -> tuple[int, int]:
@@ -192,10 +188,10 @@ class Study:
         """Build the controller at both ends of each swept controller parameter's range, and run
         one trajectory: a value the controller refuses is reported now, before any result."""
         for parameter in self._controller_parameters():
-            for end, bound in zip(("low", "high"), sample_range(parameter), strict=True):
+            for end, bound in zip(range_end_names(parameter), sample_range(parameter), strict=True):
                 name = parameter.path.split(".", 1)[1]
                 value = parameter.plain(bound)
-                with located(f"sweep.{parameter.path}: at {name} = {value} (the {end} end of its distribution)"):
+                with located(f"sweep.{parameter.path}: at {name} = {value} ({end})"):
                     self.parts_for({name: value})
         self.batch.execute(self.experiment.x0)
 

@@ -107,24 +107,14 @@ def default_folder(path: str | Path) -> Path:
     return Path("results") / f"{Path(path).stem}-tune"
 
 
-def _writable_folder(folder: Path) -> Path:
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / ".fotsm-write-check"
-        probe.write_text("", encoding="utf-8")
-        probe.unlink()
-    except OSError as error:
-        raise ConfigurationError(f"--out {str(folder)!r} is not a writable folder: {error.strerror or error}") from None
-    return folder
-
-
 def prepare_tune(path: str | Path, out_dir: str | Path | None = None, storage: str | None = None) -> PreparedTune:
     """Read and check the file's tune, and make its output folder."""
     loaded = read_experiment_file(path)
     with located(str(path)):
         problem = TuneProblem(loaded.config, loaded.name)
         problem.check()
-    folder = _writable_folder(Path(default_folder(path) if out_dir is None else out_dir))
+    folder = _io.check_writable_folder(default_folder(path) if out_dir is None else out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
     prepared = PreparedTune(loaded, problem, folder, storage or f"sqlite:///{(folder / DATABASE).resolve()}")
     with located(f"{path}: tune.validation_scenarios"):
         Study(design_config(loaded.config, prepared.validation_sweep))  # the validation sweep can be drawn

@@ -1,0 +1,253 @@
+"""The README as written: every example file and sweep block runs, and each measured number it
+quotes is what the command that measures it prints.
+
+Tolerance: a quoted number must equal the measured one to the digits it shows (half a unit of
+its last digit, so "1.462" admits 1.4615 to 1.4625 and "7.9e-06" 7.85e-06 to 7.95e-06).
+
+Checked: the tables of the reproduction, of the Case 2 comparison and of the manipulator, and
+the passages on the reproduction, finite-time convergence, the mismatched plants, the torque
+ratios and Case 4 at Ts = 1e-3. Not checked: the Performance table (wall-clock times of one
+machine, printed by the scripts it names), and the chattering, network and disturbance-sweep
+passages of the comparison section.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import re
+from decimal import Decimal
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fotsm
+from fotsm.metrics.convergence import convergence_time, residual_band
+from fotsm.studies.compare.report import render_table as render_comparison_table
+from fotsm.studies.compare.run import Comparison, Outcome, compare
+from fotsm.studies.manipulator import PayloadChange, run_manipulator
+from fotsm.studies.manipulator import render_table as render_manipulator_table
+from fotsm.studies.reproduce import run_case
+from fotsm.studies.run_file import run_experiment_file
+from fotsm.studies.sweep.run import prepare_sweep
+from fotsm.studies.sweep.sampling import sample
+
+README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[+-]?\d+)?")
+
+
+def toml_blocks() -> list[str]:
+    """The README's ```toml blocks, in order."""
+    return re.findall(r"```toml\n(.*?)```", README, flags=re.DOTALL)
+
+
+def readme_table(header: str) -> list[list[str]]:
+    """The rows (cells) of the README's markdown table whose header line starts with `header`."""
+    lines = README.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(header))
+    rows = []
+    for line in lines[start + 2 :]:
+        if not line.startswith("|"):
+            break
+        rows.append(cells(line))
+    return rows
+
+
+def cells(line: str) -> list[str]:
+    """The cells of a markdown table row (escaped pipes kept inside their cell)."""
+    return [cell.strip() for cell in re.split(r"(?<!\\)\|", line.strip())[1:-1]]
+
+
+def half_unit(quoted: str) -> float:
+    """Half a unit of the last digit `quoted` shows."""
+    exponent = Decimal(quoted).as_tuple().exponent
+    return 0.5 * 10.0 ** int(exponent)  # type: ignore[arg-type]
+
+
+def assert_quoted(quoted: str, measured: float, what: str) -> None:
+    """`measured`, shown to the digits of `quoted`, is `quoted`."""
+    assert abs(float(quoted) - measured) <= half_unit(quoted) * (1 + 1e-9), f"{what}: the README says {quoted}, measured {measured}"
+
+
+def assert_cells_match(quoted: str, printed: str, what: str) -> None:
+    """A README cell against the cell the command prints: the same words, the same numbers to
+    the digits the README shows."""
+    quoted_numbers, printed_numbers = NUMBER.findall(quoted), NUMBER.findall(printed)
+    assert NUMBER.sub("#", quoted) == NUMBER.sub("#", printed), f"{what}: the README says {quoted!r}, the command prints {printed!r}"
+    for a, b in zip(quoted_numbers, printed_numbers, strict=True):
+        assert_quoted(a, float(b), what)
+
+
+def assert_tables_match(header: str, printed: list[str]) -> None:
+    quoted = readme_table(header)
+    rows = [cells(line) for line in printed[2:]]
+    assert len(quoted) == len(rows), f"the README's table has {len(quoted)} rows; the command prints {len(rows)}"
+    for quoted_row, printed_row in zip(quoted, rows, strict=True):
+        for quoted_cell, printed_cell in zip(quoted_row, printed_row, strict=True):
+            assert_cells_match(quoted_cell, printed_cell, f"{quoted_row[0]} {quoted_row[1]}")
+
+
+def sentence(pattern: str) -> tuple[str, ...]:
+    """The groups of the one README passage that matches `pattern` (whitespace-insensitive)."""
+    found = re.search(pattern.replace(" ", r"\s+"), README)
+    assert found, f"the README no longer says {pattern!r}"
+    return found.groups()
+
+
+# --- the example files and sweep blocks, as written ---------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def my_plant(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    experiment, _sweep = toml_blocks()
+    path = tmp_path_factory.mktemp("readme") / "my_plant.toml"
+    path.write_text(experiment)
+    return path
+
+
+def test_the_example_experiment_file_runs(my_plant: Path) -> None:
+    run = run_experiment_file(my_plant, my_plant.parent / "out")
+    assert run.stopped is None
+    assert run.as_json()["metrics"]["t_conv_0.01"] is not None
+    assert {path.name for path in (my_plant.parent / "out").iterdir()} >= {"states.png", "control.png", "metrics.json", "trajectory.csv"}
+
+
+def test_the_example_sweep_block_runs_appended_to_the_example_file(my_plant: Path) -> None:
+    """The [sweep] block as written: 10000 trajectories spread over the 3 values of k_eta; its
+    first chunk is run (the whole sweep is the same kernel on more rows)."""
+    _experiment, block = toml_blocks()
+    path = my_plant.parent / "my_plant_sweep.toml"
+    path.write_text(my_plant.read_text() + block)
+    sweep = prepare_sweep(path, my_plant.parent / "sweep")
+    study = sweep.study
+    assert study.n_trajectories == 10000
+    k_eta = sample(study.parameters, study.spec.seed, 0, 10000)[:, study.columns.index("controller.k_eta")]
+    assert [int(np.sum(k_eta == k)) for k in (10, 20, 40)] == [3334, 3333, 3333]
+    chunk = study.run_chunk(0)
+    assert len(chunk.metrics) == study.bounds(0)[1] and np.all(np.isfinite(chunk.values))
+
+
+# --- the measured numbers ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("case", [1, 2, 3, 4])
+def test_the_reproduction_table(case: int) -> None:
+    """`fotsm reproduce` at Ts = 1e-4: times, max |u|, u range and whether the claim holds."""
+    row = next(r for r in readme_table("| case | controller | the paper reports |") if r[0] == str(case))
+    _result, outcome = run_case(case)
+    m = outcome.metrics
+    assert_quoted(row[3].removesuffix(" s"), m.convergence_time(1e-2), f"case {case} t_conv 1e-2")
+    assert_quoted(row[4].removesuffix(" s"), m.convergence_time(1e-3), f"case {case} t_conv 1e-3")
+    assert_quoted(row[5], m.max_abs_u, f"case {case} max abs u")
+    low, high = NUMBER.findall(row[6])
+    assert_quoted(low, outcome.u_range[0], f"case {case} min u")
+    assert_quoted(high, outcome.u_range[1], f"case {case} max u")
+    assert row[7] == ("yes" if outcome.holds else "no")
+
+
+def test_the_reproduction_passage(paper_results: dict[int, fotsm.SimulationResult]) -> None:
+    """"Case 1 is within 1e-3 of the origin from ... s", and the early values of u."""
+    for case, text in zip((1, 3), sentence(r"Case 1 is within 1e-3 of the origin from (\S+) s \(paper: 1.8 s\), Case 3 from (\S+) s"), strict=True):
+        result = paper_results[case]
+        assert_quoted(text, convergence_time(result.t, result.x, 1e-3), f"Case {case} t_conv(1e-3)")
+    for case, text in zip((2, 4), sentence(r"the model-free u dips to (\S+) \(Case 2\) and (\S+)"), strict=True):
+        assert_quoted(text, float(np.min(paper_results[case].u)), f"Case {case} min u")
+
+
+def test_case_4_at_a_coarser_sample_period_rests_in_the_quoted_band() -> None:
+    (band,) = sentence(r"at Ts = 1e-3, Case 4 rests in a band of (\S+) and never meets")
+    result = fotsm.simulate(fotsm.paper_case(4, Ts=1e-3))
+    assert_quoted(band, residual_band(result.t, result.x), "Case 4 band at Ts = 1e-3")
+
+
+@functools.cache
+def run_comparison(case: int, plant: str) -> Comparison:
+    """`fotsm compare --case N --plant NAME` (run once per session)."""
+    return compare(case, plant)
+
+
+def comparison(case: int, plant: str = "paper") -> dict[str, Outcome]:
+    """The outcomes of `fotsm compare --case N --plant NAME` by contender label."""
+    return {o.contender.label: o for o in run_comparison(case, plant).outcomes}
+
+
+def t_conv(outcome: Outcome) -> float:
+    assert outcome.metrics is not None, f"{outcome.contender.label} stopped: {outcome.failure}"
+    return outcome.metrics.convergence_time(1e-3)
+
+
+def test_the_comparison_table_of_case_2() -> None:
+    """`fotsm compare --case 2` at Ts = 1e-4, every cell."""
+    printed = render_comparison_table(run_comparison(2, "paper"))
+    assert_tables_match("| controller | needs | t_conv 1e-2 (s) |", printed.splitlines())
+
+
+def test_the_model_free_claim_on_the_mismatched_plants(paper_results: dict[int, fotsm.SimulationResult]) -> None:
+    """The bullet "The model-free law needs no model", from `fotsm compare --case N --plant
+    mismatch-...` (N = 1 to 4) and `fotsm compare --case 3`."""
+    second, third = comparison(1, "mismatch-2nd-order"), comparison(3, "mismatch-3rd-order")
+    quoted = sentence(r"the unchanged model-free law converges: t_conv\(1e-3\) = (\S+) s, against (\S+) s on the "
+                      r"paper's plant; on `mismatch-3rd-order` (\S+) s against (\S+) s")
+    measured = (
+        t_conv(second["model-free (paper)"]), convergence_time(paper_results[2].t, paper_results[2].x, 1e-3),
+        t_conv(third["model-free (paper)"]), convergence_time(paper_results[4].t, paper_results[4].x, 1e-3),
+    )
+    for text, value in zip(quoted, measured, strict=True):
+        assert_quoted(text, value, "model-free law on the mismatched plants")
+    bands = sentence(r"does not converge \(band (\S+); third order (\S+)\)")
+    for text, outcome in zip(bands, (second["model-based (paper)"], third["model-based (paper)"]), strict=True):
+        assert outcome.metrics is not None
+        assert_quoted(text, outcome.metrics.residual_band, "model-based law on the mismatched plants: band")
+    assert all(not o.metrics or math.isinf(t_conv(o)) for o in second.values() if "model f, b" in o.contender.needs)
+    feng, smc = sentence(r"in third order Feng's law converges \(t_conv\(1e-3\) = (\S+) s\) and so does the linear SMC \((\S+) s\)")
+    assert_quoted(feng, t_conv(third["feng-2014"]), "feng-2014 on mismatch-3rd-order")
+    assert_quoted(smc, t_conv(third["linear-smc"]), "linear-smc on mismatch-3rd-order")
+    assert all(math.isinf(t_conv(third[label])) for label in ("linear-smc-sat", "super-twisting", "model-based (paper)"))
+    own_gain = sentence(r"K = 40, the model-based law converges \((\S+) s\) and so does Feng's \((\S+) s\); at K = 50 in "
+                        r"third order they take (\S+) s and (\S+) s")
+    k40, k50 = comparison(2, "mismatch-2nd-order"), comparison(4, "mismatch-3rd-order")
+    measured = (t_conv(k40["model-based, k+eta = 40"]), t_conv(k40["feng-2014"]), t_conv(k50["model-based, k+eta = 50"]), t_conv(k50["feng-2014"]))
+    for text, value in zip(own_gain, measured, strict=True):
+        assert_quoted(text, value, "model-using laws at the model-free law's gain")
+    stops = sentence(r"k \+ eta = 3 diverges on the mismatched plant \(at (\S+) s\), and on the paper's own third-order "
+                     r"plant too \(at (\S+) s\)")
+    for text, outcome in zip(stops, (second["model-free, k+eta = 3"], comparison(3)["model-free, k+eta = 3"]), strict=True):
+        assert outcome.failure is not None
+        assert_quoted(text, float(outcome.result.t[-1]), "model-free law at k + eta = 3: stopped")
+
+
+def test_the_finite_time_convergence_bullet(paper_results: dict[int, fotsm.SimulationResult]) -> None:
+    """Convergence times over the tolerances 1e-2 to 1e-5 (`fotsm reproduce`), and on the linear
+    manifold (`fotsm compare --case 1`, "model-based, linear")."""
+    tolerances = (1e-2, 1e-3, 1e-4, 1e-5)
+    for case in (1, 3):
+        quoted = sentence(rf"Case {case}: (\S+), (\S+), (\S+), (\S+) s[;)]")
+        result = paper_results[case]
+        for text, tol in zip(quoted, tolerances, strict=True):
+            assert_quoted(text.rstrip(","), convergence_time(result.t, result.x, tol), f"Case {case} t_conv({tol:g})")
+    linear = comparison(1)["model-based, linear"].result
+    for text, tol in zip(sentence(r"\(Case 1: (\S+), (\S+), (\S+) s\)"), tolerances, strict=False):
+        assert_quoted(text, convergence_time(linear.t, linear.x, tol), f"Case 1, linear manifold, t_conv({tol:g})")
+
+
+@pytest.fixture(scope="module")
+def manipulator_outcomes(tmp_path_factory: pytest.TempPathFactory) -> list:  # type: ignore[type-arg]
+    """`fotsm run manipulator --payload-change 0.75@5`."""
+    return run_manipulator(out_dir=tmp_path_factory.mktemp("manipulator"), payload_change=PayloadChange.parse("0.75@5"))
+
+
+def test_the_manipulator_table(manipulator_outcomes: list) -> None:  # type: ignore[type-arg]
+    printed = render_manipulator_table(manipulator_outcomes, PayloadChange.parse("0.75@5"))
+    assert_tables_match("| controller | joint | RMS error after", printed)
+
+
+def test_the_manipulator_torque_ratios(manipulator_outcomes: list) -> None:  # type: ignore[type-arg]
+    """How many times smoother each FOTSM law's torques are than the linear SMC's, per joint."""
+    quoted = sentence(r"torques (\d+) to (\d+) times \(model free\) and (\d+) to (\d+) times \(model based\) smoother")
+    chattering = {o.controller: [j.chattering for j in o.joints] for o in manipulator_outcomes}
+    smc = np.array(chattering["joint-linear-smc"])
+    for (low, high), law in zip((quoted[:2], quoted[2:]), ("decentralised-model-free", "multi-joint-model-based"), strict=True):
+        ratios = smc / np.array(chattering[law])  # joint by joint
+        assert_quoted(low, float(ratios.min()), f"{law}: least ratio")
+        assert_quoted(high, float(ratios.max()), f"{law}: largest ratio")
