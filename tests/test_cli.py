@@ -64,6 +64,7 @@ REQUIRED_ARGUMENTS: dict[str, tuple[str, ...]] = {
     "compare": ("--case", "1"),
     "run": (str(EXAMPLES / "paper_case2.toml"),),
     "sweep": (str(EXAMPLES / "sweep_case2.toml"), "--workers", "0"),
+    "tune": (str(EXAMPLES / "tune_case2.toml"), "--workers", "0"),
 }
 
 

@@ -54,6 +54,7 @@ from fotsm.studies.tune.search import (
     completed,
     open_study,
     run_trials,
+    sampler_name,
     seed_start,
     study_name,
 )
@@ -125,9 +126,14 @@ def _targets(problem: TuneProblem) -> dict[str, Callable[[FrozenTrial], float]]:
     """What the history and the importances show: each objective (Pareto), or the one value."""
     tune = problem.tune
     if tune.pareto:
-        return {name: (lambda t, i=i: float(t.values[i])) for i, name in enumerate(tune.objectives)}
+        return {name: _value(i) for i, name in enumerate(tune.objectives)}
     label = tune.objectives[0] if tune.weights is None else " + ".join(f"{w:g} {n}" for w, n in zip(tune.weights, tune.objectives, strict=True))
-    return {label: lambda t: float(t.values[0])}
+    return {label: _value(0)}
+
+
+def _value(index: int) -> Callable[[FrozenTrial], float]:
+    """A trial's value number `index`."""
+    return lambda trial: float(trial.values[index])
 
 
 def _write_design(prepared: PreparedTune, choice: Choice, file: str) -> Path:
@@ -247,7 +253,7 @@ def _summary(
         "study": prepared.study_name,
         "scenarios": problem.n_scenarios,
         "trials": n_trials,
-        "sampler": tune.sampler or ("nsga2" if tune.pareto else "tpe"),
+        "sampler": sampler_name(tune),
         "seed": tune.seed,
         "objectives": list(tune.objectives),
         "weights": tune.weights,

@@ -16,8 +16,9 @@ max|u| <= u_max and band <= b.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -34,7 +35,7 @@ OBJECTIVES = {
 LIMITS = {"max_abs_u": "max_abs_u", "residual_band": "residual_band", "deadline": "t_conv"}
 #: A constraint's value is clipped here, so that a diverged scenario's inf ranks designs still.
 CLIP = 1e3
-STATISTICS = {
+STATISTICS: dict[str, Callable[[np.ndarray], Any]] = {
     "mean": np.mean,
     "median": np.median,
     "p90": lambda values: np.quantile(values, 0.9),
@@ -70,9 +71,9 @@ class Score:
         return {"objectives": self.objectives, "constraints": self.constraints, "success_rate": self.success_rate, "missed": self.missed}
 
     @classmethod
-    def from_dict(cls, record: Mapping[str, object]) -> Score:
+    def from_dict(cls, record: Mapping[str, Any]) -> Score:
         """The score of `as_dict`."""
-        return cls(dict(record["objectives"]), dict(record["constraints"]), float(record["success_rate"]), dict(record["missed"]))  # type: ignore[arg-type]
+        return cls(dict(record["objectives"]), dict(record["constraints"]), float(record["success_rate"]), dict(record["missed"]))
 
 
 def scenario_checks(scenarios: Scenarios, limits: TuneConstraints) -> dict[str, np.ndarray]:

@@ -25,7 +25,7 @@ import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import partial
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import optuna
@@ -77,7 +77,7 @@ def study_name(config: ExperimentConfig, name: str) -> str:
 def open_study(problem: TuneProblem, storage: str, name: str) -> optuna.Study:
     """The study in `storage` (created, or loaded to resume), its sampler seeded afresh."""
     tune = problem.tune
-    directions = ["minimize"] * (len(tune.objectives) if tune.pareto else 1)
+    directions: list[Literal["minimize", "maximize"]] = ["minimize"] * (len(tune.objectives) if tune.pareto else 1)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     try:
         with warnings.catch_warnings():
