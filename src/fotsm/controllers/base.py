@@ -174,7 +174,7 @@ class SampledController:
         controller, so allocates new arrays at every call.
         """
         detached = copy.copy(self)
-        detached._state = vector("state", state, self._parts.initial_state.size).copy()
+        detached._state = self._checked_state(state).copy()
         detached._work = np.zeros_like(self._work)
         detached._z = np.zeros_like(self._z)
         detached._u = np.zeros_like(self._u)
@@ -201,7 +201,12 @@ class SampledController:
     @state.setter
     def state(self, value: Any) -> None:
         """Set the internal state (one saved earlier, of the same size and layout)."""
-        self._state[:] = vector("state", value, self._parts.initial_state.size)
+        self._state[:] = self._checked_state(value)
+
+    def _checked_state(self, value: Any) -> np.ndarray:
+        """`value` as a state of this controller (empty for a law without state)."""
+        size = self._parts.initial_state.size
+        return vector("state", value, size) if size or np.size(value) else np.zeros(0)
 
     @property
     def config(self) -> dict[str, Any]:
@@ -228,15 +233,16 @@ class SampledController:
         if status == Status.NONFINITE_INPUT:
             extra = self._describe_knowledge(z)
             return NonFiniteError(
-                f"the controller's input is not finite {where}{extra}", t=t, x=x.copy()
+                f"the controller's input is not finite {where}{extra}", t=t, x=x.copy(), status=status
             )
         if status == Status.SINGULAR_INPUT_GAIN:
             return SingularInputGainError(
                 f"b(t, x) = 0 {where}: {self.law_name} divides by b, which must not vanish",
                 t=t,
                 x=x.copy(),
+                status=status,
             )
-        return NonFiniteError(f"the control became non-finite {where}", t=t, x=x.copy())
+        return NonFiniteError(f"the control became non-finite {where}", t=t, x=x.copy(), status=status)
 
     def _describe_knowledge(self, z: np.ndarray) -> str:
         """Names the model values in z, for error messages (none by default)."""
