@@ -7,6 +7,7 @@ from fotsm.cli import export_c as export_c  # noqa: F401  (registers its command
 from fotsm.cli import reproduce as reproduce  # noqa: F401  (registers its command)
 from fotsm.cli import run as run  # noqa: F401  (registers its command)
 from fotsm.cli import sweep as sweep  # noqa: F401  (registers its command)
+from fotsm.cli import tune as tune  # noqa: F401  (registers its command)
 from fotsm.cli.app import app
 from fotsm.cli.errors import run_command_line
 
