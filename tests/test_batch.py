@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from helpers import stored_row
+from helpers import same_row, stored_row
 
 import fotsm
 from fotsm.errors import ConfigurationError, DivergenceError
@@ -27,7 +27,7 @@ def test_batch_rows_are_the_metrics_of_single_runs() -> None:
     x0s = np.array([[1.0, 0.0], [-1.5, 0.7], [0.3, -1.9], [1e-4, 0.0], [2.0, 2.0]])
     rows = BatchRun(experiment, tolerance=1e-3).execute(x0s)
     for x0, row in zip(x0s, rows, strict=True):
-        assert row.tolist() == reference_row(experiment.replace(x0=x0), 1e-3)
+        assert same_row(row, reference_row(experiment.replace(x0=x0), 1e-3))
 
 
 def test_a_diverging_trajectory_is_flagged_where_simulate_stops() -> None:
@@ -50,7 +50,7 @@ def test_per_trajectory_law_parameters_of_a_model_based_controller() -> None:
         initial_states=np.array([p.initial_state for p in parts]),
     )
     for controller, row in zip(controllers, rows, strict=True):
-        assert row.tolist() == reference_row(experiment.replace(controller=controller), 1e-2)
+        assert same_row(row, reference_row(experiment.replace(controller=controller), 1e-2))
     assert len({row[MAX_U] for row in rows}) == 3 and np.all(rows[:, CHATTERING] > 0)
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import fotsm_cli, stored_row
+from helpers import fotsm_cli, same_row, stored_row
 
 import fotsm
 from fotsm.catalog.controllers import build_controller
@@ -56,7 +56,7 @@ EXPERIMENTS = {
 @pytest.mark.parametrize("tol", [1e-2, 1e-3])
 def test_a_run_and_its_batch_row_give_identical_metrics(name: str, tol: float) -> None:
     row, stored = both_ways(EXPERIMENTS[name](), tol)
-    assert row.tolist() == stored  # exact: the same compiled updates in both
+    assert same_row(row, stored)  # exact: the same compiled updates in both
     assert row[batch.STATUS] == Status.OK and row[batch.CHATTERING] > 0 and row[batch.MAX_U] > 0
 
 
@@ -104,4 +104,4 @@ def test_the_interpreted_batch_kernel_measures_as_the_python_engine_runs() -> No
     experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=2.0)
     row = BatchRun(experiment, tolerance=0.1, engine="python").execute(experiment.x0[None, :])[0]
     stored = stored_row(fotsm.simulate(experiment, engine="python"), 0.1)
-    assert row.tolist() == stored and stored[1] < 1.5
+    assert same_row(row, stored) and stored[1] < 1.5
