@@ -10,7 +10,8 @@ import typer
 from fotsm.cli.app import app
 from fotsm.cli.options import ExperimentFileArgument, JsonFlag, OutFolder
 from fotsm.cli.progress import progress_bar, say
-from fotsm.studies.sweep.run import executor_for, prepare_sweep, run_sweep
+from fotsm.studies.sweep.run import LOCAL_CLUSTER_TRAJECTORIES, executor_for, prepare_sweep, run_sweep
+from fotsm.studies.sweep.store import CSV_ROWS
 from fotsm.studies.sweep.study import ChunkResult
 
 
@@ -18,22 +19,31 @@ from fotsm.studies.sweep.study import ChunkResult
 def sweep_command(
     file: ExperimentFileArgument,
     scheduler: Annotated[
-        str | None, typer.Option(help="Address of a running Dask scheduler, such as tcp://host:8786 (default: a local cluster).")
+        str | None, typer.Option(help="Address of a running Dask scheduler, such as tcp://host:8786 (default: this machine).")
     ] = None,
     workers: Annotated[
-        int | None, typer.Option(min=0, help="Worker processes of the local cluster (default: all cores); 0 runs without Dask, in this process.")
+        int | None,
+        typer.Option(
+            min=0,
+            help="Local workers (default: all cores): threads of this process, or the processes of a local Dask cluster "
+            f"for sweeps of over {LOCAL_CLUSTER_TRAJECTORIES:,} trajectories that vary controller parameters; "
+            "0 runs one chunk at a time, in this process.",
+        ),
+    ] = None,
+    csv: Annotated[
+        bool | None, typer.Option("--csv/--no-csv", help=f"Also write results.csv (default: for sweeps of at most {CSV_ROWS:,} trajectories).")
     ] = None,
     out: OutFolder = None,
     as_json: JsonFlag = False,
 ) -> None:
-    """Run the \\[sweep] of an experiment file on Dask, resumably.
+    """Run the \\[sweep] of an experiment file on all cores or on Dask, resumably.
 
-    One row per trajectory in results.csv, summary figures, worst cases.
+    One row per trajectory in chunks/*.parquet (and results.csv), summary figures, worst cases.
 
     Writes into --out (default: results/<file name>-sweep). An interrupted sweep resumes where it stopped when run again with the same --out.
     """
     sweep = prepare_sweep(file, out)
-    executor = executor_for(scheduler, workers)
+    executor = executor_for(sweep.study, scheduler, workers)
     study, store = sweep.study, sweep.store
     if store.done:
         say(f"resuming: {len(store.done)} of {study.n_chunks} chunks are already done in {store.folder}")
@@ -48,7 +58,7 @@ def sweep_command(
         bar.advance(task, len(result.values))
 
     try:
-        summary = run_sweep(sweep, executor, on_chunk=advance, on_start=start)
+        summary = run_sweep(sweep, executor, on_chunk=advance, on_start=start, csv=csv)
     except KeyboardInterrupt:
         say(f"{len(store.done)} of {study.n_chunks} chunks are saved in {store.folder}; run the same command to resume")
         raise

@@ -1,26 +1,40 @@
-"""Where a sweep's chunks run: in this process, or on Dask (an embedded local cluster of one
-process per core, or an existing cluster given by its scheduler's address).
+"""Where a sweep's chunks run: in this process (one after the other, or on threads), or on Dask
+(an embedded local cluster of one process per core, or an existing cluster given by its
+scheduler's address).
 
 Each task is `run_chunk(config_json, index)`: the worker rebuilds the sweep from the validated
-configuration (once per process) and returns the chunk's parameters and metrics, which this
-process writes. A worker that dies loses only its tasks in flight, which Dask runs again on
-another worker; each chunk's result comes back once.
+configuration (once per process, or per thread) and returns the chunk's parameters and
+metrics, which this process writes. The batch kernel releases the GIL, so threads run
+chunks side by side without the seconds a cluster takes to start; the Python part of a
+chunk (drawing its values, building a controller per trajectory when controller parameters
+vary) holds it. A Dask worker that dies loses only its tasks in flight, which Dask runs
+again on another worker; each chunk's result comes back once.
+
+Threads and Dask keep a few tasks per worker in flight, not every chunk: neither this
+process nor the cluster holds more than those results, whatever the size of the sweep.
 """
 
 from __future__ import annotations
 
 import hashlib
+import itertools
 import logging
 import os
+import threading
 from collections.abc import Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from types import TracebackType
 from typing import Any
 
 from fotsm.errors import ConfigurationError
-from fotsm.studies.sweep.study import ChunkResult, run_chunk
+from fotsm.files.experiment_schema import ExperimentConfig
+from fotsm.studies.sweep.study import ChunkResult, Study, run_chunk
 
 CONNECT_TIMEOUT = "5s"
 SCHEMES = ("tcp", "tls", "ws", "wss")
+#: Tasks in flight per worker: one running, one ready to start when it ends.
+IN_FLIGHT = 2
+_thread = threading.local()
 
 
 def scheduler_address(address: str) -> str:
@@ -52,6 +66,53 @@ class InlineExecutor:
         """Each chunk's result, in order."""
         for index in indices:
             yield run_chunk(config_json, index)
+
+
+def run_chunk_on_thread(config_json: str, index: int) -> ChunkResult:
+    """Chunk `index`, by this thread's own study (its batch kernel's scratch arrays are its own)."""
+    study = getattr(_thread, "study", None)
+    if study is None or study.config_json != config_json:
+        study = _thread.study = Study(ExperimentConfig.model_validate_json(config_json))
+    return study.run_chunk(index)
+
+
+class ThreadExecutor:
+    """Runs the chunks on `threads` threads of this process, yielding results as they finish."""
+
+    def __init__(self, threads: int | None = None) -> None:
+        self.threads = threads or os.cpu_count() or 1
+        self.pool: ThreadPoolExecutor | None = None
+
+    @property
+    def description(self) -> str:
+        """Where the tasks run, in words."""
+        return f"in this process, on {self.threads} thread(s)"
+
+    def __enter__(self) -> ThreadExecutor:
+        self.pool = ThreadPoolExecutor(self.threads, thread_name_prefix="fotsm-sweep")
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+        self.pool = None
+
+    def run(self, config_json: str, indices: Iterable[int]) -> Iterator[ChunkResult]:
+        """Each chunk's result as it finishes, `IN_FLIGHT` tasks per thread submitted at a time."""
+        assert self.pool is not None, "use the executor in a with block"
+        waiting, running = iter(indices), set[Future[ChunkResult]]()
+        try:
+            while True:
+                for index in itertools.islice(waiting, IN_FLIGHT * self.threads - len(running)):
+                    running.add(self.pool.submit(run_chunk_on_thread, config_json, index))
+                if not running:
+                    return
+                finished, running = wait(running, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    yield future.result()
+        finally:
+            for future in running:
+                future.cancel()
 
 
 class DaskExecutor:
@@ -102,13 +163,28 @@ class DaskExecutor:
             self.cluster.close()
 
     def run(self, config_json: str, indices: Iterable[int]) -> Iterator[ChunkResult]:
-        """Submit every chunk, then yield each result as it finishes."""
+        """Each chunk's result as it finishes, `IN_FLIGHT` tasks per worker thread submitted
+        at a time; a result is released on the cluster once it is here."""
         from distributed import as_completed
 
         key = "fotsm-chunk-" + hashlib.sha256(config_json.encode("utf-8")).hexdigest()[:16]
-        futures = [self.client.submit(run_chunk, config_json, index, key=f"{key}-{index}", pure=False) for index in indices]
+        slots = IN_FLIGHT * max(1, sum(self.client.nthreads().values()))
+        waiting, running = iter(indices), set[Any]()
+        finished = as_completed(loop=self.client.loop)
+
+        def submit(count: int) -> None:
+            for index in itertools.islice(waiting, count):
+                future = self.client.submit(run_chunk, config_json, index, key=f"{key}-{index}", pure=False)
+                running.add(future)
+                finished.add(future)
+
+        submit(slots)
         try:
-            for future in as_completed(futures, loop=self.client.loop):
-                yield future.result()
+            for future in finished:
+                running.discard(future)
+                result = future.result()
+                future.release()
+                yield result
+                submit(1)
         finally:
-            self.client.cancel(futures)
+            self.client.cancel(list(running))

@@ -14,10 +14,16 @@ from pathlib import Path
 from typing import Any
 
 from fotsm.files.experiment_file import ExperimentFile, located, read_experiment_file
-from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
-from fotsm.studies.sweep.store import ResultStore, read_results
-from fotsm.studies.sweep.study import ChunkResult, Study
+from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor, ThreadExecutor
+from fotsm.studies.sweep.store import ResultStore
+from fotsm.studies.sweep.study import CONTROLLER_SECTIONS, ChunkResult, Study
 from fotsm.studies.sweep.summary import summarize_sweep
+
+Executor = InlineExecutor | ThreadExecutor | DaskExecutor
+#: A sweep that varies controller parameters builds a controller per trajectory in Python,
+#: which threads run one at a time: beyond this size a local Dask cluster of processes is
+#: worth its start (about 3 s).
+LOCAL_CLUSTER_TRAJECTORIES = 10_000
 
 
 @dataclass
@@ -49,23 +55,33 @@ def prepare_sweep(path: str | Path, out_dir: str | Path | None = None) -> Prepar
     return PreparedSweep(loaded, study, store)
 
 
-def executor_for(scheduler: str | None, workers: int | None) -> InlineExecutor | DaskExecutor:
-    """Inline for `workers == 0`, else Dask (a local cluster, or the one at `scheduler`)."""
-    if workers == 0 and scheduler is None:
+def executor_for(study: Study, scheduler: str | None, workers: int | None) -> Executor:
+    """Where to run: the Dask cluster at `scheduler`; else this process, one chunk after the
+    other for `workers == 0`, else on `workers` threads (all cores by default), or on a local
+    Dask cluster of `workers` processes for a sweep of more than `LOCAL_CLUSTER_TRAJECTORIES`
+    that varies controller parameters."""
+    if scheduler is not None:
+        return DaskExecutor(scheduler, workers)  # which refuses --workers with it
+    if workers == 0:
         return InlineExecutor()
-    return DaskExecutor(scheduler, workers)
+    builds_controllers = any(p.path.startswith(CONTROLLER_SECTIONS) for p in study.parameters)
+    if builds_controllers and study.n_trajectories > LOCAL_CLUSTER_TRAJECTORIES:
+        return DaskExecutor(workers=workers)
+    return ThreadExecutor(workers)
 
 
 def run_sweep(
     sweep: PreparedSweep,
-    executor: InlineExecutor | DaskExecutor,
+    executor: Executor,
     on_chunk: Callable[[ChunkResult], None] | None = None,
     on_start: Callable[[], None] | None = None,
+    csv: bool | None = None,
 ) -> dict[str, Any]:
     """Run the chunks not yet done, write the results and the summary; the summary.
 
     `on_start` is called once the executor is ready (the cluster reached), before the first
-    chunk; `on_chunk` after each chunk is written.
+    chunk; `on_chunk` after each chunk is written. `csv` asks for results.csv or not (by
+    default: for sweeps of at most `store.CSV_ROWS` trajectories).
 
     Interrupted (KeyboardInterrupt or a failed task), the folder keeps every chunk finished
     so far: running the same sweep again resumes from there.
@@ -82,8 +98,8 @@ def run_sweep(
                 if on_chunk is not None:
                     on_chunk(result)
     elapsed = time.perf_counter() - started
-    results = store.finish()
-    summary = summarize_sweep(study, read_results(results), store.folder, sweep.file.name)
+    exported = store.finish(csv)
+    summary = summarize_sweep(study, store, sweep.file.name, exported)
     ran = study.trajectories_in(pending)
     summary["run"] = {
         "where": executor.description if pending else "nothing left to run",

@@ -1,9 +1,17 @@
 """A sweep's results on disk, written so that a sweep can stop anywhere and resume.
 
-    OUT/manifest.json       the sweep's fingerprint, its size, the chunks done
-    OUT/experiment.toml     the experiment file swept (a copy)
-    OUT/chunks/chunk-N.csv  the rows of chunk N, one per trajectory
-    OUT/results.csv         every row, in trajectory order, once all chunks are done
+    OUT/manifest.json              the sweep's fingerprint, its size, the chunks done
+    OUT/experiment.toml            the experiment file swept (a copy)
+    OUT/chunks/chunk-N.parquet     the rows of chunk N, one per trajectory: the only copy
+    OUT/results.csv                every row in trajectory order, as text (an export, see below)
+
+The rows are stored once, as Parquet (typed columns: the trajectory an int64, parameters and
+metrics float64, converged and diverged booleans, the outcome a string), one file per chunk,
+so that pandas, polars, dask and pyarrow read the folder `OUT/chunks` as one table, and so
+that the summary reads them a chunk at a time in memory that does not grow with the sweep.
+`results.csv` is written from them once every chunk is done, for sweeps of at most
+`CSV_ROWS` trajectories unless asked otherwise (`--csv`, `--no-csv`): a CSV of 1e7 rows
+would hold 2.4 GB of text.
 
 Each chunk file is written atomically and only then recorded in the manifest (atomically
 too), so a chunk is either done and complete on disk or will be run again: a killed run
@@ -16,9 +24,13 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterable, Iterator
 from pathlib import Path
+from typing import IO
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from fotsm import _io
 from fotsm.errors import ConfigurationError
@@ -30,9 +42,14 @@ MANIFEST = "manifest.json"
 RESULTS = "results.csv"
 SOURCE = "experiment.toml"
 CHUNKS = "chunks"
-FORMAT = "fotsm-sweep/1"
+FORMAT = "fotsm-sweep/2"
+#: Sweeps of at most this many trajectories also get results.csv by default (25 MB of text).
+CSV_ROWS = 100_000
+FLOAT_METRICS = {"t_conv": T_CONV, "residual_band": BAND, "chattering": CHATTERING, "max_abs_u": MAX_U}
 METRIC_COLUMNS = ("t_conv", "residual_band", "chattering", "max_abs_u", "converged", "diverged", "outcome", "t_end")
-TEXT_COLUMNS = ("converged", "diverged", "outcome")
+FLAG_COLUMNS = ("converged", "diverged")
+TEXT_COLUMNS = (*FLAG_COLUMNS, "outcome")
+DIVERGED = [int(status) for status in Status if status.diverged]
 
 
 def header(study: Study) -> tuple[str, ...]:
@@ -40,22 +57,39 @@ def header(study: Study) -> tuple[str, ...]:
     return ("trajectory", *study.columns, *METRIC_COLUMNS)
 
 
-def _number(value: float) -> str:
-    return repr(float(value))  # the shortest text that reads back to the same float
+def schema(study: Study) -> pa.Schema:
+    """The typed columns of every chunk file."""
+    kinds = {"trajectory": pa.int64(), "outcome": pa.string(), **dict.fromkeys(FLAG_COLUMNS, pa.bool_())}
+    return pa.schema([(name, kinds.get(name, pa.float64())) for name in header(study)])
 
 
-def format_rows(study: Study, result: ChunkResult) -> str:
-    """The CSV lines (no header) of a chunk's trajectories."""
-    converged = study.succeeded(result.metrics)
-    lines = []
-    for i, (values, metrics) in enumerate(zip(result.values, result.metrics, strict=True)):
-        status = int(metrics[STATUS])
-        fields = [str(result.start + i), *map(_number, values)]
-        fields += [_number(metrics[k]) for k in (T_CONV, BAND, CHATTERING, MAX_U)]
-        fields += ["true" if converged[i] else "false", "true" if Status(status).diverged else "false", Status(status).outcome]
-        fields.append(_number(metrics[T_END]))
-        lines.append(",".join(fields))
-    return "\n".join(lines) + "\n"
+def chunk_columns(study: Study, result: ChunkResult) -> dict[str, np.ndarray]:
+    """A chunk's rows as columns (the names of `header`)."""
+    metrics = result.metrics
+    status = metrics[:, STATUS].astype(np.int64)
+    outcome = np.empty(status.size, dtype=object)
+    for code in np.unique(status):
+        outcome[status == code] = Status(int(code)).outcome
+    columns: dict[str, np.ndarray] = {"trajectory": np.arange(result.start, result.start + status.size, dtype=np.int64)}
+    columns.update({name: result.values[:, k] for k, name in enumerate(study.columns)})
+    columns.update({name: metrics[:, k] for name, k in FLOAT_METRICS.items()})
+    columns.update(converged=study.succeeded(metrics), diverged=np.isin(status, DIVERGED), outcome=outcome, t_end=metrics[:, T_END])
+    return columns
+
+
+def csv_text(columns: dict[str, np.ndarray], names: Iterable[str]) -> str:
+    """CSV lines (no header) of the rows: integers as such, floats as the shortest text that
+    reads back to the same float (`repr`), flags as true/false."""
+    fields = []
+    for name in names:
+        values = columns[name].tolist()
+        if name in FLAG_COLUMNS:
+            fields.append(["true" if value else "false" for value in values])
+        elif name in ("trajectory", "outcome"):
+            fields.append([str(value) for value in values])
+        else:
+            fields.append([repr(float(value)) for value in values])
+    return "".join(",".join(row) + "\n" for row in zip(*fields, strict=True))
 
 
 class ResultStore:
@@ -63,6 +97,7 @@ class ResultStore:
 
     def __init__(self, folder: Path, study: Study, done: set[int]) -> None:
         self.folder, self.study, self.done = folder, study, done
+        self.schema = schema(study)
 
     @classmethod
     def open(cls, folder: str | Path, study: Study) -> ResultStore:
@@ -83,11 +118,12 @@ class ResultStore:
             raise ConfigurationError(f"cannot read the sweep manifest {str(manifest_path)!r}: {error}") from None
         if manifest.get("format") != FORMAT or manifest.get("fingerprint") != study.fingerprint:
             raise ConfigurationError(
-                f"--out {str(path)!r} holds the results of another sweep (another file, seed, size or fotsm version); "
-                "give another folder, or remove it to start again"
+                f"--out {str(path)!r} holds the results of another sweep (another file, seed, size, fotsm version or "
+                "results format); give another folder, or remove it to start again"
             )
-        done = {int(i) for i in manifest.get("done", []) if (path / CHUNKS / _chunk_name(int(i))).is_file()}
-        return cls(path, study, done)
+        store = cls(path, study, set())
+        store.done = {int(i) for i in manifest.get("done", []) if store.chunk_path(int(i)).is_file()}
+        return store
 
     @property
     def pending(self) -> list[int]:
@@ -99,6 +135,15 @@ class ResultStore:
         """Whether every chunk is done."""
         return len(self.done) == self.study.n_chunks
 
+    @property
+    def csv_path(self) -> Path:
+        """Where the CSV export goes."""
+        return self.folder / RESULTS
+
+    def chunk_path(self, index: int) -> Path:
+        """The Parquet file of chunk `index`."""
+        return self.folder / CHUNKS / f"chunk-{index:06d}.parquet"
+
     def begin(self, source_text: str) -> None:
         """Create the folder with the manifest and a copy of the experiment file."""
         (self.folder / CHUNKS).mkdir(parents=True, exist_ok=True)
@@ -108,21 +153,43 @@ class ResultStore:
 
     def write_chunk(self, result: ChunkResult) -> None:
         """Record a finished chunk: its rows, then the manifest."""
-        _io.write_text(self.folder / CHUNKS / _chunk_name(result.index), format_rows(self.study, result))
+        table = pa.Table.from_pydict(chunk_columns(self.study, result), schema=self.schema)
+        with _io.atomic_path(self.chunk_path(result.index)) as temporary:
+            pq.write_table(table, temporary)
         self.done.add(result.index)
         self._write_manifest()
 
-    def finish(self) -> Path:
-        """Write results.csv: the header and every chunk's rows in order."""
-        def write(stream) -> None:  # type: ignore[no-untyped-def]
-            stream.write(",".join(header(self.study)) + "\n")
-            for index in range(self.study.n_chunks):
-                stream.write((self.folder / CHUNKS / _chunk_name(index)).read_text(encoding="utf-8"))
+    def read_chunk(self, index: int, columns: Iterable[str] | None = None) -> dict[str, np.ndarray]:
+        """Columns of chunk `index` (all by default) as numpy arrays (the outcome as objects)."""
+        names = list(header(self.study) if columns is None else columns)
+        table = pq.read_table(self.chunk_path(index), columns=names)
+        return {name: table.column(name).to_numpy() for name in names}
 
-        target = self.folder / RESULTS
-        _io.write_with(target, write)
+    def chunks(self, columns: Iterable[str] | None = None) -> Iterator[dict[str, np.ndarray]]:
+        """Every chunk's columns, one chunk at a time, in trajectory order."""
+        names = list(header(self.study) if columns is None else columns)
+        for index in range(self.study.n_chunks):
+            yield self.read_chunk(index, names)
+
+    def wants_csv(self, csv: bool | None) -> bool:
+        """Whether to export results.csv: as asked, else for sweeps of at most `CSV_ROWS` rows."""
+        return self.study.n_trajectories <= CSV_ROWS if csv is None else csv
+
+    def finish(self, csv: bool | None = None) -> Path | None:
+        """Mark the sweep complete; export results.csv if `wants_csv(csv)` (its path)."""
+        exported = None
+        if self.wants_csv(csv):
+            names = header(self.study)
+
+            def write(stream: IO[str]) -> None:
+                stream.write(",".join(names) + "\n")
+                for columns in self.chunks(names):
+                    stream.write(csv_text(columns, names))
+
+            _io.write_with(self.csv_path, write)
+            exported = self.csv_path
         self._write_manifest()
-        return target
+        return exported
 
     def _write_manifest(self) -> None:
         study = self.study
@@ -133,29 +200,32 @@ class ResultStore:
             "chunk_size": study.chunk_size,
             "chunks": study.n_chunks,
             "columns": list(header(study)),
+            "rows": f"{CHUNKS}/chunk-NNNNNN.parquet",
             "done": sorted(self.done),
-            "complete": self.complete and (self.folder / RESULTS).exists(),
+            "complete": self.complete,
         }
         _io.write_text(self.folder / MANIFEST, json.dumps(manifest, indent=1) + "\n")
 
 
-def _chunk_name(index: int) -> str:
-    return f"chunk-{index:06d}.csv"
-
-
 def read_results(path: str | Path) -> dict[str, np.ndarray]:
-    """The columns of a results.csv: numbers as floats, converged/diverged as bools, outcome as
-    text (numpy's C reader: a million rows in seconds, in arrays rather than Python objects)."""
-    with open(path, encoding="utf-8") as stream:
+    """Every row of a sweep as columns, from its folder (the Parquet chunks) or its results.csv:
+    numbers as floats (the trajectory as an integer from Parquet), converged/diverged as
+    bools, the outcome as text. For sweeps that fit in memory; pandas or polars read
+    `OUT/chunks` too."""
+    source = Path(path)
+    if source.is_dir():
+        table = pq.read_table(source / CHUNKS)
+        return {name: table.column(name).to_numpy() for name in table.column_names}
+    with open(source, encoding="utf-8") as stream:
         names = stream.readline().rstrip("\n").split(",")
     text = [i for i, name in enumerate(names) if name in TEXT_COLUMNS]
     numbers = [i for i in range(len(names)) if i not in text]
-    values = np.loadtxt(path, delimiter=",", skiprows=1, usecols=numbers, ndmin=2, dtype=np.float64)
-    words = np.loadtxt(path, delimiter=",", skiprows=1, usecols=text, ndmin=2, dtype=str)
-    table = {names[i]: values[:, k] for k, i in enumerate(numbers)}
+    values = np.loadtxt(source, delimiter=",", skiprows=1, usecols=numbers, ndmin=2, dtype=np.float64)
+    words = np.loadtxt(source, delimiter=",", skiprows=1, usecols=text, ndmin=2, dtype=str)
+    columns = {names[i]: values[:, k] for k, i in enumerate(numbers)}
     for k, i in enumerate(text):
-        table[names[i]] = words[:, k] == "true" if names[i] in ("converged", "diverged") else words[:, k]
-    return {name: table[name] for name in names}
+        columns[names[i]] = words[:, k] == "true" if names[i] in FLAG_COLUMNS else words[:, k]
+    return {name: columns[name] for name in names}
 
 
 def finite_or_none(value: float) -> float | None:

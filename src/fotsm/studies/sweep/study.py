@@ -16,6 +16,7 @@ import contextlib
 import functools
 import hashlib
 import math
+import threading
 import warnings
 from dataclasses import dataclass
 from fractions import Fraction
@@ -49,6 +50,8 @@ from fotsm.studies.sweep.sampling import (
 SAMPLES_PER_CHUNK = 2_000_000
 MAX_CHUNK = 10_000
 CONTROLLER_SECTIONS = ("controller.", "network.")
+#: `warnings.catch_warnings` changes the process's filters: one thread at a time.
+_WARNING_FILTERS = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -200,7 +203,7 @@ class Study:
         return [p for p in self.parameters if p.path.startswith(CONTROLLER_SECTIONS)]
 
     def _parts_for(self, overrides: dict[str, Any]) -> LawParts:
-        with warnings.catch_warnings():
+        with _WARNING_FILTERS, warnings.catch_warnings():
             warnings.simplefilter("ignore", AdmissibilityWarning)
             parts = make_controller(self.config, self.plant, self.base_params, overrides).law_parts()
         base = self.base_parts

@@ -1,6 +1,9 @@
 """What a sweep found: counts and percentiles, the histogram of convergence times, the success
 rate over one or two swept parameters (a heat map), and the worst trajectories, each written
 as an experiment file of its own so that `fotsm run` reruns it alone.
+
+All of it is counted from the chunk files a chunk at a time (`tallies`), exactly, in memory
+that does not grow with the number of trajectories.
 """
 
 from __future__ import annotations
@@ -16,27 +19,14 @@ from matplotlib.figure import Figure
 
 from fotsm import _io
 from fotsm.files.experiment_file import config_document, config_toml
-from fotsm.kernels.status import Status
-from fotsm.studies.sweep.store import finite_or_none
+from fotsm.studies.sweep.store import CHUNKS, MANIFEST, RESULTS, ResultStore, finite_or_none
 from fotsm.studies.sweep.study import Study
+from fotsm.studies.sweep.tallies import ConvergenceHistogram, Counts, Statistic, SuccessCells, WorstRows, gather
 
 HISTOGRAM = "convergence_times.png"
 HEATMAP = "success_rate.png"
 SUMMARY = "summary.json"
 WORST = "worst"
-MAX_LEVELS = 25
-BINS = 16
-
-
-def _levels(values: np.ndarray) -> tuple[np.ndarray, list[str]]:
-    """Each value's cell on an axis, and the cells' labels: the distinct values of a grid (up
-    to MAX_LEVELS), else BINS equal bins over the range."""
-    distinct = np.unique(values)
-    if distinct.size <= MAX_LEVELS:
-        return np.searchsorted(distinct, values), [f"{v:.3g}" for v in distinct]
-    edges = np.linspace(distinct[0], distinct[-1], BINS + 1)
-    cells = np.clip(np.digitize(values, edges) - 1, 0, BINS - 1)
-    return cells, [f"{0.5 * (a + b):.3g}" for a, b in zip(edges[:-1], edges[1:], strict=True)]
 
 
 def _thin_ticks(axis: Any, which: str, labels: list[str]) -> None:
@@ -45,34 +35,27 @@ def _thin_ticks(axis: Any, which: str, labels: list[str]) -> None:
     getattr(axis, f"set_{which}ticks")(positions + 0.5, [labels[i] for i in positions])
 
 
-def success_figure(table: Mapping[str, np.ndarray], columns: list[str], title: str) -> Figure:
+def success_figure(cells: SuccessCells, title: str) -> Figure:
     """The share of converged trajectories over one column (a curve) or two (a heat map)."""
-    success = table["converged"].astype(float)
     figure = Figure(figsize=(7.0, 5.0), layout="constrained")
     axis = figure.subplots()
-    if len(columns) == 1:
-        cells, labels = _levels(table[columns[0]])
-        rates = [success[cells == c].mean() if np.any(cells == c) else np.nan for c in range(len(labels))]
-        axis.plot(np.arange(len(labels)) + 0.5, rates, marker="o")
-        _thin_ticks(axis, "x", labels)
-        axis.set_xlabel(columns[0])
+    rate = cells.rate
+    if len(cells.axes) == 1:
+        (only,) = cells.axes
+        axis.plot(np.arange(rate.size) + 0.5, rate, marker="o")
+        _thin_ticks(axis, "x", only.labels)
+        axis.set_xlabel(only.column)
         axis.set_ylabel("success rate")
         axis.set_ylim(-0.02, 1.02)
         axis.grid(True, alpha=0.3)
     else:
-        (x_cells, x_labels), (y_cells, y_labels) = _levels(table[columns[0]]), _levels(table[columns[1]])
-        total = np.zeros((len(y_labels), len(x_labels)))
-        hits = np.zeros_like(total)
-        np.add.at(total, (y_cells, x_cells), 1.0)
-        np.add.at(hits, (y_cells, x_cells), success)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            rate = np.where(total > 0, hits / total, np.nan)
+        across, up = cells.axes
         mesh = axis.pcolormesh(rate, vmin=0.0, vmax=1.0, cmap="viridis")
         figure.colorbar(mesh, ax=axis, label="success rate")
-        _thin_ticks(axis, "x", x_labels)
-        _thin_ticks(axis, "y", y_labels)
-        axis.set_xlabel(columns[0])
-        axis.set_ylabel(columns[1])
+        _thin_ticks(axis, "x", across.labels)
+        _thin_ticks(axis, "y", up.labels)
+        axis.set_xlabel(across.column)
+        axis.set_ylabel(up.column)
         if rate.size <= 100:
             for (i, j), value in np.ndenumerate(rate):
                 if np.isfinite(value):
@@ -81,13 +64,12 @@ def success_figure(table: Mapping[str, np.ndarray], columns: list[str], title: s
     return figure
 
 
-def histogram_figure(t_conv: np.ndarray, converged: np.ndarray, deadline: float | None, title: str) -> Figure:
+def histogram_figure(histogram: ConvergenceHistogram, deadline: float | None, title: str) -> Figure:
     """The histogram of the convergence times of the converged trajectories."""
     figure = Figure(figsize=(7.0, 4.0), layout="constrained")
     axis = figure.subplots()
-    times = t_conv[converged]
-    if times.size:
-        axis.hist(times, bins=min(40, max(5, int(np.sqrt(times.size)))), color="tab:blue", alpha=0.85)
+    if histogram.n:
+        axis.hist(histogram.edges[:-1], bins=histogram.edges, weights=histogram.counts, color="tab:blue", alpha=0.85)
     else:
         axis.text(0.5, 0.5, "no trajectory converged", ha="center", va="center", transform=axis.transAxes)
     if deadline is not None:
@@ -98,17 +80,6 @@ def histogram_figure(t_conv: np.ndarray, converged: np.ndarray, deadline: float 
     axis.set_title(title)
     axis.grid(True, alpha=0.3)
     return figure
-
-
-def _worst(table: Mapping[str, np.ndarray], count: int) -> list[int]:
-    """The rows of the worst simulated trajectories: diverged, stopped, not converged, then
-    the slowest, then the widest residual band (invalid parameters are not simulated)."""
-    outcome = table["outcome"]
-    rank = np.where(table["diverged"], 0, np.where(outcome != Status.OK.outcome, 1, np.where(table["converged"], 3, 2)))
-    slowest = -np.nan_to_num(table["t_conv"], posinf=1e300)
-    widest = -np.nan_to_num(table["residual_band"], posinf=1e300)
-    order = np.lexsort((widest, slowest, rank))
-    return [int(i) for i in order[outcome[order] != Status.INVALID_PARAMETERS.outcome][:count]]
 
 
 def _set(document: dict[str, Any], path: str, value: Any) -> None:
@@ -128,14 +99,9 @@ def worst_case_document(study: Study, name: str, trajectory: int, row: Mapping[s
     return document
 
 
-def _stats(values: np.ndarray) -> dict[str, float | None] | None:
-    if values.size == 0:
-        return None
-    quantiles = np.percentile(values, [50, 90, 99])
-    return {
-        "median": finite_or_none(quantiles[0]), "p90": finite_or_none(quantiles[1]),
-        "p99": finite_or_none(quantiles[2]), "max": finite_or_none(float(np.max(values))),
-    }
+def _stats(statistic: Statistic) -> dict[str, float | None] | None:
+    values = statistic.values
+    return None if values is None else {key: finite_or_none(value) for key, value in values.items()}
 
 
 def heatmap_columns(study: Study) -> list[str]:
@@ -143,44 +109,48 @@ def heatmap_columns(study: Study) -> list[str]:
     return list(study.spec.heatmap) if study.spec.heatmap else list(study.columns[:2])
 
 
-def summarize_sweep(study: Study, table: Mapping[str, np.ndarray], folder: Path, name: str) -> dict[str, Any]:
-    """Write the figures, the worst cases and summary.json into `folder`; the summary."""
-    converged, outcome = table["converged"], table["outcome"]
-    total = int(converged.size)
-    invalid = int(np.sum(outcome == Status.INVALID_PARAMETERS.outcome))
-    within = f"within {study.spec.tolerance:g}" + (f" by {study.spec.deadline:g} s" if study.spec.deadline else "")
-    title = f"{name}: {int(converged.sum())} of {total} converged {within}"
-    _io.save_figure(histogram_figure(table["t_conv"], converged, study.spec.deadline, title), folder / HISTOGRAM, dpi=110)
-    _io.save_figure(success_figure(table, heatmap_columns(study), title), folder / HEATMAP, dpi=110)
+def summarize_sweep(study: Study, store: ResultStore, name: str, csv: Path | None = None) -> dict[str, Any]:
+    """Count the rows of a complete `store` (a chunk at a time), write the figures, the worst
+    cases and summary.json into its folder; the summary. `csv` is the CSV export, if any."""
+    folder, spec = store.folder, study.spec
+    counts, histogram, cells = Counts(), ConvergenceHistogram(), SuccessCells(heatmap_columns(study))
+    worst_rows = WorstRows(spec.worst_cases, study.columns)
+    statistics = {
+        "t_conv": Statistic("t_conv", "converged"), "residual_band": Statistic("residual_band", "converged"),
+        "chattering": Statistic("chattering", "ok"), "max_abs_u": Statistic("max_abs_u", "ok"),
+    }
+    gather(store.chunks, [counts, histogram, cells, worst_rows, *statistics.values()])
+    within = f"within {spec.tolerance:g}" + (f" by {spec.deadline:g} s" if spec.deadline else "")
+    title = f"{name}: {counts.converged} of {counts.total} converged {within}"
+    _io.save_figure(histogram_figure(histogram, spec.deadline, title), folder / HISTOGRAM, dpi=110)
+    _io.save_figure(success_figure(cells, title), folder / HEATMAP, dpi=110)
     worst = []
-    for row_index in _worst(table, study.spec.worst_cases):
-        trajectory = int(table["trajectory"][row_index])
-        row = {column: values[row_index] for column, values in table.items()}
+    for row in worst_rows.worst():
+        trajectory = int(row["trajectory"])
         file = f"{WORST}/trajectory-{trajectory:06d}.toml"
         _io.write_text(folder / file, config_toml(worst_case_document(study, name, trajectory, row)))
         worst.append({
-            "trajectory": trajectory, "outcome": str(outcome[row_index]), "converged": bool(converged[row_index]),
+            "trajectory": trajectory, "outcome": str(row["outcome"]), "converged": bool(row["converged"]),
             "t_conv": finite_or_none(row["t_conv"]), "residual_band": finite_or_none(row["residual_band"]),
             "parameters": {column: float(row[column]) for column in study.columns}, "file": file,
         })
+    files = {"chunks": f"{CHUNKS}/", "histogram": HISTOGRAM, "success_rate": HEATMAP, "manifest": MANIFEST}
+    if csv is not None:
+        files["results"] = RESULTS
     summary = {
         "name": name,
-        "trajectories": total,
-        "seed": study.spec.seed,
-        "tolerance": study.spec.tolerance,
-        "deadline": study.spec.deadline,
-        "converged": int(converged.sum()),
-        "success_rate": float(converged.mean()) if total else math.nan,
-        "diverged": int(table["diverged"].sum()),
-        "stopped_early": int(np.sum((outcome != Status.OK.outcome) & (outcome != Status.INVALID_PARAMETERS.outcome))),
-        "invalid_parameters": invalid,
-        "t_conv": _stats(table["t_conv"][converged]),
-        "residual_band": _stats(table["residual_band"][converged]),
-        "chattering": _stats(table["chattering"][outcome == Status.OK.outcome]),
-        "max_abs_u": _stats(table["max_abs_u"][outcome == Status.OK.outcome]),
+        "trajectories": counts.total,
+        "seed": spec.seed,
+        "tolerance": spec.tolerance,
+        "deadline": spec.deadline,
+        "converged": counts.converged,
+        "success_rate": counts.converged / counts.total if counts.total else math.nan,
+        "diverged": counts.diverged,
+        "stopped_early": counts.stopped_early,
+        "invalid_parameters": counts.invalid,
+        **{key: _stats(statistic) for key, statistic in statistics.items()},
         "worst_cases": worst,
-        "files": {"results": "results.csv", "histogram": HISTOGRAM, "success_rate": HEATMAP, "manifest": "manifest.json"},
+        "files": files,
     }
     _io.write_text(folder / SUMMARY, json.dumps(summary, indent=2) + "\n")
     return summary
-
