@@ -6,14 +6,16 @@ maximum of a few columns. `StreamedPercentiles` finds them exactly, equal to `np
 
 - each float64 maps to a 64-bit key whose unsigned order is the order of the numbers
   (`sortable`);
-- a pass counts the keys per bin of their next 16 bits, within the bins still searched
-  (65,536 counters each); the running counts give the bin that holds each rank wanted;
+- a pass counts the keys per bin of their first 20 bits (about a million counters), or of
+  their next 16 bits within the bins still searched; the running counts give the bin that
+  holds each rank wanted;
 - a bin of at most `COLLECT` keys is read whole in the next pass and sorted; a bin of one key
   (all its numbers equal) needs no pass.
 
 A column of at most `COLLECT` numbers is kept whole in the first pass and handed to
-`np.percentile` itself; a longer one takes about two passes (a third when many numbers share
-their first 32 bits), and never more than four.
+`np.percentile` itself; a longer one takes two passes (a third when more than `COLLECT`
+numbers share their first 20 bits: sign, exponent and 8 bits of mantissa), never more than
+five.
 """
 
 from __future__ import annotations
@@ -25,7 +27,9 @@ import numpy as np
 
 #: Keys kept in memory per searched bin (2 MB).
 COLLECT = 1 << 18
-BITS = 16
+BITS = 20
+#: The digits of the narrower bins: 65,536 counters each (a column has few bins searched).
+NARROWER_BITS = 16
 SIGN = np.uint64(1 << 63)
 
 
@@ -58,6 +62,29 @@ def linear_percentiles(n: int, percentiles: Sequence[float], order_statistic) ->
     return results
 
 
+class _Counter:
+    """Counts of `bits`-bit digits, added in batches of about as many digits as counters, so
+    that a chunk costs its length and not the 2^bits counters."""
+
+    def __init__(self, bits: int) -> None:
+        self.counts = np.zeros(1 << bits, dtype=np.int64)
+        self.waiting: list[np.ndarray] = []
+        self.size = 0
+
+    def add(self, digits: np.ndarray) -> None:
+        self.waiting.append(digits)
+        self.size += digits.size
+        if self.size >= self.counts.size:
+            self.totals()
+
+    def totals(self) -> np.ndarray:
+        """The counts of every digit added so far."""
+        if self.waiting:
+            self.counts += np.bincount(np.concatenate(self.waiting), minlength=self.counts.size)
+            self.waiting, self.size = [], 0
+        return self.counts
+
+
 @dataclass
 class _Bin:
     """Keys whose top `64 - shift` bits equal those of `prefix`, and the ranks sought in it
@@ -67,8 +94,13 @@ class _Bin:
     shift: int
     count: int
     ranks: dict[int, int]  # rank in the column -> rank in this bin
-    counts: np.ndarray | None = None
+    counter: _Counter | None = None
     kept: list[np.ndarray] = field(default_factory=list)
+
+    @property
+    def step(self) -> int:
+        """The bits of the digits counted in this bin."""
+        return min(BITS if self.shift == 64 else NARROWER_BITS, self.shift)
 
     def select(self, keys: np.ndarray) -> np.ndarray:
         return keys if self.shift == 64 else keys[(keys >> np.uint64(self.shift)) == np.uint64(self.prefix)]
@@ -78,19 +110,20 @@ class _Bin:
         if self.count <= COLLECT:
             self.kept.append(inside)
             return
-        step = min(BITS, self.shift)
-        digits = ((inside >> np.uint64(self.shift - step)) & np.uint64((1 << step) - 1)).astype(np.int64)
-        found = np.bincount(digits, minlength=1 << step)
-        self.counts = found if self.counts is None else self.counts + found
+        step = self.step
+        if self.counter is None:
+            self.counter = _Counter(step)
+        self.counter.add(((inside >> np.uint64(self.shift - step)) & np.uint64((1 << step) - 1)).astype(np.intp))
 
     def split(self) -> tuple[dict[int, int], list[_Bin]]:
         """After a pass: the keys of the ranks it settled, and the narrower bins still searched."""
         if self.count <= COLLECT:
             ordered = np.sort(np.concatenate(self.kept))
             return {rank: int(ordered[local]) for rank, local in self.ranks.items()}, []
-        assert self.counts is not None
-        step = min(BITS, self.shift)
-        before = np.concatenate(([0], np.cumsum(self.counts)))
+        assert self.counter is not None
+        step = self.step
+        counts = self.counter.totals()
+        before = np.concatenate(([0], np.cumsum(counts)))
         settled: dict[int, int] = {}
         narrower: dict[int, _Bin] = {}
         for rank, local in self.ranks.items():
@@ -99,7 +132,7 @@ class _Bin:
             if shift == 0:
                 settled[rank] = prefix
                 continue
-            part = narrower.setdefault(digit, _Bin(prefix, shift, int(self.counts[digit]), {}))
+            part = narrower.setdefault(digit, _Bin(prefix, shift, int(counts[digit]), {}))
             part.ranks[rank] = local - int(before[digit])
         return settled, list(narrower.values())
 
@@ -112,7 +145,7 @@ class StreamedPercentiles:
         self.percentiles = tuple(percentiles)
         self.n, self.nan = 0, False
         self.whole: list[np.ndarray] | None = []
-        self.counts = np.zeros(1 << BITS, dtype=np.int64)
+        self.counter = _Counter(BITS)
         self.bins: list[_Bin] = []
         self.keys: dict[int, int] = {}
         self.result: list[float] | None = None
@@ -136,7 +169,7 @@ class StreamedPercentiles:
             self.whole.append(np.asarray(values, dtype=np.float64))
             if self.n > COLLECT:
                 self.whole = None
-        self.counts += np.bincount((sortable(values) >> np.uint64(64 - BITS)).astype(np.int64), minlength=1 << BITS)
+        self.counter.add((sortable(values) >> np.uint64(64 - BITS)).astype(np.intp))
 
     def end_pass(self) -> None:
         """Settle what this pass found."""
@@ -146,7 +179,7 @@ class StreamedPercentiles:
                 self._finish_small()
                 return
             ranks = {index: index for index in self._ranks()}
-            root = _Bin(0, 64, self.n, ranks, counts=self.counts)
+            root = _Bin(0, 64, self.n, ranks, counter=self.counter)
             settled, self.bins = root.split()
         else:
             settled = {}
