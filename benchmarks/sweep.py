@@ -1,22 +1,19 @@
-"""Benchmark of sweeps: the paper's Case 2 at Ts = 1e-3 over 10 s (10,001 samples a trajectory),
-x0 uniform in [-2, 2]^2, 10,000 trajectories by default.
+"""Benchmark of `fotsm sweep`: the paper's Case 2 at Ts = 1e-3 over 10 s (10,001 samples a
+trajectory), x0 uniform in [-2, 2]^2, 10,000 trajectories by default.
 
 Prints, measured side by side in one run:
 - the plain C loop of Case 2 (benchmarks/c/case2_loop.c, one trajectory, best of 30): the
-  reference rate of samples per second on one core;
-- the batch kernel on one core (`BatchRun.execute` on all trajectories at once);
-- the whole sweep in this process (`fotsm sweep --workers 0`: sampling, kernel, result files,
-  figures, worst cases);
-- the whole sweep on a local Dask cluster of all cores, its start-up excluded (workers
-  started and warmed first) and included (as `fotsm sweep` runs it);
-- the kernel is timed as the best of two runs over all trajectories, and as the best of 30
-  runs of 20 trajectories (as the C loop, best of 30: what one core does when it is free);
-  the rest once;
-- the single-trajectory engine in a Python loop (`simulate` and `summarize` per trajectory);
-- the CPU time the Dask workers got over the warm run (cores used on average), and their
-  trajectories per CPU-second: on a shared machine the speed-up is bounded by the CPU the
-  workers get, and this shows whether they lose any to Dask;
-- the load average of the machine before and after, since other work skews the timings.
+  reference; the goal is the whole command within 1.0x its time on one core for all the
+  trajectories divided by the number of cores;
+- the batch kernel on one core (best of 30 runs of 20 trajectories, as the C loop): the bound
+  the command can reach, given the kernel;
+- the whole command, `fotsm sweep FILE` (in a new process: start, import, checks, chunks on
+  threads, Parquet, CSV export, figures, worst cases), and `--workers 0` (one chunk at a time);
+  its fixed cost: the same command at T = Ts (one sample a trajectory);
+- the sweep in this process on threads against the same sweep on a local Dask cluster of as
+  many processes, its start included (what `fotsm sweep` did before it ran threads);
+- the CPU the command got (user + system over wall time) and the machine's load average, since
+  other work on the machine skews the timings.
 
 Run: .venv/bin/python benchmarks/sweep.py [--trajectories N]
 """
@@ -24,8 +21,11 @@ Run: .venv/bin/python benchmarks/sweep.py [--trajectories N]
 from __future__ import annotations
 
 import argparse
-import logging
+import json
 import os
+import resource
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -33,13 +33,12 @@ from pathlib import Path
 import numpy as np
 from engine import c_reference
 
-import fotsm
 from fotsm.simulation.batch import BatchRun
-from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
+from fotsm.studies.sweep.execution import DaskExecutor, ThreadExecutor
 from fotsm.studies.sweep.run import prepare_sweep, run_sweep
-from fotsm.studies.sweep.study import study_for
 
-EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "paper_case2.toml"
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "paper_case2.toml"
 SWEEP_TABLE = """
 [sweep]
 trajectories = {n}
@@ -53,52 +52,32 @@ high = 2.0
 """
 
 
-def sweep_file(folder: Path, n: int) -> Path:
-    """examples/paper_case2.toml at Ts = 1e-3 with a [sweep] of x0 uniform in [-2, 2]^2."""
-    text = EXAMPLE.read_text().replace("Ts = 1e-4", "Ts = 1e-3") + SWEEP_TABLE.format(n=n)
-    path = folder / "case2_sweep.toml"
-    path.write_text(text)
+def sweep_file(folder: Path, n: int, T: float = 10.0, name: str = "case2_sweep") -> Path:
+    """examples/paper_case2.toml at Ts = 1e-3 over T with a [sweep] of x0 uniform in [-2, 2]^2."""
+    text = EXAMPLE.read_text().replace("Ts = 1e-4", "Ts = 1e-3").replace("T = 10.0", f"T = {T!r}")
+    path = folder / f"{name}.toml"
+    path.write_text(text + SWEEP_TABLE.format(n=n))
     return path
+
+
+def command(*arguments: str) -> tuple[float, float, dict]:  # type: ignore[type-arg]
+    """Run `fotsm ARGUMENTS --json` in a new process of this checkout: (wall seconds, CPU
+    seconds, its summary)."""
+    fotsm = Path(sys.executable).with_name("fotsm")
+    environment = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    started = time.perf_counter()
+    done = subprocess.run([str(fotsm), *arguments, "--json"], env=environment, check=True, capture_output=True, text=True)
+    wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, json.loads(done.stdout)
 
 
 def timed(function):  # type: ignore[no-untyped-def]
     started = time.perf_counter()
     value = function()
     return time.perf_counter() - started, value
-
-
-def first(pair):  # type: ignore[no-untyped-def]
-    return pair[0]
-
-
-def python_loop(experiment: fotsm.Experiment, x0s: np.ndarray) -> int:
-    """What a user would write without the batch kernel: simulate and measure each trajectory."""
-    converged = 0
-    for x0 in x0s:
-        try:
-            result = fotsm.simulate(experiment.with_changes(x0=x0))
-        except fotsm.SimulationError:
-            continue
-        converged += np.isfinite(fotsm.metrics.summarize(result, (1e-3,)).convergence_time(1e-3))
-    return converged
-
-
-def dask_warm(folder: Path, n: int, workers: int) -> tuple[float, float, float, dict]:  # type: ignore[type-arg]
-    """(seconds with the cluster started and warm, seconds including its start, the workers'
-    CPU seconds over the warm run, summary)."""
-    from distributed import Client, LocalCluster
-
-    started = time.perf_counter()
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR) as cluster:
-        with Client(cluster, set_as_default=False) as client:
-            sweep = prepare_sweep(sweep_file(folder, n), folder / "dask")
-            client.run(lambda: study_for(sweep.study.config_json).batch.execute(np.zeros(2)))  # load the kernels
-            cpu_before = client.run(time.process_time)
-            warm_start = time.perf_counter()
-            summary = run_sweep(sweep, DaskExecutor(scheduler=cluster.scheduler_address))
-            finished = time.perf_counter()
-            cpu = sum(client.run(time.process_time)[w] - cpu_before[w] for w in cpu_before)
-    return finished - warm_start, finished - started, cpu, summary
 
 
 def main() -> None:
@@ -109,46 +88,48 @@ def main() -> None:
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as scratch:
         folder = Path(scratch)
-        sweep = prepare_sweep(sweep_file(folder, n), folder / "inline")  # builds, checks, loads the kernels
+        source = sweep_file(folder, n)
+        sweep = prepare_sweep(source, folder / "threads-here")  # builds, checks, loads the kernels
         experiment = sweep.study.experiment
         samples = experiment.n_samples()
-        x0s = np.random.default_rng(1).uniform(-2.0, 2.0, (n, 2))
         batch = BatchRun(experiment, tolerance=1e-3)
+        x0s = np.random.default_rng(1).uniform(-2.0, 2.0, (600, 2))
         batch.execute(x0s[:10])
-        kernel_seconds, rows = min((timed(lambda: batch.execute(x0s)) for _ in range(2)), key=first)
-        quiet = min(timed(lambda: batch.execute(x0s[i : i + 20]))[0] for i in range(0, 600, 20)) / 20
-        inline_seconds, inline = timed(lambda: run_sweep(sweep, InlineExecutor()))
-        dask_seconds, dask_total, dask_cpu, dask = dask_warm(folder, n, cores)
-        loop_n = min(n, 10_000)
-        loop_seconds, _ = timed(lambda: python_loop(experiment, x0s[:loop_n]))
+        kernel = min(timed(lambda block=x0s[i : i + 20]: batch.execute(block))[0] for i in range(0, 600, 20)) / 20
         reference = c_reference(samples, experiment.Ts)
+        fixed_wall, fixed_cpu, _ = command("sweep", str(sweep_file(folder, n, T=experiment.Ts, name="fixed")), "--out", str(folder / "fixed"))
+        threads_wall, threads_cpu, threads = command("sweep", str(source), "--out", str(folder / "threads"))
+        inline_wall, inline_cpu, inline = command("sweep", str(source), "--workers", "0", "--out", str(folder / "inline"))
+        here_threads, _ = timed(lambda: run_sweep(sweep, ThreadExecutor(cores)))
+        here_dask, dask = timed(lambda: run_sweep(prepare_sweep(source, folder / "dask-here"), DaskExecutor(workers=cores)))
+        same = [(folder / name / "results.csv").read_bytes() for name in ("threads", "inline", "threads-here", "dask-here")]
     load_after = os.getloadavg()
 
-    def line(label: str, seconds: float, count: int) -> None:
-        rate = count / seconds
-        print(f"  {label:<44} {rate:10.0f} traj/s   {1e9 * seconds / (count * samples):7.1f} ns/sample")
+    def line(label: str, seconds: float, count: int = n, cpu: float | None = None) -> None:
+        used = "" if cpu is None else f"   CPU {cpu / seconds:4.2f} of {cores} cores"
+        print(f"  {label:<52} {seconds:8.2f} s {1e9 * seconds / (count * samples):7.1f} ns/sample{used}")
 
     print(f"Case 2, Ts = {experiment.Ts:g} s, T = {experiment.T:g} s ({samples} samples), x0 uniform in [-2, 2]^2: {n} trajectories")
     print(f"  load average before {load_before[0]:.2f} / after {load_after[0]:.2f} on {cores} cores")
-    if reference is not None:
+    if reference is None:
+        print("  (no C compiler: the C loop is not measured)")
+    else:
         line("plain C loop, one core (one trajectory)", reference[0], 1)
-    line("batch kernel, one core, best of 30 x 20 traj.", quiet, 1)
-    line("batch kernel, one core", kernel_seconds, n)
-    line("fotsm sweep --workers 0 (files, figures)", inline_seconds, n)
-    line(f"fotsm sweep on Dask, {cores} workers, warm", dask_seconds, n)
-    line(f"fotsm sweep on Dask, {cores} workers, with start", dask_total, n)
-    line("simulate() + summarize() in a Python loop", loop_seconds, loop_n)
-    if reference is not None:
-        print(f"  batch kernel / C per core, both best of 30   {quiet / reference[0]:10.2f} x   (goal <= 1.5 x)")
-        print(f"  batch kernel / C, all {n} trajectories    {kernel_seconds / n / reference[0]:10.2f} x   (under the machine's load)")
-    print(f"  Dask ({cores} workers, warm) / sweep in this process  {inline_seconds / dask_seconds:6.2f} x faster   (the same work)")
-    print(f"  Dask ({cores} workers, warm) / batch kernel, one core {kernel_seconds / dask_seconds:6.2f} x faster")
-    print(f"  CPU the Dask workers got: {dask_cpu / dask_seconds:.2f} of {cores} cores (the rest went to other work on the machine);"
-          f" trajectories per worker CPU-second {n / dask_cpu:.0f}, in this process {n / inline_seconds:.0f} per second")
-    print(f"  batch kernel / Python loop                   {(loop_seconds / loop_n) / (kernel_seconds / n):10.1f} x faster")
-    same = inline["converged"] == dask["converged"] == int(np.sum(np.isfinite(rows[:, 1]) & (rows[:, 0] == 0)))
-    print(f"  converged within 1e-3: {inline['converged']} of {n} ({100 * inline['success_rate']:.1f}%), "
-          f"{inline['diverged']} diverged; inline, Dask and the kernel agree: {same}")
+    line("batch kernel, one core (best of 30 x 20 trajectories)", kernel, 1)
+    line(f"fotsm sweep, whole command, {cores} threads", threads_wall, cpu=threads_cpu)
+    line("fotsm sweep --workers 0, whole command", inline_wall, cpu=inline_cpu)
+    print(f"  {'fixed cost: the same command at T = Ts (start, checks, files)':<52} {fixed_wall:8.2f} s   CPU {fixed_cpu:.2f} s")
+    line(f"run_sweep in this process, {cores} threads", here_threads)
+    line(f"run_sweep on a local Dask cluster of {cores}, start included", here_dask)
+    budget = None if reference is None else reference[0] * n / cores
+    if budget is not None:
+        print(f"  fotsm sweep / (C one core x {n} / {cores})              {threads_wall / budget:8.2f} x   (goal <= 1.0 x)")
+        print(f"  fotsm sweep --workers 0 / (C one core x {n})          {inline_wall / (reference[0] * n):8.2f} x")
+        print(f"  batch kernel / C, per core                             {kernel / reference[0]:8.2f} x   (the command's bound)")
+    print(f"  fotsm sweep / (batch kernel one core x {n} / {cores})     {threads_wall / (kernel * n / cores):8.2f} x   (1.0 = no overhead)")
+    print(f"  local Dask cluster / threads, both in this process      {here_dask / here_threads:8.2f} x")
+    print(f"  converged within 1e-3: {threads['converged']} of {n}; the same rows (results.csv bytes) from the threads, one chunk at a time "
+          f"and Dask: {all(rows == same[0] for rows in same)}; the same counts: {threads['converged'] == inline['converged'] == dask['converged']}")
 
 
 if __name__ == "__main__":

@@ -9,10 +9,11 @@ import pandas as pd
 import pytest
 from test_sweeps import SWEEP, write
 
+from fotsm.errors import ConfigurationError
 from fotsm.studies.sweep import quantiles
 from fotsm.studies.sweep.execution import InlineExecutor, ThreadExecutor
 from fotsm.studies.sweep.quantiles import StreamedPercentiles, sortable, unsortable
-from fotsm.studies.sweep.run import prepare_sweep, run_sweep
+from fotsm.studies.sweep.run import executor_for, prepare_sweep, run_sweep
 from fotsm.studies.sweep.store import RESULTS, read_results
 
 
@@ -113,3 +114,33 @@ def test_results_csv_is_an_export_as_asked(tmp_path: Path) -> None:
     again = run_sweep(prepare_sweep(source, tmp_path / "out"), InlineExecutor(), csv=True)  # nothing rerun, exported
     assert again["run"]["trajectories_run_now"] == 0 and (tmp_path / "out" / RESULTS).is_file()
     assert read_results(tmp_path / "out" / RESULTS)["trajectory"].tolist() == list(range(100))
+
+
+def test_an_interrupted_threaded_sweep_resumes_with_the_same_rows(threaded, tmp_path: Path) -> None:
+    source, folder = write(tmp_path), tmp_path / "out"
+    seen = []
+
+    def interrupt_after_three(result) -> None:  # type: ignore[no-untyped-def]
+        seen.append(result.index)
+        if len(seen) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(prepare_sweep(source, folder), ThreadExecutor(2), on_chunk=interrupt_after_three)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert sorted(manifest["done"]) == sorted(seen) and not manifest["complete"]
+    summary = run_sweep(prepare_sweep(source, folder), ThreadExecutor(2))
+    assert summary["run"]["resumed_from"] == 150 and summary["run"]["trajectories_run_now"] == 650
+    assert (folder / RESULTS).read_bytes() == (threaded[0] / RESULTS).read_bytes()
+
+
+def test_where_a_local_sweep_runs(tmp_path: Path) -> None:
+    x0_only = SWEEP.split("[sweep.controller.k_eta]")[0]
+    small = prepare_sweep(write(tmp_path, x0_only.replace("trajectories = 800", "trajectories = 20000"), "x0.toml"), tmp_path / "a").study
+    large = prepare_sweep(write(tmp_path, SWEEP.replace("trajectories = 800", "trajectories = 20000"), "gains.toml"), tmp_path / "b").study
+    assert isinstance(executor_for(small, None, None), ThreadExecutor) and executor_for(small, None, 3).threads == 3
+    assert isinstance(executor_for(small, None, 0), InlineExecutor)
+    assert executor_for(large, None, 2).description == "on a local Dask cluster of 2 worker process(es)"
+    assert executor_for(large, "tcp://127.0.0.1:8786", None).description == "on the Dask cluster at tcp://127.0.0.1:8786"
+    with pytest.raises(ConfigurationError, match="not both"):
+        executor_for(small, "tcp://127.0.0.1:8786", 2)

@@ -10,7 +10,12 @@ import typer
 from fotsm.cli.app import app
 from fotsm.cli.options import ExperimentFileArgument, JsonFlag, OutFolder
 from fotsm.cli.progress import progress_bar, say
-from fotsm.studies.sweep.run import LOCAL_CLUSTER_TRAJECTORIES, executor_for, prepare_sweep, run_sweep
+from fotsm.studies.sweep.run import (
+    LOCAL_CLUSTER_TRAJECTORIES,
+    executor_for,
+    prepare_sweep,
+    run_sweep,
+)
 from fotsm.studies.sweep.store import CSV_ROWS
 from fotsm.studies.sweep.study import ChunkResult
 

@@ -19,9 +19,22 @@ from matplotlib.figure import Figure
 
 from fotsm import _io
 from fotsm.files.experiment_file import config_document, config_toml
-from fotsm.studies.sweep.store import CHUNKS, MANIFEST, RESULTS, ResultStore, finite_or_none
+from fotsm.studies.sweep.store import (
+    CHUNKS,
+    MANIFEST,
+    RESULTS,
+    ResultStore,
+    finite_or_none,
+)
 from fotsm.studies.sweep.study import Study
-from fotsm.studies.sweep.tallies import ConvergenceHistogram, Counts, Statistic, SuccessCells, WorstRows, gather
+from fotsm.studies.sweep.tallies import (
+    ConvergenceHistogram,
+    Counts,
+    Statistic,
+    SuccessCells,
+    WorstRows,
+    gather,
+)
 
 HISTOGRAM = "convergence_times.png"
 HEATMAP = "success_rate.png"
@@ -69,7 +82,7 @@ def histogram_figure(histogram: ConvergenceHistogram, deadline: float | None, ti
     figure = Figure(figsize=(7.0, 4.0), layout="constrained")
     axis = figure.subplots()
     if histogram.n:
-        axis.hist(histogram.edges[:-1], bins=histogram.edges, weights=histogram.counts, color="tab:blue", alpha=0.85)
+        axis.hist(histogram.edges[:-1], bins=histogram.edges.tolist(), weights=histogram.counts, color="tab:blue", alpha=0.85)
     else:
         axis.text(0.5, 0.5, "no trajectory converged", ha="center", va="center", transform=axis.transAxes)
     if deadline is not None:

@@ -9,6 +9,7 @@ the number of rows; every result equals the one computed on all rows at once.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, Protocol
 
@@ -136,7 +137,7 @@ class Axis:
         if self.distinct is not None:
             return [f"{v:.3g}" for v in self.distinct]
         edges = self.edges
-        return [f"{0.5 * (a + b):.3g}" for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        return [f"{0.5 * (a + b):.3g}" for a, b in itertools.pairwise(edges)]
 
 
 class SuccessCells:
