@@ -103,9 +103,10 @@ def main() -> None:
                   f"{found['summary'] * per:>8.2f} {found['total'] * per:>7.2f} {found['bytes'] / 1e6:>7.0f} MB")
             sizes.append(n)
             peaks.append(found["peak"])
-    if len(sizes) > 1:
-        slope, intercept = np.polyfit(sizes, peaks, 1)
-        print(f"  peak memory fitted as {intercept / 1e6:.0f} MB + {slope * 1e7 / 1e6:.1f} MB per 1e7 rows: "
+    large = [(n, peak) for n, peak in zip(sizes, peaks, strict=True) if n >= 1_000_000]
+    if len(large) > 1:  # below COLLECT rows a column is ranked whole: the counters start above it
+        slope, intercept = np.polyfit(*zip(*large, strict=True), 1)
+        print(f"  peak memory from 1e6 rows on, fitted as {intercept / 1e6:.0f} MB + {slope * 1e7 / 1e6:.1f} MB per 1e7 rows: "
               f"{(intercept + slope * 1e8) / 1e6:.0f} MB at 1e8 (goal <= 500 MB)")
     print(f"  load average after {os.getloadavg()[0]:.2f}")
 

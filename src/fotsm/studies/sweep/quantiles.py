@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: Keys kept in memory per searched bin (2 MB).
-COLLECT = 1 << 18
+#: Keys kept in memory per searched bin (512 kB).
+COLLECT = 1 << 16
 BITS = 20
 #: The digits of the narrower bins: 65,536 counters each (a column has few bins searched).
 NARROWER_BITS = 16
@@ -113,7 +113,7 @@ class _Bin:
         step = self.step
         if self.counter is None:
             self.counter = _Counter(step)
-        self.counter.add(((inside >> np.uint64(self.shift - step)) & np.uint64((1 << step) - 1)).astype(np.intp))
+        self.counter.add(((inside >> np.uint64(self.shift - step)) & np.uint64((1 << step) - 1)).astype(np.uint32))
 
     def split(self) -> tuple[dict[int, int], list[_Bin]]:
         """After a pass: the keys of the ranks it settled, and the narrower bins still searched."""
@@ -169,7 +169,7 @@ class StreamedPercentiles:
             self.whole.append(np.asarray(values, dtype=np.float64))
             if self.n > COLLECT:
                 self.whole = None
-        self.counter.add((sortable(values) >> np.uint64(64 - BITS)).astype(np.intp))
+        self.counter.add((sortable(values) >> np.uint64(64 - BITS)).astype(np.uint32))
 
     def end_pass(self) -> None:
         """Settle what this pass found."""
