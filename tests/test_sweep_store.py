@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import fotsm_cli
 from test_sweeps import SWEEP, write
 
 from fotsm.errors import ConfigurationError
@@ -107,9 +108,11 @@ def test_the_summary_streamed_equals_the_summary_of_all_rows(threaded) -> None:
     assert json.loads((folder / "summary.json").read_text())["files"]["results"] == RESULTS
 
 
-def test_results_csv_is_an_export_as_asked(tmp_path: Path) -> None:
+def test_results_csv_is_an_export_as_asked(tmp_path: Path, capsys, monkeypatch) -> None:
     source = write(tmp_path, SWEEP.replace("trajectories = 800", "trajectories = 100"))
-    summary = run_sweep(prepare_sweep(source, tmp_path / "out"), InlineExecutor(), csv=False)
+    code, out, _ = fotsm_cli(capsys, monkeypatch, "sweep", str(source), "--no-csv", "--out", str(tmp_path / "out"), "--json")
+    summary = json.loads(out)
+    assert code == 0 and summary["run"]["where"].startswith("in this process, on ")
     assert not (tmp_path / "out" / RESULTS).exists() and "results" not in summary["files"]
     again = run_sweep(prepare_sweep(source, tmp_path / "out"), InlineExecutor(), csv=True)  # nothing rerun, exported
     assert again["run"]["trajectories_run_now"] == 0 and (tmp_path / "out" / RESULTS).is_file()
