@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from helpers import fotsm_cli
-from test_sweeps import SWEEP, write
+from test_sweeps import SWEEP, interrupt_after, write
 
 from fotsm.errors import ConfigurationError
 from fotsm.studies.sweep import quantiles
@@ -120,16 +120,9 @@ def test_results_csv_is_an_export_as_asked(tmp_path: Path, capsys, monkeypatch) 
 
 
 def test_an_interrupted_threaded_sweep_resumes_with_the_same_rows(threaded, tmp_path: Path) -> None:
-    source, folder = write(tmp_path), tmp_path / "out"
-    seen = []
-
-    def interrupt_after_three(result) -> None:  # type: ignore[no-untyped-def]
-        seen.append(result.index)
-        if len(seen) == 3:
-            raise KeyboardInterrupt
-
+    source, folder, seen = write(tmp_path), tmp_path / "out", []
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(prepare_sweep(source, folder), ThreadExecutor(2), on_chunk=interrupt_after_three)
+        run_sweep(prepare_sweep(source, folder), ThreadExecutor(2), on_chunk=interrupt_after(3, seen))
     manifest = json.loads((folder / "manifest.json").read_text())
     assert sorted(manifest["done"]) == sorted(seen) and not manifest["complete"]
     summary = run_sweep(prepare_sweep(source, folder), ThreadExecutor(2))

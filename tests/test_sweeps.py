@@ -158,17 +158,21 @@ def test_killing_a_worker_mid_sweep_loses_and_duplicates_nothing(inline_results,
     assert rows_of((tmp_path / "out" / "results.csv").read_text()) == rows_of(inline_results[1])
 
 
-def test_an_interrupted_sweep_resumes_where_it_stopped(inline_results, tmp_path: Path) -> None:
-    source, folder = write(tmp_path), tmp_path / "out"
-    seen = []
+def interrupt_after(count: int, seen: list[int]):  # type: ignore[no-untyped-def]
+    """A chunk callback that records each chunk's index in `seen`, then interrupts at the `count`th."""
 
-    def interrupt_after_five(result) -> None:  # type: ignore[no-untyped-def]
+    def record(result) -> None:  # type: ignore[no-untyped-def]
         seen.append(result.index)
-        if len(seen) == 5:
+        if len(seen) == count:
             raise KeyboardInterrupt
 
+    return record
+
+
+def test_an_interrupted_sweep_resumes_where_it_stopped(inline_results, tmp_path: Path) -> None:
+    source, folder = write(tmp_path), tmp_path / "out"
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(prepare_sweep(source, folder), InlineExecutor(), on_chunk=interrupt_after_five)
+        run_sweep(prepare_sweep(source, folder), InlineExecutor(), on_chunk=interrupt_after(5, []))
     manifest = json.loads((folder / "manifest.json").read_text())
     assert manifest["done"] == [0, 1, 2, 3, 4] and not (folder / "results.csv").exists()
     manifest["done"].remove(4)  # as if killed between writing chunk 4 and recording it
