@@ -13,7 +13,9 @@ Prints, measured side by side in one run:
 - the sweep in this process on threads against the same sweep on a local Dask cluster of as
   many processes, its start included (what `fotsm sweep` did before it ran threads);
 - the CPU the command got (user + system over wall time) and the machine's load average, since
-  other work on the machine skews the timings.
+  other work on the machine skews the timings: on a loaded machine, the CPU seconds of the
+  command and of the kernel (thread CPU time, best of 30) against the C loop say what the wall
+  ratios are on free cores, where the C loop's short best-of-30 runs catch free time slices.
 
 Run: .venv/bin/python benchmarks/sweep.py [--trajectories N]
 """
@@ -74,10 +76,10 @@ def command(*arguments: str) -> tuple[float, float, dict]:  # type: ignore[type-
     return wall, cpu, json.loads(done.stdout)
 
 
-def timed(function):  # type: ignore[no-untyped-def]
-    started = time.perf_counter()
+def timed(function, clock=time.perf_counter):  # type: ignore[no-untyped-def]
+    started = clock()
     value = function()
-    return time.perf_counter() - started, value
+    return clock() - started, value
 
 
 def main() -> None:
@@ -95,7 +97,9 @@ def main() -> None:
         batch = BatchRun(experiment, tolerance=1e-3)
         x0s = np.random.default_rng(1).uniform(-2.0, 2.0, (600, 2))
         batch.execute(x0s[:10])
-        kernel = min(timed(lambda block=x0s[i : i + 20]: batch.execute(block))[0] for i in range(0, 600, 20)) / 20
+        blocks = [x0s[i : i + 20] for i in range(0, 600, 20)]
+        kernel = min(timed(lambda block=block: batch.execute(block))[0] for block in blocks) / 20
+        kernel_cpu = min(timed(lambda block=block: batch.execute(block), time.thread_time)[0] for block in blocks) / 20
         reference = c_reference(samples, experiment.Ts)
         fixed_wall, fixed_cpu, _ = command("sweep", str(sweep_file(folder, n, T=experiment.Ts, name="fixed")), "--out", str(folder / "fixed"))
         threads_wall, threads_cpu, threads = command("sweep", str(source), "--out", str(folder / "threads"))
@@ -116,6 +120,7 @@ def main() -> None:
     else:
         line("plain C loop, one core (one trajectory)", reference[0], 1)
     line("batch kernel, one core (best of 30 x 20 trajectories)", kernel, 1)
+    line("the same, thread CPU time", kernel_cpu, 1)
     line(f"fotsm sweep, whole command, {cores} threads", threads_wall, cpu=threads_cpu)
     line("fotsm sweep --workers 0, whole command", inline_wall, cpu=inline_cpu)
     print(f"  {'fixed cost: the same command at T = Ts (start, checks, files)':<52} {fixed_wall:8.2f} s   CPU {fixed_cpu:.2f} s")
@@ -126,6 +131,8 @@ def main() -> None:
         print(f"  fotsm sweep / (C one core x {n} / {cores})              {threads_wall / budget:8.2f} x   (goal <= 1.0 x)")
         print(f"  fotsm sweep --workers 0 / (C one core x {n})          {inline_wall / (reference[0] * n):8.2f} x")
         print(f"  batch kernel / C, per core                             {kernel / reference[0]:8.2f} x   (the command's bound)")
+        print(f"  fotsm sweep CPU seconds / (C one core x {n})          {threads_cpu / (reference[0] * n):8.2f} x   (the wall ratio on free cores)")
+        print(f"  batch kernel CPU / C, per core                         {kernel_cpu / reference[0]:8.2f} x")
     print(f"  fotsm sweep / (batch kernel one core x {n} / {cores})     {threads_wall / (kernel * n / cores):8.2f} x   (1.0 = no overhead)")
     print(f"  local Dask cluster / threads, both in this process      {here_dask / here_threads:8.2f} x")
     print(f"  converged within 1e-3: {threads['converged']} of {n}; the same rows (results.csv bytes) from the threads, one chunk at a time "
