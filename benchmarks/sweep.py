@@ -14,8 +14,9 @@ Prints, measured side by side in one run:
   many processes, its start included (what `fotsm sweep` did before it ran threads);
 - the CPU the command got (user + system over wall time) and the machine's load average, since
   other work on the machine skews the timings: on a loaded machine, the CPU seconds of the
-  command and of the kernel (thread CPU time, best of 30) against the C loop say what the wall
-  ratios are on free cores, where the C loop's short best-of-30 runs catch free time slices.
+  command (its fixed cost taken as serial, the rest spread over the cores) and of the kernel
+  (thread CPU time, best of 30) against the C loop estimate the wall ratios on free cores,
+  where the C loop's short best-of-30 runs catch free time slices.
 
 Run: .venv/bin/python benchmarks/sweep.py [--trajectories N]
 """
@@ -131,7 +132,9 @@ def main() -> None:
         print(f"  fotsm sweep / (C one core x {n} / {cores})              {threads_wall / budget:8.2f} x   (goal <= 1.0 x)")
         print(f"  fotsm sweep --workers 0 / (C one core x {n})          {inline_wall / (reference[0] * n):8.2f} x")
         print(f"  batch kernel / C, per core                             {kernel / reference[0]:8.2f} x   (the command's bound)")
-        print(f"  fotsm sweep CPU seconds / (C one core x {n})          {threads_cpu / (reference[0] * n):8.2f} x   (the wall ratio on free cores)")
+        free = fixed_cpu + (threads_cpu - fixed_cpu) / cores  # the fixed part serial, the rest spread over the cores
+        print(f"  fotsm sweep on free cores, from its CPU seconds        {free / budget:8.2f} x   "
+              f"({fixed_cpu:.1f} s fixed + {threads_cpu - fixed_cpu:.1f} s / {cores})")
         print(f"  batch kernel CPU / C, per core                         {kernel_cpu / reference[0]:8.2f} x")
     print(f"  fotsm sweep / (batch kernel one core x {n} / {cores})     {threads_wall / (kernel * n / cores):8.2f} x   (1.0 = no overhead)")
     print(f"  local Dask cluster / threads, both in this process      {here_dask / here_threads:8.2f} x")
