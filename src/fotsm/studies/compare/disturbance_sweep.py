@@ -1,7 +1,7 @@
 """`fotsm compare --disturbance-sweep`: how each controller of a comparison copes with
 disturbances d = A sin(omega t) beyond the paper's 0.1 sin(20 t).
 
-Every controller keeps its matched design for the paper's disturbance (`compare.matched_design`):
+Every controller keeps its matched design for the paper's disturbance (`compare.design.matched_design`):
 the sweep asks what a fixed design survives, not what a redesign could do. A run converges
 when it does not stop and max_i |x_i| stays below `tol` over the last 20% of the horizon (its
 residual band). For each design the table sets the outcome against the disturbances its theory
@@ -29,22 +29,21 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
 from fotsm import _io
+from fotsm._io import finite_or_none
 from fotsm._validation import positive
 from fotsm.catalog.controllers import build_controller
 from fotsm.catalog.paper import DEFAULT_TS, HORIZON, INITIAL_STATES
 from fotsm.errors import ConfigurationError
 from fotsm.metrics.convergence import residual_band
 from fotsm.simulation.result import SimulationResult
-from fotsm.studies.compare.study import (
+from fotsm.studies.compare.design import (
     PAPER_PLANT,
     Contender,
     comparison_plant,
-    finite_or_none,
     matched_design,
-    needs_text,
-    output_stem,
-    run_controller,
 )
+from fotsm.studies.compare.report import needs_text, output_stem
+from fotsm.studies.compare.run import run_controller
 from fotsm.systems.sinusoidal import SinusoidallyDisturbedChain
 
 DEFAULT_AMPLITUDES = (0.03, 0.1, 0.3, 1.0, 3.0)

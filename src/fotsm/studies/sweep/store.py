@@ -23,7 +23,6 @@ resumed sweep) replaces its file with the same rows: none is duplicated.
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO
@@ -227,8 +226,3 @@ def read_results(path: str | Path) -> dict[str, np.ndarray]:
     for k, i in enumerate(text):
         columns[names[i]] = words[:, k] == "true" if names[i] in FLAG_COLUMNS else words[:, k]
     return {name: columns[name] for name in names}
-
-
-def finite_or_none(value: float) -> float | None:
-    """JSON has no inf or nan: None stands for them."""
-    return float(value) if math.isfinite(value) else None

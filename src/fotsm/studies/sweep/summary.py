@@ -18,13 +18,13 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fotsm import _io
+from fotsm._io import finite_or_none
 from fotsm.files.experiment_file import config_document, config_toml
 from fotsm.studies.sweep.store import (
     CHUNKS,
     MANIFEST,
     RESULTS,
     ResultStore,
-    finite_or_none,
 )
 from fotsm.studies.sweep.study import Study
 from fotsm.studies.sweep.tallies import (
