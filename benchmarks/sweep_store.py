@@ -12,7 +12,7 @@ runs in a new process, which reports:
 Then a straight line fitted to peak memory against the number of rows, and its value at 1e8.
 
 Run: .venv/bin/python benchmarks/sweep_store.py [--sizes 100000 1000000 10000000]
-(about a minute per 1e6 rows on a free core).
+(the default sizes take a few minutes: 10 to 30 s per million rows).
 """
 
 from __future__ import annotations
