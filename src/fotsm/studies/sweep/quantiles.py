@@ -20,7 +20,7 @@ five.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,7 +45,7 @@ def unsortable(keys: np.ndarray) -> np.ndarray:
     return np.where(keys & SIGN, keys & ~SIGN, ~keys).view(np.float64)
 
 
-def linear_percentiles(n: int, percentiles: Sequence[float], order_statistic) -> list[float]:  # type: ignore[no-untyped-def]
+def linear_percentiles(n: int, percentiles: Sequence[float], order_statistic: Callable[[int], float]) -> list[float]:
     """`np.percentile(a, percentiles)` of a column `a` of `n` numbers given its order
     statistics: the method "linear", with numpy's own arithmetic (virtual index (n - 1) q,
     weight gamma = index - floor(index), and its two-sided interpolation)."""
