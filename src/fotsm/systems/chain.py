@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -24,6 +24,15 @@ from fotsm.systems.base import Plant
 DISTURBANCE_SIGNATURE = F8(F8, VECTOR, VECTOR)
 
 Disturbance = Callable[[float, np.ndarray, np.ndarray], float]
+
+
+@runtime_checkable
+class ModelledChain(Protocol):
+    """A chain of Eq. (1) whose f and b are known (`ChainSystem`, the sinusoidally disturbed
+    chain): what a controller given "the plant's own model" reads."""
+
+    f: ScalarFunction
+    b: ScalarFunction
 
 
 @functools.lru_cache(maxsize=256)

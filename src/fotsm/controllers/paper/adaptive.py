@@ -1,37 +1,57 @@
 """What the paper's two controllers share: at each sample, estimate $\\dot x_n$, evaluate s
 (Eq. 2) and the features phi(y) (Eq. 5), and adapt the weights (Eq. 9 / Eq. 29).
 
-The law's parameters are one flat float64 array: a header (the indices `P_*` below), then
-beta, the exponents, the flat centres and 1 / (2 omega_i^2). Its state holds the derivative
+The law's parameters are one flat float64 array, `PARAMS`: a header of scalars, then beta, the
+exponents, the flat centres and 1 / (2 omega_i^2). Its state holds the derivative
 estimator's memory, the integrator (u2 of Eq. 8) or filter (u of Eq. 23) value, then W.
 The work array holds y = [x, x_n'] and phi.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from fotsm._validation import positive, real_number, vector
 from fotsm.controllers.base import LawParts, SampledController
 from fotsm.controllers.derivative import (
+    ESTIMATOR,
+    ESTIMATOR_SIZE,
     MEMORY_NAMES,
     MEMORY_SIZE,
-    BackwardDifference,
     DerivativeEstimator,
-    FilteredDifference,
-    estimate_derivative,
+    estimator_fields,
+    measured_sliding_variable,
 )
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Block, Layout
 from fotsm.kernels.status import Status
-from fotsm.manifold.kernels import manifold_terms
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork, adapt_weights, gaussian_features
 
-P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER, P_DERIV_MODE, P_DERIV_COEF, P_DERIV_INITIAL = range(10)
-HEADER = 10
-S_INTEGRAL = MEMORY_SIZE
-S_WEIGHTS = MEMORY_SIZE + 1
+#: The law's parameters: n, l, Ts, k + eta, Ts / gamma, chi, e^{-chi Ts}, the derivative
+#: estimator's (mode, coefficient, initial), then the manifold's and the network's blocks.
+PARAMS = Layout(
+    "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter", *ESTIMATOR.fields,
+    blocks=(
+        Block("beta", "order"),
+        Block("alphas", "order"),
+        Block("centres", lambda h: int(h["nodes"]) * (int(h["order"]) + 1)),
+        Block("inv_two_width_sq", "nodes"),
+    ),
+)
+P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER = PARAMS.offsets(
+    "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter"
+)
+P_ESTIMATOR = PARAMS.offset(ESTIMATOR.fields[0])
+HEADER = PARAMS.size
+#: The law's state: the derivative estimator's memory, the integrator (u2 of Eq. 8) or filter
+#: (u of Eq. 23) value, then the weights W.
+STATE = Layout(*MEMORY_NAMES, "integral", blocks=(Block("weights"),))
+S_INTEGRAL = STATE.offset("integral")
+S_WEIGHTS = STATE.size
 LOG_NAMES = ("s", "network_output", "weight_norm")
 
 
@@ -46,11 +66,8 @@ def adaptive_fotsm_update(z, params, state, work):  # type: ignore[no-untyped-de
     centres = params[start : start + l * (n + 1)]
     inv_two_width_sq = params[start + l * (n + 1) : start + l * (n + 2)]
     x = z[:n]
-    xn_dot = estimate_derivative(
-        x[n - 1], state[:MEMORY_SIZE], params[P_TS], params[P_DERIV_MODE], params[P_DERIV_COEF], params[P_DERIV_INITIAL]
-    )
-    terms = manifold_terms(x, beta, alphas)
-    s = xn_dot + terms  # Eq. (2)
+    estimator = params[P_ESTIMATOR : P_ESTIMATOR + ESTIMATOR_SIZE]
+    xn_dot, terms, s = measured_sliding_variable(x, state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas)
     y = work[: n + 1]
     for i in range(n):
         y[i] = x[i]
@@ -97,10 +114,11 @@ def adaptive_law_parts(
     integral_name: str,
     prepare: object = None,
     prepare_params: np.ndarray | None = None,
-    z_size: int | None = None,
+    extra_inputs: int = 0,
 ) -> tuple[LawParts, RBFNetwork]:
     """Validate the shared design parameters and pack them for `law`; `integral_name` names
-    the integrator or filter entry of the state."""
+    the integrator or filter entry of the state, `extra_inputs` counts the entries of z after x
+    (the model's f and b)."""
     if not isinstance(manifold, FOTSMManifold):
         raise ConfigurationError(f"manifold must be a FOTSMManifold; got {manifold!r}")
     n = manifold.order
@@ -111,36 +129,28 @@ def adaptive_law_parts(
         raise ConfigurationError(
             f"the network's input y = [x_1..x_{n}, x_{n}'] has {n + 1} entries, but the network has dim {net.dim}"
         )
-    if not isinstance(derivative, BackwardDifference | FilteredDifference):
-        raise ConfigurationError(f"derivative must be BackwardDifference or FilteredDifference; got {derivative!r}")
     period = positive("Ts", Ts)
     l = net.n_nodes
     weights = np.zeros(l) if initial_weights is None else vector("initial_weights", initial_weights, l)
-    mode, coefficient, initial_estimate = derivative.packed(period)
-    header = np.zeros(HEADER)
-    header[P_ORDER] = n
-    header[P_NODES] = l
-    header[P_TS] = period
-    header[P_GAIN] = positive("k_eta", k_eta)
-    header[P_ADAPT_RATE] = period / positive("gamma", gamma)
-    header[P_CHI] = chi
-    header[P_FILTER] = np.exp(-chi * period)
-    header[P_DERIV_MODE] = mode
-    header[P_DERIV_COEF] = coefficient
-    header[P_DERIV_INITIAL] = initial_estimate
     centres, inv_two_width_sq = net.packed()
-    params = np.concatenate([header, manifold.beta, manifold.alphas, centres, inv_two_width_sq])
-    state = np.concatenate([np.zeros(MEMORY_SIZE), [real_number("initial value", initial_integral)], weights])
+    params = PARAMS.pack(
+        order=n, nodes=l, Ts=period, gain=positive("k_eta", k_eta), adapt_rate=period / positive("gamma", gamma),
+        chi=chi, filter=np.exp(-chi * period), **estimator_fields(derivative, period),
+        beta=manifold.beta, alphas=manifold.alphas, centres=centres, inv_two_width_sq=inv_two_width_sq,
+    )
+    state = STATE.pack(
+        **dict.fromkeys(MEMORY_NAMES, 0.0), integral=real_number("initial value", initial_integral), weights=weights
+    )
     parts = LawParts(
         law=law,  # type: ignore[arg-type]
-        params=np.ascontiguousarray(params),
+        params=params,
         initial_state=state,
         work_size=n + 1 + l,
         log_names=LOG_NAMES,
         n_inputs=1,
         prepare=prepare,  # type: ignore[arg-type]
         prepare_params=np.zeros(0) if prepare_params is None else prepare_params,
-        z_size=n if z_size is None else z_size,
+        z_size=n + extra_inputs,
         state_names=(*MEMORY_NAMES, integral_name, *(f"W{i}" for i in range(1, l + 1))),
     )
     return parts, net
@@ -151,6 +161,15 @@ class AdaptiveFOTSMController(SampledController):
 
     manifold: FOTSMManifold
     network: RBFNetwork
+
+    def _build(
+        self, law: object, manifold: FOTSMManifold, network: RBFNetwork | None, *, config: dict[str, Any], **design: Any
+    ) -> None:
+        """Pack the design for `law` (`adaptive_law_parts`) and set the controller up; `config`
+        holds the constructor's keyword arguments, its network becoming the one built."""
+        parts, net = adaptive_law_parts(law, manifold, network, **design)
+        self.manifold, self.network = manifold, net
+        super().__init__(Ts=design["Ts"], n_states=manifold.order, parts=parts, config={**config, "network": net})
 
     @property
     def network_output(self) -> float:

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from fotsm._validation import positive, real_number
 from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
 from fotsm.controllers.paper.adaptive import (
@@ -26,12 +24,12 @@ from fotsm.controllers.paper.adaptive import (
     S_INTEGRAL,
     AdaptiveFOTSMController,
     adaptive_fotsm_update,
-    adaptive_law_parts,
     all_finite,
     finish_sample,
 )
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.status import Status
+from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
 
@@ -42,7 +40,7 @@ def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     if not all_finite(z):
         return Status.NONFINITE_INPUT
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
-    tau = -params[P_GAIN] * np.sign(s) - output / params[P_CHI]  # Eq. (28)
+    tau = -params[P_GAIN] * sgn(s) - output / params[P_CHI]  # Eq. (28)
     a = params[P_FILTER]
     state[S_INTEGRAL] = a * state[S_INTEGRAL] + (1.0 - a) * tau  # Eq. (23)
     u[0] = state[S_INTEGRAL]
@@ -73,27 +71,12 @@ class ModelFreeController(AdaptiveFOTSMController):
         initial_u: float = 0.0,
         initial_weights: Any = None,
     ) -> None:
-        parts, net = adaptive_law_parts(
-            model_free_law,
-            manifold,
-            network,
-            Ts=Ts,
-            k_eta=k_eta,
-            gamma=gamma,
-            chi=positive("chi", chi),
-            derivative=derivative,
-            initial_integral=real_number("initial_u", initial_u),
-            initial_weights=initial_weights,
-            integral_name="u_filter",
-        )
-        self.manifold = manifold
-        self.network = net
-        super().__init__(
-            Ts=Ts,
-            n_states=manifold.order,
-            parts=parts,
+        self._build(
+            model_free_law, manifold, network, Ts=Ts, k_eta=k_eta, gamma=gamma, chi=positive("chi", chi),
+            derivative=derivative, initial_integral=real_number("initial_u", initial_u),
+            initial_weights=initial_weights, integral_name="u_filter",
             config=dict(
-                manifold=manifold, network=net, k_eta=k_eta, gamma=gamma, chi=chi, Ts=Ts,
+                manifold=manifold, network=network, k_eta=k_eta, gamma=gamma, chi=chi, Ts=Ts,
                 derivative=derivative, initial_u=initial_u, initial_weights=initial_weights,
             ),
         )
