@@ -1,5 +1,6 @@
 """Sweeps: sampling, the same rows inline and on Dask, a killed worker, interrupt and resume."""
 
+import csv
 import json
 import logging
 import os
@@ -17,7 +18,6 @@ from fotsm.files.experiment_file import (
     parse_config,
     read_experiment_file,
 )
-from fotsm.kernels.status import Status
 from fotsm.metrics import convergence_time
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
 from fotsm.studies.sweep.run import prepare_sweep, run_sweep
@@ -213,6 +213,8 @@ def test_worst_cases_rerun_alone_with_their_parameters(inline_results) -> None:
     table = read_results(folder / "results.csv")
     assert len(summary["worst_cases"]) == 3 and summary["worst_cases"][0]["outcome"] == "diverged"
     assert summary["diverged"] == int(table["diverged"].sum()) > 0
+    assert np.all(np.isinf(table["t_conv"][table["diverged"]]))  # written "not reached", read back as inf
+    assert ",not reached," in (folder / "results.csv").read_text()
     for case in summary["worst_cases"]:
         loaded = read_experiment_file(folder / case["file"])
         assert loaded.config.sweep is None
@@ -251,9 +253,11 @@ def test_fotsm_sweep_without_dask_prints_a_summary(tmp_path: Path, capsys, monke
     code, out, err = fotsm_cli(capsys, monkeypatch, "sweep", str(source), "--workers", "0", "--out", str(tmp_path / "out"), "--json")
     summary = json.loads(out)
     assert code == 0 and summary["trajectories"] == 100 and summary["run"]["where"] == "in this process"
-    assert summary["converged"] + summary["stopped_early"] + (100 - summary["converged"] - summary["stopped_early"]) == 100
+    with open(tmp_path / "out" / "results.csv", newline="") as rows:
+        table = list(csv.DictReader(rows))
+    assert summary["converged"] == sum(row["converged"] == "true" for row in table) > 0
+    assert summary["stopped_early"] == sum(row["outcome"] != "ok" for row in table)
     assert summary["t_conv"]["median"] < 2.0 and summary["worst_cases"][0]["file"].startswith("worst/")
-    assert Status.OK == 0
 
 
 def test_fotsm_sweep_prints_its_summary_on_stdout_and_progress_on_stderr(tmp_path: Path, capsys, monkeypatch) -> None:

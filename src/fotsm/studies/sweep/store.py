@@ -23,7 +23,8 @@ resumed sweep) replaces its file with the same rows: none is duplicated.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Iterator
+import math
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import IO
 
@@ -34,6 +35,7 @@ import pyarrow.parquet as pq  # type: ignore[import-untyped]
 from fotsm import _io
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.status import Status
+from fotsm.metrics.report import NOT_REACHED_TEXT
 from fotsm.simulation.batch import BAND, CHATTERING, MAX_U, STATUS, T_CONV, T_END
 from fotsm.studies.sweep.study import ChunkResult, Study
 
@@ -78,7 +80,8 @@ def chunk_columns(study: Study, result: ChunkResult) -> dict[str, np.ndarray]:
 
 def csv_text(columns: dict[str, np.ndarray], names: Iterable[str]) -> str:
     """CSV lines (no header) of the rows: integers as such, floats as the shortest text that
-    reads back to the same float (`repr`), flags as true/false."""
+    reads back to the same float (`repr`), a convergence time never reached as "not reached"
+    (as every table shows it; `read_results` reads it back as inf), flags as true/false."""
     fields = []
     for name in names:
         values = columns[name].tolist()
@@ -86,6 +89,8 @@ def csv_text(columns: dict[str, np.ndarray], names: Iterable[str]) -> str:
             fields.append(["true" if value else "false" for value in values])
         elif name in ("trajectory", "outcome"):
             fields.append([str(value) for value in values])
+        elif name == "t_conv":
+            fields.append([repr(value) if math.isfinite(value) else NOT_REACHED_TEXT for value in values])
         else:
             fields.append([repr(float(value)) for value in values])
     return "".join(",".join(row) + "\n" for row in zip(*fields, strict=True))
@@ -209,8 +214,8 @@ class ResultStore:
 
 def read_results(path: str | Path) -> dict[str, np.ndarray]:
     """Every row of a sweep as columns, from its folder (the Parquet chunks) or its results.csv:
-    numbers as floats (the trajectory as an integer from Parquet), converged/diverged as
-    bools, the outcome as text. For sweeps that fit in memory; pandas or polars read
+    numbers as floats (the trajectory as an integer from Parquet, "not reached" as inf),
+    converged/diverged as bools, the outcome as text. For sweeps that fit in memory; pandas or polars read
     `OUT/chunks` too."""
     source = Path(path)
     if source.is_dir():
@@ -220,9 +225,14 @@ def read_results(path: str | Path) -> dict[str, np.ndarray]:
         names = stream.readline().rstrip("\n").split(",")
     text = [i for i, name in enumerate(names) if name in TEXT_COLUMNS]
     numbers = [i for i in range(len(names)) if i not in text]
-    values = np.loadtxt(source, delimiter=",", skiprows=1, usecols=numbers, ndmin=2, dtype=np.float64)
+    times: dict[int | str, Callable[[str], float]] = {i: _read_time for i, name in enumerate(names) if name == "t_conv"}
+    values = np.loadtxt(source, delimiter=",", skiprows=1, usecols=numbers, ndmin=2, dtype=np.float64, converters=times)
     words = np.loadtxt(source, delimiter=",", skiprows=1, usecols=text, ndmin=2, dtype=str)
     columns = {names[i]: values[:, k] for k, i in enumerate(numbers)}
     for k, i in enumerate(text):
         columns[names[i]] = words[:, k] == "true" if names[i] in FLAG_COLUMNS else words[:, k]
     return {name: columns[name] for name in names}
+
+
+def _read_time(text: str) -> float:
+    return math.inf if text == NOT_REACHED_TEXT else float(text)
