@@ -70,6 +70,14 @@ def executor_for(study: Study, scheduler: str | None, workers: int | None) -> Ex
     return ThreadExecutor(workers)
 
 
+def task_executor(scheduler: str | None, workers: int | None) -> InlineExecutor | DaskExecutor:
+    """For tasks that need `map_unordered` (a tune's trials): this process for `workers == 0`,
+    else Dask (a local cluster of `workers` processes, or the one at `scheduler`)."""
+    if workers == 0 and scheduler is None:
+        return InlineExecutor()
+    return DaskExecutor(scheduler, workers)
+
+
 def run_sweep(
     sweep: PreparedSweep,
     executor: Executor,
