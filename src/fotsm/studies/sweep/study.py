@@ -16,6 +16,7 @@ import contextlib
 import functools
 import hashlib
 import math
+import threading
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -56,6 +57,8 @@ MAX_CHUNK = 10_000
 MEMO_LIMIT = 100_000
 CONTROLLER_SECTIONS = ("controller.", "network.")
 LOOP_SECTIONS = ("sensor.", "actuator.")
+#: `warnings.catch_warnings` changes the process's filters: one thread at a time.
+_WARNING_FILTERS = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -259,7 +262,7 @@ class Study:
         return found
 
     def parts_for(self, overrides: dict[str, Any]) -> LawParts:
-        with warnings.catch_warnings():
+        with _WARNING_FILTERS, warnings.catch_warnings():
             warnings.simplefilter("ignore", AdmissibilityWarning)
             parts = make_controller(self.config, self.plant, self.base_params, overrides).law_parts()
         base = self.base_parts
