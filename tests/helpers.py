@@ -4,14 +4,17 @@ parameters), and the metrics of a stored run laid out as a batch kernel's row.""
 
 from __future__ import annotations
 
+import math
 import sys
 
+import numpy as np
 import pytest
 
 import fotsm
 from fotsm.cli.main import main
 from fotsm.kernels.status import Status
 from fotsm.metrics import summarize
+from fotsm.simulation import batch
 
 
 def fotsm_cli(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, *arguments: str) -> tuple[int, str, str]:
@@ -49,4 +52,14 @@ T = 3.0
 def stored_row(result: fotsm.SimulationResult, tol: float) -> list[float]:
     """What `BatchRun.execute` gives for the run, measured by `summarize` on the stored result."""
     m = summarize(result, (tol,))
-    return [Status.OK, m.convergence_time(tol), m.residual_band, m.total_variation_rate, m.max_abs_u, float(result.t[-1])]
+    return [
+        Status.OK, m.convergence_time(tol), m.residual_band, m.total_variation_rate, m.max_abs_u, float(result.t[-1]),
+        m.control_energy,
+    ]
+
+
+def same_row(row: np.ndarray, stored: list[float]) -> bool:
+    """A batch row equals a stored run's metrics: bit for bit, but for the control energy, which
+    the batch sums sample by sample and `control_energy` pairwise (to 1e-12 then)."""
+    energy = batch.ENERGY
+    return row[:energy].tolist() == stored[:energy] and math.isclose(row[energy], stored[energy], rel_tol=1e-12)

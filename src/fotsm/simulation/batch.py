@@ -58,8 +58,8 @@ from fotsm.simulation.experiment import Experiment
 from fotsm.simulation.loop_models import A_ACTIVE, S_ACTIVE, S_DELAY, delay_line_size
 
 #: The columns of `BatchRun.execute`'s result.
-METRICS = ("status", "t_conv", "residual_band", "chattering", "max_abs_u", "t_end")
-STATUS, T_CONV, BAND, CHATTERING, MAX_U, T_END = range(len(METRICS))
+METRICS = ("status", "t_conv", "residual_band", "chattering", "max_abs_u", "t_end", "energy")
+STATUS, T_CONV, BAND, CHATTERING, MAX_U, T_END, ENERGY = range(len(METRICS))
 
 
 @kernel
@@ -88,9 +88,11 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     t0 if none, inf, "not reached", unless it then stays within tol over the dwell), the
     residual band (the peak magnitude from `tail_start`) and the chattering index (the total
     variation of u per second), of max|x_i| or, with a reference, of the angle errors
-    (`fotsm.metrics.tracking.error_magnitude`). A run stopped early (status != OK) has
-    t_conv = band = inf. `loop_models` is (sensor params, delay line, measurement, actuator
-    params, actuator state, actuator output); `trajectory` keys the sensor's noise.
+    (`fotsm.metrics.tracking.error_magnitude`). The control energy $\\int u^T u\\,dt$ (u held
+    over each sample) is summed sample by sample, so it equals `fotsm.metrics.control_energy`
+    (a pairwise sum) to rounding. A run stopped early (status != OK) has t_conv = band = inf.
+    `loop_models` is (sensor params, delay line, measurement, actuator params, actuator state,
+    actuator output); `trajectory` keys the sensor's noise.
     """
     sensor_params, sensor_buffer, measured, actuator_params, actuator_state, applied = loop_models
     seen = x if sensor_params[S_ACTIVE] == 0.0 else measured
@@ -101,6 +103,7 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     band = 0.0
     variation = 0.0
     peak_u = 0.0
+    energy = 0.0
     status = Status.OK
     k_end = n_samples - 1
     for k in range(n_samples):
@@ -118,6 +121,8 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
         variation, peak_u = note_input(variation, peak_u, k, held, u_previous)
         if k + 1 == n_samples:
             break
+        for i in range(held.size):
+            energy += held[i] * held[i] * Ts
         status = hold_and_advance(advance, t, x, held, plant_params, Ts, substeps, stages, bound)
         if status != Status.OK:
             k_end = k + 1
@@ -134,6 +139,7 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     out[CHATTERING] = per_second(variation, t_end - t0)
     out[MAX_U] = peak_u
     out[T_END] = t_end
+    out[ENERGY] = energy
 
 
 @compiled(
