@@ -47,7 +47,8 @@ import numpy as np
 
 from fotsm import _io
 from fotsm.controllers.base import SampledController
-from fotsm.controllers.derivative import BackwardDifference, FilteredDifference
+from fotsm.controllers.anti_windup import AntiWindup
+from fotsm.controllers.derivative import BackwardDifference, FilteredDifference, LevantDifferentiator
 from fotsm.errors import ControllerFileError, FotsmError
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
@@ -59,6 +60,9 @@ Controller = TypeVar("Controller", bound=SampledController)
 FORMAT = "fotsm controller"
 FORMAT_VERSION = 1
 FIELDS = ("class", "config", "law", "state_names", "state", "probes")
+#: Parameters added after format version 1, written only when set: a controller without them
+#: is written as before, and an older file (which lacks them) loads with their default None.
+WRITTEN_WHEN_SET = ("anti_windup",)
 #: Sample times and measured states at which the saved outputs are checked at load.
 PROBE_TIMES = (0.0, 0.37, 1.9)
 PROBE_RELATIVE_TOLERANCE = 1e-12
@@ -68,7 +72,7 @@ def save_controller(controller: SampledController, path: str | os.PathLike[str])
     """Write `controller` (its parameters and its current state) to `path`, atomically."""
     if not isinstance(controller, SampledController):
         raise ControllerFileError(f"only a fotsm SampledController can be saved; got {controller!r}")
-    config = {key: _encode(key, value, controller) for key, value in controller.config.items()}
+    config = _encoded_config(controller)
     parts = controller.law_parts()
     body = {
         "format": FORMAT,
@@ -180,6 +184,15 @@ def _restore(controller: SampledController, document: dict[str, Any], path: obje
     controller.state = state
 
 
+def _encoded_config(controller: SampledController) -> dict[str, Any]:
+    """The design parameters as JSON (`_encode`), without the unset ones of `WRITTEN_WHEN_SET`."""
+    return {
+        key: _encode(key, value, controller)
+        for key, value in controller.config.items()
+        if not (value is None and key in WRITTEN_WHEN_SET)
+    }
+
+
 def _probes(controller: SampledController, state: np.ndarray) -> list[dict[str, Any]]:
     """The controller's outputs from `state` at the probe samples (or the error it raised)."""
     return [_probe(controller, state, t, x) for t, x in _probe_points(controller.n_states)]
@@ -230,7 +243,7 @@ def _function_parameters(controller: SampledController) -> list[str]:
 def _differences(controller: SampledController, document: dict[str, Any]) -> str:
     """The design parameters whose saved values differ from the controller's, for messages."""
     saved = document["config"]
-    own = {key: _encode(key, value, controller) for key, value in controller.config.items()}
+    own = _encoded_config(controller)
     changed = [key for key in sorted(set(saved) | set(own)) if saved.get(key) != own.get(key)]
     if not changed:
         return "the packed law parameters differ: was the file written by another fotsm version?"
@@ -266,21 +279,23 @@ class Codec:
 
 def _encode_manifold(value: FOTSMManifold, part: Callable[[Any], Any]) -> dict[str, Any]:
     exponents = {"alpha": str(value.alpha)} if value.alpha is not None else {"alphas": [str(a) for a in value.exponents]}
-    return {"beta": value.beta.tolist(), **exponents}
+    regularised = {} if value.regularization is None else {"regularization": value.regularization}
+    return {"beta": value.beta.tolist(), **exponents, **regularised}
 
 
 def _decode_manifold(fields: dict[str, Any], part: Callable[[Any], Any], decoding: Decoding) -> FOTSMManifold:
+    width = fields.get("regularization")
     if "alpha" in fields:
-        return FOTSMManifold(fields["beta"], Fraction(fields["alpha"]), check_alpha=False)
-    return FOTSMManifold(fields["beta"], alphas=[Fraction(a) for a in fields["alphas"]], check_alpha=False)
+        return FOTSMManifold(fields["beta"], Fraction(fields["alpha"]), check_alpha=False, regularization=width)
+    return FOTSMManifold(fields["beta"], alphas=[Fraction(a) for a in fields["alphas"]], check_alpha=False, regularization=width)
 
 
 def _dataclass_codec(kind: type, tag: str) -> Codec:
-    """A frozen dataclass of numbers, written as its fields."""
+    """A frozen dataclass of numbers (or tuples of numbers, written as lists), written as its fields."""
     return Codec(
         kind, tag,
         lambda value, part: dataclasses.asdict(value),
-        lambda fields, part, decoding: kind(**fields),
+        lambda fields, part, decoding: kind(**{name: tuple(v) if isinstance(v, list) else v for name, v in fields.items()}),
     )
 
 
@@ -303,6 +318,8 @@ CODECS: tuple[Codec, ...] = (
     ),
     _dataclass_codec(BackwardDifference, "BackwardDifference"),
     _dataclass_codec(FilteredDifference, "FilteredDifference"),
+    _dataclass_codec(LevantDifferentiator, "LevantDifferentiator"),
+    _dataclass_codec(AntiWindup, "AntiWindup"),
     Codec(
         Signal, "signal",
         lambda value, part: {"terms": [list(term) for term in value.terms]},

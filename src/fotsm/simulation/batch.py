@@ -9,8 +9,11 @@ tail, the total variation and the peak of u) by the per-sample updates of
 memory does not grow with the horizon, a task can run thousands of trajectories, and a row
 has the very floats `fotsm.metrics.summarize` gives for the same trajectory.
 
-Per trajectory j the rows `x0s[j]`, `plant_params[j]`, `law_params[j]`, `initial_states[j]`
-and `prepare_params[j]` are used; a matrix of one row serves every trajectory.
+Per trajectory j the rows `x0s[j]`, `plant_params[j]`, `law_params[j]`, `initial_states[j]`,
+`prepare_params[j]`, `sensor_params[j]` and `actuator_params[j]` are used; a matrix of one row
+serves every trajectory. `trajectories[j]` keys trajectory j's sensor noise (its index in a
+sweep), so that its noise does not depend on the batch it runs in. The metrics are those of the
+true state and of the input the plant received (the actuator's output).
 """
 
 from __future__ import annotations
@@ -48,10 +51,11 @@ from fotsm.simulation.engine import (
     DEFAULT_DIVERGENCE_BOUND,
     PreparedRun,
     closed_loop,
-    control_sample,
     hold_and_advance,
+    loop_control,
 )
 from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.loop_models import A_ACTIVE, S_ACTIVE, S_DELAY, delay_line_size
 
 #: The columns of `BatchRun.execute`'s result.
 METRICS = ("status", "t_conv", "residual_band", "chattering", "max_abs_u", "t_end", "energy")
@@ -74,7 +78,8 @@ def copy_into(target, source):  # type: ignore[no-untyped-def]
 @kernel
 def trajectory_metrics(  # type: ignore[no-untyped-def]
     advance, plant_params, prepare, uses_prepare, prepare_params, law, law_params, law_state, work, z, x, u,
-    u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start, reference, out,
+    u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start, reference, out, trajectory,
+    loop_models,
 ):
     """Run one trajectory from the state in x and the law state in law_state; write its metrics.
 
@@ -86,7 +91,14 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     (`fotsm.metrics.tracking.error_magnitude`). The control energy $\\int u^T u\\,dt$ (u held
     over each sample) is summed sample by sample, so it equals `fotsm.metrics.control_energy`
     (a pairwise sum) to rounding. A run stopped early (status != OK) has t_conv = band = inf.
+    `loop_models` is (sensor params, delay line, measurement, actuator params, actuator state,
+    actuator output); `trajectory` keys the sensor's noise.
     """
+    sensor_params, sensor_buffer, measured, actuator_params, actuator_state, applied = loop_models
+    seen = x if sensor_params[S_ACTIVE] == 0.0 else measured
+    held = u if actuator_params[A_ACTIVE] == 0.0 else applied
+    for i in range(actuator_state.size):
+        actuator_state[i] = 0.0
     last_outside = -1
     band = 0.0
     variation = 0.0
@@ -99,16 +111,19 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
         magnitude = error_magnitude(t, x, reference)
         last_outside = note_outside(last_outside, k, magnitude, tol)
         band = note_tail_peak(band, t, tail_start, magnitude)
-        status = control_sample(t, x, z, uses_prepare, prepare, prepare_params, law, law_params, law_state, work, u, log)
+        status = loop_control(
+            k, t, trajectory, x, seen, sensor_params, sensor_buffer, uses_prepare, prepare, prepare_params, law,
+            law_params, law_state, work, z, u, log, actuator_params, actuator_state, held,
+        )
         if status != Status.OK:
             k_end = k
             break
-        variation, peak_u = note_input(variation, peak_u, k, u, u_previous)
+        variation, peak_u = note_input(variation, peak_u, k, held, u_previous)
         if k + 1 == n_samples:
             break
-        for i in range(u.size):
-            energy += u[i] * u[i] * Ts
-        status = hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound)
+        for i in range(held.size):
+            energy += held[i] * held[i] * Ts
+        status = hold_and_advance(advance, t, x, held, plant_params, Ts, substeps, stages, bound)
         if status != Status.OK:
             k_end = k + 1
             break
@@ -131,12 +146,13 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     types.void(
         ADVANCE_TYPE, MATRIX, PREPARE_TYPE, types.boolean, MATRIX, LAW_TYPE, MATRIX, MATRIX, MATRIX, VECTOR, VECTOR,
         VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, MATRIX, F8, F8, I8, I8, F8, F8, F8, VECTOR, MATRIX,
+        types.int64[::1], MATRIX, VECTOR, VECTOR, MATRIX, VECTOR, VECTOR,
     )
 )
 def batch_loop(  # type: ignore[no-untyped-def]
     advance, plant_params, prepare, uses_prepare, prepare_params, law, law_params, initial_states, x0s,
     law_state, work, z, x, u, u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start,
-    reference, out,
+    reference, out, trajectories, sensor_params, sensor_buffer, measured, actuator_params, actuator_state, applied,
 ):
     """Every trajectory j of x0s: from x0s[j] with the law state initial_states[j]; metrics
     into out[j] (columns `METRICS`)."""
@@ -146,7 +162,8 @@ def batch_loop(  # type: ignore[no-untyped-def]
         trajectory_metrics(
             advance, row(plant_params, j), prepare, uses_prepare, row(prepare_params, j), law, row(law_params, j),
             law_state, work, z, x, u, u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start,
-            reference, out[j],
+            reference, out[j], trajectories[j],
+            (row(sensor_params, j), sensor_buffer, measured, row(actuator_params, j), actuator_state, applied),
         )
 
 
@@ -202,20 +219,35 @@ class BatchRun:
         law_params: np.ndarray | None = None,
         initial_states: np.ndarray | None = None,
         prepare_params: np.ndarray | None = None,
+        sensor_params: np.ndarray | None = None,
+        actuator_params: np.ndarray | None = None,
+        trajectories: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Metrics (one row per row of x0s, columns `METRICS`); parameters default to the run's."""
+        """Metrics (one row per row of x0s, columns `METRICS`); parameters default to the run's
+        (the loop models' rows are `SensorModel.packed` and `ActuatorModel.packed`), and the
+        trajectories' noise keys to 0, 1, 2, ..."""
         run, parts = self.run, self.prepared.parts
         starts = _rows("x0s", x0s, run.plant.n_states)
         plant = _rows("plant_params", run.plant.params if plant_params is None else plant_params, run.plant.params.size)
         law = _rows("law_params", parts.params if law_params is None else law_params, parts.params.size)
         states = _rows("initial_states", parts.initial_state if initial_states is None else initial_states, parts.initial_state.size)
         prepared = _rows("prepare_params", parts.prepare_params if prepare_params is None else prepare_params, parts.prepare_params.size)
+        models = self.prepared.loop_models
+        sensor = _rows("sensor_params", models.sensor_params if sensor_params is None else sensor_params, models.sensor_params.size)
+        actuator = _rows(
+            "actuator_params", models.actuator_params if actuator_params is None else actuator_params, models.actuator_params.size
+        )
+        keys = np.arange(starts.shape[0], dtype=np.int64) if trajectories is None else np.ascontiguousarray(trajectories, dtype=np.int64)
+        if keys.shape != (starts.shape[0],):
+            raise ConfigurationError(f"trajectories must have one index per row of x0s ({starts.shape[0]}); got shape {keys.shape}")
+        longest = int(sensor[:, S_DELAY].max()) if np.any(sensor[:, S_ACTIVE]) else 0
+        buffer = np.zeros(delay_line_size(longest, run.plant.n_states))
         out = np.empty((starts.shape[0], len(METRICS)))
         x, u, log, stages = self.prepared.scratch
         self.loop(
             run.plant.advance, plant, self.prepared.prepare, parts.prepare is not None, prepared, parts.law, law, states,
             starts, self.prepared.state, self.prepared.work, self.prepared.z, x, u, self.u_previous, log, stages,
             run.t0, run.Ts, run.substeps, self.n_samples, self.prepared.bound, self.tolerance, self.tail_start,
-            self.reference, out,
+            self.reference, out, keys, sensor, buffer, models.measured, actuator, models.actuator_state, models.applied,
         )
         return out

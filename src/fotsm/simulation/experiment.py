@@ -17,6 +17,7 @@ from fotsm._validation import (
 )
 from fotsm.controllers.base import ControllerLike
 from fotsm.errors import ConfigurationError
+from fotsm.simulation.loop_models import ActuatorModel, SensorModel
 from fotsm.systems.base import PlantLike
 
 
@@ -25,7 +26,9 @@ class Experiment(Replaceable):
     """What `simulate` runs: `plant` from `x0` at `t0` for `T` seconds under `controller`.
 
     The controller carries the sample period Ts (the only place it is stored); `substeps` is
-    the number of RK4 steps per sample. `description` is free text for reports.
+    the number of RK4 steps per sample. `description` is free text for reports. `sensor` and
+    `actuator` are the loop's measurement and actuation (`fotsm.SensorModel`,
+    `fotsm.ActuatorModel`; ideal by default).
     """
 
     plant: PlantLike
@@ -36,6 +39,8 @@ class Experiment(Replaceable):
     substeps: int = 1
     name: str = "experiment"
     description: str = ""
+    sensor: SensorModel = SensorModel()
+    actuator: ActuatorModel = ActuatorModel()
 
     def __post_init__(self) -> None:
         check_plant_and_controller(self.plant, self.controller)
@@ -43,6 +48,12 @@ class Experiment(Replaceable):
         object.__setattr__(self, "T", positive("T", self.T))
         object.__setattr__(self, "t0", real_number("t0", self.t0))
         object.__setattr__(self, "substeps", positive_int("substeps", self.substeps))
+        if not isinstance(self.sensor, SensorModel):
+            raise ConfigurationError(f"sensor must be a fotsm.SensorModel; got {self.sensor!r}")
+        if not isinstance(self.actuator, ActuatorModel):
+            raise ConfigurationError(f"actuator must be a fotsm.ActuatorModel; got {self.actuator!r}")
+        self.sensor.packed(self.plant.n_states)  # per-state values must fit the plant
+        self.actuator.packed(self.plant.n_inputs, self.Ts)
 
     @property
     def Ts(self) -> float:
@@ -54,7 +65,6 @@ class Experiment(Replaceable):
         horizon = self.T if T is None else T
         period = self.Ts if Ts is None else Ts
         return int(np.floor(horizon / period + 1e-9)) + 1
-
 
 
 def check_plant_and_controller(plant: Any, controller: Any) -> None:

@@ -2,9 +2,13 @@
 (Eq. 2) and the features phi(y) (Eq. 5), and adapt the weights (Eq. 9 / Eq. 29).
 
 The law's parameters are one flat float64 array, `PARAMS`: a header of scalars, then beta, the
-exponents, the flat centres and 1 / (2 omega_i^2). Its state holds the derivative
-estimator's memory, the integrator (u2 of Eq. 8) or filter (u of Eq. 23) value, then W.
-The work array holds y = [x, x_n'] and phi.
+exponents, the flat centres and 1 / (2 omega_i^2), then, only when one of them is on, the
+options of a real loop (`OPTIONS`: the regularisation width of the manifold's powers,
+`fotsm.manifold.kernels`; the anti-windup of the integrator, `fotsm.controllers.anti_windup`;
+a Levant differentiator's stage constants): with them off the vector is the paper's law's
+alone, as saved in older controller files. Its state holds the derivative estimator's memory,
+the integrator (u2 of Eq. 8) or filter (u of Eq. 23) value, W, then a Levant differentiator's
+z_0..z_r. The work array holds y = [x, x_n'] and phi.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from fotsm._validation import positive, real_number, vector
+from fotsm.controllers.anti_windup import AntiWindup, limit_integrator, packed_anti_windup
 from fotsm.controllers.base import LawParts, SampledController
 from fotsm.controllers.derivative import (
     ESTIMATOR,
@@ -21,8 +26,10 @@ from fotsm.controllers.derivative import (
     MEMORY_NAMES,
     MEMORY_SIZE,
     DerivativeEstimator,
+    estimator_arrays,
     estimator_fields,
     measured_sliding_variable,
+    regularised_sliding_variable,
 )
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
@@ -32,7 +39,8 @@ from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork, adapt_weights, gaussian_features
 
 #: The law's parameters: n, l, Ts, k + eta, Ts / gamma, chi, e^{-chi Ts}, the derivative
-#: estimator's (mode, coefficient, initial), then the manifold's and the network's blocks.
+#: estimator's (mode, coefficient, initial), then the manifold's and the network's blocks, then
+#: the real-loop options (`OPTIONS`; empty when all are off).
 PARAMS = Layout(
     "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter", *ESTIMATOR.fields,
     blocks=(
@@ -40,15 +48,22 @@ PARAMS = Layout(
         Block("alphas", "order"),
         Block("centres", lambda h: int(h["nodes"]) * (int(h["order"]) + 1)),
         Block("inv_two_width_sq", "nodes"),
+        Block("options"),
     ),
 )
 P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER = PARAMS.offsets(
     "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter"
 )
+#: The real-loop options: the regularisation width, the anti-windup's (mode, Ts / T_t, u_min,
+#: u_max), then a Levant differentiator's stage constants.
+OPTIONS = Layout("width", "sat_mode", "sat_rate", "u_min", "u_max", blocks=(Block("levant_stages"),))
+O_WIDTH, O_SAT_MODE, O_SAT_RATE, O_U_MIN, O_U_MAX = OPTIONS.offsets("width", "sat_mode", "sat_rate", "u_min", "u_max")
+O_STAGES = OPTIONS.size
 P_ESTIMATOR = PARAMS.offset(ESTIMATOR.fields[0])
 HEADER = PARAMS.size
 #: The law's state: the derivative estimator's memory, the integrator (u2 of Eq. 8) or filter
-#: (u of Eq. 23) value, then the weights W.
+#: (u of Eq. 23) value, then the weights W, then a Levant differentiator's z_0..z_r (the block
+#: `weights` holds both: its size is not in the state's header).
 STATE = Layout(*MEMORY_NAMES, "integral", blocks=(Block("weights"),))
 S_INTEGRAL = STATE.offset("integral")
 S_WEIGHTS = STATE.size
@@ -67,7 +82,14 @@ def adaptive_fotsm_update(z, params, state, work):  # type: ignore[no-untyped-de
     inv_two_width_sq = params[start + l * (n + 1) : start + l * (n + 2)]
     x = z[:n]
     estimator = params[P_ESTIMATOR : P_ESTIMATOR + ESTIMATOR_SIZE]
-    xn_dot, terms, s = measured_sliding_variable(x, state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas)
+    options = params[start + l * (n + 2) :]
+    if options.size == 0:
+        xn_dot, terms, s = measured_sliding_variable(x, state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas)
+    else:
+        xn_dot, terms, s = regularised_sliding_variable(
+            x, state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas, options[O_WIDTH],
+            options[O_STAGES:], state[S_WEIGHTS + l :],
+        )
     y = work[: n + 1]
     for i in range(n):
         y[i] = x[i]
@@ -85,6 +107,30 @@ def all_finite(values):  # type: ignore[no-untyped-def]
         if not np.isfinite(value):
             return False
     return True
+
+
+@kernel
+def real_loop_options(params):  # type: ignore[no-untyped-def]
+    """The law's `OPTIONS` entries (empty when every real-loop option is off)."""
+    n = int(params[P_ORDER])
+    return params[HEADER + 2 * n + int(params[P_NODES]) * (n + 2) :]
+
+
+@kernel
+def anti_windup_on(params):  # type: ignore[no-untyped-def]
+    """Whether the law limits its output and its integrator."""
+    options = real_loop_options(params)
+    return options.size > 0 and options[O_SAT_MODE] != 0.0
+
+
+@kernel
+def limited_output(previous, offset, slope, params, state, u):  # type: ignore[no-untyped-def]
+    """With anti-windup on: u = the limited output offset + slope I and the integrator I kept
+    from winding up, from I_{k-1} = `previous` and the law's update in state (`limit_integrator`)."""
+    options = real_loop_options(params)
+    state[S_INTEGRAL], u[0] = limit_integrator(
+        previous, state[S_INTEGRAL], offset, slope, options[O_SAT_MODE], options[O_SAT_RATE], options[O_U_MIN], options[O_U_MAX]
+    )
 
 
 @kernel
@@ -112,6 +158,7 @@ def adaptive_law_parts(
     initial_integral: float,
     initial_weights: object,
     integral_name: str,
+    anti_windup: AntiWindup | None = None,
     prepare: object = None,
     prepare_params: np.ndarray | None = None,
     extra_inputs: int = 0,
@@ -133,13 +180,21 @@ def adaptive_law_parts(
     l = net.n_nodes
     weights = np.zeros(l) if initial_weights is None else vector("initial_weights", initial_weights, l)
     centres, inv_two_width_sq = net.packed()
+    stages, levant_size = estimator_arrays(derivative)
+    sat_mode, sat_rate, u_min, u_max = packed_anti_windup(anti_windup, period)
+    any_option = manifold.width > 0 or anti_windup is not None or levant_size > 0
+    options = OPTIONS.pack(
+        width=manifold.width, sat_mode=sat_mode, sat_rate=sat_rate, u_min=u_min, u_max=u_max, levant_stages=stages
+    )
     params = PARAMS.pack(
         order=n, nodes=l, Ts=period, gain=positive("k_eta", k_eta), adapt_rate=period / positive("gamma", gamma),
-        chi=chi, filter=np.exp(-chi * period), **estimator_fields(derivative, period),
+        chi=chi, filter=np.exp(-chi * period), **estimator_fields(derivative, period, levant=True),
         beta=manifold.beta, alphas=manifold.alphas, centres=centres, inv_two_width_sq=inv_two_width_sq,
+        options=options if any_option else np.zeros(0),
     )
     state = STATE.pack(
-        **dict.fromkeys(MEMORY_NAMES, 0.0), integral=real_number("initial value", initial_integral), weights=weights
+        **dict.fromkeys(MEMORY_NAMES, 0.0), integral=real_number("initial value", initial_integral),
+        weights=np.concatenate([weights, np.zeros(levant_size)]),
     )
     parts = LawParts(
         law=law,  # type: ignore[arg-type]
@@ -151,7 +206,9 @@ def adaptive_law_parts(
         prepare=prepare,  # type: ignore[arg-type]
         prepare_params=np.zeros(0) if prepare_params is None else prepare_params,
         z_size=n + extra_inputs,
-        state_names=(*MEMORY_NAMES, integral_name, *(f"W{i}" for i in range(1, l + 1))),
+        state_names=(
+            *MEMORY_NAMES, integral_name, *(f"W{i}" for i in range(1, l + 1)), *(f"levant_z{i}" for i in range(levant_size))
+        ),
     )
     return parts, net
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 from typing import Any
 
 from fotsm._validation import positive, real_number
+from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
 from fotsm.controllers.paper.adaptive import (
     P_CHI,
@@ -25,7 +26,9 @@ from fotsm.controllers.paper.adaptive import (
     AdaptiveFOTSMController,
     adaptive_fotsm_update,
     all_finite,
+    anti_windup_on,
     finish_sample,
+    limited_output,
 )
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.status import Status
@@ -42,8 +45,12 @@ def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
     tau = -params[P_GAIN] * sgn(s) - output / params[P_CHI]  # Eq. (28)
     a = params[P_FILTER]
-    state[S_INTEGRAL] = a * state[S_INTEGRAL] + (1.0 - a) * tau  # Eq. (23)
-    u[0] = state[S_INTEGRAL]
+    previous = state[S_INTEGRAL]
+    state[S_INTEGRAL] = a * previous + (1.0 - a) * tau  # Eq. (23)
+    if anti_windup_on(params):
+        limited_output(previous, 0.0, 1.0, params, state, u)  # Eq. (23), limited
+    else:
+        u[0] = state[S_INTEGRAL]
     return finish_sample(s, output, params, state, u, log)
 
 
@@ -52,8 +59,11 @@ class ModelFreeController(AdaptiveFOTSMController):
 
     Parameters: the `manifold` (Eq. 2), the `network` (Eq. 5; `RBFNetwork.evenly_spaced(n + 1)`
     by default), `k_eta` = k + eta > 0 (Theorem 4 asks k > (|W~^T phi| + eps_N)/chi),
-    `gamma` = gamma2 > 0, the filter pole `chi` > 0, the `derivative` estimator of x_n',
-    `initial_u` (u(0)) and `initial_weights` (W(0), zeros by default). It needs neither f nor b.
+    `gamma` = gamma2 > 0, the filter pole `chi` > 0, the `derivative` estimator of x_n'
+    (`BackwardDifference`, `FilteredDifference` or `LevantDifferentiator`), `initial_u` (u(0)),
+    `initial_weights` (W(0), zeros by default), and `anti_windup` (an `AntiWindup`: the
+    actuator's limits and how the filter state u of Eq. 23 is kept from winding up against
+    them; the output is then limited to them). It needs neither f nor b.
     """
 
     needs = ()
@@ -70,13 +80,14 @@ class ModelFreeController(AdaptiveFOTSMController):
         derivative: DerivativeEstimator = BackwardDifference(),
         initial_u: float = 0.0,
         initial_weights: Any = None,
+        anti_windup: AntiWindup | None = None,
     ) -> None:
         self._build(
             model_free_law, manifold, network, Ts=Ts, k_eta=k_eta, gamma=gamma, chi=positive("chi", chi),
             derivative=derivative, initial_integral=real_number("initial_u", initial_u),
-            initial_weights=initial_weights, integral_name="u_filter",
+            initial_weights=initial_weights, integral_name="u_filter", anti_windup=anti_windup,
             config=dict(
                 manifold=manifold, network=network, k_eta=k_eta, gamma=gamma, chi=chi, Ts=Ts,
-                derivative=derivative, initial_u=initial_u, initial_weights=initial_weights,
+                derivative=derivative, initial_u=initial_u, initial_weights=initial_weights, anti_windup=anti_windup,
             ),
         )

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fotsm.controllers.derivative import MEMORY_NAMES
+from fotsm.controllers.derivative import MEMORY_NAMES, LevantDifferentiator
 from fotsm.controllers.paper.adaptive import AdaptiveFOTSMController
 from fotsm.controllers.paper.model_based import ModelBasedController
 from fotsm.controllers.paper.model_free import ModelFreeController
@@ -251,8 +251,19 @@ def nest_loops(values: Sequence[float], n_loops: int, nodes: int) -> list[object
 
 
 def controller_loop(controller: AdaptiveFOTSMController) -> Loop:
-    """The loop design of one of the paper's single-input controllers."""
+    """The loop design of one of the paper's single-input controllers (refused with a real-loop
+    option the C does not implement: the regularised power, anti-windup, Levant's differentiator)."""
     config = config_of(controller)
+    unsupported = [
+        name for name, on in (("regularization", controller.manifold.regularization is not None),
+                              ("anti_windup", config.get("anti_windup") is not None),
+                              ("derivative = LevantDifferentiator", isinstance(config["derivative"], LevantDifferentiator))) if on
+    ]
+    if unsupported:
+        raise ConfigurationError(
+            f"C export does not implement the real-loop option(s) {', '.join(unsupported)} of {type(controller).__name__}; "
+            "export the controller without them"
+        )
     return Loop(
         controller.manifold, controller.network, float(config["Ts"]), float(config["k_eta"]), float(config["gamma"]),
         float(config.get("chi", 0.0)), config["derivative"],
