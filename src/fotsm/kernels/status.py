@@ -48,3 +48,13 @@ OUTCOMES = {
     Status.NONFINITE_STATE: "non-finite state",
     Status.DIVERGED: "diverged",
 }
+
+#: The statuses as plain integers, for compiled code: numba types an IntEnum member as an enum,
+#: and a law that returned one would hand Python a boxed `Status` object at every call (an
+#: allocation per `step()`). Kernels return these; Python reads them back as `Status(code)`.
+OK = int(Status.OK)
+NONFINITE_INPUT = int(Status.NONFINITE_INPUT)
+SINGULAR_INPUT_GAIN = int(Status.SINGULAR_INPUT_GAIN)
+NONFINITE_CONTROL = int(Status.NONFINITE_CONTROL)
+NONFINITE_STATE = int(Status.NONFINITE_STATE)
+DIVERGED = int(Status.DIVERGED)

@@ -34,7 +34,7 @@ from fotsm.kernels.jit import (
     interpreted,
     kernel,
 )
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import OK
 from fotsm.metrics.online import (
     NOT_REACHED,
     NOT_REACHED_SAMPLE,
@@ -104,7 +104,7 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
     variation = 0.0
     peak_u = 0.0
     energy = 0.0
-    status = Status.OK
+    status = OK
     k_end = n_samples - 1
     for k in range(n_samples):
         t = t0 + k * Ts
@@ -115,7 +115,7 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
             k, t, trajectory, x, seen, sensor_params, sensor_buffer, uses_prepare, prepare, prepare_params, law,
             law_params, law_state, work, z, u, log, actuator_params, actuator_state, held,
         )
-        if status != Status.OK:
+        if status != OK:
             k_end = k
             break
         variation, peak_u = note_input(variation, peak_u, k, held, u_previous)
@@ -124,12 +124,12 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
         for i in range(held.size):
             energy += held[i] * held[i] * Ts
         status = hold_and_advance(advance, t, x, held, plant_params, Ts, substeps, stages, bound)
-        if status != Status.OK:
+        if status != OK:
             k_end = k + 1
             break
     t_end = t0 + k_end * Ts
     out[STATUS] = status
-    if status != Status.OK:
+    if status != OK:
         out[T_CONV] = NOT_REACHED
         out[BAND] = np.inf
     else:

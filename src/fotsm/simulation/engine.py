@@ -35,7 +35,7 @@ from fotsm.kernels.jit import (
     kernel,
 )
 from fotsm.kernels.rk4 import max_abs
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import DIVERGED, NONFINITE_STATE, OK, Status
 from fotsm.simulation.experiment import Experiment
 from fotsm.simulation.loop_models import (
     A_ACTIVE,
@@ -81,10 +81,10 @@ def hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound
     advance(t, x, u, plant_params, Ts, substeps, stages)
     peak = max_abs(x)
     if not np.isfinite(peak):
-        return Status.NONFINITE_STATE
+        return NONFINITE_STATE
     if peak > bound:
-        return Status.DIVERGED
-    return Status.OK
+        return DIVERGED
+    return OK
 
 
 @kernel
@@ -99,7 +99,7 @@ def loop_control(  # type: ignore[no-untyped-def]
     ready = True
     if sensor_params[S_ACTIVE] != 0.0:
         ready = measure(k, trajectory, x, sensor_params, sensor_buffer, measured)
-    status = Status.OK
+    status = OK
     if ready:
         status = control_sample(t, measured, z, uses_prepare, prepare, prepare_params, law, law_params, law_state, work, u, log)
     else:
@@ -147,16 +147,16 @@ def closed_loop(  # type: ignore[no-untyped-def]
         store_row(log_out, k, log)
         if not ideal_actuator:
             store_row(command_out, k, u)
-        if status != Status.OK:
+        if status != OK:
             return status, k
         if k + 1 == n_samples:
             break
         status = hold_and_advance(advance, t, x, held, plant_params, Ts, substeps, stages, bound)
-        if status != Status.OK:
+        if status != OK:
             t_out[k + 1] = t0 + (k + 1) * Ts
             store_row(x_out, k + 1, x)
             return status, k + 1
-    return Status.OK, n_samples
+    return OK, n_samples
 
 
 class PreparedRun:

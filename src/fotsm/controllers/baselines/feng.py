@@ -51,7 +51,7 @@ from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import OK
 from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 
@@ -80,7 +80,7 @@ def feng_fotsm_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     """One sample of Feng, Han and Yu's law; z = [x_1..x_n, f(t, x), b(t, x)]."""
     n = int(params[P_ORDER])
     status = model_input_status(z, n)
-    if status != Status.OK:
+    if status != OK:
         return status
     estimator = params[P_ESTIMATOR : P_ESTIMATOR + ESTIMATOR_SIZE]
     beta, alphas = params[HEADER : HEADER + n], params[HEADER + n : HEADER + 2 * n]

@@ -21,7 +21,7 @@ from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Layout
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import NONFINITE_CONTROL, NONFINITE_INPUT, OK, SINGULAR_INPUT_GAIN
 from fotsm.manifold.hurwitz import closed_loop_poles, is_hurwitz
 
 #: What a law that knows the model needs besides x (the entries of `needs`).
@@ -34,10 +34,10 @@ DISTURBANCE_RATE_BOUND = "bound on |d'|"
 def model_input_status(z, n):  # type: ignore[no-untyped-def]
     """OK, or why z = [x, f, b] cannot be used: a non-finite entry, or b(t, x) = 0."""
     if not all_finite(z):
-        return Status.NONFINITE_INPUT
+        return NONFINITE_INPUT
     if z[n + 1] == 0.0:
-        return Status.SINGULAR_INPUT_GAIN
-    return Status.OK
+        return SINGULAR_INPUT_GAIN
+    return OK
 
 
 @kernel
@@ -45,8 +45,8 @@ def set_control(u, value):  # type: ignore[no-untyped-def]
     """u = value; the status of the control (OK or non-finite)."""
     u[0] = value
     if not np.isfinite(value):
-        return Status.NONFINITE_CONTROL
-    return Status.OK
+        return NONFINITE_CONTROL
+    return OK
 
 
 @kernel
@@ -66,7 +66,7 @@ def read_linear_surface(z, c):  # type: ignore[no-untyped-def]
     """(status, s, drift) of a law on the surface s = x_n + c^T x, from z = [x, f, b]."""
     n = z.size - 2
     status = model_input_status(z, n)
-    if status != Status.OK:
+    if status != OK:
         return status, 0.0, 0.0
     s, drift = linear_surface(z[:n], c)
     return status, s, drift

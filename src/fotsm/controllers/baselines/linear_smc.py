@@ -33,7 +33,7 @@ from fotsm.controllers.baselines.known_model import (
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import OK
 from fotsm.kernels.switching import switching
 
 #: The law's parameters: K, q, the boundary layer's width phi (0: sgn), then c.
@@ -46,7 +46,7 @@ HEADER = PARAMS.size
 def linear_smc_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
     """One sample of the conventional law; z = [x_1..x_n, f(t, x), b(t, x)]."""
     status, s, drift = read_linear_surface(z, params[HEADER:])
-    if status != Status.OK:
+    if status != OK:
         return status
     log[0] = s
     return set_cancelling_control(u, z, drift, -params[P_REACHING] * s - params[P_GAIN] * switching(s, params[P_LAYER]))

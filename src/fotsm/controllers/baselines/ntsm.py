@@ -35,7 +35,7 @@ from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Layout
 from fotsm.kernels.power import sig_power
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import OK
 from fotsm.kernels.switching import sgn
 
 #: The law's parameters: beta, p/q, K.
@@ -47,7 +47,7 @@ P_BETA, P_RATIO, P_GAIN = PARAMS.offsets("beta", "ratio", "K")
 def ntsm_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
     """One sample of the NTSM law; z = [x_1, x_2, f(t, x), b(t, x)]."""
     status = model_input_status(z, 2)
-    if status != Status.OK:
+    if status != OK:
         return status
     beta, ratio = params[P_BETA], params[P_RATIO]
     s = z[0] + sig_power(z[1], ratio) / beta

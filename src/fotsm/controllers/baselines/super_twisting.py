@@ -34,7 +34,7 @@ from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
 from fotsm.kernels.power import sig_power
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import OK
 from fotsm.kernels.switching import sgn
 
 #: The law's parameters: Ts, k1, k2, then c.
@@ -50,7 +50,7 @@ S_W = STATE.offset("w")
 def super_twisting_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
     """One sample of the super-twisting law; z = [x_1..x_n, f(t, x), b(t, x)]; state = [w]."""
     status, s, drift = read_linear_surface(z, params[HEADER:])
-    if status != Status.OK:
+    if status != OK:
         return status
     state[S_W] -= params[P_TS] * params[P_K2] * sgn(s)
     log[0] = s

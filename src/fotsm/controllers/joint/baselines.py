@@ -30,7 +30,7 @@ from fotsm.controllers.joint.tracking import (
 from fotsm.controllers.paper.adaptive import all_finite
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import NONFINITE_CONTROL, NONFINITE_INPUT, OK
 from fotsm.kernels.switching import switching
 from fotsm.signals import SignalVector
 from fotsm.systems.manipulator import PlanarManipulator
@@ -50,15 +50,15 @@ def finish_with_model(z, virtual, u):  # type: ignore[no-untyped-def]
     torque_from_virtual_control(z, virtual, u)
     for i in range(u.size):
         if not np.isfinite(u[i]):
-            return Status.NONFINITE_CONTROL
-    return Status.OK
+            return NONFINITE_CONTROL
+    return OK
 
 
 @kernel
 def computed_torque_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
     """v_i = -kp_i e_i - kd_i e_i'; params = [m, kp (m), kd (m)]."""
     if not all_finite(z):
-        return Status.NONFINITE_INPUT
+        return NONFINITE_INPUT
     m = int(params[B_JOINTS])
     for i in range(m):
         work[i] = -params[B_HEADER + i] * z[2 * i] - params[B_HEADER + m + i] * z[2 * i + 1]
@@ -70,7 +70,7 @@ def linear_smc_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     """s_i = e_i' + lambda_i e_i, v_i = -lambda_i e_i' - K_i sat(s_i / phi_i) (sgn for phi_i = 0);
     params = [m, lambda (m), K (m), phi (m)]; logs s_i."""
     if not all_finite(z):
-        return Status.NONFINITE_INPUT
+        return NONFINITE_INPUT
     m = int(params[B_JOINTS])
     for i in range(m):
         slope = params[B_HEADER + i]

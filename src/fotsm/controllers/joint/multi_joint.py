@@ -47,7 +47,7 @@ from fotsm.controllers.paper.model_free import model_free_law
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import NONFINITE_CONTROL, NONFINITE_INPUT, OK
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
 from fotsm.signals import SignalVector
@@ -106,9 +106,9 @@ def decentralised_model_free_law(t, z, params, state, work, u, log):  # type: ig
             u[i : i + 1],
             log[JOINT_LOGS * i : JOINT_LOGS * (i + 1)],
         )
-        if status != Status.OK:
+        if status != OK:
             return status
-    return Status.OK
+    return OK
 
 
 @kernel
@@ -118,7 +118,7 @@ def multi_joint_model_based_law(t, z, params, state, work, u, log):  # type: ign
     work holds v (m), then each joint's law input [e_i, e_i', 0, 1] (f = 0, b = 1), then the
     joints' own work blocks."""
     if not all_finite(z):
-        return Status.NONFINITE_INPUT
+        return NONFINITE_INPUT
     m = int(params[J_JOINTS])
     r = int(params[J_ORDER])
     virtual = work[:m]
@@ -138,13 +138,13 @@ def multi_joint_model_based_law(t, z, params, state, work, u, log):  # type: ign
             virtual[i : i + 1],
             log[JOINT_LOGS * i : JOINT_LOGS * (i + 1)],
         )
-        if status != Status.OK:
+        if status != OK:
             return status
     torque_from_virtual_control(z, virtual, u)
     for i in range(m):
         if not np.isfinite(u[i]):
-            return Status.NONFINITE_CONTROL
-    return Status.OK
+            return NONFINITE_CONTROL
+    return OK
 
 
 def stack_joint_laws(joints: Sequence[LawParts], order: int, leading_work: int) -> tuple[np.ndarray, np.ndarray, int]:

@@ -34,7 +34,7 @@ from fotsm.controllers.derivative import (
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import NONFINITE_CONTROL, OK
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork, adapt_weights, gaussian_features
 
@@ -142,7 +142,7 @@ def finish_sample(s, output, params, state, u, log):  # type: ignore[no-untyped-
     log[0] = s
     log[1] = output
     log[2] = np.sqrt(norm_sq)
-    return Status.OK if np.isfinite(u[0]) else Status.NONFINITE_CONTROL
+    return OK if np.isfinite(u[0]) else NONFINITE_CONTROL
 
 
 def adaptive_law_parts(

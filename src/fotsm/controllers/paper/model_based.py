@@ -36,7 +36,7 @@ from fotsm.controllers.paper.adaptive import (
 )
 from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
 from fotsm.kernels.jit import PREPARE_SIGNATURE, kernel, try_compile
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import NONFINITE_INPUT, SINGULAR_INPUT_GAIN
 from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
@@ -46,12 +46,12 @@ from fotsm.networks.rbf import RBFNetwork
 def model_based_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
     """One sample of Eqs. (6)-(9); z = [x_1..x_n, f(t, x), b(t, x)]."""
     if not all_finite(z):
-        return Status.NONFINITE_INPUT
+        return NONFINITE_INPUT
     n = int(params[P_ORDER])
     f = z[n]
     b = z[n + 1]
     if b == 0.0:
-        return Status.SINGULAR_INPUT_GAIN
+        return SINGULAR_INPUT_GAIN
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
     previous = state[S_INTEGRAL]
     state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * sgn(s))  # Eq. (8)

@@ -31,7 +31,7 @@ from fotsm.controllers.paper.adaptive import (
     limited_output,
 )
 from fotsm.kernels.jit import kernel
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import NONFINITE_INPUT
 from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
@@ -41,7 +41,7 @@ from fotsm.networks.rbf import RBFNetwork
 def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
     """One sample of Eqs. (23), (28), (29); z is the measured state."""
     if not all_finite(z):
-        return Status.NONFINITE_INPUT
+        return NONFINITE_INPUT
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
     tau = -params[P_GAIN] * sgn(s) - output / params[P_CHI]  # Eq. (28)
     a = params[P_FILTER]
