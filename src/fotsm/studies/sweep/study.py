@@ -56,9 +56,9 @@ MAX_CHUNK = 10_000
 #: The controllers built per distinct parameter values that a study keeps (a tuner meets many).
 MEMO_LIMIT = 100_000
 CONTROLLER_SECTIONS = ("controller.", "network.")
-LOOP_SECTIONS = ("sensor.", "actuator.")
 #: `warnings.catch_warnings` changes the process's filters: one thread at a time.
 _WARNING_FILTERS = threading.Lock()
+LOOP_SECTIONS = ("sensor.", "actuator.")
 
 
 @dataclass(frozen=True)
@@ -333,14 +333,14 @@ class Study:
     def run_values(self, values: np.ndarray, fixed: Mapping[str, Any] | None = None, first: int = 0) -> np.ndarray:
         """The metrics (`METRICS`) of the trajectories of these sampled values, with the
         controller parameters `fixed` in every row; invalid rows get status `Status.INVALID_PARAMETERS`.
-        The rows are trajectories first, first + 1, ... (which key the sensor's noise)."""
+        The rows are trajectories first, first + 1, ...: the index keys a row's sensor noise."""
         arrays, valid = self.arrays(values, fixed)
         metrics = np.full((values.shape[0], len(METRICS)), np.nan)
         metrics[:, STATUS] = Status.INVALID_PARAMETERS
         metrics[:, T_CONV] = metrics[:, BAND] = np.inf
         if valid.any():
             picked = {key: matrix if matrix.shape[0] == 1 else matrix[valid] for key, matrix in arrays.items()}
-            trajectories = np.arange(first, first + values.shape[0], dtype=np.int64)[valid]  # the noise of trajectory i is keyed by i
+            trajectories = np.arange(first, first + values.shape[0], dtype=np.int64)[valid]
             metrics[valid] = self.batch.execute(**picked, trajectories=trajectories)
         return metrics
 
