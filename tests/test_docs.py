@@ -152,9 +152,9 @@ def test_every_marker_is_known_and_continues_something() -> None:
 
 
 def test_the_collector_finds_the_documented_blocks() -> None:
-    """The README's three Python blocks and the run shell blocks of the how-to guides."""
+    """The README's one Python block (the tour) and the run shell blocks of the how-to guides."""
     readme = [block for block in blocks(ROOT / "README.md") if block.language in PYTHON]
-    assert len(readme) == 3
+    assert len(readme) == 1
     run_pages = {chain[0].document.name for chain in SHELL_CHAINS}
     assert {"experiment-files.md", "sweeping.md", "getting-started.md"} <= run_pages
 
@@ -169,15 +169,13 @@ def section(text: str, heading: str) -> str:
     return found.group(1)
 
 
-@pytest.mark.parametrize(("page", "heading"), [("claims.md", None), ("index.md", "## What holds")])
-def test_the_measured_numbers_of_the_site_are_the_readmes(page: str, heading: str | None) -> None:
-    """The site quotes the measured numbers that tests/test_readme.py checks in the README:
-    every table row of the page is one of the README's, and every number is one it shows."""
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    text = (ROOT / "docs" / page).read_text(encoding="utf-8")
-    text = text if heading is None else section(text, heading)
-    rows = [line for line in text.splitlines() if line.startswith("|")]
-    assert all(row in readme.splitlines() for row in rows), [row for row in rows if row not in readme.splitlines()]
-    known = set(NUMBER.findall(readme))
-    unknown = sorted(set(NUMBER.findall(text)) - known)
-    assert not unknown, f"docs/{page} quotes numbers the README does not: {unknown}"
+@pytest.mark.parametrize(("document", "heading"), [("README.md", "## What holds and what does not"), ("docs/index.md", "## What holds")])
+def test_the_summaries_quote_the_measured_numbers_of_claims(document: str, heading: str) -> None:
+    """The README's and the home page's summaries of what holds quote only numbers that
+    docs/claims.md shows (where tests/test_readme.py checks them against the commands), and no
+    table: the tables live on claims.md."""
+    claims = (ROOT / "docs" / "claims.md").read_text(encoding="utf-8")
+    text = section((ROOT / document).read_text(encoding="utf-8"), heading)
+    assert not [line for line in text.splitlines() if line.startswith("|")], f"{document}: a table in the summary"
+    unknown = sorted(set(NUMBER.findall(text)) - set(NUMBER.findall(claims)))
+    assert not unknown, f"{document} quotes numbers docs/claims.md does not: {unknown}"

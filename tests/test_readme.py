@@ -1,5 +1,7 @@
-"""The README as written: every example file and sweep block runs, and each measured number it
-quotes is what the command that measures it prints.
+"""The documentation as written: the example file (docs/experiment-files.md) and the sweep block
+(docs/sweeping.md) run, and each measured number that docs/claims.md quotes is what the command
+that measures it prints. (The README, a short front page, quotes only numbers of claims.md:
+tests/test_docs.py.)
 
 Tolerance: a quoted number must equal the measured one to the digits it shows (half a unit of
 its last digit, so "1.462" admits 1.4615 to 1.4625 and "7.9e-06" 7.85e-06 to 7.95e-06).
@@ -33,18 +35,27 @@ from fotsm.studies.run_file import run_experiment_file
 from fotsm.studies.sweep.run import prepare_sweep
 from fotsm.studies.sweep.sampling import sample
 
-README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+CLAIMS = "claims.md"
 NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[+-]?\d+)?")
 
 
-def toml_blocks() -> list[str]:
-    """The README's ```toml blocks, in order."""
-    return re.findall(r"```toml\n(.*?)```", README, flags=re.DOTALL)
+@functools.cache
+def page(name: str) -> str:
+    """The text of docs/`name`."""
+    return (DOCS / name).read_text(encoding="utf-8")
 
 
-def readme_table(header: str) -> list[list[str]]:
-    """The rows (cells) of the README's markdown table whose header line starts with `header`."""
-    lines = README.splitlines()
+def toml_block(name: str, first_line: str) -> str:
+    """The ```toml block of docs/`name` whose first line is `first_line`."""
+    found = [block for block in re.findall(r"```toml\n(.*?)```", page(name), flags=re.DOTALL) if block.startswith(first_line + "\n")]
+    assert len(found) == 1, f"docs/{name} has {len(found)} toml blocks that start with {first_line!r}"
+    return found[0]
+
+
+def page_table(header: str, name: str = CLAIMS) -> list[list[str]]:
+    """The rows (cells) of the markdown table of docs/`name` whose header line starts with `header`."""
+    lines = page(name).splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith(header))
     rows = []
     for line in lines[start + 2 :]:
@@ -67,31 +78,31 @@ def half_unit(quoted: str) -> float:
 
 def assert_quoted(quoted: str, measured: float, what: str) -> None:
     """`measured`, shown to the digits of `quoted`, is `quoted`."""
-    assert abs(float(quoted) - measured) <= half_unit(quoted) * (1 + 1e-9), f"{what}: the README says {quoted}, measured {measured}"
+    assert abs(float(quoted) - measured) <= half_unit(quoted) * (1 + 1e-9), f"{what}: the page says {quoted}, measured {measured}"
 
 
 def assert_cells_match(quoted: str, printed: str, what: str) -> None:
-    """A README cell against the cell the command prints: the same words, the same numbers to
-    the digits the README shows."""
+    """A page's cell against the cell the command prints: the same words, the same numbers to
+    the digits the page shows."""
     quoted_numbers, printed_numbers = NUMBER.findall(quoted), NUMBER.findall(printed)
-    assert NUMBER.sub("#", quoted) == NUMBER.sub("#", printed), f"{what}: the README says {quoted!r}, the command prints {printed!r}"
+    assert NUMBER.sub("#", quoted) == NUMBER.sub("#", printed), f"{what}: the page says {quoted!r}, the command prints {printed!r}"
     for a, b in zip(quoted_numbers, printed_numbers, strict=True):
         assert_quoted(a, float(b), what)
 
 
 def assert_tables_match(header: str, printed: list[str]) -> None:
-    quoted = readme_table(header)
+    quoted = page_table(header)
     rows = [cells(line) for line in printed[2:]]
-    assert len(quoted) == len(rows), f"the README's table has {len(quoted)} rows; the command prints {len(rows)}"
+    assert len(quoted) == len(rows), f"the table of docs/{CLAIMS} has {len(quoted)} rows; the command prints {len(rows)}"
     for quoted_row, printed_row in zip(quoted, rows, strict=True):
         for quoted_cell, printed_cell in zip(quoted_row, printed_row, strict=True):
             assert_cells_match(quoted_cell, printed_cell, f"{quoted_row[0]} {quoted_row[1]}")
 
 
-def sentence(pattern: str) -> tuple[str, ...]:
-    """The groups of the one README passage that matches `pattern` (whitespace-insensitive)."""
-    found = re.search(pattern.replace(" ", r"\s+"), README)
-    assert found, f"the README no longer says {pattern!r}"
+def sentence(pattern: str, name: str = CLAIMS) -> tuple[str, ...]:
+    """The groups of the one passage of docs/`name` that matches `pattern` (whitespace-insensitive)."""
+    found = re.search(pattern.replace(" ", r"\s+"), page(name))
+    assert found, f"docs/{name} no longer says {pattern!r}"
     return found.groups()
 
 
@@ -100,8 +111,8 @@ def sentence(pattern: str) -> tuple[str, ...]:
 
 @pytest.fixture(scope="module")
 def my_plant(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    experiment, _sweep = toml_blocks()
-    path = tmp_path_factory.mktemp("readme") / "my_plant.toml"
+    experiment = toml_block("experiment-files.md", 'name = "my plant"')
+    path = tmp_path_factory.mktemp("docs") / "my_plant.toml"
     path.write_text(experiment)
     return path
 
@@ -114,16 +125,18 @@ def test_the_example_experiment_file_runs(my_plant: Path) -> None:
 
 
 def test_the_example_sweep_block_runs_appended_to_the_example_file(my_plant: Path) -> None:
-    """The [sweep] block as written: 10000 trajectories spread over the 3 values of k_eta; its
-    first chunk is run (the whole sweep is the same kernel on more rows)."""
-    _experiment, block = toml_blocks()
+    """The [sweep] block of docs/sweeping.md as written: 10000 trajectories spread over the 3
+    values of k_eta, as the page says; its first chunk is run (the whole sweep is the same kernel
+    on more rows)."""
+    block = toml_block("sweeping.md", "[sweep]")
+    quoted = sentence(r"The (\d+) trajectories are spread over the 3 values of k_eta: (\d+), (\d+) and (\d+)\.", "sweeping.md")
     path = my_plant.parent / "my_plant_sweep.toml"
     path.write_text(my_plant.read_text() + block)
     sweep = prepare_sweep(path, my_plant.parent / "sweep")
     study = sweep.study
-    assert study.n_trajectories == 10000
+    assert study.n_trajectories == int(quoted[0]) == 10000
     k_eta = sample(study.parameters, study.spec.seed, 0, 10000)[:, study.columns.index("controller.k_eta")]
-    assert [int(np.sum(k_eta == k)) for k in (10, 20, 40)] == [3334, 3333, 3333]
+    assert [int(np.sum(k_eta == k)) for k in (10, 20, 40)] == [int(n) for n in quoted[1:]] == [3334, 3333, 3333]
     chunk = study.run_chunk(0)
     assert len(chunk.metrics) == study.bounds(0)[1] and np.all(np.isfinite(chunk.values))
 
@@ -134,7 +147,7 @@ def test_the_example_sweep_block_runs_appended_to_the_example_file(my_plant: Pat
 @pytest.mark.parametrize("case", [1, 2, 3, 4])
 def test_the_reproduction_table(case: int) -> None:
     """`fotsm reproduce` at Ts = 1e-4: times, max |u|, u range and whether the claim holds."""
-    row = next(r for r in readme_table("| case | controller | the paper reports |") if r[0] == str(case))
+    row = next(r for r in page_table("| case | controller | the paper reports |") if r[0] == str(case))
     _result, outcome = run_case(case)
     m = outcome.metrics
     assert_quoted(row[3].removesuffix(" s"), m.convergence_time(1e-2), f"case {case} t_conv 1e-2")
