@@ -179,3 +179,25 @@ def test_the_summaries_quote_the_measured_numbers_of_claims(document: str, headi
     assert not [line for line in text.splitlines() if line.startswith("|")], f"{document}: a table in the summary"
     unknown = sorted(set(NUMBER.findall(text)) - set(NUMBER.findall(claims)))
     assert not unknown, f"{document} quotes numbers docs/claims.md does not: {unknown}"
+
+
+def slug(heading: str) -> str:
+    """The anchor mkdocs gives a heading (Python-Markdown's toc slugify)."""
+    text = re.sub(r"[^\w\s-]", "", heading.replace("`", "")).strip().lower()
+    return re.sub(r"[-\s]+", "-", text)
+
+
+def test_the_readmes_links_lead_to_pages_and_their_sections() -> None:
+    """The README is mostly links into docs/, which the site's strict build does not check:
+    each names a file that exists and, after #, a heading of that page."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    links = re.findall(r"\]\(([^)#\s]+)(?:#([^)\s]+))?\)", readme)
+    assert links
+    broken = []
+    for target, anchor in links:
+        path = ROOT / target
+        if not path.exists():
+            broken.append(target)
+        elif anchor and anchor not in {slug(h) for h in re.findall(r"^#+ (.+)$", path.read_text(encoding="utf-8"), re.MULTILINE)}:
+            broken.append(f"{target}#{anchor}")
+    assert not broken, f"the README links to what does not exist: {broken}"
