@@ -169,7 +169,9 @@ def section(text: str, heading: str) -> str:
     return found.group(1)
 
 
-@pytest.mark.parametrize(("document", "heading"), [("README.md", "## What holds and what does not"), ("docs/index.md", "## What holds")])
+@pytest.mark.parametrize(
+    ("document", "heading"), [("README.md", "## What holds and what does not"), ("docs/index.md", "## What holds")]
+)
 def test_the_summaries_quote_the_measured_numbers_of_claims(document: str, heading: str) -> None:
     """The README's and the home page's summaries of what holds quote only numbers that
     docs/claims.md shows (where tests/test_readme.py checks them against the commands), and no

@@ -48,7 +48,9 @@ def page(name: str) -> str:
 
 def toml_block(name: str, first_line: str) -> str:
     """The ```toml block of docs/`name` whose first line is `first_line`."""
-    found = [block for block in re.findall(r"```toml\n(.*?)```", page(name), flags=re.DOTALL) if block.startswith(first_line + "\n")]
+    found = [
+        block for block in re.findall(r"```toml\n(.*?)```", page(name), flags=re.DOTALL) if block.startswith(first_line + "\n")
+    ]
     assert len(found) == 1, f"docs/{name} has {len(found)} toml blocks that start with {first_line!r}"
     return found[0]
 
@@ -85,7 +87,9 @@ def assert_cells_match(quoted: str, printed: str, what: str) -> None:
     """A page's cell against the cell the command prints: the same words, the same numbers to
     the digits the page shows."""
     quoted_numbers, printed_numbers = NUMBER.findall(quoted), NUMBER.findall(printed)
-    assert NUMBER.sub("#", quoted) == NUMBER.sub("#", printed), f"{what}: the page says {quoted!r}, the command prints {printed!r}"
+    assert NUMBER.sub("#", quoted) == NUMBER.sub("#", printed), (
+        f"{what}: the page says {quoted!r}, the command prints {printed!r}"
+    )
     for a, b in zip(quoted_numbers, printed_numbers, strict=True):
         assert_quoted(a, float(b), what)
 
@@ -121,7 +125,12 @@ def test_the_example_experiment_file_runs(my_plant: Path) -> None:
     run = run_experiment_file(my_plant, my_plant.parent / "out")
     assert run.stopped is None
     assert run.as_json()["metrics"]["t_conv_0.01"] is not None
-    assert {path.name for path in (my_plant.parent / "out").iterdir()} >= {"states.png", "control.png", "metrics.json", "trajectory.csv"}
+    assert {path.name for path in (my_plant.parent / "out").iterdir()} >= {
+        "states.png",
+        "control.png",
+        "metrics.json",
+        "trajectory.csv",
+    }
 
 
 def test_the_example_sweep_block_runs_appended_to_the_example_file(my_plant: Path) -> None:
@@ -160,8 +169,10 @@ def test_the_reproduction_table(case: int) -> None:
 
 
 def test_the_reproduction_passage(paper_results: dict[int, fotsm.SimulationResult]) -> None:
-    """"Case 1 is within 1e-3 of the origin from ... s", and the early values of u."""
-    for case, text in zip((1, 3), sentence(r"Case 1 is within 1e-3 of the origin from (\S+) s \(paper: 1.8 s\), Case 3 from (\S+) s"), strict=True):
+    """ "Case 1 is within 1e-3 of the origin from ... s", and the early values of u."""
+    for case, text in zip(
+        (1, 3), sentence(r"Case 1 is within 1e-3 of the origin from (\S+) s \(paper: 1.8 s\), Case 3 from (\S+) s"), strict=True
+    ):
         result = paper_results[case]
         assert_quoted(text, convergence_time(result.t, result.x, 1e-3), f"Case {case} t_conv(1e-3)")
     for case, text in zip((2, 4), sentence(r"the model-free u dips to (\S+) \(Case 2\) and (\S+)"), strict=True):
@@ -200,11 +211,15 @@ def test_the_model_free_claim_on_the_mismatched_plants(paper_results: dict[int, 
     """The bullet "The model-free law needs no model", from `fotsm compare --case N --plant
     mismatch-...` (N = 1 to 4) and `fotsm compare --case 3`."""
     second, third = comparison(1, "mismatch-2nd-order"), comparison(3, "mismatch-3rd-order")
-    quoted = sentence(r"the unchanged model-free law converges: t_conv\(1e-3\) = (\S+) s, against (\S+) s on the "
-                      r"paper's plant; on `mismatch-3rd-order` (\S+) s against (\S+) s")
+    quoted = sentence(
+        r"the unchanged model-free law converges: t_conv\(1e-3\) = (\S+) s, against (\S+) s on the "
+        r"paper's plant; on `mismatch-3rd-order` (\S+) s against (\S+) s"
+    )
     measured = (
-        t_conv(second["model-free (paper)"]), convergence_time(paper_results[2].t, paper_results[2].x, 1e-3),
-        t_conv(third["model-free (paper)"]), convergence_time(paper_results[4].t, paper_results[4].x, 1e-3),
+        t_conv(second["model-free (paper)"]),
+        convergence_time(paper_results[2].t, paper_results[2].x, 1e-3),
+        t_conv(third["model-free (paper)"]),
+        convergence_time(paper_results[4].t, paper_results[4].x, 1e-3),
     )
     for text, value in zip(quoted, measured, strict=True):
         assert_quoted(text, value, "model-free law on the mismatched plants")
@@ -213,18 +228,29 @@ def test_the_model_free_claim_on_the_mismatched_plants(paper_results: dict[int, 
         assert outcome.metrics is not None
         assert_quoted(text, outcome.metrics.residual_band, "model-based law on the mismatched plants: band")
     assert all(not o.metrics or math.isinf(t_conv(o)) for o in second.values() if "model f, b" in o.contender.needs)
-    feng, smc = sentence(r"in third order Feng's law converges \(t_conv\(1e-3\) = (\S+) s\) and so does the linear SMC \((\S+) s\)")
+    feng, smc = sentence(
+        r"in third order Feng's law converges \(t_conv\(1e-3\) = (\S+) s\) and so does the linear SMC \((\S+) s\)"
+    )
     assert_quoted(feng, t_conv(third["feng-2014"]), "feng-2014 on mismatch-3rd-order")
     assert_quoted(smc, t_conv(third["linear-smc"]), "linear-smc on mismatch-3rd-order")
     assert all(math.isinf(t_conv(third[label])) for label in ("linear-smc-sat", "super-twisting", "model-based (paper)"))
-    own_gain = sentence(r"K = 40, the model-based law converges \((\S+) s\) and so does Feng's \((\S+) s\); at K = 50 in "
-                        r"third order they take (\S+) s and (\S+) s")
+    own_gain = sentence(
+        r"K = 40, the model-based law converges \((\S+) s\) and so does Feng's \((\S+) s\); at K = 50 in "
+        r"third order they take (\S+) s and (\S+) s"
+    )
     k40, k50 = comparison(2, "mismatch-2nd-order"), comparison(4, "mismatch-3rd-order")
-    measured = (t_conv(k40["model-based, k+eta = 40"]), t_conv(k40["feng-2014"]), t_conv(k50["model-based, k+eta = 50"]), t_conv(k50["feng-2014"]))
+    measured = (
+        t_conv(k40["model-based, k+eta = 40"]),
+        t_conv(k40["feng-2014"]),
+        t_conv(k50["model-based, k+eta = 50"]),
+        t_conv(k50["feng-2014"]),
+    )
     for text, value in zip(own_gain, measured, strict=True):
         assert_quoted(text, value, "model-using laws at the model-free law's gain")
-    stops = sentence(r"k \+ eta = 3 diverges on the mismatched plant \(at (\S+) s\), and on the paper's own third-order "
-                     r"plant too \(at (\S+) s\)")
+    stops = sentence(
+        r"k \+ eta = 3 diverges on the mismatched plant \(at (\S+) s\), and on the paper's own third-order "
+        r"plant too \(at (\S+) s\)"
+    )
     for text, outcome in zip(stops, (second["model-free, k+eta = 3"], comparison(3)["model-free, k+eta = 3"]), strict=True):
         assert outcome.failure is not None
         assert_quoted(text, float(outcome.result.t[-1]), "model-free law at k + eta = 3: stopped")
