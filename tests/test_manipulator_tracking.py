@@ -279,7 +279,7 @@ def test_run_manipulator_from_another_start_owns_its_folder(tmp_path: Path) -> N
     record = json.loads(run.stdout)
     assert record["x0"] == [3.0, 2.5, 0.0, 0.0]
     first, second = record["controllers"][0]["joints"]
-    assert 2.3 < first["convergence_time"] < 2.6 and second["convergence_time"] < first["convergence_time"]  # README: 2.46 s
+    assert 2.3 < first["convergence_time"] < 2.6 and second["convergence_time"] < first["convergence_time"]  # docs/claims.md: 2.46 s
     assert sorted(p.name for p in tmp_path.iterdir()) == ["manipulator_decentralised-model-free.png", "report.md"]
     assert "q(0) = (3, 2.5) rad at rest" in (tmp_path / "report.md").read_text()
 

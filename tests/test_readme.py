@@ -8,7 +8,8 @@ its last digit, so "1.462" admits 1.4615 to 1.4625 and "7.9e-06" 7.85e-06 to 7.9
 
 Checked: the tables of the reproduction, of the Case 2 comparison and of the manipulator, and
 the passages on the reproduction, finite-time convergence, the mismatched plants, the torque
-ratios and Case 4 at Ts = 1e-3. Not checked: the Performance table (wall-clock times of one
+ratios, the arm from q(0) = (3, 2.5) and Case 4 at Ts = 1e-3; the outcome of the sweep of
+docs/sweeping.md. Not checked: the Performance table (wall-clock times of one
 machine, printed by the scripts it names), and the chattering, network and disturbance-sweep
 passages of the comparison section.
 """
@@ -28,11 +29,12 @@ import fotsm
 from fotsm.metrics.convergence import convergence_time, residual_band
 from fotsm.studies.compare.report import render_table as render_comparison_table
 from fotsm.studies.compare.run import Comparison, Outcome, compare
-from fotsm.studies.manipulator import PayloadChange, run_manipulator
+from fotsm.studies.manipulator import PayloadChange, initial_state, run_manipulator
 from fotsm.studies.manipulator import render_table as render_manipulator_table
 from fotsm.studies.reproduce import run_case
 from fotsm.studies.run_file import run_experiment_file
-from fotsm.studies.sweep.run import prepare_sweep
+from fotsm.studies.sweep.execution import InlineExecutor
+from fotsm.studies.sweep.run import prepare_sweep, run_sweep
 from fotsm.studies.sweep.sampling import sample
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -290,3 +292,26 @@ def test_the_manipulator_torque_ratios(manipulator_outcomes: list) -> None:  # t
         ratios = smc / np.array(chattering[law])  # joint by joint
         assert_quoted(low, float(ratios.min()), f"{law}: least ratio")
         assert_quoted(high, float(ratios.max()), f"{law}: largest ratio")
+
+
+def test_the_manipulator_from_a_farther_start(tmp_path: Path) -> None:
+    """`fotsm run manipulator --controller decentralised-model-free --x0 3,2.5`: joint 1's t_conv."""
+    claims = sentence(r"the model-free law with these gains settles on joint 1 only at (\S+) s")
+    cli = sentence(r"--x0 3,2.5 # joint 1 settles at (\S+) s", "cli.md")
+    (outcome,) = run_manipulator(["decentralised-model-free"], tmp_path, x0=initial_state((3.0, 2.5)))
+    for quoted in claims + cli:
+        assert_quoted(quoted, outcome.joints[0].convergence_time, "the arm from q(0) = (3, 2.5): joint 1's t_conv")
+
+
+def test_the_outcome_of_the_sweep_how_to(tmp_path: Path) -> None:
+    """docs/sweeping.md's `my_sweep.toml`: how many converge, and where the two worst start."""
+    converged, total = sentence(r"Here (\d+) of the (\d+) trajectories converge; the two worst diverge", "sweeping.md")
+    x2 = sentence(r"Both start with x2 near 2 \((\S+) and (\S+)\) at the smallest gain, k \+ eta = (\d+):", "sweeping.md")
+    path = tmp_path / "my_sweep.toml"
+    path.write_text(toml_block("sweeping.md", 'name = "my sweep"'))
+    summary = run_sweep(prepare_sweep(path, tmp_path / "out"), InlineExecutor())
+    assert (summary["converged"], summary["trajectories"], summary["diverged"]) == (int(converged), int(total), 2)
+    worst = sorted((case["parameters"] for case in summary["worst_cases"][:2]), key=lambda p: p["system.x0_2"])
+    for quoted, parameters in zip(x2[:2], worst, strict=True):
+        assert_quoted(quoted, parameters["system.x0_2"], "a worst trajectory's x2(0)")
+        assert parameters["controller.k_eta"] == float(x2[2])
