@@ -22,6 +22,7 @@ nav:
       - Manipulators: manipulators.md
       - python-control: python-control.md
       - Controller files and a real loop: controller-files.md
+      - Tuning: tuning.md
       - C export: c-export.md
   - Explanation:
       - The paper's laws: paper-laws.md
