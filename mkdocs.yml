@@ -19,6 +19,7 @@ nav:
       - The command line: cli.md
       - Experiment files: experiment-files.md
       - Monte Carlo sweeps, local and on Dask: sweeping.md
+      - "Sweeps: where they run, how large": sweeps.md
       - Manipulators: manipulators.md
       - python-control: python-control.md
       - Controller files and a real loop: controller-files.md

@@ -18,7 +18,7 @@ from fotsm.cli.options import (
     WorkersOption,
 )
 from fotsm.cli.progress import progress_bar, say, show
-from fotsm.studies.sweep.run import executor_for
+from fotsm.studies.sweep.run import task_executor
 from fotsm.studies.tune.report import verdict, violations
 from fotsm.studies.tune.run import prepare_tune, run_tune
 
@@ -44,7 +44,7 @@ def tune_command(
     Writes into --out (default: results/<file name>-tune): tuned.toml, report.md, figures, and a validation sweep on fresh scenarios. Exits with 1 when no design meets the constraints.
     """
     prepared = prepare_tune(file, out, storage)
-    executor = executor_for(scheduler, workers)
+    executor = task_executor(scheduler, workers)
     problem = prepared.problem
     total = problem.tune.trials if trials is None else trials
     bar = progress_bar()

@@ -16,6 +16,7 @@ import contextlib
 import functools
 import hashlib
 import math
+import threading
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -53,6 +54,8 @@ MAX_CHUNK = 10_000
 #: The controllers built per distinct parameter values that a study keeps (a tuner meets many).
 MEMO_LIMIT = 100_000
 CONTROLLER_SECTIONS = ("controller.", "network.")
+#: `warnings.catch_warnings` changes the process's filters: one thread at a time.
+_WARNING_FILTERS = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -199,7 +202,7 @@ class Study:
         return [p for p in self.parameters if p.path.startswith(CONTROLLER_SECTIONS)]
 
     def parts_for(self, overrides: dict[str, Any]) -> LawParts:
-        with warnings.catch_warnings():
+        with _WARNING_FILTERS, warnings.catch_warnings():
             warnings.simplefilter("ignore", AdmissibilityWarning)
             parts = make_controller(self.config, self.plant, self.base_params, overrides).law_parts()
         base = self.base_parts
