@@ -23,6 +23,7 @@ nav:
       - Manipulators: manipulators.md
       - python-control: python-control.md
       - Controller files and a real loop: controller-files.md
+      - "Real loops: noise, delay, actuator limits": real-loops.md
       - Tuning: tuning.md
       - C export: c-export.md
   - Explanation:

@@ -13,6 +13,7 @@ from fotsm import metrics as metrics
 from fotsm import signals as signals
 from fotsm._version import __version__ as __version__
 from fotsm.catalog.paper import paper_case as paper_case
+from fotsm.controllers import AntiWindup as AntiWindup
 from fotsm.controllers import BackwardDifference as BackwardDifference
 from fotsm.controllers import ComputedTorquePD as ComputedTorquePD
 from fotsm.controllers import (
@@ -21,6 +22,7 @@ from fotsm.controllers import (
 from fotsm.controllers import FengFOTSMController as FengFOTSMController
 from fotsm.controllers import FilteredDifference as FilteredDifference
 from fotsm.controllers import JointLinearSMC as JointLinearSMC
+from fotsm.controllers import LevantDifferentiator as LevantDifferentiator
 from fotsm.controllers import LinearSlidingModeController as LinearSlidingModeController
 from fotsm.controllers import ModelBasedController as ModelBasedController
 from fotsm.controllers import ModelFreeController as ModelFreeController
@@ -48,7 +50,11 @@ from fotsm.manifold import exponents as exponents
 from fotsm.networks import RBFNetwork as RBFNetwork
 from fotsm.signals import Signal as Signal
 from fotsm.signals import SignalVector as SignalVector
+from fotsm.simulation import Actuator as Actuator
+from fotsm.simulation import ActuatorModel as ActuatorModel
 from fotsm.simulation import Experiment as Experiment
+from fotsm.simulation import Sensor as Sensor
+from fotsm.simulation import SensorModel as SensorModel
 from fotsm.simulation import SimulationResult as SimulationResult
 from fotsm.simulation import simulate as simulate
 from fotsm.simulation.checks import check_controller as check_controller

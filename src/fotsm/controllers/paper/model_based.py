@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from fotsm._validation import real_number
+from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
 from fotsm.controllers.paper.adaptive import (
     P_GAIN,
@@ -29,11 +30,13 @@ from fotsm.controllers.paper.adaptive import (
     AdaptiveFOTSMController,
     adaptive_fotsm_update,
     all_finite,
+    anti_windup_on,
     finish_sample,
+    limited_output,
 )
 from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
 from fotsm.kernels.jit import PREPARE_SIGNATURE, kernel, try_compile
-from fotsm.kernels.status import Status
+from fotsm.kernels.status import NONFINITE_INPUT, SINGULAR_INPUT_GAIN
 from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
@@ -43,16 +46,20 @@ from fotsm.networks.rbf import RBFNetwork
 def model_based_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
     """One sample of Eqs. (6)-(9); z = [x_1..x_n, f(t, x), b(t, x)]."""
     if not all_finite(z):
-        return Status.NONFINITE_INPUT
+        return NONFINITE_INPUT
     n = int(params[P_ORDER])
     f = z[n]
     b = z[n + 1]
     if b == 0.0:
-        return Status.SINGULAR_INPUT_GAIN
+        return SINGULAR_INPUT_GAIN
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
+    previous = state[S_INTEGRAL]
     state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * sgn(s))  # Eq. (8)
     u1 = -f - terms  # Eq. (7)
-    u[0] = (u1 + state[S_INTEGRAL]) / b  # Eq. (6)
+    if anti_windup_on(params):
+        limited_output(previous, u1 / b, 1.0 / b, params, state, u)  # Eq. (6), limited
+    else:
+        u[0] = (u1 + state[S_INTEGRAL]) / b  # Eq. (6)
     return finish_sample(s, output, params, state, u, log)
 
 
@@ -99,8 +106,11 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController):
     Parameters: the `manifold` (Eq. 2), the `network` (Eq. 5; `RBFNetwork.evenly_spaced(n + 1)`
     by default), the model `f` and `b` (numbers or functions of (t, x); they may differ from
     the plant's), `k_eta` = k + eta > 0 (the paper's tables give only the sum; Theorem 2 asks
-    k > |W~^T phi| + eps_N), `gamma` = gamma1 > 0, the `derivative` estimator of x_n',
-    `initial_u2` (u2(0)) and `initial_weights` (W(0), zeros by default).
+    k > |W~^T phi| + eps_N), `gamma` = gamma1 > 0, the `derivative` estimator of x_n'
+    (`BackwardDifference`, `FilteredDifference` or `LevantDifferentiator`), `initial_u2`
+    (u2(0)), `initial_weights` (W(0), zeros by default), and `anti_windup` (an `AntiWindup`:
+    the actuator's limits and how the u2 integrator of Eq. 8 is kept from winding up against
+    them; the output is then limited to them).
     """
 
     needs = ("model f, b",)
@@ -118,13 +128,14 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController):
         derivative: DerivativeEstimator = BackwardDifference(),
         initial_u2: float = 0.0,
         initial_weights: Any = None,
+        anti_windup: AntiWindup | None = None,
     ) -> None:
         self._build(
             model_based_law, manifold, network, Ts=Ts, k_eta=k_eta, gamma=gamma, chi=0.0, derivative=derivative,
             initial_integral=real_number("initial_u2", initial_u2), initial_weights=initial_weights,
-            integral_name="u2", prepare=self._take_model(f, b), extra_inputs=2,
+            integral_name="u2", anti_windup=anti_windup, prepare=self._take_model(f, b), extra_inputs=2,
             config=dict(
                 manifold=manifold, network=network, f=f, b=b, k_eta=k_eta, gamma=gamma, Ts=Ts,
-                derivative=derivative, initial_u2=initial_u2, initial_weights=initial_weights,
+                derivative=derivative, initial_u2=initial_u2, initial_weights=initial_weights, anti_windup=anti_windup,
             ),
         )
