@@ -81,7 +81,7 @@ def test_the_command_runs_the_arm(tmp_path: Path, capsys, monkeypatch) -> None:
     assert document["study"] == "the two-link arm" and [row["controller"] for row in document["summary"]][0] == "decentralised-model-free"
 
 
-def test_the_readme_numbers_of_real_loops() -> None:
+def test_the_numbers_of_the_real_loops_page() -> None:
     """docs/real-loops.md: Case 1's model-based TV 7.6 /s ideal and 144 /s at noise 1e-7
     (median of the study's three seeds), cut about tenfold at noise 1e-5 by a width of 1e-3."""
     from fotsm.simulation.loop_models import SensorModel
