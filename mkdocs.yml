@@ -19,9 +19,13 @@ nav:
       - The command line: cli.md
       - Experiment files: experiment-files.md
       - Monte Carlo sweeps, local and on Dask: sweeping.md
+      - "Sweeps: where they run, how large": sweeps.md
       - Manipulators: manipulators.md
       - python-control: python-control.md
       - Controller files and a real loop: controller-files.md
+      - "Real loops: noise, delay, actuator limits": real-loops.md
+      - Tuning: tuning.md
+      - C export: c-export.md
   - Explanation:
       - The paper's laws: paper-laws.md
       - What the paper claims, what was measured: claims.md

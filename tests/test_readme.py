@@ -1,12 +1,15 @@
-"""The README as written: every example file and sweep block runs, and each measured number it
-quotes is what the command that measures it prints.
+"""The documentation as written: the example file (docs/experiment-files.md) and the sweep block
+(docs/sweeping.md) run, and each measured number that docs/claims.md quotes is what the command
+that measures it prints. (The README, a short front page, quotes only numbers of claims.md:
+tests/test_docs.py.)
 
 Tolerance: a quoted number must equal the measured one to the digits it shows (half a unit of
 its last digit, so "1.462" admits 1.4615 to 1.4625 and "7.9e-06" 7.85e-06 to 7.95e-06).
 
 Checked: the tables of the reproduction, of the Case 2 comparison and of the manipulator, and
 the passages on the reproduction, finite-time convergence, the mismatched plants, the torque
-ratios and Case 4 at Ts = 1e-3. Not checked: the Performance table (wall-clock times of one
+ratios, the arm from q(0) = (3, 2.5) and Case 4 at Ts = 1e-3; the outcome of the sweep of
+docs/sweeping.md. Not checked: the Performance table (wall-clock times of one
 machine, printed by the scripts it names), and the chattering, network and disturbance-sweep
 passages of the comparison section.
 """
@@ -26,25 +29,37 @@ import fotsm
 from fotsm.metrics.convergence import convergence_time, residual_band
 from fotsm.studies.compare.report import render_table as render_comparison_table
 from fotsm.studies.compare.run import Comparison, Outcome, compare
-from fotsm.studies.manipulator import PayloadChange, run_manipulator
+from fotsm.studies.manipulator import PayloadChange, initial_state, run_manipulator
 from fotsm.studies.manipulator import render_table as render_manipulator_table
 from fotsm.studies.reproduce import run_case
 from fotsm.studies.run_file import run_experiment_file
-from fotsm.studies.sweep.run import prepare_sweep
+from fotsm.studies.sweep.execution import InlineExecutor
+from fotsm.studies.sweep.run import prepare_sweep, run_sweep
 from fotsm.studies.sweep.sampling import sample
 
-README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+CLAIMS = "claims.md"
 NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[+-]?\d+)?")
 
 
-def toml_blocks() -> list[str]:
-    """The README's ```toml blocks, in order."""
-    return re.findall(r"```toml\n(.*?)```", README, flags=re.DOTALL)
+@functools.cache
+def page(name: str) -> str:
+    """The text of docs/`name`."""
+    return (DOCS / name).read_text(encoding="utf-8")
 
 
-def readme_table(header: str) -> list[list[str]]:
-    """The rows (cells) of the README's markdown table whose header line starts with `header`."""
-    lines = README.splitlines()
+def toml_block(name: str, first_line: str) -> str:
+    """The ```toml block of docs/`name` whose first line is `first_line`."""
+    found = [
+        block for block in re.findall(r"```toml\n(.*?)```", page(name), flags=re.DOTALL) if block.startswith(first_line + "\n")
+    ]
+    assert len(found) == 1, f"docs/{name} has {len(found)} toml blocks that start with {first_line!r}"
+    return found[0]
+
+
+def page_table(header: str, name: str = CLAIMS) -> list[list[str]]:
+    """The rows (cells) of the markdown table of docs/`name` whose header line starts with `header`."""
+    lines = page(name).splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith(header))
     rows = []
     for line in lines[start + 2 :]:
@@ -67,31 +82,33 @@ def half_unit(quoted: str) -> float:
 
 def assert_quoted(quoted: str, measured: float, what: str) -> None:
     """`measured`, shown to the digits of `quoted`, is `quoted`."""
-    assert abs(float(quoted) - measured) <= half_unit(quoted) * (1 + 1e-9), f"{what}: the README says {quoted}, measured {measured}"
+    assert abs(float(quoted) - measured) <= half_unit(quoted) * (1 + 1e-9), f"{what}: the page says {quoted}, measured {measured}"
 
 
 def assert_cells_match(quoted: str, printed: str, what: str) -> None:
-    """A README cell against the cell the command prints: the same words, the same numbers to
-    the digits the README shows."""
+    """A page's cell against the cell the command prints: the same words, the same numbers to
+    the digits the page shows."""
     quoted_numbers, printed_numbers = NUMBER.findall(quoted), NUMBER.findall(printed)
-    assert NUMBER.sub("#", quoted) == NUMBER.sub("#", printed), f"{what}: the README says {quoted!r}, the command prints {printed!r}"
+    assert NUMBER.sub("#", quoted) == NUMBER.sub("#", printed), (
+        f"{what}: the page says {quoted!r}, the command prints {printed!r}"
+    )
     for a, b in zip(quoted_numbers, printed_numbers, strict=True):
         assert_quoted(a, float(b), what)
 
 
 def assert_tables_match(header: str, printed: list[str]) -> None:
-    quoted = readme_table(header)
+    quoted = page_table(header)
     rows = [cells(line) for line in printed[2:]]
-    assert len(quoted) == len(rows), f"the README's table has {len(quoted)} rows; the command prints {len(rows)}"
+    assert len(quoted) == len(rows), f"the table of docs/{CLAIMS} has {len(quoted)} rows; the command prints {len(rows)}"
     for quoted_row, printed_row in zip(quoted, rows, strict=True):
         for quoted_cell, printed_cell in zip(quoted_row, printed_row, strict=True):
             assert_cells_match(quoted_cell, printed_cell, f"{quoted_row[0]} {quoted_row[1]}")
 
 
-def sentence(pattern: str) -> tuple[str, ...]:
-    """The groups of the one README passage that matches `pattern` (whitespace-insensitive)."""
-    found = re.search(pattern.replace(" ", r"\s+"), README)
-    assert found, f"the README no longer says {pattern!r}"
+def sentence(pattern: str, name: str = CLAIMS) -> tuple[str, ...]:
+    """The groups of the one passage of docs/`name` that matches `pattern` (whitespace-insensitive)."""
+    found = re.search(pattern.replace(" ", r"\s+"), page(name))
+    assert found, f"docs/{name} no longer says {pattern!r}"
     return found.groups()
 
 
@@ -100,8 +117,8 @@ def sentence(pattern: str) -> tuple[str, ...]:
 
 @pytest.fixture(scope="module")
 def my_plant(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    experiment, _sweep = toml_blocks()
-    path = tmp_path_factory.mktemp("readme") / "my_plant.toml"
+    experiment = toml_block("experiment-files.md", 'name = "my plant"')
+    path = tmp_path_factory.mktemp("docs") / "my_plant.toml"
     path.write_text(experiment)
     return path
 
@@ -110,20 +127,27 @@ def test_the_example_experiment_file_runs(my_plant: Path) -> None:
     run = run_experiment_file(my_plant, my_plant.parent / "out")
     assert run.stopped is None
     assert run.as_json()["metrics"]["t_conv_0.01"] is not None
-    assert {path.name for path in (my_plant.parent / "out").iterdir()} >= {"states.png", "control.png", "metrics.json", "trajectory.csv"}
+    assert {path.name for path in (my_plant.parent / "out").iterdir()} >= {
+        "states.png",
+        "control.png",
+        "metrics.json",
+        "trajectory.csv",
+    }
 
 
 def test_the_example_sweep_block_runs_appended_to_the_example_file(my_plant: Path) -> None:
-    """The [sweep] block as written: 10000 trajectories spread over the 3 values of k_eta; its
-    first chunk is run (the whole sweep is the same kernel on more rows)."""
-    _experiment, block = toml_blocks()
+    """The [sweep] block of docs/sweeping.md as written: 10000 trajectories spread over the 3
+    values of k_eta, as the page says; its first chunk is run (the whole sweep is the same kernel
+    on more rows)."""
+    block = toml_block("sweeping.md", "[sweep]")
+    quoted = sentence(r"The (\d+) trajectories are spread over the 3 values of k_eta: (\d+), (\d+) and (\d+)\.", "sweeping.md")
     path = my_plant.parent / "my_plant_sweep.toml"
     path.write_text(my_plant.read_text() + block)
     sweep = prepare_sweep(path, my_plant.parent / "sweep")
     study = sweep.study
-    assert study.n_trajectories == 10000
+    assert study.n_trajectories == int(quoted[0]) == 10000
     k_eta = sample(study.parameters, study.spec.seed, 0, 10000)[:, study.columns.index("controller.k_eta")]
-    assert [int(np.sum(k_eta == k)) for k in (10, 20, 40)] == [3334, 3333, 3333]
+    assert [int(np.sum(k_eta == k)) for k in (10, 20, 40)] == [int(n) for n in quoted[1:]] == [3334, 3333, 3333]
     chunk = study.run_chunk(0)
     assert len(chunk.metrics) == study.bounds(0)[1] and np.all(np.isfinite(chunk.values))
 
@@ -134,7 +158,7 @@ def test_the_example_sweep_block_runs_appended_to_the_example_file(my_plant: Pat
 @pytest.mark.parametrize("case", [1, 2, 3, 4])
 def test_the_reproduction_table(case: int) -> None:
     """`fotsm reproduce` at Ts = 1e-4: times, max |u|, u range and whether the claim holds."""
-    row = next(r for r in readme_table("| case | controller | the paper reports |") if r[0] == str(case))
+    row = next(r for r in page_table("| case | controller | the paper reports |") if r[0] == str(case))
     _result, outcome = run_case(case)
     m = outcome.metrics
     assert_quoted(row[3].removesuffix(" s"), m.convergence_time(1e-2), f"case {case} t_conv 1e-2")
@@ -147,8 +171,10 @@ def test_the_reproduction_table(case: int) -> None:
 
 
 def test_the_reproduction_passage(paper_results: dict[int, fotsm.SimulationResult]) -> None:
-    """"Case 1 is within 1e-3 of the origin from ... s", and the early values of u."""
-    for case, text in zip((1, 3), sentence(r"Case 1 is within 1e-3 of the origin from (\S+) s \(paper: 1.8 s\), Case 3 from (\S+) s"), strict=True):
+    """ "Case 1 is within 1e-3 of the origin from ... s", and the early values of u."""
+    for case, text in zip(
+        (1, 3), sentence(r"Case 1 is within 1e-3 of the origin from (\S+) s \(paper: 1.8 s\), Case 3 from (\S+) s"), strict=True
+    ):
         result = paper_results[case]
         assert_quoted(text, convergence_time(result.t, result.x, 1e-3), f"Case {case} t_conv(1e-3)")
     for case, text in zip((2, 4), sentence(r"the model-free u dips to (\S+) \(Case 2\) and (\S+)"), strict=True):
@@ -187,11 +213,15 @@ def test_the_model_free_claim_on_the_mismatched_plants(paper_results: dict[int, 
     """The bullet "The model-free law needs no model", from `fotsm compare --case N --plant
     mismatch-...` (N = 1 to 4) and `fotsm compare --case 3`."""
     second, third = comparison(1, "mismatch-2nd-order"), comparison(3, "mismatch-3rd-order")
-    quoted = sentence(r"the unchanged model-free law converges: t_conv\(1e-3\) = (\S+) s, against (\S+) s on the "
-                      r"paper's plant; on `mismatch-3rd-order` (\S+) s against (\S+) s")
+    quoted = sentence(
+        r"the unchanged model-free law converges: t_conv\(1e-3\) = (\S+) s, against (\S+) s on the "
+        r"paper's plant; on `mismatch-3rd-order` (\S+) s against (\S+) s"
+    )
     measured = (
-        t_conv(second["model-free (paper)"]), convergence_time(paper_results[2].t, paper_results[2].x, 1e-3),
-        t_conv(third["model-free (paper)"]), convergence_time(paper_results[4].t, paper_results[4].x, 1e-3),
+        t_conv(second["model-free (paper)"]),
+        convergence_time(paper_results[2].t, paper_results[2].x, 1e-3),
+        t_conv(third["model-free (paper)"]),
+        convergence_time(paper_results[4].t, paper_results[4].x, 1e-3),
     )
     for text, value in zip(quoted, measured, strict=True):
         assert_quoted(text, value, "model-free law on the mismatched plants")
@@ -200,18 +230,29 @@ def test_the_model_free_claim_on_the_mismatched_plants(paper_results: dict[int, 
         assert outcome.metrics is not None
         assert_quoted(text, outcome.metrics.residual_band, "model-based law on the mismatched plants: band")
     assert all(not o.metrics or math.isinf(t_conv(o)) for o in second.values() if "model f, b" in o.contender.needs)
-    feng, smc = sentence(r"in third order Feng's law converges \(t_conv\(1e-3\) = (\S+) s\) and so does the linear SMC \((\S+) s\)")
+    feng, smc = sentence(
+        r"in third order Feng's law converges \(t_conv\(1e-3\) = (\S+) s\) and so does the linear SMC \((\S+) s\)"
+    )
     assert_quoted(feng, t_conv(third["feng-2014"]), "feng-2014 on mismatch-3rd-order")
     assert_quoted(smc, t_conv(third["linear-smc"]), "linear-smc on mismatch-3rd-order")
     assert all(math.isinf(t_conv(third[label])) for label in ("linear-smc-sat", "super-twisting", "model-based (paper)"))
-    own_gain = sentence(r"K = 40, the model-based law converges \((\S+) s\) and so does Feng's \((\S+) s\); at K = 50 in "
-                        r"third order they take (\S+) s and (\S+) s")
+    own_gain = sentence(
+        r"K = 40, the model-based law converges \((\S+) s\) and so does Feng's \((\S+) s\); at K = 50 in "
+        r"third order they take (\S+) s and (\S+) s"
+    )
     k40, k50 = comparison(2, "mismatch-2nd-order"), comparison(4, "mismatch-3rd-order")
-    measured = (t_conv(k40["model-based, k+eta = 40"]), t_conv(k40["feng-2014"]), t_conv(k50["model-based, k+eta = 50"]), t_conv(k50["feng-2014"]))
+    measured = (
+        t_conv(k40["model-based, k+eta = 40"]),
+        t_conv(k40["feng-2014"]),
+        t_conv(k50["model-based, k+eta = 50"]),
+        t_conv(k50["feng-2014"]),
+    )
     for text, value in zip(own_gain, measured, strict=True):
         assert_quoted(text, value, "model-using laws at the model-free law's gain")
-    stops = sentence(r"k \+ eta = 3 diverges on the mismatched plant \(at (\S+) s\), and on the paper's own third-order "
-                     r"plant too \(at (\S+) s\)")
+    stops = sentence(
+        r"k \+ eta = 3 diverges on the mismatched plant \(at (\S+) s\), and on the paper's own third-order "
+        r"plant too \(at (\S+) s\)"
+    )
     for text, outcome in zip(stops, (second["model-free, k+eta = 3"], comparison(3)["model-free, k+eta = 3"]), strict=True):
         assert outcome.failure is not None
         assert_quoted(text, float(outcome.result.t[-1]), "model-free law at k + eta = 3: stopped")
@@ -251,3 +292,26 @@ def test_the_manipulator_torque_ratios(manipulator_outcomes: list) -> None:  # t
         ratios = smc / np.array(chattering[law])  # joint by joint
         assert_quoted(low, float(ratios.min()), f"{law}: least ratio")
         assert_quoted(high, float(ratios.max()), f"{law}: largest ratio")
+
+
+def test_the_manipulator_from_a_farther_start(tmp_path: Path) -> None:
+    """`fotsm run manipulator --controller decentralised-model-free --x0 3,2.5`: joint 1's t_conv."""
+    claims = sentence(r"the model-free law with these gains settles on joint 1 only at (\S+) s")
+    cli = sentence(r"--x0 3,2.5 # joint 1 settles at (\S+) s", "cli.md")
+    (outcome,) = run_manipulator(["decentralised-model-free"], tmp_path, x0=initial_state((3.0, 2.5)))
+    for quoted in claims + cli:
+        assert_quoted(quoted, outcome.joints[0].convergence_time, "the arm from q(0) = (3, 2.5): joint 1's t_conv")
+
+
+def test_the_outcome_of_the_sweep_how_to(tmp_path: Path) -> None:
+    """docs/sweeping.md's `my_sweep.toml`: how many converge, and where the two worst start."""
+    converged, total = sentence(r"Here (\d+) of the (\d+) trajectories converge; the two worst diverge", "sweeping.md")
+    x2 = sentence(r"Both start with x2 near 2 \((\S+) and (\S+)\) at the smallest gain, k \+ eta = (\d+):", "sweeping.md")
+    path = tmp_path / "my_sweep.toml"
+    path.write_text(toml_block("sweeping.md", 'name = "my sweep"'))
+    summary = run_sweep(prepare_sweep(path, tmp_path / "out"), InlineExecutor())
+    assert (summary["converged"], summary["trajectories"], summary["diverged"]) == (int(converged), int(total), 2)
+    worst = sorted((case["parameters"] for case in summary["worst_cases"][:2]), key=lambda p: p["system.x0_2"])
+    for quoted, parameters in zip(x2[:2], worst, strict=True):
+        assert_quoted(quoted, parameters["system.x0_2"], "a worst trajectory's x2(0)")
+        assert parameters["controller.k_eta"] == float(x2[2])
