@@ -18,9 +18,9 @@ from collections.abc import Callable
 import numpy as np
 
 import fotsm
-from fotsm.studies.manipulator import manipulator_experiment
 from fotsm.simulation.batch import BatchRun
 from fotsm.simulation.engine import PreparedRun
+from fotsm.studies.manipulator import manipulator_experiment
 
 REPEATS = 15
 BATCH = 8
@@ -55,7 +55,10 @@ def report(name: str, samples: int, off: float, on: float) -> None:
 
 
 def main() -> None:
-    for title, experiment in (("Case 2, Ts = 1e-4", fotsm.paper_case(2)), ("two-link arm, Ts = 1e-3", manipulator_experiment(T=10.0))):
+    for title, experiment in (
+        ("Case 2, Ts = 1e-4", fotsm.paper_case(2)),
+        ("two-link arm, Ts = 1e-3", manipulator_experiment(T=10.0)),
+    ):
         real = every_model(experiment)
         n = experiment.n_samples()
         print(f"{title}: {n} samples; {real.sensor.describe()}; {real.actuator.describe()}")
@@ -63,9 +66,14 @@ def main() -> None:
         report("engine (preallocated)", n, *alternating_best(engine_off.execute, engine_on.execute))
         starts = np.tile(experiment.x0, (BATCH, 1))
         batch_off, batch_on = BatchRun(experiment), BatchRun(real)
-        report(f"batch kernel ({BATCH} trajectories)", n * BATCH, *alternating_best(
-            lambda: batch_off.execute(starts), lambda: batch_on.execute(starts)  # noqa: B023
-        ))
+        report(
+            f"batch kernel ({BATCH} trajectories)",
+            n * BATCH,
+            *alternating_best(
+                lambda: batch_off.execute(starts),  # noqa: B023  (called within this iteration)
+                lambda: batch_on.execute(starts),  # noqa: B023
+            ),
+        )
 
 
 if __name__ == "__main__":

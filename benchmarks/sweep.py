@@ -102,7 +102,9 @@ def main() -> None:
         kernel = min(timed(lambda block=block: batch.execute(block))[0] for block in blocks) / 20
         kernel_cpu = min(timed(lambda block=block: batch.execute(block), time.thread_time)[0] for block in blocks) / 20
         reference = c_reference(samples, experiment.Ts)
-        fixed_wall, fixed_cpu, _ = command("sweep", str(sweep_file(folder, n, T=experiment.Ts, name="fixed")), "--out", str(folder / "fixed"))
+        fixed_wall, fixed_cpu, _ = command(
+            "sweep", str(sweep_file(folder, n, T=experiment.Ts, name="fixed")), "--out", str(folder / "fixed")
+        )
         threads_wall, threads_cpu, threads = command("sweep", str(source), "--out", str(folder / "threads"))
         inline_wall, inline_cpu, inline = command("sweep", str(source), "--workers", "0", "--out", str(folder / "inline"))
         here_threads, _ = timed(lambda: run_sweep(sweep, ThreadExecutor(cores)))
@@ -114,7 +116,9 @@ def main() -> None:
         used = "" if cpu is None else f"   CPU {cpu / seconds:4.2f} of {cores} cores"
         print(f"  {label:<52} {seconds:8.2f} s {1e9 * seconds / (count * samples):7.1f} ns/sample{used}")
 
-    print(f"Case 2, Ts = {experiment.Ts:g} s, T = {experiment.T:g} s ({samples} samples), x0 uniform in [-2, 2]^2: {n} trajectories")
+    print(
+        f"Case 2, Ts = {experiment.Ts:g} s, T = {experiment.T:g} s ({samples} samples), x0 uniform in [-2, 2]^2: {n} trajectories"
+    )
     print(f"  load average before {load_before[0]:.2f} / after {load_after[0]:.2f} on {cores} cores")
     if reference is None:
         print("  (no C compiler: the C loop is not measured)")
@@ -133,13 +137,19 @@ def main() -> None:
         print(f"  fotsm sweep --workers 0 / (C one core x {n})          {inline_wall / (reference[0] * n):8.2f} x")
         print(f"  batch kernel / C, per core                             {kernel / reference[0]:8.2f} x   (the command's bound)")
         free = fixed_cpu + (threads_cpu - fixed_cpu) / cores  # the fixed part serial, the rest spread over the cores
-        print(f"  fotsm sweep on free cores, from its CPU seconds        {free / budget:8.2f} x   "
-              f"({fixed_cpu:.1f} s fixed + {threads_cpu - fixed_cpu:.1f} s / {cores})")
+        print(
+            f"  fotsm sweep on free cores, from its CPU seconds        {free / budget:8.2f} x   "
+            f"({fixed_cpu:.1f} s fixed + {threads_cpu - fixed_cpu:.1f} s / {cores})"
+        )
         print(f"  batch kernel CPU / C, per core                         {kernel_cpu / reference[0]:8.2f} x")
-    print(f"  fotsm sweep / (batch kernel one core x {n} / {cores})     {threads_wall / (kernel * n / cores):8.2f} x   (1.0 = no overhead)")
+    print(
+        f"  fotsm sweep / (batch kernel one core x {n} / {cores})     {threads_wall / (kernel * n / cores):8.2f} x   (1.0 = no overhead)"
+    )
     print(f"  local Dask cluster / threads, both in this process      {here_dask / here_threads:8.2f} x")
-    print(f"  converged within 1e-3: {threads['converged']} of {n}; the same rows (results.csv bytes) from the threads, one chunk at a time "
-          f"and Dask: {all(rows == same[0] for rows in same)}; the same counts: {threads['converged'] == inline['converged'] == dask['converged']}")
+    print(
+        f"  converged within 1e-3: {threads['converged']} of {n}; the same rows (results.csv bytes) from the threads, one chunk at a time "
+        f"and Dask: {all(rows == same[0] for rows in same)}; the same counts: {threads['converged'] == inline['converged'] == dask['converged']}"
+    )
 
 
 if __name__ == "__main__":

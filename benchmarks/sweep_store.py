@@ -64,7 +64,11 @@ def child(source: Path, out: Path) -> None:
     total = time.perf_counter() - started
     loop = summary["run"]["wall_time"]
     size = sum(path.stat().st_size for path in (out / "chunks").iterdir())
-    print(json.dumps({"chunks": executor.seconds, "store": loop - executor.seconds, "summary": total - loop, "total": total, "bytes": size}))
+    print(
+        json.dumps(
+            {"chunks": executor.seconds, "store": loop - executor.seconds, "summary": total - loop, "total": total, "bytes": size}
+        )
+    )
 
 
 def measure(folder: Path, n: int) -> dict[str, Any]:
@@ -73,7 +77,9 @@ def measure(folder: Path, n: int) -> dict[str, Any]:
     environment = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
     process = subprocess.Popen(
         [sys.executable, __file__, "--child", str(source), str(folder / f"out_{n}")],
-        env=environment, stdout=subprocess.PIPE, text=True,
+        env=environment,
+        stdout=subprocess.PIPE,
+        text=True,
     )
     assert process.stdout is not None
     output = process.stdout.read()
@@ -92,22 +98,30 @@ def main() -> None:
     if arguments.child:
         child(*arguments.child)
         return
-    print(f"Case 2 at Ts = 1e-3, T = 0.01 s (11 samples a trajectory), one chunk at a time; load average {os.getloadavg()[0]:.2f}")
-    print(f"  {'rows':>11} {'peak memory':>12} {'s per million rows:':>20} {'chunks':>7} {'store':>7} {'summary':>8} {'whole':>7} {'on disk':>10}")
+    print(
+        f"Case 2 at Ts = 1e-3, T = 0.01 s (11 samples a trajectory), one chunk at a time; load average {os.getloadavg()[0]:.2f}"
+    )
+    print(
+        f"  {'rows':>11} {'peak memory':>12} {'s per million rows:':>20} {'chunks':>7} {'store':>7} {'summary':>8} {'whole':>7} {'on disk':>10}"
+    )
     sizes, peaks = [], []
     with tempfile.TemporaryDirectory() as scratch:
         for n in arguments.sizes:
             found = measure(Path(scratch), n)
             per = 1e6 / n
-            print(f"  {n:>11,} {found['peak'] / 1e6:>9.0f} MB {'':>20} {found['chunks'] * per:>7.2f} {found['store'] * per:>7.2f} "
-                  f"{found['summary'] * per:>8.2f} {found['total'] * per:>7.2f} {found['bytes'] / 1e6:>7.0f} MB")
+            print(
+                f"  {n:>11,} {found['peak'] / 1e6:>9.0f} MB {'':>20} {found['chunks'] * per:>7.2f} {found['store'] * per:>7.2f} "
+                f"{found['summary'] * per:>8.2f} {found['total'] * per:>7.2f} {found['bytes'] / 1e6:>7.0f} MB"
+            )
             sizes.append(n)
             peaks.append(found["peak"])
     large = [(n, peak) for n, peak in zip(sizes, peaks, strict=True) if n >= 1_000_000]
     if len(large) > 1:  # below COLLECT rows a column is ranked whole: the counters start above it
         slope, intercept = np.polyfit(*zip(*large, strict=True), 1)
-        print(f"  peak memory from 1e6 rows on, fitted as {intercept / 1e6:.0f} MB + {slope * 1e7 / 1e6:.1f} MB per 1e7 rows: "
-              f"{(intercept + slope * 1e8) / 1e6:.0f} MB at 1e8 (goal <= 500 MB)")
+        print(
+            f"  peak memory from 1e6 rows on, fitted as {intercept / 1e6:.0f} MB + {slope * 1e7 / 1e6:.1f} MB per 1e7 rows: "
+            f"{(intercept + slope * 1e8) / 1e6:.0f} MB at 1e8 (goal <= 500 MB)"
+        )
     print(f"  load average after {os.getloadavg()[0]:.2f}")
 
 

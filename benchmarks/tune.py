@@ -45,7 +45,7 @@ def trials_per_second(executor: InlineExecutor | DaskExecutor, trials: int, fold
 def _cpu(executor: InlineExecutor | DaskExecutor) -> float:
     if isinstance(executor, InlineExecutor):
         return time.process_time()
-    return sum(executor.client.run(lambda: time.process_time()).values())
+    return sum(executor.client.run(time.process_time).values())
 
 
 def main() -> None:
@@ -60,7 +60,9 @@ def main() -> None:
         problem.metrics(design)
         best = min(_timed(lambda: problem.metrics(design)) for _ in range(5))
         samples = problem.n_scenarios * problem.study.batch.n_samples
-        print(f"one candidate: {problem.n_scenarios} scenarios x {problem.study.batch.n_samples} samples in {best * 1e3:.1f} ms ({samples / best / 1e6:.2f} M samples/s)")
+        print(
+            f"one candidate: {problem.n_scenarios} scenarios x {problem.study.batch.n_samples} samples in {best * 1e3:.1f} ms ({samples / best / 1e6:.2f} M samples/s)"
+        )
         inline, inline_cores = trials_per_second(InlineExecutor(), trials, Path(folder) / "inline")
         print(f"in this process: {inline:.2f} trials/s ({inline_cores:.2f} cores used)")
         warm = DaskExecutor(workers=2)

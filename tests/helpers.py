@@ -53,7 +53,12 @@ def stored_row(result: fotsm.SimulationResult, tol: float) -> list[float]:
     """What `BatchRun.execute` gives for the run, measured by `summarize` on the stored result."""
     m = summarize(result, (tol,))
     return [
-        Status.OK, m.convergence_time(tol), m.residual_band, m.total_variation_rate, m.max_abs_u, float(result.t[-1]),
+        Status.OK,
+        m.convergence_time(tol),
+        m.residual_band,
+        m.total_variation_rate,
+        m.max_abs_u,
+        float(result.t[-1]),
         m.control_energy,
     ]
 

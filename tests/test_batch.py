@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from helpers import same_row, stored_row
 
 import fotsm
 from fotsm.errors import ConfigurationError, DivergenceError
@@ -16,6 +15,7 @@ from fotsm.simulation.batch import (
     T_END,
     BatchRun,
 )
+from helpers import same_row, stored_row
 
 
 def reference_row(experiment: fotsm.Experiment, tol: float) -> list[float]:

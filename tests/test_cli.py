@@ -7,18 +7,22 @@ from pathlib import Path
 
 import pytest
 import typer
-from helpers import fotsm_cli
 
 from fotsm._version import __version__
 from fotsm.cli.app import OUT_PARAMETER
 from fotsm.cli.errors import run_command_line
 from fotsm.cli.main import app
+from helpers import fotsm_cli
 
 
 def fotsm(*arguments: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-c", "from fotsm.cli.main import main; main()", *arguments],
-        capture_output=True, text=True, cwd=cwd, timeout=600,
+        check=False,
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=600,
     )
 
 
@@ -30,7 +34,9 @@ def test_reproduce_one_case_writes_its_figures_report_and_json(tmp_path: Path) -
     assert record["claim_holds"] is True and record["t_conv_1e-3"] < 1.8
     assert {"t_conv_1e-2", "max_abs_u", "chattering", "claim"} <= set(record)
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "fig05_case1_states.png", "fig06_case1_control.png", "report.md",
+        "fig05_case1_states.png",
+        "fig06_case1_control.png",
+        "report.md",
     ]
     report = (tmp_path / "report.md").read_text()
     assert "Choices the paper leaves open" in report and "| 1 | model-based |" in report
@@ -119,8 +125,14 @@ def test_an_operating_system_error_while_a_command_runs_is_one_line(capsys, monk
     ("arguments", "line"),
     [
         (("reproduce", "--case", "5"), "error: Invalid value for '--case': Input should be less than or equal to 4; got 5"),
-        (("reproduce", "--Ts", "abc"), "error: Invalid value for '--Ts': Input should be a valid number, unable to parse string as a number; got 'abc'"),
-        (("sweep", "x.toml", "--workers", "-1"), "error: Invalid value for '--workers': Input should be greater than or equal to 0; got -1"),
+        (
+            ("reproduce", "--Ts", "abc"),
+            "error: Invalid value for '--Ts': Input should be a valid number, unable to parse string as a number; got 'abc'",
+        ),
+        (
+            ("sweep", "x.toml", "--workers", "-1"),
+            "error: Invalid value for '--workers': Input should be greater than or equal to 0; got -1",
+        ),
     ],
 )
 def test_option_errors_name_the_refused_value(arguments: tuple[str, ...], line: str, capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
@@ -138,6 +150,7 @@ def test_version_and_short_help(capsys, monkeypatch) -> None:  # type: ignore[no
 
 # --- streams, warnings, and what a run owns --------------------------------------------------
 
+
 def test_results_go_to_stdout_unwrapped_and_notes_to_stderr(tmp_path: Path) -> None:
     out = tmp_path / "a folder with a name long enough that a line naming it passes eighty columns"
     out.mkdir()
@@ -149,7 +162,9 @@ def test_results_go_to_stdout_unwrapped_and_notes_to_stderr(tmp_path: Path) -> N
     assert len(verdict) == 1 and verdict[0].startswith("Case 1 (model-based): claim holds: ")
     assert f"figures and report: {out / 'report.md'}" in run.stderr.splitlines()
     assert not stale.exists() and sorted(p.name for p in out.iterdir()) == [
-        "fig05_case1_states.png", "fig06_case1_control.png", "report.md",
+        "fig05_case1_states.png",
+        "fig06_case1_control.png",
+        "report.md",
     ]
 
 
@@ -170,4 +185,6 @@ def test_a_run_too_large_to_hold_is_refused_in_one_line(tmp_path: Path, capsys, 
     source.write_text(text.replace("Ts = 1e-4", "Ts = 1e-9").replace("T = 10.0", "T = 1e6"))
     code, out, err = fotsm_cli(capsys, monkeypatch, "run", str(source), "--out", str(tmp_path / "out"))
     assert code == 2 and out == "" and len(err.splitlines()) == 1
-    assert err.startswith("error: a run of T = 1e+06 s at Ts = 1e-09 s stores 1e+15 samples") and "or a sweep (fotsm sweep)" in err
+    assert (
+        err.startswith("error: a run of T = 1e+06 s at Ts = 1e-09 s stores 1e+15 samples") and "or a sweep (fotsm sweep)" in err
+    )

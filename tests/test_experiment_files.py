@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import CASE2_FILE, fotsm_cli
 
 import fotsm
 from fotsm.errors import ConfigurationError
@@ -16,6 +15,7 @@ from fotsm.files.experiment_file import build_experiment, parse_config
 from fotsm.metrics import summarize
 from fotsm.studies.reproduce import TOLERANCES
 from fotsm.studies.run_file import run_experiment_file
+from helpers import CASE2_FILE, fotsm_cli
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -76,21 +76,37 @@ def test_toml_written_by_fotsm_reads_back() -> None:
 BAD_FILES = [
     ("", "system is required"),
     ("[system\norder = 2", "not valid TOML"),
-    (SMALL + "\n[bogus]\nx = 1\n", "unknown field 'bogus'; allowed: name, description, system, controller, network, simulation, metrics, sensor, actuator, sweep"),
-    (SMALL.replace("order = 2", "order = 2\nmass = 3"), "system: unknown field 'mass'; allowed: builtin, order, f, d, b, x0, parameters"),
+    (
+        SMALL + "\n[bogus]\nx = 1\n",
+        "unknown field 'bogus'; allowed: name, description, system, controller, network, simulation, metrics, sensor, actuator, sweep",
+    ),
+    (
+        SMALL.replace("order = 2", "order = 2\nmass = 3"),
+        "system: unknown field 'mass'; allowed: builtin, order, f, d, b, x0, parameters",
+    ),
     (SMALL.replace("Ts = 1e-3", "Ts = -1e-3"), "simulation.Ts must be greater than 0; got -0.001"),
     (SMALL.replace("Ts = 1e-3", 'Ts = "fast"'), "simulation.Ts must be a valid number; got 'fast'"),
     (SMALL.replace("T = 3.0", "T = inf"), "simulation.T must be a finite number; got inf"),
     (SMALL.replace("x0 = [1.0, 0.0]", "x0 = [1.0]"), "system: x0 = [1.0] has 1 entries; order = 2 needs 2"),
     (SMALL.replace('kind = "model-free"', 'kind = "pid"'), "controller: controller kind must be one of"),
     (SMALL.replace("chi = 5", "chi = 5\nkp = 2"), "controller: unknown parameter(s) kp for controller 'model-free'"),
-    (SMALL.replace("chi = 5", "chi = 5\nTs = 0.1"), "controller.Ts is not a controller parameter: the sample period is [simulation] Ts"),
+    (
+        SMALL.replace("chi = 5", "chi = 5\nTs = 0.1"),
+        "controller.Ts is not a controller parameter: the sample period is [simulation] Ts",
+    ),
     (SMALL.replace("beta = [10, 7]", "beta = [10, -7]"), "is not Hurwitz"),
-    (SMALL.replace('f = "x2**3"', "f = \"__import__('os').system('echo hi')\""), "system.f = \"__import__('os').system('echo hi')\" is not allowed"),
+    (
+        SMALL.replace('f = "x2**3"', "f = \"__import__('os').system('echo hi')\""),
+        "system.f = \"__import__('os').system('echo hi')\" is not allowed",
+    ),
     (SMALL.replace('f = "x2**3"', 'f = "x2.__class__"'), "system.f = 'x2.__class__' is not allowed: attributes"),
     (SMALL.replace("amplitude = 0.1", "amplitude = 0.1\nunused = 2"), "system.parameters.unused is not used by f, d or b"),
-    (SMALL.replace('order = 2\nf = "x2**3"\nd = "amplitude*sin(frequency*t)"\nb = 1\n', 'builtin = "pendulum"\n').replace("[system.parameters]\namplitude = 0.1\nfrequency = 20.0\n", ""),
-     "system.builtin: builtin plant must be one of"),
+    (
+        SMALL.replace('order = 2\nf = "x2**3"\nd = "amplitude*sin(frequency*t)"\nb = 1\n', 'builtin = "pendulum"\n').replace(
+            "[system.parameters]\namplitude = 0.1\nfrequency = 20.0\n", ""
+        ),
+        "system.builtin: builtin plant must be one of",
+    ),
 ]
 
 
@@ -105,7 +121,13 @@ def test_a_bad_file_gives_one_line_exit_2_and_no_results(text: str, message: str
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize(("target", "message"), [("missing.toml", "no experiment file 'missing.toml'"), ("case.yaml", "TARGET must be an experiment file (.toml) or one of manipulator")])
+@pytest.mark.parametrize(
+    ("target", "message"),
+    [
+        ("missing.toml", "no experiment file 'missing.toml'"),
+        ("case.yaml", "TARGET must be an experiment file (.toml) or one of manipulator"),
+    ],
+)
 def test_a_missing_or_foreign_target_is_refused(target: str, message: str, capsys, monkeypatch) -> None:
     code, _, err = fotsm_cli(capsys, monkeypatch, "run", target)
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
@@ -126,7 +148,7 @@ def test_fotsm_run_json_and_a_run_that_stops_early(tmp_path: Path, capsys, monke
 
 
 def test_parse_errors_are_configuration_errors() -> None:
-    with pytest.raises(ConfigurationError, match="^sweep.system.x0: cannot sample uniform on \\[3, 2\\]"):
+    with pytest.raises(ConfigurationError, match=r"^sweep\.system\.x0: cannot sample uniform on \[3, 2\]"):
         parse_config(SMALL + '[sweep]\ntrajectories = 4\n[sweep.system.x0]\ndistribution = "uniform"\nlow = 3\nhigh = 2\n')
 
 

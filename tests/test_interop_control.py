@@ -43,9 +43,7 @@ def test_the_continuous_plant_is_the_plants_right_hand_side() -> None:
     assert system.isctime() and system.state_labels == ["x1", "x2"] and system.input_labels == ["u"]
     np.testing.assert_array_equal(system.dynamics(0.3, [0.5, -0.2], [1.5]), plant.dynamics(0.3, [0.5, -0.2], 1.5))
     times = np.linspace(0.0, 1.0, 11)
-    response = control.input_output_response(
-        system, times, 0.5, [1.0, 0.0], solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-12}
-    )
+    response = control.input_output_response(system, times, 0.5, [1.0, 0.0], solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-12})
     x = np.array([1.0, 0.0])
     for k in range(100):
         x = plant.integrate(k * 0.01, x, 0.5, 0.01, substeps=4)
@@ -82,7 +80,7 @@ def test_the_loops_inputs_add_an_input_disturbance_and_measurement_noise() -> No
     x = experiment.x0.copy()
     for k, t in enumerate(times):
         np.testing.assert_allclose(response.states[:2, k], x, rtol=0, atol=1e-12)
-        u = controller.step(t, x + [noise[k], 0.0])
+        u = controller.step(t, [*x, noise[k], 0.0])
         x = plant.integrate(t, x, u + 0.5, 1e-3)
 
 
@@ -105,14 +103,24 @@ def integral_feedback_law(t, z, params, state, work, u, log):  # type: ignore[no
 
 class TwoInputPlant(fotsm.Plant):
     def __init__(self) -> None:
-        super().__init__(rhs=two_input_rhs, params=np.zeros(0), state_names=["p", "v"], input_names=["thrust", "torque"], name="two-input")
+        super().__init__(
+            rhs=two_input_rhs, params=np.zeros(0), state_names=["p", "v"], input_names=["thrust", "torque"], name="two-input"
+        )
 
 
 class IntegralFeedback(SampledController):
     def __init__(self, Ts: float) -> None:
         parts = LawParts(
-            law=integral_feedback_law, params=np.array([Ts, 2.0, 3.0]), initial_state=np.array([0.0]), work_size=0,
-            log_names=("s",), n_inputs=2, prepare=None, prepare_params=np.zeros(0), z_size=2, state_names=("integral",),
+            law=integral_feedback_law,
+            params=np.array([Ts, 2.0, 3.0]),
+            initial_state=np.array([0.0]),
+            work_size=0,
+            log_names=("s",),
+            n_inputs=2,
+            prepare=None,
+            prepare_params=np.zeros(0),
+            z_size=2,
+            state_names=("integral",),
         )
         super().__init__(Ts=Ts, n_states=2, parts=parts, config={"Ts": Ts})
 

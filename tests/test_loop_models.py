@@ -3,6 +3,7 @@ sample by sample; all off, the ideal loop bit for bit."""
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,11 @@ from helpers import CASE2_FILE, fotsm_cli
 RANDOM123 = [
     ((0, 0, 0, 0), (0, 0), (0x6627E8D5, 0xE169C58D, 0xBC57AC4C, 0x9B00DBD8)),
     ((0xFFFFFFFF,) * 4, (0xFFFFFFFF,) * 2, (0x408F276D, 0x41C83B0E, 0xA20BC7C6, 0x6D5451FD)),
-    ((0x243F6A88, 0x85A308D3, 0x13198A2E, 0x03707344), (0xA4093822, 0x299F31D0), (0xD16CFE09, 0x94FDCCEB, 0x5001E420, 0x24126EA1)),
+    (
+        (0x243F6A88, 0x85A308D3, 0x13198A2E, 0x03707344),
+        (0xA4093822, 0x299F31D0),
+        (0xD16CFE09, 0x94FDCCEB, 0x5001E420, 0x24126EA1),
+    ),
 ]
 
 
@@ -178,7 +183,7 @@ def test_the_residual_band_grows_with_the_noise() -> None:
         rows = batch.execute(starts, sensor_params=fotsm.SensorModel(noise_std=std).packed(2)[None, :])
         assert np.all(rows[:, STATUS] == 0)
         bands.append(np.median(rows[:, BAND]))
-    assert all(later > 1.2 * earlier for earlier, later in zip(bands, bands[1:], strict=False))
+    assert all(later > 1.2 * earlier for earlier, later in itertools.pairwise(bands))
     assert bands[-1] > 10 * bands[0]
 
 
@@ -206,11 +211,17 @@ def test_the_manipulator_takes_models_per_joint() -> None:
         (lambda: fotsm.SensorModel(resolution=0), r"sensor.resolution must be > 0; got 0"),
         (lambda: fotsm.SensorModel(noise_std=1, noise_half_width=1), r"give noise_std \(Gaussian\) or noise_half_width"),
         (lambda: fotsm.ActuatorModel(u_max=0), r"actuator.u_max must be > 0; got 0"),
-        (lambda: fotsm.ActuatorModel(u_min=2, u_max=1), r"actuator limits must be ordered u_min < u_max; got u_min = 2., u_max = 1."),
+        (
+            lambda: fotsm.ActuatorModel(u_min=2, u_max=1),
+            r"actuator limits must be ordered u_min < u_max; got u_min = 2., u_max = 1.",
+        ),
         (lambda: fotsm.ActuatorModel(resolution=-1e-3), r"actuator.resolution must be > 0; got -0.001"),
         (lambda: fotsm.ActuatorModel(time_constant=-1), r"actuator.time_constant must be >= 0; got -1"),
         (lambda: fotsm.ActuatorModel(rate_limit=0), r"actuator.rate_limit must be > 0; got 0"),
-        (lambda: case2(sensor=fotsm.SensorModel(resolution=[1, 2, 3])), r"sensor.resolution has 3 entries; the plant has 2 states"),
+        (
+            lambda: case2(sensor=fotsm.SensorModel(resolution=[1, 2, 3])),
+            r"sensor.resolution has 3 entries; the plant has 2 states",
+        ),
         (lambda: LevantDifferentiator(10.0, 0), "derivative.order must be an integer >= 1; got 0"),
         (lambda: LevantDifferentiator(-1.0), "derivative.lipschitz must be > 0; got -1"),
         (lambda: LevantDifferentiator(1.0, 6), "derivative.order = 6 has no default gains"),
@@ -238,7 +249,10 @@ def test_bad_loop_models_and_options_are_refused_in_one_line(make, message: str)
         ("[actuator]\nrate_limit = -5.0", "actuator.rate_limit must be > 0; got -5"),
         ("[actuator]\ntime_constant = -0.1", "actuator.time_constant must be >= 0; got -0.1"),
         ("[sensor]\ngain = 2.0", "sensor: unknown field 'gain'"),
-        (CASE2_FILE.replace("chi = 5", "chi = 5\n" + 'derivative = "levant"\nlevant_lipschitz = 100.0\nlevant_order = 0'), "derivative.order must be an integer >= 1; got 0"),
+        (
+            CASE2_FILE.replace("chi = 5", "chi = 5\n" + 'derivative = "levant"\nlevant_lipschitz = 100.0\nlevant_order = 0'),
+            "derivative.order must be an integer >= 1; got 0",
+        ),
         (CASE2_FILE.replace("chi = 5", "chi = 5\n" + "regularization = -0.01"), "regularization must be > 0; got -0.01"),
         (CASE2_FILE.replace("chi = 5", "chi = 5\n" + 'derivative = "levant"'), "derivative = 'levant' needs levant_lipschitz"),
         (CASE2_FILE.replace("chi = 5", "chi = 5\n" + "u_max = 3.0"), "u_max need anti_windup = 'clamping' or 'back-calculation'"),
@@ -258,8 +272,8 @@ def test_a_file_with_loop_models_runs_and_sweeps_them(tmp_path: Path) -> None:
 
     text = CASE2_FILE + (
         "[sensor]\nnoise_std = 1e-4\nseed = 3\n[actuator]\nu_max = 8.0\n"
-        "[sweep]\ntrajectories = 6\n[sweep.sensor.noise_std]\ndistribution = \"grid\"\nvalues = [1e-5, 1e-3]\n"
-        "[sweep.actuator.u_max]\ndistribution = \"grid\"\nvalues = [4.0, 8.0, 0.0]\n"
+        '[sweep]\ntrajectories = 6\n[sweep.sensor.noise_std]\ndistribution = "grid"\nvalues = [1e-5, 1e-3]\n'
+        '[sweep.actuator.u_max]\ndistribution = "grid"\nvalues = [4.0, 8.0, 0.0]\n'
     )
     study = Study(parse_config(text))
     chunk = study.run_chunk(0)

@@ -34,9 +34,12 @@ HALF_OF_M2 = PayloadChange(0.75, 5.0)  # 50% of m2 = 1.5 kg, at t = 5 s
 def runs() -> dict[tuple[str, float, bool], tuple[fotsm.SimulationResult, tuple]]:
     """Each (controller, model scale, payload change) run once: 10 s at Ts = 1e-3."""
     cases = [
-        ("decentralised-model-free", 1.0, False), ("decentralised-model-free", 1.0, True),
-        ("multi-joint-model-based", 0.7, False), ("multi-joint-model-based", 1.3, False),
-        ("joint-linear-smc", 1.0, False), ("computed-torque-pd", 1.0, False),
+        ("decentralised-model-free", 1.0, False),
+        ("decentralised-model-free", 1.0, True),
+        ("multi-joint-model-based", 0.7, False),
+        ("multi-joint-model-based", 1.3, False),
+        ("joint-linear-smc", 1.0, False),
+        ("computed-torque-pd", 1.0, False),
     ]
     out = {}
     for name, scale, change in cases:
@@ -142,8 +145,11 @@ class TwoTripleIntegrators(fotsm.Plant):
             dx[5] = 0.5 * u[1] - 0.1 * x[3]
 
         super().__init__(
-            rhs=try_compile(rhs, RHS_SIGNATURE, "triple integrators"), params=np.zeros(0),
-            state_names=["q1", "q2", "dq1", "dq2", "ddq1", "ddq2"], input_names=["u1", "u2"], name="two triple integrators",
+            rhs=try_compile(rhs, RHS_SIGNATURE, "triple integrators"),
+            params=np.zeros(0),
+            state_names=["q1", "q2", "dq1", "dq2", "ddq1", "ddq2"],
+            input_names=["u1", "u2"],
+            name="two triple integrators",
         )
 
 
@@ -173,18 +179,27 @@ def test_the_joint_controllers_are_registered_with_what_they_need() -> None:
     assert "nominal model M, C, G, F" not in REGISTRY["decentralised-model-free"].needs
 
 
-@pytest.mark.parametrize(("name", "params", "message"), [
-    ("joint-linear-smc", {"lam": 5, "k": 5}, "needs reference"),
-    ("joint-linear-smc", {"reference": "feng-2003", "lam": 5, "k": 5}, "reference must be one of feng-2002"),
-    ("joint-linear-smc", {"reference": {"kind": "spline"}, "lam": 5, "k": 5}, "reference kind must be one of"),
-    ("joint-linear-smc", {"reference": "feng-2002", "lam": [1, 2, 3], "k": 5}, "lam must be one value or 2"),
-    ("joint-linear-smc", {"reference": "feng-2002", "lam": 5, "k": -5}, "k must be > 0; got -5"),
-    ("computed-torque-pd", {"reference": "feng-2002", "kp": 1, "kd": 1, "model_scale": 0}, "factor must be > 0"),
-    ("decentralised-model-free", {"reference": "feng-2002", "alpha": 0.8, "beta": [1, 3, 3], "k_eta": 1, "gamma": 1, "chi": 1},
-     "need a manifold of order 2"),
-    ("decentralised-model-free", {"reference": SignalVector.zeros(3), "alpha": 0.8, "beta": [10, 7], "k_eta": 1, "gamma": 1, "chi": 1},
-     "the reference has 3 components but the plant has 2 joints"),
-])
+@pytest.mark.parametrize(
+    ("name", "params", "message"),
+    [
+        ("joint-linear-smc", {"lam": 5, "k": 5}, "needs reference"),
+        ("joint-linear-smc", {"reference": "feng-2003", "lam": 5, "k": 5}, "reference must be one of feng-2002"),
+        ("joint-linear-smc", {"reference": {"kind": "spline"}, "lam": 5, "k": 5}, "reference kind must be one of"),
+        ("joint-linear-smc", {"reference": "feng-2002", "lam": [1, 2, 3], "k": 5}, "lam must be one value or 2"),
+        ("joint-linear-smc", {"reference": "feng-2002", "lam": 5, "k": -5}, "k must be > 0; got -5"),
+        ("computed-torque-pd", {"reference": "feng-2002", "kp": 1, "kd": 1, "model_scale": 0}, "factor must be > 0"),
+        (
+            "decentralised-model-free",
+            {"reference": "feng-2002", "alpha": 0.8, "beta": [1, 3, 3], "k_eta": 1, "gamma": 1, "chi": 1},
+            "need a manifold of order 2",
+        ),
+        (
+            "decentralised-model-free",
+            {"reference": SignalVector.zeros(3), "alpha": 0.8, "beta": [10, 7], "k_eta": 1, "gamma": 1, "chi": 1},
+            "the reference has 3 components but the plant has 2 joints",
+        ),
+    ],
+)
 def test_bad_joint_controller_parameters_are_named(name: str, params: dict, message: str) -> None:
     from fotsm.catalog.plants import builtin_plant
 
@@ -199,14 +214,27 @@ def test_a_model_based_controller_refuses_a_plant_without_a_manipulator_model() 
 
 def fotsm_cli(*arguments: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-c", "from fotsm.cli.main import main; main()", *arguments], capture_output=True, text=True, timeout=600
+        [sys.executable, "-c", "from fotsm.cli.main import main; main()", *arguments],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
     )
 
 
 def test_run_manipulator_writes_figures_report_and_json(tmp_path: Path) -> None:
     run = fotsm_cli(
-        "run", "manipulator", "--controller", "decentralised-model-free", "--controller", "joint-linear-smc",
-        "--payload-change", "0.75@5", "--out", str(tmp_path), "--json",
+        "run",
+        "manipulator",
+        "--controller",
+        "decentralised-model-free",
+        "--controller",
+        "joint-linear-smc",
+        "--payload-change",
+        "0.75@5",
+        "--out",
+        str(tmp_path),
+        "--json",
     )
     assert run.returncode == 0, run.stderr
     record = json.loads(run.stdout)
@@ -218,20 +246,25 @@ def test_run_manipulator_writes_figures_report_and_json(tmp_path: Path) -> None:
         assert {"rms_error", "convergence_time", "chattering", "max_torque"} <= set(joint)
         assert joint["chattering"] < 0.01 * baseline["chattering"]
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "manipulator_decentralised-model-free.png", "manipulator_joint-linear-smc.png", "report.md",
+        "manipulator_decentralised-model-free.png",
+        "manipulator_joint-linear-smc.png",
+        "report.md",
     ]
     assert "| decentralised-model-free | 1 |" in (tmp_path / "report.md").read_text()
 
 
-@pytest.mark.parametrize(("arguments", "message"), [
-    (("run", "pendulum"), "TARGET must be an experiment file (.toml) or one of manipulator; got 'pendulum'"),
-    (("run", "manipulator", "--controller", "pid"), "--controller must be one of decentralised-model-free"),
-    (("run", "manipulator", "--payload-change", "heavy"), "--payload-change must be KG@T"),
-    (("run", "manipulator", "--payload-change", "-1@5"), "--payload-change must be KG@T"),
-    (("run", "manipulator", "--Ts", "0"), "--Ts must be > 0; got 0"),
-    (("run", "manipulator", "--Ts", "1", "--T", "0.5"), "--T must be at least one sample period --Ts = 1; got 0.5"),
-    (("run", "manipulator", "--model-scale", "-0.7"), "--model-scale must be > 0; got -0.7"),
-])
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (("run", "pendulum"), "TARGET must be an experiment file (.toml) or one of manipulator; got 'pendulum'"),
+        (("run", "manipulator", "--controller", "pid"), "--controller must be one of decentralised-model-free"),
+        (("run", "manipulator", "--payload-change", "heavy"), "--payload-change must be KG@T"),
+        (("run", "manipulator", "--payload-change", "-1@5"), "--payload-change must be KG@T"),
+        (("run", "manipulator", "--Ts", "0"), "--Ts must be > 0; got 0"),
+        (("run", "manipulator", "--Ts", "1", "--T", "0.5"), "--T must be at least one sample period --Ts = 1; got 0.5"),
+        (("run", "manipulator", "--model-scale", "-0.7"), "--model-scale must be > 0; got -0.7"),
+    ],
+)
 def test_bad_run_arguments_print_one_line_and_exit_2(arguments: tuple[str, ...], message: str) -> None:
     run = fotsm_cli(*arguments)
     assert run.returncode == 2 and run.stdout == ""
@@ -263,7 +296,10 @@ def test_manipulator_options_are_refused_for_an_experiment_file(tmp_path) -> Non
     source.write_text("")
     run = subprocess.run(
         [sys.executable, "-c", "from fotsm.cli.main import main; main()", "run", str(source), "--payload-change", "1@2"],
-        capture_output=True, text=True, timeout=300,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
     )
     assert run.returncode == 2
     assert run.stderr.strip() == "error: --payload-change applies only to the built-in manipulator experiment, not to a file"
@@ -273,13 +309,25 @@ def test_run_manipulator_from_another_start_owns_its_folder(tmp_path: Path) -> N
     stale = tmp_path / "manipulator_joint-linear-smc.png"
     stale.write_bytes(b"from an earlier run of every controller")
     run = fotsm_cli(
-        "run", "manipulator", "--controller", "decentralised-model-free", "--x0", "3,2.5", "--T", "5", "--out", str(tmp_path), "--json",
+        "run",
+        "manipulator",
+        "--controller",
+        "decentralised-model-free",
+        "--x0",
+        "3,2.5",
+        "--T",
+        "5",
+        "--out",
+        str(tmp_path),
+        "--json",
     )
     assert run.returncode == 0, run.stderr
     record = json.loads(run.stdout)
     assert record["x0"] == [3.0, 2.5, 0.0, 0.0]
     first, second = record["controllers"][0]["joints"]
-    assert 2.3 < first["convergence_time"] < 2.6 and second["convergence_time"] < first["convergence_time"]  # docs/claims.md: 2.46 s
+    assert (
+        2.3 < first["convergence_time"] < 2.6 and second["convergence_time"] < first["convergence_time"]
+    )  # docs/claims.md: 2.46 s
     assert sorted(p.name for p in tmp_path.iterdir()) == ["manipulator_decentralised-model-free.png", "report.md"]
     assert "q(0) = (3, 2.5) rad at rest" in (tmp_path / "report.md").read_text()
 
@@ -287,5 +335,7 @@ def test_run_manipulator_from_another_start_owns_its_folder(tmp_path: Path) -> N
 def test_the_initial_state_is_angles_or_angles_and_velocities() -> None:
     assert initial_state([3, 2.5]) == (3.0, 2.5, 0.0, 0.0)
     assert initial_state([3, 2.5, 0.1, -0.1]) == (3.0, 2.5, 0.1, -0.1)
-    with pytest.raises(ConfigurationError, match=r"x0 must give the 2 joint angles \(at rest\) or the 2 angles and 2 velocities; got 3 values"):
+    with pytest.raises(
+        ConfigurationError, match=r"x0 must give the 2 joint angles \(at rest\) or the 2 angles and 2 velocities; got 3 values"
+    ):
         initial_state([1, 2, 3])

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import fotsm_cli, same_row, stored_row
 
 import fotsm
 from fotsm.catalog.controllers import build_controller
@@ -23,6 +22,7 @@ from fotsm.simulation import batch
 from fotsm.simulation.batch import BatchRun
 from fotsm.studies.manipulator import TOLERANCE, manipulator_experiment, run_one
 from fotsm.systems.paper import paper_plant
+from helpers import fotsm_cli, same_row, stored_row
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "manipulator_2link.toml"
 
@@ -89,7 +89,9 @@ def test_reached_needs_the_dwell_at_the_end_of_the_run() -> None:
 
 
 def test_the_manipulator_file_and_the_manipulator_study_give_one_answer_per_joint(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     code, out, _ = fotsm_cli(capsys, monkeypatch, "run", str(EXAMPLE), "--out", str(tmp_path / "file"), "--json")
     metrics = json.loads(out)["metrics"]

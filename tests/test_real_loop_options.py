@@ -120,8 +120,13 @@ def test_controller_files_hold_the_options(tmp_path: Path) -> None:
 
 def test_an_experiment_file_gives_the_options(tmp_path: Path, capsys, monkeypatch) -> None:
     path = tmp_path / "options.toml"
-    path.write_text(CASE2_FILE.replace("chi = 5", 'chi = 5\nregularization = 1e-3\nderivative = "levant"\nlevant_lipschitz = 1000.0\n'
-                                       'levant_order = 1\nanti_windup = "clamping"\nu_max = 6.0'))
+    path.write_text(
+        CASE2_FILE.replace(
+            "chi = 5",
+            'chi = 5\nregularization = 1e-3\nderivative = "levant"\nlevant_lipschitz = 1000.0\n'
+            'levant_order = 1\nanti_windup = "clamping"\nu_max = 6.0',
+        )
+    )
     code, out, err = fotsm_cli(capsys, monkeypatch, "run", str(path), "--json", "--out", str(tmp_path / "out"))
     assert code == 0, err
     metrics = json.loads(out)["metrics"]

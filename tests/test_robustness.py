@@ -11,13 +11,17 @@ import pytest
 
 from fotsm.controllers.derivative import BackwardDifference, LevantDifferentiator
 from fotsm.studies.robustness import Grid, Robustness, robustness, write_robustness
+from helpers import fotsm_cli
 
 #: A small grid, so that the test runs in seconds.
 GRID = Grid(
-    noise_stds=(1e-7, 1e-6, 1e-5, 1e-4, 1e-3), resolutions=(1e-4,), delays=(1, 3), sample_periods=(1e-4, 1e-3, 1e-2),
-    estimators=(("backward", BackwardDifference()), ("levant", LevantDifferentiator(1000.0, 1))), widths=(None, 1e-3),
+    noise_stds=(1e-7, 1e-6, 1e-5, 1e-4, 1e-3),
+    resolutions=(1e-4,),
+    delays=(1, 3),
+    sample_periods=(1e-4, 1e-3, 1e-2),
+    estimators=(("backward", BackwardDifference()), ("levant", LevantDifferentiator(1000.0, 1))),
+    widths=(None, 1e-3),
 )
-from helpers import fotsm_cli
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +51,12 @@ def test_the_model_based_chattering_grows_tenfold_at_tiny_noise_unless_regularis
     assert exact < 1e-6
     assert case2.tenfold_noise("model-based (paper)", "backward, regularised 0.001") > 3 * max(exact, GRID.noise_stds[0])
     assert case2.tenfold_noise("model-based, linear") > 1e-5  # finite slope everywhere
-    tv = {v: p.chattering for v in ("backward", "backward, regularised 0.001") for p in case2.select("model-based (paper)", "noise_std", v) if p.value == 1e-5}
+    tv = {
+        v: p.chattering
+        for v in ("backward", "backward, regularised 0.001")
+        for p in case2.select("model-based (paper)", "noise_std", v)
+        if p.value == 1e-5
+    }
     assert tv["backward, regularised 0.001"] < tv["backward"] / 4
 
 
@@ -64,7 +73,12 @@ def test_the_report_json_and_figures(case2: Robustness, tmp_path: Path) -> None:
     assert {p.suffix for p in paths} == {".png", ".md", ".json"} and all(p.stat().st_size > 0 for p in paths)
     document = json.loads((tmp_path / "robustness_case2.json").read_text())
     assert document["study"] == "Case 2" and len(document["summary"]) == len(case2.controllers)
-    assert all(value is None or math.isfinite(value) for row in document["summary"] for value in row.values() if not isinstance(value, str))
+    assert all(
+        value is None or math.isfinite(value)
+        for row in document["summary"]
+        for value in row.values()
+        if not isinstance(value, str)
+    )
     assert "noise at 10x TV" in (tmp_path / "robustness_case2.md").read_text()
     assert np.isfinite([p["band"] for p in document["points"] if p["band"] is not None]).all()
 
@@ -75,10 +89,15 @@ def test_the_command_refuses_a_bad_case(capsys, monkeypatch) -> None:
 
 
 def test_the_command_runs_the_arm(tmp_path: Path, capsys, monkeypatch) -> None:
-    code, out, err = fotsm_cli(capsys, monkeypatch, "robustness", "--case", "manipulator", "--seeds", "1", "--T", "0.5", "--json", "--out", str(tmp_path))
+    code, out, err = fotsm_cli(
+        capsys, monkeypatch, "robustness", "--case", "manipulator", "--seeds", "1", "--T", "0.5", "--json", "--out", str(tmp_path)
+    )
     assert code == 0, err
     document = json.loads(out)
-    assert document["study"] == "the two-link arm" and [row["controller"] for row in document["summary"]][0] == "decentralised-model-free"
+    assert (
+        document["study"] == "the two-link arm"
+        and next(row["controller"] for row in document["summary"]) == "decentralised-model-free"
+    )
 
 
 def test_the_numbers_of_the_real_loops_page() -> None:
@@ -89,7 +108,11 @@ def test_the_numbers_of_the_real_loops_page() -> None:
 
     target = case_target(1, 10.0)
     experiment = target.make("model-based (paper)", target.Ts)
-    rows = [Row("ideal", 0.0), Row("noise_std", 1e-7, SensorModel(noise_std=1e-7)), Row("noise_std", 1e-5, SensorModel(noise_std=1e-5))]
+    rows = [
+        Row("ideal", 0.0),
+        Row("noise_std", 1e-7, SensorModel(noise_std=1e-7)),
+        Row("noise_std", 1e-5, SensorModel(noise_std=1e-5)),
+    ]
     ideal, tiny, noisy = run_rows(experiment, rows, 3, "model-based (paper)", "default")
     assert f"{ideal.chattering:.2g}" == "7.6" and f"{tiny.chattering:.3g}" == "144"
     manifold = experiment.controller.manifold

@@ -7,8 +7,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from helpers import fotsm_cli
-from test_sweeps import SWEEP, interrupt_after, write
 
 from fotsm.errors import ConfigurationError
 from fotsm.studies.sweep import quantiles
@@ -16,6 +14,8 @@ from fotsm.studies.sweep.execution import InlineExecutor, ThreadExecutor
 from fotsm.studies.sweep.quantiles import StreamedPercentiles, sortable, unsortable
 from fotsm.studies.sweep.run import executor_for, prepare_sweep, run_sweep
 from fotsm.studies.sweep.store import RESULTS, read_results
+from helpers import fotsm_cli
+from test_sweeps import SWEEP, interrupt_after, write
 
 
 def streamed(column: np.ndarray, chunk: int) -> tuple[list[float], int]:
@@ -100,9 +100,13 @@ def test_the_summary_streamed_equals_the_summary_of_all_rows(threaded) -> None:
     assert summary["diverged"] == int(table["diverged"].sum())
     for key, chosen in (("t_conv", converged), ("residual_band", converged), ("chattering", ok), ("max_abs_u", ok)):
         values = table[key][chosen]
-        assert summary[key] == dict(zip(("median", "p90", "p99", "max"), [*np.percentile(values, [50, 90, 99]), values.max()], strict=True))
+        assert summary[key] == dict(
+            zip(("median", "p90", "p99", "max"), [*np.percentile(values, [50, 90, 99]), values.max()], strict=True)
+        )
     rank = np.where(table["diverged"], 0, np.where(~ok, 1, np.where(converged, 3, 2)))
-    order = np.lexsort((-np.nan_to_num(table["residual_band"], posinf=1e300), -np.nan_to_num(table["t_conv"], posinf=1e300), rank))
+    order = np.lexsort(
+        (-np.nan_to_num(table["residual_band"], posinf=1e300), -np.nan_to_num(table["t_conv"], posinf=1e300), rank)
+    )
     order = order[table["outcome"][order] != "invalid parameters"]
     assert [case["trajectory"] for case in summary["worst_cases"]] == table["trajectory"][order[:3]].tolist()
     assert json.loads((folder / "summary.json").read_text())["files"]["results"] == RESULTS
@@ -132,8 +136,12 @@ def test_an_interrupted_threaded_sweep_resumes_with_the_same_rows(threaded, tmp_
 
 def test_where_a_local_sweep_runs(tmp_path: Path) -> None:
     x0_only = SWEEP.split("[sweep.controller.k_eta]")[0]
-    small = prepare_sweep(write(tmp_path, x0_only.replace("trajectories = 800", "trajectories = 20000"), "x0.toml"), tmp_path / "a").study
-    large = prepare_sweep(write(tmp_path, SWEEP.replace("trajectories = 800", "trajectories = 20000"), "gains.toml"), tmp_path / "b").study
+    small = prepare_sweep(
+        write(tmp_path, x0_only.replace("trajectories = 800", "trajectories = 20000"), "x0.toml"), tmp_path / "a"
+    ).study
+    large = prepare_sweep(
+        write(tmp_path, SWEEP.replace("trajectories = 800", "trajectories = 20000"), "gains.toml"), tmp_path / "b"
+    ).study
     assert isinstance(executor_for(small, None, None), ThreadExecutor) and executor_for(small, None, 3).threads == 3
     assert isinstance(executor_for(small, None, 0), InlineExecutor)
     assert executor_for(large, None, 2).description == "on a local Dask cluster of 2 worker process(es)"

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import CASE2_FILE, fotsm_cli
 
 import fotsm
 from fotsm.errors import ConfigurationError
@@ -24,8 +23,11 @@ from fotsm.studies.sweep.run import prepare_sweep, run_sweep
 from fotsm.studies.sweep.sampling import sample
 from fotsm.studies.sweep.store import read_results
 from fotsm.studies.sweep.study import Study
+from helpers import CASE2_FILE, fotsm_cli
 
-SWEEP = CASE2_FILE.replace("T = 3.0", "T = 2.0").replace('name = "small"', 'name = "small sweep"') + """
+SWEEP = (
+    CASE2_FILE.replace("T = 3.0", "T = 2.0").replace('name = "small"', 'name = "small sweep"')
+    + """
 [sweep]
 trajectories = 800
 seed = 7
@@ -48,6 +50,7 @@ distribution = "normal"
 mean = 20
 std = 4
 """
+)
 
 
 def write(folder: Path, text: str = SWEEP, name: str = "sweep.toml") -> Path:
@@ -69,9 +72,13 @@ def inline_results(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]
 def cluster():  # type: ignore[no-untyped-def]
     from distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR) as local:
-        with Client(local, set_as_default=False) as client:
-            yield local, client
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR
+        ) as local,
+        Client(local, set_as_default=False) as client,
+    ):
+        yield local, client
 
 
 def rows_of(text: str) -> list[str]:
@@ -106,7 +113,6 @@ def test_grids_are_crossed_and_counted() -> None:
     assert {tuple(row) for row in values} == {(c, b, 7.0) for c in (1.0, 3.0, 5.0) for b in (10.0, 12.0)}
 
 
-
 def test_trajectories_are_spread_over_the_grid_as_evenly_as_possible() -> None:
     """801 trajectories over 2 grid points: 401 and 400, alternating, whatever the split."""
     study = Study(parse_config(SWEEP.replace("trajectories = 800", "trajectories = 801")))
@@ -116,20 +122,40 @@ def test_trajectories_are_spread_over_the_grid_as_evenly_as_possible() -> None:
     assert (np.sum(amplitudes == 0.1), np.sum(amplitudes == 1.0)) == (401, 400)
     np.testing.assert_array_equal(sample(study.parameters, 7, 333, 801)[:, column], amplitudes[333:])
 
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [
         (("trajectories = 800", ""), "sweep.trajectories is required when a distribution is random"),
-        (("low = -2.2\nhigh = 2.2", "low = [-2, -2, -2]\nhigh = 2"), "sweep.system.x0: low has 3 entries; the value has 2 component(s)"),
-        (("[sweep.system.parameters.frequency]", "[sweep.system.parameters.mass]"), "sweep.system.parameters.mass: [system.parameters] has no 'mass'"),
-        (("[sweep.controller.k_eta]\ndistribution = \"uniform\"\nlow = 10", "[sweep.controller.gamma]\ndistribution = \"uniform\"\nlow = -10"),
-         "sweep.controller.gamma: at gamma = -10 (the low end of its distribution): controller: gamma must be > 0"),
-        (("[sweep.controller.k_eta]\ndistribution = \"uniform\"\nlow = 10\nhigh = 60", "[sweep.controller.gamma]\ndistribution = \"grid\"\nvalues = [-10, 50]"),
-         "sweep.controller.gamma: at gamma = -10 (the smallest value of its grid): controller: gamma must be > 0"),
+        (
+            ("low = -2.2\nhigh = 2.2", "low = [-2, -2, -2]\nhigh = 2"),
+            "sweep.system.x0: low has 3 entries; the value has 2 component(s)",
+        ),
+        (
+            ("[sweep.system.parameters.frequency]", "[sweep.system.parameters.mass]"),
+            "sweep.system.parameters.mass: [system.parameters] has no 'mass'",
+        ),
+        (
+            (
+                '[sweep.controller.k_eta]\ndistribution = "uniform"\nlow = 10',
+                '[sweep.controller.gamma]\ndistribution = "uniform"\nlow = -10',
+            ),
+            "sweep.controller.gamma: at gamma = -10 (the low end of its distribution): controller: gamma must be > 0",
+        ),
+        (
+            (
+                '[sweep.controller.k_eta]\ndistribution = "uniform"\nlow = 10\nhigh = 60',
+                '[sweep.controller.gamma]\ndistribution = "grid"\nvalues = [-10, 50]',
+            ),
+            "sweep.controller.gamma: at gamma = -10 (the smallest value of its grid): controller: gamma must be > 0",
+        ),
         (("[sweep.controller.k_eta]", "[sweep.controller.kp]"), "unknown parameter(s) kp for controller 'model-free'"),
         (("worst_cases = 3", 'heatmap = ["controller.chi"]'), "sweep.heatmap: 'controller.chi' is not a swept column"),
         (("std = 4", "std = -4"), "sweep.system.parameters.frequency.std.0 must be greater than or equal to 0"),
-        (('distribution = "normal"', 'distribution = "lognormal"'), "distribution must be one of 'uniform', 'normal', 'grid'; got 'lognormal'"),
+        (
+            ('distribution = "normal"', 'distribution = "lognormal"'),
+            "distribution must be one of 'uniform', 'normal', 'grid'; got 'lognormal'",
+        ),
         (("seed = 7", "seed = 7\nsamples = 3"), "sweep: unknown field 'samples'"),
     ],
 )
@@ -143,7 +169,7 @@ def test_a_sweep_that_cannot_be_sampled_is_refused(change: tuple[str, str], mess
 
 
 def test_a_sweep_on_a_local_dask_cluster_gives_the_rows_of_the_inline_sweep(inline_results, tmp_path: Path) -> None:
-    reference_folder, reference = inline_results
+    _, reference = inline_results
     summary = run_sweep(prepare_sweep(write(tmp_path), tmp_path / "out"), DaskExecutor(workers=2))
     assert summary["run"]["where"] == "on a local Dask cluster of 2 worker process(es)"
     assert rows_of((tmp_path / "out" / "results.csv").read_text()) == rows_of(reference)
@@ -221,7 +247,10 @@ def test_worst_cases_rerun_alone_with_their_parameters(inline_results) -> None:
         experiment = build_experiment(loaded.config)
         row = int(np.flatnonzero(table["trajectory"] == case["trajectory"])[0])
         np.testing.assert_allclose(experiment.x0, [table["system.x0_1"][row], table["system.x0_2"][row]], rtol=0)
-        assert experiment.plant.params.tolist() == [table["system.parameters.amplitude"][row], table["system.parameters.frequency"][row]]
+        assert experiment.plant.params.tolist() == [
+            table["system.parameters.amplitude"][row],
+            table["system.parameters.frequency"][row],
+        ]
         try:
             result = fotsm.simulate(experiment)
         except fotsm.SimulationError:
@@ -234,7 +263,11 @@ def test_worst_cases_rerun_alone_with_their_parameters(inline_results) -> None:
 def test_fotsm_sweep_bad_input_and_an_unreachable_scheduler(tmp_path: Path, capsys, monkeypatch) -> None:
     bad = write(tmp_path, SWEEP.replace("high = 2.2", "high = -3"), "bad.toml")
     code, out, err = fotsm_cli(capsys, monkeypatch, "sweep", str(bad), "--out", str(tmp_path / "a"))
-    assert code == 2 and out == "" and err.strip() == f"error: {bad}: sweep.system.x0: cannot sample uniform on [-2.2, -3]: low must not exceed high"
+    assert (
+        code == 2
+        and out == ""
+        and err.strip() == f"error: {bad}: sweep.system.x0: cannot sample uniform on [-2.2, -3]: low must not exceed high"
+    )
     no_sweep = write(tmp_path, CASE2_FILE, "plain.toml")
     code, _, err = fotsm_cli(capsys, monkeypatch, "sweep", str(no_sweep), "--out", str(tmp_path / "b"))
     assert code == 2 and "has no [sweep] table" in err
@@ -250,7 +283,9 @@ def test_fotsm_sweep_bad_input_and_an_unreachable_scheduler(tmp_path: Path, caps
 
 def test_fotsm_sweep_without_dask_prints_a_summary(tmp_path: Path, capsys, monkeypatch) -> None:
     source = write(tmp_path, SWEEP.replace("trajectories = 800", "trajectories = 100"))
-    code, out, err = fotsm_cli(capsys, monkeypatch, "sweep", str(source), "--workers", "0", "--out", str(tmp_path / "out"), "--json")
+    code, out, _ = fotsm_cli(
+        capsys, monkeypatch, "sweep", str(source), "--workers", "0", "--out", str(tmp_path / "out"), "--json"
+    )
     summary = json.loads(out)
     assert code == 0 and summary["trajectories"] == 100 and summary["run"]["where"] == "in this process"
     with open(tmp_path / "out" / "results.csv", newline="") as rows:
@@ -276,5 +311,9 @@ def test_the_example_sweep_file_is_valid(tmp_path: Path) -> None:
     sweep = prepare_sweep(example, tmp_path / "out")
     assert sweep.study.n_trajectories == 2000 and sweep.store.pending == list(range(sweep.study.n_chunks))
     assert sweep.study.columns == (
-        "system.x0_1", "system.x0_2", "system.parameters.amplitude", "system.parameters.frequency", "controller.k_eta",
+        "system.x0_1",
+        "system.x0_2",
+        "system.parameters.amplitude",
+        "system.parameters.frequency",
+        "controller.k_eta",
     )

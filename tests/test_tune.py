@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 import optuna
 import pytest
-from helpers import CASE2_FILE, fotsm_cli
 from numba.core import event
 
 import fotsm
@@ -23,8 +22,11 @@ from fotsm.studies.tune.run import LEAST_INFEASIBLE, TUNED
 from fotsm.studies.tune.scoring import score
 from fotsm.studies.tune.search import completed, open_study
 from fotsm.studies.tune.selection import pareto_front, score_of
+from helpers import CASE2_FILE, fotsm_cli
 
-TUNE = CASE2_FILE.replace("T = 3.0", "T = 2.0") + """
+TUNE = (
+    CASE2_FILE.replace("T = 3.0", "T = 2.0")
+    + """
 [sweep]
 trajectories = 8
 seed = 3
@@ -53,6 +55,7 @@ scale = "log"
 low = 0.5
 high = 0.9
 """
+)
 
 
 def write(tmp_path: Path, text: str = TUNE, name: str = "tiny.toml") -> Path:
@@ -71,16 +74,34 @@ def tuned(tmp_path_factory: pytest.TempPathFactory):
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (("[tune.free.alpha]", "[tune.free.zeta]"), r"tune.free: controller: unknown parameter\(s\) zeta for controller 'model-free'; allowed: alpha, .*k_eta"),
+        (
+            ("[tune.free.alpha]", "[tune.free.zeta]"),
+            r"tune.free: controller: unknown parameter\(s\) zeta for controller 'model-free'; allowed: alpha, .*k_eta",
+        ),
         (("low = 10.0\nhigh = 60.0", "low = 60.0\nhigh = 10.0"), r"tune.free.k_eta: bounds \[60, 10\] are in the wrong order"),
         (("low = 10.0\nhigh = 60.0", "low = 0.0\nhigh = 60.0"), r"tune.free.k_eta: a log scale needs bounds > 0; got low = 0"),
-        (('"t_conv", "chattering"]', '"t_conv", "wobble"]'), r"tune.objectives.1 must be 't_conv', 'chattering', 'energy' or 'max_abs_u'; got 'wobble'"),
-        (("max_abs_u = 100.0", "max_u = 100.0"), r"tune.constraints: unknown field 'max_u'; allowed: max_abs_u, residual_band, deadline"),
+        (
+            ('"t_conv", "chattering"]', '"t_conv", "wobble"]'),
+            r"tune.objectives.1 must be 't_conv', 'chattering', 'energy' or 'max_abs_u'; got 'wobble'",
+        ),
+        (
+            ("max_abs_u = 100.0", "max_u = 100.0"),
+            r"tune.constraints: unknown field 'max_u'; allowed: max_abs_u, residual_band, deadline",
+        ),
         (("weights = [1.0, 0.001]", "weights = [1.0]"), r"tune: weights has 1 entries for 2 objective\(s\)"),
         (("weights = [1.0, 0.001]", 'sampler = "cmaes"'), r"tune: sampler 'cmaes' minimises one objective"),
-        (("low = -6.0\nhigh = -1.5", "low = [-6.0, -5.0, -4.0]\nhigh = -1.5"), r"tune.free.poles.low has 3 entries; poles has 2 component\(s\)"),
-        (("[tune]\n", "[sweep.controller.k_eta]\ndistribution = 'grid'\nvalues = [20, 40]\n[tune]\n"), r"tune.free.k_eta: k_eta is also swept"),
-        (("low = -6.0\nhigh = -1.5", "low = -6.0\nhigh = 1.5"), r"tune.free.poles: at poles = \[1.5, 1.5\] \(the high end of its range\).*negative real parts"),
+        (
+            ("low = -6.0\nhigh = -1.5", "low = [-6.0, -5.0, -4.0]\nhigh = -1.5"),
+            r"tune.free.poles.low has 3 entries; poles has 2 component\(s\)",
+        ),
+        (
+            ("[tune]\n", "[sweep.controller.k_eta]\ndistribution = 'grid'\nvalues = [20, 40]\n[tune]\n"),
+            r"tune.free.k_eta: k_eta is also swept",
+        ),
+        (
+            ("low = -6.0\nhigh = -1.5", "low = -6.0\nhigh = 1.5"),
+            r"tune.free.poles: at poles = \[1.5, 1.5\] \(the high end of its range\).*negative real parts",
+        ),
     ],
 )
 def test_bad_tune_tables_are_refused_in_one_line(change: tuple[str, str], message: str, tmp_path: Path) -> None:
@@ -95,12 +116,12 @@ def test_a_tune_needs_scenarios_and_a_storage_it_can_open(tmp_path: Path) -> Non
     with pytest.raises(ConfigurationError, match=r"a \[tune\] table needs a \[sweep\] table"):
         prepare_tune(write(tmp_path, without_sweep), tmp_path / "out")
     prepared = prepare_tune(write(tmp_path), tmp_path / "out", storage=f"sqlite:///{tmp_path}/missing/folder/study.db")
-    with pytest.raises(ConfigurationError, match="cannot open the study storage 'sqlite:///.*': .*unable to open database file"):
+    with pytest.raises(ConfigurationError, match=r"cannot open the study storage 'sqlite:///.*': .*unable to open database file"):
         run_tune(prepared, InlineExecutor())
 
 
 def test_the_cli_reports_bad_input_in_one_line_and_exits_2(tmp_path: Path, capsys, monkeypatch) -> None:
-    bad = write(tmp_path, TUNE.replace("scale = \"log\"", "scale = \"log\"\nstep = 2"))
+    bad = write(tmp_path, TUNE.replace('scale = "log"', 'scale = "log"\nstep = 2'))
     code, out, err = fotsm_cli(capsys, monkeypatch, "tune", str(bad), "--workers", "0", "--out", str(tmp_path / "out"))
     assert (code, out) == (2, "")
     assert err.strip().count("\n") == 0 and "tune.free.k_eta: unknown field 'step'; allowed: low, high, scale" in err
@@ -108,9 +129,13 @@ def test_the_cli_reports_bad_input_in_one_line_and_exits_2(tmp_path: Path, capsy
 
 def test_scores_count_the_scenarios_that_meet_every_constraint() -> None:
     scenarios = {
-        "t_conv": np.array([1.0, 2.0, np.inf, 0.5]), "residual_band": np.array([1e-3, 1e-3, np.inf, 1e-2]),
-        "chattering": np.array([10.0, 20.0, 5.0, 30.0]), "max_abs_u": np.array([5.0, 12.0, 50.0, 8.0]),
-        "energy": np.ones(4), "ok": np.array([True, True, False, True]), "converged": np.array([True, True, False, True]),
+        "t_conv": np.array([1.0, 2.0, np.inf, 0.5]),
+        "residual_band": np.array([1e-3, 1e-3, np.inf, 1e-2]),
+        "chattering": np.array([10.0, 20.0, 5.0, 30.0]),
+        "max_abs_u": np.array([5.0, 12.0, 50.0, 8.0]),
+        "energy": np.ones(4),
+        "ok": np.array([True, True, False, True]),
+        "converged": np.array([True, True, False, True]),
     }
     limits = TuneConstraints(max_abs_u=10.0, residual_band=5e-3, success_rate=0.25)
     result = score(scenarios, limits, "mean", horizon=4.0)
@@ -131,7 +156,9 @@ def test_the_tuned_file_meets_the_constraints_loads_and_runs(tuned) -> None:
     assert len(completed(open_study(prepared.problem, prepared.storage, prepared.study_name))) == 8
     loaded, experiment = load_experiment(prepared.folder / TUNED)
     design = outcome.choice.trial.user_attrs["design"]
-    assert loaded.config.controller.parameters()["k_eta"] == design["k_eta"] and "beta" not in loaded.config.controller.parameters()
+    assert (
+        loaded.config.controller.parameters()["k_eta"] == design["k_eta"] and "beta" not in loaded.config.controller.parameters()
+    )
     np.testing.assert_allclose(np.sort(experiment.controller.manifold.poles.real), np.sort(design["poles"]), rtol=1e-9)
     assert loaded.config.sweep.seed == 4 and loaded.config.sweep.trajectories == 16 and loaded.config.sweep.deadline == 1.9
     assert loaded.config.tune is None
@@ -204,7 +231,9 @@ def test_a_pareto_front_on_two_dask_workers(tmp_path: Path) -> None:
 
 
 def test_any_swept_field_is_a_scenario_dimension(tmp_path: Path) -> None:
-    swept = TUNE.replace("[tune]\n", """[sweep.system.parameters.amplitude]
+    swept = TUNE.replace(
+        "[tune]\n",
+        """[sweep.system.parameters.amplitude]
 distribution = "uniform"
 low = 0.0
 high = 2.0
@@ -212,13 +241,16 @@ high = 2.0
 distribution = "grid"
 values = [5.0, 50.0]
 [tune]
-""")
+""",
+    )
     problem = TuneProblem(read_experiment_file(write(tmp_path, swept)).config)
     assert problem.study.columns == ("system.x0_1", "system.x0_2", "system.parameters.amplitude", "controller.gamma")
     assert set(problem.values[:, 3]) == {5.0, 50.0}
     design = {"poles": [-3.0, -4.0], "k_eta": 20.0, "alpha": 0.7}
     alone = Study(design_config(problem.config, problem.sweep, design, problem.space.replaced))
-    np.testing.assert_array_equal(problem.metrics(design), alone.run_values(problem.values))  # the design, then each row's own draws
+    np.testing.assert_array_equal(
+        problem.metrics(design), alone.run_values(problem.values)
+    )  # the design, then each row's own draws
 
 
 @pytest.mark.parametrize("example", ["tune_case2.toml", "tune_case3.toml"])

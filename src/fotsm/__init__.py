@@ -70,4 +70,3 @@ from fotsm.systems import SinusoidallyDisturbedChain as SinusoidallyDisturbedCha
 from fotsm.systems import feng_two_link_arm as feng_two_link_arm
 from fotsm.systems import paper_second_order as paper_second_order
 from fotsm.systems import paper_third_order as paper_third_order
-

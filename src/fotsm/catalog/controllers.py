@@ -79,7 +79,9 @@ def _on_linear_manifold(kind: str, build: Builder) -> Builder:
 
     def linear(plant: Any, Ts: float, **given: Any) -> SampledController:
         if "alpha" in given or "alphas" in given:
-            raise ConfigurationError(f"controller '{kind}-linear' has every alpha_i = 1 (Remark 6): give beta or poles, not alpha")
+            raise ConfigurationError(
+                f"controller '{kind}-linear' has every alpha_i = 1 (Remark 6): give beta or poles, not alpha"
+            )
         return build(plant, Ts, alpha=1, **given)
 
     return linear
@@ -154,43 +156,63 @@ KINDS: tuple[ControllerKind, ...] = (
     ControllerKind("model-based", _model_based, ModelBasedController.needs, "the paper's Eqs. (6)-(9)"),
     ControllerKind("model-free", _model_free, ModelFreeController.needs, "the paper's Eqs. (23), (28), (29)"),
     ControllerKind(
-        "decentralised-model-free", _decentralised_model_free, DecentralisedModelFreeController.needs,
+        "decentralised-model-free",
+        _decentralised_model_free,
+        DecentralisedModelFreeController.needs,
         "the paper's Eqs. (23), (28), (29) on each joint's tracking errors",
     ),
     ControllerKind(
-        "multi-joint-model-based", _multi_joint_model_based, MultiJointModelBasedController.needs,
+        "multi-joint-model-based",
+        _multi_joint_model_based,
+        MultiJointModelBasedController.needs,
         "the paper's Eqs. (6)-(9) vectorised over the joints, with a nominal manipulator model",
     ),
-    ControllerKind("computed-torque-pd", _computed_torque, ComputedTorquePD.needs, "inverse dynamics with PD feedback (baseline)"),
+    ControllerKind(
+        "computed-torque-pd", _computed_torque, ComputedTorquePD.needs, "inverse dynamics with PD feedback (baseline)"
+    ),
     ControllerKind(
         "joint-linear-smc", _joint_linear_smc, JointLinearSMC.needs, "linear sliding mode with the nominal model (baseline)"
     ),
     ControllerKind(
-        "feng-2014", _feng, FengFOTSMController.needs,
+        "feng-2014",
+        _feng,
+        FengFOTSMController.needs,
         "Feng, Han and Yu (2014): the paper's [20], model and disturbance bounds known",
     ),
     ControllerKind(
-        "model-based-linear", _on_linear_manifold("model-based", _model_based), ModelBasedController.needs,
+        "model-based-linear",
+        _on_linear_manifold("model-based", _model_based),
+        ModelBasedController.needs,
         "the paper's model-based law on the linear full-order manifold (Remark 6)",
     ),
     ControllerKind(
-        "model-free-linear", _on_linear_manifold("model-free", _model_free), ModelFreeController.needs,
+        "model-free-linear",
+        _on_linear_manifold("model-free", _model_free),
+        ModelFreeController.needs,
         "the paper's model-free law on the linear full-order manifold (Remark 6)",
     ),
     ControllerKind(
-        "linear-smc", _linear_smc("linear-smc", False), LinearSlidingModeController.needs,
+        "linear-smc",
+        _linear_smc("linear-smc", False),
+        LinearSlidingModeController.needs,
         "conventional sliding mode, s = x_n + c^T x, sgn switching",
     ),
     ControllerKind(
-        "linear-smc-sat", _linear_smc("linear-smc-sat", True), LinearSlidingModeController.needs,
+        "linear-smc-sat",
+        _linear_smc("linear-smc-sat", True),
+        LinearSlidingModeController.needs,
         "conventional sliding mode with a boundary layer sat(s / phi)",
     ),
     ControllerKind(
-        "ntsm", _ntsm, NonsingularTSMController.needs,
+        "ntsm",
+        _ntsm,
+        NonsingularTSMController.needs,
         "Feng, Yu and Man (2002) nonsingular terminal sliding mode, second-order plants",
     ),
     ControllerKind(
-        "super-twisting", _super_twisting, SuperTwistingController.needs,
+        "super-twisting",
+        _super_twisting,
+        SuperTwistingController.needs,
         "Levant (1993) super-twisting on s = x_n + c^T x, model known",
     ),
 )

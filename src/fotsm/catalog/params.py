@@ -25,10 +25,19 @@ from fotsm.systems.manipulator import PlanarManipulator
 
 MANIFOLD_PARAMS = frozenset({"alpha", "alphas", "beta", "poles"})
 #: The paper's laws' real-loop options, as plain numbers and names (see `loop_options`).
-LOOP_OPTION_PARAMS = frozenset({
-    "regularization", "derivative", "derivative_time_constant", "levant_lipschitz", "levant_order",
-    "anti_windup", "u_max", "u_min", "tracking_time",
-})
+LOOP_OPTION_PARAMS = frozenset(
+    {
+        "regularization",
+        "derivative",
+        "derivative_time_constant",
+        "levant_lipschitz",
+        "levant_order",
+        "anti_windup",
+        "u_max",
+        "u_min",
+        "tracking_time",
+    }
+)
 DERIVATIVE_KINDS = ("backward", "filtered", "levant")
 NETWORK_PARAMS = frozenset({"n_nodes", "node_range", "width"})
 MODEL_PARAMS = frozenset({"model", "model_scale"})
@@ -77,7 +86,9 @@ def loop_options(params: dict[str, Any]) -> dict[str, Any]:
     kind = params.pop("derivative", "backward")
     if kind not in DERIVATIVE_KINDS:
         raise ConfigurationError(f"derivative must be one of {', '.join(map(repr, DERIVATIVE_KINDS))}; got {kind!r}")
-    constant, lipschitz, order = (params.pop(name, None) for name in ("derivative_time_constant", "levant_lipschitz", "levant_order"))
+    constant, lipschitz, order = (
+        params.pop(name, None) for name in ("derivative_time_constant", "levant_lipschitz", "levant_order")
+    )
     given = {"derivative_time_constant": constant, "levant_lipschitz": lipschitz, "levant_order": order}
     needed = {"backward": (), "filtered": ("derivative_time_constant",), "levant": ("levant_lipschitz",)}[kind]
     optional = {"levant": ("levant_order",)}.get(kind, ())
@@ -148,6 +159,8 @@ def nominal_model(plant: Any, params: dict[str, Any]) -> PlanarManipulator:
     """`model`, or the plant, with its masses, inertias and friction times `model_scale`."""
     model = params.pop("model", plant)
     if not isinstance(model, PlanarManipulator):
-        raise ConfigurationError(f"this controller needs a nominal model: a PlanarManipulator plant, or give model; got {model!r}")
+        raise ConfigurationError(
+            f"this controller needs a nominal model: a PlanarManipulator plant, or give model; got {model!r}"
+        )
     scale = params.pop("model_scale", 1.0)
     return model if scale == 1.0 else model.scaled(scale)

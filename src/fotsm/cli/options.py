@@ -10,13 +10,16 @@ import typer
 from fotsm.errors import ConfigurationError
 
 ExperimentFileArgument = Annotated[str, typer.Argument(help="An experiment file (.toml).", show_default=False, metavar="FILE")]
-OutFolder = Annotated[Path | None, typer.Option(help="Folder for the results (default: a folder under results/ named after the file).")]
+OutFolder = Annotated[
+    Path | None, typer.Option(help="Folder for the results (default: a folder under results/ named after the file).")
+]
 JsonFlag = Annotated[bool, typer.Option("--json", help="Print the result as one JSON object on stdout.")]
 SchedulerOption = Annotated[
     str | None, typer.Option(help="Address of a running Dask scheduler, such as tcp://host:8786 (default: a local cluster).")
 ]
 WorkersOption = Annotated[
-    int | None, typer.Option(min=0, help="Worker processes of the local cluster (default: all cores); 0 runs without Dask, in this process.")
+    int | None,
+    typer.Option(min=0, help="Worker processes of the local cluster (default: all cores); 0 runs without Dask, in this process."),
 ]
 
 

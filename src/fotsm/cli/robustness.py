@@ -18,7 +18,9 @@ from fotsm.studies.robustness import SEEDS, render_report, robustness, study_tar
 
 @app.command("robustness")
 def robustness_command(
-    case: Annotated[str, typer.Option(help="The paper case, 1-4 (the controllers of compare), or 'manipulator' (the two-link arm).")],
+    case: Annotated[
+        str, typer.Option(help="The paper case, 1-4 (the controllers of compare), or 'manipulator' (the two-link arm).")
+    ],
     out: Annotated[Path, typer.Option(help="Folder for the figures, the report and the JSON.")] = Path("results/robustness"),
     seeds: Annotated[int, typer.Option(min=1, max=100, help="Noise seeds per grid point.")] = SEEDS,
     T: Annotated[float, typer.Option("--T", help="Horizon (s), > 0.")] = HORIZON,

@@ -36,7 +36,10 @@ def sweep_command(
         ),
     ] = None,
     csv: Annotated[
-        bool | None, typer.Option("--csv/--no-csv", help=f"Also write results.csv (default: for sweeps of at most {CSV_ROWS:,} trajectories).")
+        bool | None,
+        typer.Option(
+            "--csv/--no-csv", help=f"Also write results.csv (default: for sweeps of at most {CSV_ROWS:,} trajectories)."
+        ),
     ] = None,
     out: OutFolder = None,
     as_json: JsonFlag = False,
@@ -53,10 +56,14 @@ def sweep_command(
     if store.done:
         say(f"resuming: {len(store.done)} of {counted(study.n_chunks, 'chunk')} are already done in {store.folder}")
     bar = progress_bar()
-    task = bar.add_task("trajectories", total=study.n_trajectories, completed=study.n_trajectories - study.trajectories_in(store.pending))
+    task = bar.add_task(
+        "trajectories", total=study.n_trajectories, completed=study.n_trajectories - study.trajectories_in(store.pending)
+    )
 
     def start() -> None:
-        say(f"{sweep.file.name}: {counted(study.n_trajectories, 'trajectory', 'trajectories')} in {counted(study.n_chunks, 'chunk')}, {executor.description}")
+        say(
+            f"{sweep.file.name}: {counted(study.n_trajectories, 'trajectory', 'trajectories')} in {counted(study.n_chunks, 'chunk')}, {executor.description}"
+        )
         bar.start()
 
     def advance(result: ChunkResult) -> None:
@@ -65,7 +72,9 @@ def sweep_command(
     try:
         summary = run_sweep(sweep, executor, on_chunk=advance, on_start=start, csv=csv)
     except KeyboardInterrupt:
-        say(f"{len(store.done)} of {counted(study.n_chunks, 'chunk')} are saved in {store.folder}; run the same command to resume")
+        say(
+            f"{len(store.done)} of {counted(study.n_chunks, 'chunk')} are saved in {store.folder}; run the same command to resume"
+        )
         raise
     finally:
         if bar.live.is_started:
@@ -79,5 +88,3 @@ def sweep_command(
     )
     for case in summary["worst_cases"]:
         show(f"  worst: trajectory {case['trajectory']} ({case['outcome']}): fotsm run {store.folder / case['file']}")
-
-

@@ -29,9 +29,12 @@ INFEASIBLE = 1
 def tune_command(
     file: ExperimentFileArgument,
     storage: Annotated[
-        str | None, typer.Option(help="An optuna storage URL to share the study, such as postgresql://host/db (default: sqlite in --out).")
+        str | None,
+        typer.Option(help="An optuna storage URL to share the study, such as postgresql://host/db (default: sqlite in --out)."),
     ] = None,
-    trials: Annotated[int | None, typer.Option(min=1, help="Trials in all (default: [tune] trials); more continues a finished study.")] = None,
+    trials: Annotated[
+        int | None, typer.Option(min=1, help="Trials in all (default: [tune] trials); more continues a finished study.")
+    ] = None,
     scheduler: SchedulerOption = None,
     workers: WorkersOption = None,
     out: OutFolder = None,
@@ -75,7 +78,11 @@ def tune_command(
         validation = outcome.validation
         assert validation is not None
         show(f"trial {choice.trial.number}: {prepared.folder / summary['tuned_file']}, report in {prepared.folder / 'report.md'}")
-        show(verdict(validation.tuned.success_rate, choice.score.success_rate, problem.tune.constraints.success_rate).replace("**", ""))
+        show(
+            verdict(validation.tuned.success_rate, choice.score.success_rate, problem.tune.constraints.success_rate).replace(
+                "**", ""
+            )
+        )
     if not choice.feasible:
         say(f"no design meets the constraints; the least infeasible (trial {choice.trial.number}) violates:")
         for text in violations(choice.score, problem.tune.constraints):

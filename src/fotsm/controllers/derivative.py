@@ -112,7 +112,9 @@ class LevantDifferentiator:
             return
         gains = tuple(positive(f"derivative.gains[{i}]", g) for i, g in enumerate(self.gains))
         if len(gains) != order + 1:
-            raise ConfigurationError(f"derivative.gains must have order + 1 = {order + 1} entries (lambda_0..lambda_{order}); got {len(gains)}")
+            raise ConfigurationError(
+                f"derivative.gains must have order + 1 = {order + 1} entries (lambda_0..lambda_{order}); got {len(gains)}"
+            )
         object.__setattr__(self, "gains", gains)
 
     def packed(self, Ts: float) -> tuple[float, float, float]:

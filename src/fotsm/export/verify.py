@@ -168,7 +168,7 @@ def engine_run(experiment: Experiment) -> SimulationResult:
     try:
         return simulate(experiment)
     except SimulationError as stopped:
-        return stopped.result  # type: ignore[attr-defined, no-any-return]
+        return stopped.result  # type: ignore[attr-defined]
 
 
 def trajectory_samples(experiment: Experiment) -> Iterator[tuple[float, np.ndarray]]:

@@ -46,8 +46,8 @@ from typing import Any, TypeVar
 import numpy as np
 
 from fotsm import _io
-from fotsm.controllers.base import SampledController
 from fotsm.controllers.anti_windup import AntiWindup
+from fotsm.controllers.base import SampledController
 from fotsm.controllers.derivative import BackwardDifference, FilteredDifference, LevantDifferentiator
 from fotsm.errors import ControllerFileError, FotsmError
 from fotsm.manifold.surface import FOTSMManifold
@@ -140,7 +140,7 @@ def read_controller_file(path: str | os.PathLike[str]) -> dict[str, Any]:
             f"{path} is not a complete controller file (truncated, or not JSON: {error.msg}, line {error.lineno})"
         ) from None
     if not isinstance(document, dict) or document.get("format") != FORMAT:
-        raise ControllerFileError(f"{path} is not a fotsm controller file (no \"format\": \"{FORMAT}\")")
+        raise ControllerFileError(f'{path} is not a fotsm controller file (no "format": "{FORMAT}")')
     version = document.get("version")
     if not isinstance(version, int) or isinstance(version, bool) or version < 1:
         raise ControllerFileError(f"{path}: format version must be a whole number >= 1; got {version!r}")
@@ -162,9 +162,7 @@ def _restore(controller: SampledController, document: dict[str, Any], path: obje
     """Check that the file fits `controller`, then set its state and verify the probes."""
     saved_class = document["class"]
     if _class_name(type(controller)) != saved_class:
-        raise ControllerFileError(
-            f"{path} holds a {saved_class.rsplit('.', 1)[-1]}, not a {type(controller).__name__}"
-        )
+        raise ControllerFileError(f"{path} holds a {saved_class.rsplit('.', 1)[-1]}, not a {type(controller).__name__}")
     saved_names, names = tuple(document["state_names"]), controller.state_names
     if saved_names != names:
         raise ControllerFileError(
@@ -173,7 +171,11 @@ def _restore(controller: SampledController, document: dict[str, Any], path: obje
         )
     parts = controller.law_parts()
     law = document["law"]
-    for field, own in (("params", parts.params), ("prepare_params", parts.prepare_params), ("initial_state", parts.initial_state)):
+    for field, own in (
+        ("params", parts.params),
+        ("prepare_params", parts.prepare_params),
+        ("initial_state", parts.initial_state),
+    ):
         if not np.array_equal(np.array(law[field], dtype=np.float64), own):
             raise ControllerFileError(
                 f"{path}: the saved controller has other parameters than this one ({_differences(controller, document)})"
@@ -293,7 +295,8 @@ def _decode_manifold(fields: dict[str, Any], part: Callable[[Any], Any], decodin
 def _dataclass_codec(kind: type, tag: str) -> Codec:
     """A frozen dataclass of numbers (or tuples of numbers, written as lists), written as its fields."""
     return Codec(
-        kind, tag,
+        kind,
+        tag,
         lambda value, part: dataclasses.asdict(value),
         lambda fields, part, decoding: kind(**{name: tuple(v) if isinstance(v, list) else v for name, v in fields.items()}),
     )
@@ -306,13 +309,15 @@ def _decode_function(fields: dict[str, Any], part: Callable[[Any], Any], decodin
 #: Every type of design parameter a file holds besides numbers, strings, None and lists.
 CODECS: tuple[Codec, ...] = (
     Codec(
-        Fraction, "fraction",
+        Fraction,
+        "fraction",
         lambda value, part: {"value": str(value)},
         lambda fields, part, decoding: Fraction(fields["value"]),
     ),
     Codec(FOTSMManifold, "manifold", _encode_manifold, _decode_manifold),
     Codec(
-        RBFNetwork, "rbf network",
+        RBFNetwork,
+        "rbf network",
         lambda value, part: {"centres": value.centres.tolist(), "widths": value.widths.tolist()},
         lambda fields, part, decoding: RBFNetwork(fields["centres"], fields["widths"]),
     ),
@@ -321,18 +326,21 @@ CODECS: tuple[Codec, ...] = (
     _dataclass_codec(LevantDifferentiator, "LevantDifferentiator"),
     _dataclass_codec(AntiWindup, "AntiWindup"),
     Codec(
-        Signal, "signal",
+        Signal,
+        "signal",
         lambda value, part: {"terms": [list(term) for term in value.terms]},
         lambda fields, part, decoding: Signal(tuple(tuple(term) for term in fields["terms"])),
     ),
     Codec(
-        SignalVector, "signal vector",
+        SignalVector,
+        "signal vector",
         lambda value, part: {"components": [part(c) for c in value.components]},
         lambda fields, part, decoding: SignalVector([part(c) for c in fields["components"]]),
     ),
     _dataclass_codec(Link, "link"),
     Codec(
-        PlanarManipulator, "planar manipulator",
+        PlanarManipulator,
+        "planar manipulator",
         lambda value, part: {name: part(entry) for name, entry in value.config.items()},
         lambda fields, part, decoding: PlanarManipulator(**{name: part(entry) for name, entry in fields.items()}),
     ),
@@ -340,9 +348,7 @@ CODECS: tuple[Codec, ...] = (
 BY_TYPE = {codec.kind: codec for codec in CODECS}
 BY_TAG = {codec.tag: codec for codec in CODECS}
 FUNCTION = "function"
-HOLDS = (
-    "numbers, arrays, fractions, manifolds, RBF networks, derivative estimators, signals, manipulators and functions"
-)
+HOLDS = "numbers, arrays, fractions, manifolds, RBF networks, derivative estimators, signals, manipulators and functions"
 
 
 def _codec_of(value: Any) -> Codec | None:

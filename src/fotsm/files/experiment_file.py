@@ -155,9 +155,16 @@ def build_experiment(config: ExperimentConfig, name: str = "experiment") -> Expe
     actuator.packed(plant.n_inputs, config.simulation.Ts)
     with located("system"):
         return Experiment(
-            plant, controller, config.system.x0, config.simulation.T,
-            t0=config.simulation.t0, substeps=config.simulation.substeps,
-            name=name, description=config.description, sensor=sensor, actuator=actuator,
+            plant,
+            controller,
+            config.system.x0,
+            config.simulation.T,
+            t0=config.simulation.t0,
+            substeps=config.simulation.substeps,
+            name=name,
+            description=config.description,
+            sensor=sensor,
+            actuator=actuator,
         )
 
 

@@ -309,7 +309,9 @@ class TuneTable(Table):
         if len(set(self.objectives)) != len(self.objectives):
             raise ValueError(f"objectives = {self.objectives} names one twice; give each once")
         if self.weights is not None and len(self.weights) != len(self.objectives):
-            raise ValueError(f"weights has {len(self.weights)} entries for {len(self.objectives)} objective(s): give one per objective")
+            raise ValueError(
+                f"weights has {len(self.weights)} entries for {len(self.objectives)} objective(s): give one per objective"
+            )
         if self.sampler == "cmaes" and self.pareto:
             raise ValueError("sampler 'cmaes' minimises one objective: give weights, or use 'nsga2' or 'tpe' for a Pareto front")
         return self
@@ -355,7 +357,7 @@ def describe_validation_error(error: ValidationError) -> str:
     """The first problem of `error` in one line: the field, what it must be, the bad value."""
     problems = error.errors(include_url=False)
     located = [(".".join(str(p) for p in problem["loc"] if not _is_label(p)), problem) for problem in problems]
-    field, first = located[0]
+    field, _ = located[0]
     same = [problem for where, problem in located if where == field]
     others = len({where for where, _ in located} - {field})
     message = _describe(field, same)

@@ -49,9 +49,7 @@ DISTURBANCE_PREFIX = "d_"
 NOISE_PREFIX = "n_"
 
 
-def plant_system(
-    plant: Plant, Ts: float | None = None, *, substeps: int = 1, name: str = "plant"
-) -> control.NonlinearIOSystem:
+def plant_system(plant: Plant, Ts: float | None = None, *, substeps: int = 1, name: str = "plant") -> control.NonlinearIOSystem:
     """The plant as a python-control system: continuous time when `Ts` is None, else sampled.
 
     Sampled, its update is x(t + Ts) from x(t) with u held, in `substeps` RK4 steps of the
@@ -61,6 +59,7 @@ def plant_system(
     _require_plant(plant)
     states, inputs = list(plant.state_names), list(plant.input_names)
     if Ts is None:
+
         def derivative(t: float, x: np.ndarray, u: np.ndarray, params: dict[str, Any]) -> np.ndarray:
             return plant.dynamics(t, x, u)
 
@@ -93,8 +92,13 @@ def controller_system(
         return controller.evaluate(t, x, c).u
 
     return control.nlsys(
-        next_state, output, states=list(controller.state_names), inputs=state_names, outputs=input_names,
-        dt=controller.Ts, name=name,
+        next_state,
+        output,
+        states=list(controller.state_names),
+        inputs=state_names,
+        outputs=input_names,
+        dt=controller.Ts,
+        name=name,
     )
 
 
@@ -136,8 +140,10 @@ def sampled_loop_system(
     actuator_states = [] if actuator.ideal else [f"actuator{i}" for i in range(ACTUATOR_STATE_BLOCKS * m)]
     delimiter = control.config.defaults["iosys.state_name_delim"]
     states = [
-        *plant.state_names, *(f"controller{delimiter}{entry}" for entry in controller.state_names),
-        *sensor_states, *actuator_states,
+        *plant.state_names,
+        *(f"controller{delimiter}{entry}" for entry in controller.state_names),
+        *sensor_states,
+        *actuator_states,
     ]
     inputs = [*(DISTURBANCE_PREFIX + u for u in plant.input_names), *(NOISE_PREFIX + x for x in plant.state_names)]
     outputs = [*plant.state_names, *plant.input_names, *controller.log_names]
@@ -172,9 +178,7 @@ def sampled_loop_system(
         applied, _, _, log = sample(t, state, w)
         return np.concatenate([state[:n], applied, log])
 
-    return control.nlsys(
-        next_state, output, states=states, inputs=inputs, outputs=outputs, dt=controller.Ts, name=name
-    )
+    return control.nlsys(next_state, output, states=states, inputs=inputs, outputs=outputs, dt=controller.Ts, name=name)
 
 
 def _signal_names(controller: SampledController, plant: Plant | None) -> tuple[list[str], list[str]]:

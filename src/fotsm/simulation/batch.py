@@ -77,8 +77,31 @@ def copy_into(target, source):  # type: ignore[no-untyped-def]
 
 @kernel
 def trajectory_metrics(  # type: ignore[no-untyped-def]
-    advance, plant_params, prepare, uses_prepare, prepare_params, law, law_params, law_state, work, z, x, u,
-    u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start, reference, out, trajectory,
+    advance,
+    plant_params,
+    prepare,
+    uses_prepare,
+    prepare_params,
+    law,
+    law_params,
+    law_state,
+    work,
+    z,
+    x,
+    u,
+    u_previous,
+    log,
+    stages,
+    t0,
+    Ts,
+    substeps,
+    n_samples,
+    bound,
+    tol,
+    tail_start,
+    reference,
+    out,
+    trajectory,
     loop_models,
 ):
     """Run one trajectory from the state in x and the law state in law_state; write its metrics.
@@ -112,8 +135,26 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
         last_outside = note_outside(last_outside, k, magnitude, tol)
         band = note_tail_peak(band, t, tail_start, magnitude)
         status = loop_control(
-            k, t, trajectory, x, seen, sensor_params, sensor_buffer, uses_prepare, prepare, prepare_params, law,
-            law_params, law_state, work, z, u, log, actuator_params, actuator_state, held,
+            k,
+            t,
+            trajectory,
+            x,
+            seen,
+            sensor_params,
+            sensor_buffer,
+            uses_prepare,
+            prepare,
+            prepare_params,
+            law,
+            law_params,
+            law_state,
+            work,
+            z,
+            u,
+            log,
+            actuator_params,
+            actuator_state,
+            held,
         )
         if status != OK:
             k_end = k
@@ -144,15 +185,75 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
 
 @compiled(
     types.void(
-        ADVANCE_TYPE, MATRIX, PREPARE_TYPE, types.boolean, MATRIX, LAW_TYPE, MATRIX, MATRIX, MATRIX, VECTOR, VECTOR,
-        VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, MATRIX, F8, F8, I8, I8, F8, F8, F8, VECTOR, MATRIX,
-        types.int64[::1], MATRIX, VECTOR, VECTOR, MATRIX, VECTOR, VECTOR,
+        ADVANCE_TYPE,
+        MATRIX,
+        PREPARE_TYPE,
+        types.boolean,
+        MATRIX,
+        LAW_TYPE,
+        MATRIX,
+        MATRIX,
+        MATRIX,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        MATRIX,
+        F8,
+        F8,
+        I8,
+        I8,
+        F8,
+        F8,
+        F8,
+        VECTOR,
+        MATRIX,
+        types.int64[::1],
+        MATRIX,
+        VECTOR,
+        VECTOR,
+        MATRIX,
+        VECTOR,
+        VECTOR,
     )
 )
 def batch_loop(  # type: ignore[no-untyped-def]
-    advance, plant_params, prepare, uses_prepare, prepare_params, law, law_params, initial_states, x0s,
-    law_state, work, z, x, u, u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start,
-    reference, out, trajectories, sensor_params, sensor_buffer, measured, actuator_params, actuator_state, applied,
+    advance,
+    plant_params,
+    prepare,
+    uses_prepare,
+    prepare_params,
+    law,
+    law_params,
+    initial_states,
+    x0s,
+    law_state,
+    work,
+    z,
+    x,
+    u,
+    u_previous,
+    log,
+    stages,
+    t0,
+    Ts,
+    substeps,
+    n_samples,
+    bound,
+    tol,
+    tail_start,
+    reference,
+    out,
+    trajectories,
+    sensor_params,
+    sensor_buffer,
+    measured,
+    actuator_params,
+    actuator_state,
+    applied,
 ):
     """Every trajectory j of x0s: from x0s[j] with the law state initial_states[j]; metrics
     into out[j] (columns `METRICS`)."""
@@ -160,9 +261,31 @@ def batch_loop(  # type: ignore[no-untyped-def]
         copy_into(x, x0s[j])
         copy_into(law_state, row(initial_states, j))
         trajectory_metrics(
-            advance, row(plant_params, j), prepare, uses_prepare, row(prepare_params, j), law, row(law_params, j),
-            law_state, work, z, x, u, u_previous, log, stages, t0, Ts, substeps, n_samples, bound, tol, tail_start,
-            reference, out[j], trajectories[j],
+            advance,
+            row(plant_params, j),
+            prepare,
+            uses_prepare,
+            row(prepare_params, j),
+            law,
+            row(law_params, j),
+            law_state,
+            work,
+            z,
+            x,
+            u,
+            u_previous,
+            log,
+            stages,
+            t0,
+            Ts,
+            substeps,
+            n_samples,
+            bound,
+            tol,
+            tail_start,
+            reference,
+            out[j],
+            trajectories[j],
             (row(sensor_params, j), sensor_buffer, measured, row(actuator_params, j), actuator_state, applied),
         )
 
@@ -230,24 +353,65 @@ class BatchRun:
         starts = _rows("x0s", x0s, run.plant.n_states)
         plant = _rows("plant_params", run.plant.params if plant_params is None else plant_params, run.plant.params.size)
         law = _rows("law_params", parts.params if law_params is None else law_params, parts.params.size)
-        states = _rows("initial_states", parts.initial_state if initial_states is None else initial_states, parts.initial_state.size)
-        prepared = _rows("prepare_params", parts.prepare_params if prepare_params is None else prepare_params, parts.prepare_params.size)
+        states = _rows(
+            "initial_states", parts.initial_state if initial_states is None else initial_states, parts.initial_state.size
+        )
+        prepared = _rows(
+            "prepare_params", parts.prepare_params if prepare_params is None else prepare_params, parts.prepare_params.size
+        )
         models = self.prepared.loop_models
-        sensor = _rows("sensor_params", models.sensor_params if sensor_params is None else sensor_params, models.sensor_params.size)
+        sensor = _rows(
+            "sensor_params", models.sensor_params if sensor_params is None else sensor_params, models.sensor_params.size
+        )
         actuator = _rows(
             "actuator_params", models.actuator_params if actuator_params is None else actuator_params, models.actuator_params.size
         )
-        keys = np.arange(starts.shape[0], dtype=np.int64) if trajectories is None else np.ascontiguousarray(trajectories, dtype=np.int64)
+        keys = (
+            np.arange(starts.shape[0], dtype=np.int64)
+            if trajectories is None
+            else np.ascontiguousarray(trajectories, dtype=np.int64)
+        )
         if keys.shape != (starts.shape[0],):
-            raise ConfigurationError(f"trajectories must have one index per row of x0s ({starts.shape[0]}); got shape {keys.shape}")
+            raise ConfigurationError(
+                f"trajectories must have one index per row of x0s ({starts.shape[0]}); got shape {keys.shape}"
+            )
         longest = int(sensor[:, S_DELAY].max()) if np.any(sensor[:, S_ACTIVE]) else 0
         buffer = np.zeros(delay_line_size(longest, run.plant.n_states))
         out = np.empty((starts.shape[0], len(METRICS)))
         x, u, log, stages = self.prepared.scratch
         self.loop(
-            run.plant.advance, plant, self.prepared.prepare, parts.prepare is not None, prepared, parts.law, law, states,
-            starts, self.prepared.state, self.prepared.work, self.prepared.z, x, u, self.u_previous, log, stages,
-            run.t0, run.Ts, run.substeps, self.n_samples, self.prepared.bound, self.tolerance, self.tail_start,
-            self.reference, out, keys, sensor, buffer, models.measured, actuator, models.actuator_state, models.applied,
+            run.plant.advance,
+            plant,
+            self.prepared.prepare,
+            parts.prepare is not None,
+            prepared,
+            parts.law,
+            law,
+            states,
+            starts,
+            self.prepared.state,
+            self.prepared.work,
+            self.prepared.z,
+            x,
+            u,
+            self.u_previous,
+            log,
+            stages,
+            run.t0,
+            run.Ts,
+            run.substeps,
+            self.n_samples,
+            self.prepared.bound,
+            self.tolerance,
+            self.tail_start,
+            self.reference,
+            out,
+            keys,
+            sensor,
+            buffer,
+            models.measured,
+            actuator,
+            models.actuator_state,
+            models.applied,
         )
         return out

@@ -89,8 +89,26 @@ def hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound
 
 @kernel
 def loop_control(  # type: ignore[no-untyped-def]
-    k, t, trajectory, x, measured, sensor_params, sensor_buffer, uses_prepare, prepare, prepare_params, law,
-    law_params, law_state, work, z, u, log, actuator_params, actuator_state, applied,
+    k,
+    t,
+    trajectory,
+    x,
+    measured,
+    sensor_params,
+    sensor_buffer,
+    uses_prepare,
+    prepare,
+    prepare_params,
+    law,
+    law_params,
+    law_state,
+    work,
+    z,
+    u,
+    log,
+    actuator_params,
+    actuator_state,
+    applied,
 ):
     """The controller's side of sample k: measure (unless the sensor is ideal, when
     `measured` is x itself), run the law, and drive the actuator (unless it is ideal, when
@@ -114,15 +132,69 @@ def loop_control(  # type: ignore[no-untyped-def]
 
 @compiled(
     types.UniTuple(I8, 2)(
-        ADVANCE_TYPE, VECTOR, PREPARE_TYPE, types.boolean, VECTOR, LAW_TYPE, VECTOR, VECTOR, VECTOR,
-        VECTOR, VECTOR, VECTOR, VECTOR, MATRIX, F8, F8, I8, F8, VECTOR, MATRIX, MATRIX, MATRIX,
-        VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, I8, MATRIX,
+        ADVANCE_TYPE,
+        VECTOR,
+        PREPARE_TYPE,
+        types.boolean,
+        VECTOR,
+        LAW_TYPE,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        MATRIX,
+        F8,
+        F8,
+        I8,
+        F8,
+        VECTOR,
+        MATRIX,
+        MATRIX,
+        MATRIX,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        VECTOR,
+        I8,
+        MATRIX,
     )
 )
 def closed_loop(  # type: ignore[no-untyped-def]
-    advance, plant_params, prepare, uses_prepare, prepare_params, law, law_params, law_state, work,
-    z, x, u, log, stages, t0, Ts, substeps, bound, t_out, x_out, u_out, log_out,
-    sensor_params, sensor_buffer, measured, actuator_params, actuator_state, applied, trajectory, command_out,
+    advance,
+    plant_params,
+    prepare,
+    uses_prepare,
+    prepare_params,
+    law,
+    law_params,
+    law_state,
+    work,
+    z,
+    x,
+    u,
+    log,
+    stages,
+    t0,
+    Ts,
+    substeps,
+    bound,
+    t_out,
+    x_out,
+    u_out,
+    log_out,
+    sensor_params,
+    sensor_buffer,
+    measured,
+    actuator_params,
+    actuator_state,
+    applied,
+    trajectory,
+    command_out,
 ):
     """Run the loop from the state in `x` over `t_out.size` samples, writing t, x, the input
     the plant received and the logs (and, with an actuator model, the law's command); returns
@@ -140,8 +212,26 @@ def closed_loop(  # type: ignore[no-untyped-def]
         t_out[k] = t
         store_row(x_out, k, x)
         status = loop_control(
-            k, t, trajectory, x, seen, sensor_params, sensor_buffer, uses_prepare, prepare, prepare_params, law,
-            law_params, law_state, work, z, u, log, actuator_params, actuator_state, held,
+            k,
+            t,
+            trajectory,
+            x,
+            seen,
+            sensor_params,
+            sensor_buffer,
+            uses_prepare,
+            prepare,
+            prepare_params,
+            law,
+            law_params,
+            law_state,
+            work,
+            z,
+            u,
+            log,
+            actuator_params,
+            actuator_state,
+            held,
         )
         store_row(u_out, k, held)
         store_row(log_out, k, log)
@@ -192,11 +282,36 @@ class PreparedRun:
         x[:] = run.x0
         self.state[:] = parts.initial_state
         status, k = self.loop(
-            run.plant.advance, run.plant.params, self.prepare, parts.prepare is not None, parts.prepare_params,
-            parts.law, parts.params, self.state, self.work, self.z, x, u, log, stages,
-            run.t0, run.Ts, run.substeps, self.bound, self.t_out, self.x_out, self.u_out, self.log_out,
-            models.sensor_params, models.sensor_buffer, models.measured, models.actuator_params, models.actuator_state,
-            models.applied, int(trajectory), models.command_out,
+            run.plant.advance,
+            run.plant.params,
+            self.prepare,
+            parts.prepare is not None,
+            parts.prepare_params,
+            parts.law,
+            parts.params,
+            self.state,
+            self.work,
+            self.z,
+            x,
+            u,
+            log,
+            stages,
+            run.t0,
+            run.Ts,
+            run.substeps,
+            self.bound,
+            self.t_out,
+            self.x_out,
+            self.u_out,
+            self.log_out,
+            models.sensor_params,
+            models.sensor_buffer,
+            models.measured,
+            models.actuator_params,
+            models.actuator_state,
+            models.applied,
+            int(trajectory),
+            models.command_out,
         )
         return int(status), int(k)
 
@@ -207,10 +322,18 @@ class PreparedRun:
             logs = np.hstack([logs, self.loop_models.command_out])
             log_names = (*log_names, *(f"{name}_command" for name in plant.input_names))
         return SimulationResult(
-            t=self.t_out, x=self.x_out, inputs=self.u_out, logs=logs,
-            state_names=plant.state_names, input_names=plant.input_names, log_names=log_names,
-            Ts=self.run.Ts, substeps=self.run.substeps,
-            engine="compiled" if self.loop is closed_loop else "python", name=self.run.name, wall_time=wall_time,
+            t=self.t_out,
+            x=self.x_out,
+            inputs=self.u_out,
+            logs=logs,
+            state_names=plant.state_names,
+            input_names=plant.input_names,
+            log_names=log_names,
+            Ts=self.run.Ts,
+            substeps=self.run.substeps,
+            engine="compiled" if self.loop is closed_loop else "python",
+            name=self.run.name,
+            wall_time=wall_time,
         )
 
 
@@ -269,9 +392,7 @@ def simulate(
     return result
 
 
-def _stopped(
-    run: Experiment, result: SimulationResult, status: int, k: int, bound: float, z: np.ndarray
-) -> FotsmError:
+def _stopped(run: Experiment, result: SimulationResult, status: int, k: int, bound: float, z: np.ndarray) -> FotsmError:
     """The error for a run that stopped with `status` at sample k; it carries the partial result."""
     x_text = format_array(result.x[k])
     t = float(result.t[k])
@@ -279,7 +400,8 @@ def _stopped(
         error: FotsmError = DivergenceError(
             f"the state diverged: max|x_i| = {np.max(np.abs(result.x[k])):.3g} exceeds the divergence bound "
             f"{bound:g} at t = {t:.6g} s (x = {x_text}); the closed loop is unstable for these parameters",
-            t=t, x=result.x[k].copy(),
+            t=t,
+            x=result.x[k].copy(),
         )
     elif status == Status.NONFINITE_STATE:
         last = k - 1
@@ -292,10 +414,10 @@ def _stopped(
         error = NonFiniteError(
             f"the plant state became non-finite between t = {result.t[last]:.6g} and {t:.6g} s "
             f"(last finite x = {format_array(result.x[last])}){culprit}",
-            t=float(result.t[last]), x=result.x[last].copy(),
+            t=float(result.t[last]),
+            x=result.x[last].copy(),
         )
     else:
         error = run.controller.explain(status, t, result.x[k], z)
     error.result = result.truncated(k + 1)  # type: ignore[attr-defined]
     return error
-

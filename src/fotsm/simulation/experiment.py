@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -39,8 +39,8 @@ class Experiment(Replaceable):
     substeps: int = 1
     name: str = "experiment"
     description: str = ""
-    sensor: SensorModel = SensorModel()
-    actuator: ActuatorModel = ActuatorModel()
+    sensor: SensorModel = field(default_factory=SensorModel)
+    actuator: ActuatorModel = field(default_factory=ActuatorModel)
 
     def __post_init__(self) -> None:
         check_plant_and_controller(self.plant, self.controller)
@@ -73,10 +73,6 @@ def check_plant_and_controller(plant: Any, controller: Any) -> None:
     require_members("plant must be a fotsm Plant", plant, PlantLike)
     require_members("controller must be a fotsm SampledController", controller, ControllerLike)
     if controller.n_states != plant.n_states:
-        raise ConfigurationError(
-            f"the controller measures {controller.n_states} states but the plant has {plant.n_states}"
-        )
+        raise ConfigurationError(f"the controller measures {controller.n_states} states but the plant has {plant.n_states}")
     if controller.n_inputs != plant.n_inputs:
-        raise ConfigurationError(
-            f"the controller drives {controller.n_inputs} inputs but the plant has {plant.n_inputs}"
-        )
+        raise ConfigurationError(f"the controller drives {controller.n_inputs} inputs but the plant has {plant.n_inputs}")

@@ -264,10 +264,17 @@ class ActuatorModel:
         low, high = self.limits(n_inputs)
         pole = np.array([math.exp(-period / value) if value > 0 else 0.0 for value in tau])
         resolution = _broadcast("actuator.resolution", self.resolution, n_inputs, "inputs")
-        return np.concatenate([
-            header, resolution, _reciprocal(resolution),
-            period * _broadcast("actuator.rate_limit", self.rate_limit, n_inputs, "inputs"), low, high, pole,
-        ])
+        return np.concatenate(
+            [
+                header,
+                resolution,
+                _reciprocal(resolution),
+                period * _broadcast("actuator.rate_limit", self.rate_limit, n_inputs, "inputs"),
+                low,
+                high,
+                pole,
+            ]
+        )
 
     def describe(self) -> str:
         """One line for reports and loop systems."""
@@ -318,17 +325,35 @@ def uniform_pair(params, trajectory, k, pair):  # type: ignore[no-untyped-def]
     """Two uniforms on (0, 1), 53 bits each, for (sample k, state pair, trajectory)."""
     j = np.uint64(trajectory)
     r0, r1, r2, r3 = philox4x32(
-        np.uint64(k) & MASK32, np.uint64(pair), j & MASK32, j >> SHIFT32,
-        np.uint64(params[S_SEED_LOW]), np.uint64(params[S_SEED_HIGH]),
+        np.uint64(k) & MASK32,
+        np.uint64(pair),
+        j & MASK32,
+        j >> SHIFT32,
+        np.uint64(params[S_SEED_LOW]),
+        np.uint64(params[S_SEED_HIGH]),
     )
     first = (float(r0 >> np.uint64(5)) * TWO_POW_26 + float(r1 >> np.uint64(6)) + 0.5) / TWO_POW_53
     second = (float(r2 >> np.uint64(5)) * TWO_POW_26 + float(r3 >> np.uint64(6)) + 0.5) / TWO_POW_53
     return first, second
 
 
-ACKLAM_A = (-3.969683028665376e01, 2.209460984245205e02, -2.759285104469687e02, 1.383577518672690e02, -3.066479806614716e01, 2.506628277459239e00)
+ACKLAM_A = (
+    -3.969683028665376e01,
+    2.209460984245205e02,
+    -2.759285104469687e02,
+    1.383577518672690e02,
+    -3.066479806614716e01,
+    2.506628277459239e00,
+)
 ACKLAM_B = (-5.447609879822406e01, 1.615858368580409e02, -1.556989798598866e02, 6.680131188771972e01, -1.328068155288572e01)
-ACKLAM_C = (-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e00, -2.549732539343734e00, 4.374664141464968e00, 2.938163982698783e00)
+ACKLAM_C = (
+    -7.784894002430293e-03,
+    -3.223964580411365e-01,
+    -2.400758277161838e00,
+    -2.549732539343734e00,
+    4.374664141464968e00,
+    2.938163982698783e00,
+)
 ACKLAM_D = (7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e00, 3.754408661907416e00)
 ACKLAM_LOW = 0.02425
 
@@ -352,8 +377,10 @@ def standard_normal(p):  # type: ignore[no-untyped-def]
     a, b = ACKLAM_A, ACKLAM_B
     q = p - 0.5
     r = q * q
-    return (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q / (
-        ((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0
+    return (
+        (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5])
+        * q
+        / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0)
     )
 
 

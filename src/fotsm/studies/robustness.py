@@ -45,8 +45,8 @@ from fotsm import _io
 from fotsm.catalog.controllers import build_controller
 from fotsm.catalog.paper import DEFAULT_TS, HORIZON, INITIAL_STATES
 from fotsm.controllers.base import SampledController
-from fotsm.controllers.joint.tracking import TrackingController
 from fotsm.controllers.derivative import BackwardDifference, FilteredDifference, LevantDifferentiator
+from fotsm.controllers.joint.tracking import TrackingController
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.status import Status
 from fotsm.manifold.surface import FOTSMManifold
@@ -104,8 +104,13 @@ class Grid:
             *self.noise_rows(),
             *(Row("resolution", step, SensorModel(resolution=step)) for step in self.resolutions),
             *(Row("delay", d, SensorModel(delay=d)) for d in self.delays),
-            *(Row("saturation", share, actuator=ActuatorModel(u_max=tuple(share * unconstrained_u))) for share in self.saturations),
+            *(
+                Row("saturation", share, actuator=ActuatorModel(u_max=tuple(share * unconstrained_u)))
+                for share in self.saturations
+            ),
         ]
+
+
 PAPER_LAWS = ("model-based (paper)", "model-free (paper)")
 AXES = ("ideal", "noise_std", "resolution", "delay", "saturation", "Ts")
 MANIPULATOR = "manipulator"
@@ -259,17 +264,27 @@ class Robustness:
         ]
         variants = [
             {
-                "controller": name, "variant": variant,
-                "ideal_band": self.ideal(name, variant).band, "ideal_chattering": self.ideal(name, variant).chattering,
+                "controller": name,
+                "variant": variant,
+                "ideal_band": self.ideal(name, variant).band,
+                "ideal_chattering": self.ideal(name, variant).chattering,
                 "noise_slope": _finite(self.noise_slope(name, variant)),
                 "tenfold_chattering_noise": _finite(self.tenfold_noise(name, variant)),
                 "divergence_noise": _finite(self.divergence_noise(name, variant)),
             }
-            for name in self.controllers for variant in self.variants if self.select(name, "ideal", variant)
+            for name in self.controllers
+            for variant in self.variants
+            if self.select(name, "ideal", variant)
         ]
         return {
-            "study": self.title, "rule": list(self.rule), "seeds": self.seeds, "T": self.T, "Ts": self.Ts,
-            "summary": summary, "variants": variants, "points": [p.as_json() for p in self.points],
+            "study": self.title,
+            "rule": list(self.rule),
+            "seeds": self.seeds,
+            "T": self.T,
+            "Ts": self.Ts,
+            "summary": summary,
+            "variants": variants,
+            "points": [p.as_json() for p in self.points],
         }
 
 
@@ -290,8 +305,8 @@ class Row:
 
     axis: str
     value: float
-    sensor: SensorModel = SensorModel()
-    actuator: ActuatorModel = ActuatorModel()
+    sensor: SensorModel = field(default_factory=SensorModel)
+    actuator: ActuatorModel = field(default_factory=ActuatorModel)
 
 
 def run_rows(experiment: Experiment, rows: Sequence[Row], seeds: int, controller: str, variant: str) -> list[Point]:
@@ -302,14 +317,18 @@ def run_rows(experiment: Experiment, rows: Sequence[Row], seeds: int, controller
     sensors = np.array([row.sensor.packed(n) for row in rows for _ in range(seeds)])
     actuators = np.array([row.actuator.packed(m, Ts) for row in rows for _ in range(seeds)])
     keys = np.tile(np.arange(seeds, dtype=np.int64), len(rows))
-    metrics = batch.execute(np.tile(experiment.x0, (len(keys), 1)), sensor_params=sensors, actuator_params=actuators, trajectories=keys)
+    metrics = batch.execute(
+        np.tile(experiment.x0, (len(keys), 1)), sensor_params=sensors, actuator_params=actuators, trajectories=keys
+    )
     points = []
     for i, row in enumerate(rows):
         block = metrics[i * seeds : (i + 1) * seeds]
         ok = block[:, STATUS] == Status.OK
         medians = [float(np.median(block[ok, column])) if ok.any() else math.inf for column in (BAND, CHATTERING, MAX_U, T_CONV)]
         share = high_frequency_share_of(stored_inputs(experiment.replace(sensor=row.sensor, actuator=row.actuator)), Ts)
-        points.append(Point(controller, variant, row.axis, float(row.value), *medians[:2], share, *medians[2:], float(np.mean(~ok))))
+        points.append(
+            Point(controller, variant, row.axis, float(row.value), *medians[:2], share, *medians[2:], float(np.mean(~ok)))
+        )
     return points
 
 
@@ -318,7 +337,9 @@ def batch_run(experiment: Experiment) -> BatchRun:
     controller = experiment.controller
     tracking = isinstance(controller, TrackingController)
     return BatchRun(
-        experiment, TOLERANCE, divergence_bound=DIVERGENCE_BOUND,
+        experiment,
+        TOLERANCE,
+        divergence_bound=DIVERGENCE_BOUND,
         reference=controller.reference if tracking else None,
     )
 
@@ -342,10 +363,20 @@ def ts_points(target: Target, label: str, periods: Sequence[float]) -> list[Poin
         experiment = target.make(label, Ts)
         row = batch_run(experiment).execute(experiment.x0)[0]
         ok = row[STATUS] == Status.OK
-        points.append(Point(
-            label, "default", "Ts", Ts, row[BAND] if ok else math.inf, row[CHATTERING] if ok else math.inf,
-            math.nan, row[MAX_U], row[T_CONV], 0.0 if ok else 1.0,
-        ))
+        points.append(
+            Point(
+                label,
+                "default",
+                "Ts",
+                Ts,
+                row[BAND] if ok else math.inf,
+                row[CHATTERING] if ok else math.inf,
+                math.nan,
+                row[MAX_U],
+                row[T_CONV],
+                0.0 if ok else 1.0,
+            )
+        )
     return points
 
 
@@ -380,7 +411,9 @@ def robustness(
         experiment = target.make(label, target.Ts)
         ideal_inputs = stored_inputs(experiment)
         unconstrained = np.max(np.abs(ideal_inputs), axis=0)
-        study.points += run_rows(experiment, grid.loop_rows(np.where(unconstrained > 0, unconstrained, 1.0)), seeds, label, "default")
+        study.points += run_rows(
+            experiment, grid.loop_rows(np.where(unconstrained > 0, unconstrained, 1.0)), seeds, label, "default"
+        )
         study.points += ts_points(target, label, grid.sample_periods)
         done += 1
         if on_progress is not None:
@@ -481,7 +514,8 @@ def render_report(study: Robustness) -> str:
     """The tables of the study, in Markdown."""
     lines = [f"# {study.title} in a real loop", "", "Gains:", *(f"- {r}" for r in study.rule), ""]
     lines += [
-        f"{study.seeds} noise seeds a point, T = {study.T:g} s, Ts = {study.Ts:g} s unless varied; medians over seeds.", "",
+        f"{study.seeds} noise seeds a point, T = {study.T:g} s, Ts = {study.Ts:g} s unless varied; medians over seeds.",
+        "",
         "| controller | ideal band | ideal TV (1/s) | HF share ideal / at noise 1e-5 | band slope vs noise "
         "| accuracy order (band vs Ts) | noise at 10x TV | diverges at noise |",
         "|---|---|---|---|---|---|---|---|",
@@ -497,17 +531,24 @@ def render_report(study: Robustness) -> str:
     lines += ["", "Each axis alone (band / TV of u in 1/s; medians over seeds):", ""]
     for axis in AXES[1:]:
         values = sorted({p.value for p in study.points if p.axis == axis and p.variant == "default"})
-        lines += [f"**{axis}**", "", "| controller | " + " | ".join(f"{v:.3g}" for v in values) + " |",
-                  "|---|" + "---|" * len(values)]
+        lines += [
+            f"**{axis}**",
+            "",
+            "| controller | " + " | ".join(f"{v:.3g}" for v in values) + " |",
+            "|---|" + "---|" * len(values),
+        ]
         for name in study.controllers:
             cells = [_cell(p) for p in study.select(name, axis)]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
         lines.append("")
     if not study.variants:
         return "\n".join(lines) + "\n"
-    lines += ["Estimators of x_n' and regularisation (paper's laws, noise axis):", "",
-              "| controller | variant | ideal band | ideal TV | band slope vs noise | noise at 10x TV | diverges at noise | TV at 1e-5 |",
-              "|---|---|---|---|---|---|---|---|"]
+    lines += [
+        "Estimators of x_n' and regularisation (paper's laws, noise axis):",
+        "",
+        "| controller | variant | ideal band | ideal TV | band slope vs noise | noise at 10x TV | diverges at noise | TV at 1e-5 |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for name in study.controllers:
         for variant in [v for v in study.variants if study.select(name, "ideal", v)]:
             at = [p for p in study.select(name, "noise_std", variant) if p.value == 1e-5]
@@ -536,4 +577,3 @@ def write_robustness(study: Robustness, out_dir: str | Path) -> list[Path]:
     _io.write_text(report, render_report(study))
     _io.write_text(data, json.dumps(study.as_json(), indent=1) + "\n")
     return [*written, report, data]
-

@@ -90,8 +90,8 @@ class Link(Replaceable):
         gain = positive("factor", factor)
         return self.replace(
             mass=gain * self.mass,
-            inertia=gain * self.inertia,
-            rotor_inertia=gain * self.rotor_inertia,  # type: ignore[operator]
+            inertia=gain * self.inertia,  # type: ignore[operator]
+            rotor_inertia=gain * self.rotor_inertia,
             viscous=gain * self.viscous,
             coulomb=gain * self.coulomb,
         )

@@ -78,11 +78,11 @@ class SinusoidallyDisturbedChain(Plant):
         """The same plant (the same compiled rhs) with another disturbance."""
         return SinusoidallyDisturbedChain(
             self.order,
-            self.f.source,
-            self.b.source,
+            self.f.source,  # type: ignore[arg-type]
+            self.b.source,  # type: ignore[arg-type]
             amplitude=amplitude,
             frequency=frequency,
-            name=self.name,  # type: ignore[arg-type]
+            name=self.name,
         )
 
     def check(self, t: float, x: np.ndarray) -> None:

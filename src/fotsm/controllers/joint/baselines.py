@@ -102,11 +102,11 @@ class _ModelBaseline(TrackingController):
         m = reference.size
         params = layout.pack(joints=m, **gains)
         parts = LawParts(
-            law=law,
+            law=law,  # type: ignore[arg-type]
             params=params,
             initial_state=np.zeros(0),
             work_size=m,
-            log_names=log_names,  # type: ignore[arg-type]
+            log_names=log_names,
             n_inputs=m,
             prepare=track_with_model,
             prepare_params=prepare_params,

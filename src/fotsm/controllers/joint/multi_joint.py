@@ -228,14 +228,14 @@ class MultiJointFOTSM(TrackingController):
         m, order = reference.size, self.manifolds[0].order
         params, state, work_size = stack_joint_laws(parts, order, leading_work)
         stacked = LawParts(
-            law=law,
+            law=law,  # type: ignore[arg-type]
             params=params,
             initial_state=state,
-            work_size=work_size,  # type: ignore[arg-type]
+            work_size=work_size,
             log_names=adaptive_log_names(m),
             n_inputs=m,
-            prepare=prepare,
-            prepare_params=prepare_params,  # type: ignore[arg-type]
+            prepare=prepare,  # type: ignore[arg-type]
+            prepare_params=prepare_params,
             z_size=z_size,
             state_names=joint_state_names(parts),
         )

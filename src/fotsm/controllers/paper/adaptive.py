@@ -42,7 +42,14 @@ from fotsm.networks.rbf import RBFNetwork, adapt_weights, gaussian_features
 #: estimator's (mode, coefficient, initial), then the manifold's and the network's blocks, then
 #: the real-loop options (`OPTIONS`; empty when all are off).
 PARAMS = Layout(
-    "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter", *ESTIMATOR.fields,
+    "order",
+    "nodes",
+    "Ts",
+    "gain",
+    "adapt_rate",
+    "chi",
+    "filter",
+    *ESTIMATOR.fields,
     blocks=(
         Block("beta", "order"),
         Block("alphas", "order"),
@@ -74,36 +81,43 @@ LOG_NAMES = ("s", "network_output", "weight_norm")
 def adaptive_fotsm_update(z, params, state, work):  # type: ignore[no-untyped-def]
     """One sample of the shared part; returns (s, sum_i beta_i sig^alpha_i(x_i), W^T phi)."""
     n = int(params[P_ORDER])
-    l = int(params[P_NODES])
+    nodes = int(params[P_NODES])
     beta = params[HEADER : HEADER + n]
     alphas = params[HEADER + n : HEADER + 2 * n]
     start = HEADER + 2 * n
-    centres = params[start : start + l * (n + 1)]
-    inv_two_width_sq = params[start + l * (n + 1) : start + l * (n + 2)]
+    centres = params[start : start + nodes * (n + 1)]
+    inv_two_width_sq = params[start + nodes * (n + 1) : start + nodes * (n + 2)]
     x = z[:n]
     estimator = params[P_ESTIMATOR : P_ESTIMATOR + ESTIMATOR_SIZE]
-    options = params[start + l * (n + 2) :]
+    options = params[start + nodes * (n + 2) :]
     if options.size == 0:
         xn_dot, terms, s = measured_sliding_variable(x, state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas)
     else:
         xn_dot, terms, s = regularised_sliding_variable(
-            x, state[:MEMORY_SIZE], params[P_TS], estimator, beta, alphas, options[O_WIDTH],
-            options[O_STAGES:], state[S_WEIGHTS + l :],
+            x,
+            state[:MEMORY_SIZE],
+            params[P_TS],
+            estimator,
+            beta,
+            alphas,
+            options[O_WIDTH],
+            options[O_STAGES:],
+            state[S_WEIGHTS + nodes :],
         )
     y = work[: n + 1]
     for i in range(n):
         y[i] = x[i]
     y[n] = xn_dot
-    phi = work[n + 1 : n + 1 + l]
+    phi = work[n + 1 : n + 1 + nodes]
     gaussian_features(y, centres, inv_two_width_sq, phi)  # Eq. (5)
-    output = adapt_weights(state[S_WEIGHTS : S_WEIGHTS + l], phi, s, params[P_ADAPT_RATE])  # Eq. (9), (29)
+    output = adapt_weights(state[S_WEIGHTS : S_WEIGHTS + nodes], phi, s, params[P_ADAPT_RATE])  # Eq. (9), (29)
     return s, terms, output
 
 
 @kernel
 def all_finite(values):  # type: ignore[no-untyped-def]
-    """Whether every entry is finite."""
-    for value in values:
+    """Whether every entry is finite (a loop: numba compiles it, not all() of a generator)."""
+    for value in values:  # noqa: SIM110
         if not np.isfinite(value):
             return False
     return True
@@ -177,8 +191,8 @@ def adaptive_law_parts(
             f"the network's input y = [x_1..x_{n}, x_{n}'] has {n + 1} entries, but the network has dim {net.dim}"
         )
     period = positive("Ts", Ts)
-    l = net.n_nodes
-    weights = np.zeros(l) if initial_weights is None else vector("initial_weights", initial_weights, l)
+    nodes = net.n_nodes
+    weights = np.zeros(nodes) if initial_weights is None else vector("initial_weights", initial_weights, nodes)
     centres, inv_two_width_sq = net.packed()
     stages, levant_size = estimator_arrays(derivative)
     sat_mode, sat_rate, u_min, u_max = packed_anti_windup(anti_windup, period)
@@ -187,27 +201,40 @@ def adaptive_law_parts(
         width=manifold.width, sat_mode=sat_mode, sat_rate=sat_rate, u_min=u_min, u_max=u_max, levant_stages=stages
     )
     params = PARAMS.pack(
-        order=n, nodes=l, Ts=period, gain=positive("k_eta", k_eta), adapt_rate=period / positive("gamma", gamma),
-        chi=chi, filter=np.exp(-chi * period), **estimator_fields(derivative, period, levant=True),
-        beta=manifold.beta, alphas=manifold.alphas, centres=centres, inv_two_width_sq=inv_two_width_sq,
+        order=n,
+        nodes=nodes,
+        Ts=period,
+        gain=positive("k_eta", k_eta),
+        adapt_rate=period / positive("gamma", gamma),
+        chi=chi,
+        filter=np.exp(-chi * period),
+        **estimator_fields(derivative, period, levant=True),
+        beta=manifold.beta,
+        alphas=manifold.alphas,
+        centres=centres,
+        inv_two_width_sq=inv_two_width_sq,
         options=options if any_option else np.zeros(0),
     )
     state = STATE.pack(
-        **dict.fromkeys(MEMORY_NAMES, 0.0), integral=real_number("initial value", initial_integral),
+        **dict.fromkeys(MEMORY_NAMES, 0.0),
+        integral=real_number("initial value", initial_integral),
         weights=np.concatenate([weights, np.zeros(levant_size)]),
     )
     parts = LawParts(
         law=law,  # type: ignore[arg-type]
         params=params,
         initial_state=state,
-        work_size=n + 1 + l,
+        work_size=n + 1 + nodes,
         log_names=LOG_NAMES,
         n_inputs=1,
         prepare=prepare,  # type: ignore[arg-type]
         prepare_params=np.zeros(0) if prepare_params is None else prepare_params,
         z_size=n + extra_inputs,
         state_names=(
-            *MEMORY_NAMES, integral_name, *(f"W{i}" for i in range(1, l + 1)), *(f"levant_z{i}" for i in range(levant_size))
+            *MEMORY_NAMES,
+            integral_name,
+            *(f"W{i}" for i in range(1, nodes + 1)),
+            *(f"levant_z{i}" for i in range(levant_size)),
         ),
     )
     return parts, net

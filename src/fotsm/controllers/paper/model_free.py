@@ -42,7 +42,7 @@ def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     """One sample of Eqs. (23), (28), (29); z is the measured state."""
     if not all_finite(z):
         return NONFINITE_INPUT
-    s, terms, output = adaptive_fotsm_update(z, params, state, work)
+    s, _terms, output = adaptive_fotsm_update(z, params, state, work)
     tau = -params[P_GAIN] * sgn(s) - output / params[P_CHI]  # Eq. (28)
     a = params[P_FILTER]
     previous = state[S_INTEGRAL]
@@ -83,11 +83,28 @@ class ModelFreeController(AdaptiveFOTSMController):
         anti_windup: AntiWindup | None = None,
     ) -> None:
         self._build(
-            model_free_law, manifold, network, Ts=Ts, k_eta=k_eta, gamma=gamma, chi=positive("chi", chi),
-            derivative=derivative, initial_integral=real_number("initial_u", initial_u),
-            initial_weights=initial_weights, integral_name="u_filter", anti_windup=anti_windup,
+            model_free_law,
+            manifold,
+            network,
+            Ts=Ts,
+            k_eta=k_eta,
+            gamma=gamma,
+            chi=positive("chi", chi),
+            derivative=derivative,
+            initial_integral=real_number("initial_u", initial_u),
+            initial_weights=initial_weights,
+            integral_name="u_filter",
+            anti_windup=anti_windup,
             config=dict(
-                manifold=manifold, network=network, k_eta=k_eta, gamma=gamma, chi=chi, Ts=Ts,
-                derivative=derivative, initial_u=initial_u, initial_weights=initial_weights, anti_windup=anti_windup,
+                manifold=manifold,
+                network=network,
+                k_eta=k_eta,
+                gamma=gamma,
+                chi=chi,
+                Ts=Ts,
+                derivative=derivative,
+                initial_u=initial_u,
+                initial_weights=initial_weights,
+                anti_windup=anti_windup,
             ),
         )

@@ -171,8 +171,11 @@ static int ${p}_model_based(const ${p}_fotsm_design *d, const $real *z, ${p}_fot
 MODEL_FREE_STEP = """    status = ${p}_model_free(&${p}_design[0], x, &next.loop[0], out, next.log);
 """
 
-MODEL_BASED_STEP = MODEL_INPUT + """    status = ${p}_model_based(&${p}_design[0], z, &next.loop[0], out, next.log);
+MODEL_BASED_STEP = (
+    MODEL_INPUT
+    + """    status = ${p}_model_based(&${p}_design[0], z, &next.loop[0], out, next.log);
 """
+)
 
 
 @dataclass(frozen=True)
@@ -229,17 +232,30 @@ def loops_code(loops: Sequence[Loop], precision: Precision, prefix: str, frozen:
         entries.append(
             "    {" + f"{derivative_initialiser(loop.derivative, loop.Ts, precision)}, "
             f"{precision.literals([loop.k_eta, rate, loop.chi, decay])}, "
-            + ", ".join(f"{prefix}_{key}{j}" for key in arrays) + "}"
+            + ", ".join(f"{prefix}_{key}{j}" for key in arrays)
+            + "}"
         )
     sizes = precision.render(
-        "\nenum { ${P}_LOOP_ORDER = $order, ${P}_LOOP_NODES = $nodes };\n", prefix,
-        P=prefix.upper(), order=str(orders.pop()), nodes=str(loops[0].network.n_nodes),
+        "\nenum { ${P}_LOOP_ORDER = $order, ${P}_LOOP_NODES = $nodes };\n",
+        prefix,
+        P=prefix.upper(),
+        order=str(orders.pop()),
+        nodes=str(loops[0].network.n_nodes),
     )
     functions = precision.render(
-        LOOP_FUNCTIONS, prefix, P=prefix.upper(), derivative=precision.render(DERIVATIVE_TYPES + DERIVATIVE_FUNCTIONS, prefix),
-        adapt_doc=adapt_doc, adapt_line=adapt_line, adapt_declare=adapt_declare,
+        LOOP_FUNCTIONS,
+        prefix,
+        P=prefix.upper(),
+        derivative=precision.render(DERIVATIVE_TYPES + DERIVATIVE_FUNCTIONS, prefix),
+        adapt_doc=adapt_doc,
+        adapt_line=adapt_line,
+        adapt_declare=adapt_declare,
     )
-    designs = f"\n/* The design of each loop. */\nstatic const {prefix}_fotsm_design {prefix}_design[{len(loops)}] = {{\n" + ",\n".join(entries) + "\n};\n"
+    designs = (
+        f"\n/* The design of each loop. */\nstatic const {prefix}_fotsm_design {prefix}_design[{len(loops)}] = {{\n"
+        + ",\n".join(entries)
+        + "\n};\n"
+    )
     return types, sizes + functions + "".join(data) + designs
 
 
@@ -255,9 +271,13 @@ def controller_loop(controller: AdaptiveFOTSMController) -> Loop:
     option the C does not implement: the regularised power, anti-windup, Levant's differentiator)."""
     config = config_of(controller)
     unsupported = [
-        name for name, on in (("regularization", controller.manifold.regularization is not None),
-                              ("anti_windup", config.get("anti_windup") is not None),
-                              ("derivative = LevantDifferentiator", isinstance(config["derivative"], LevantDifferentiator))) if on
+        name
+        for name, on in (
+            ("regularization", controller.manifold.regularization is not None),
+            ("anti_windup", config.get("anti_windup") is not None),
+            ("derivative = LevantDifferentiator", isinstance(config["derivative"], LevantDifferentiator)),
+        )
+        if on
     ]
     if unsupported:
         raise ConfigurationError(
@@ -265,8 +285,13 @@ def controller_loop(controller: AdaptiveFOTSMController) -> Loop:
             "export the controller without them"
         )
     return Loop(
-        controller.manifold, controller.network, float(config["Ts"]), float(config["k_eta"]), float(config["gamma"]),
-        float(config.get("chi", 0.0)), config["derivative"],
+        controller.manifold,
+        controller.network,
+        float(config["Ts"]),
+        float(config["k_eta"]),
+        float(config["gamma"]),
+        float(config.get("chi", 0.0)),
+        config["derivative"],
     )
 
 
@@ -291,11 +316,22 @@ def paper_law(controller: AdaptiveFOTSMController, precision: Precision, prefix:
         title, equations = "the model-free adaptive FOTSM controller", "Eqs. (23), (28), (29) of Cao et al. (2018)"
     exported, initial = state_values(controller)
     return LawCode(
-        title=title, equations=equations, n_states=n, n_inputs=1, state_names=names,
-        log_names=controller.log_names, exported_state=exported, initial_state=initial, header_types=types,
+        title=title,
+        equations=equations,
+        n_states=n,
+        n_inputs=1,
+        state_names=names,
+        log_names=controller.log_names,
+        exported_state=exported,
+        initial_state=initial,
+        header_types=types,
         state_members=f"    {prefix}_fotsm_state loop[1];",
-        nest=lambda values: nest_loops(values, 1, nodes), definitions=definitions, step=step, helpers=helpers,
-        reads_time=model_based, weights=tuple(i for i, key in enumerate(names) if key.startswith("W")),
+        nest=lambda values: nest_loops(values, 1, nodes),
+        definitions=definitions,
+        step=step,
+        helpers=helpers,
+        reads_time=model_based,
+        weights=tuple(i for i, key in enumerate(names) if key.startswith("W")),
     )
 
 

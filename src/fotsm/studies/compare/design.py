@@ -147,7 +147,7 @@ def matched_design(case: int, plant: SinusoidallyDisturbedChain) -> MatchedDesig
     model_based_case, model_free_case = (1, 2) if n == 2 else (3, 4)
     gain = float(own["k_eta"])  # type: ignore[arg-type]
     beta = list(own["beta"])  # type: ignore[call-overload]
-    alpha = Fraction(own["alpha"])  # type: ignore[arg-type]
+    alpha = Fraction(own["alpha"])  # type: ignore[call-overload]
     manifold = {"alpha": alpha, "beta": beta}
     model_plant = paper_plant(n)
     model = {"f": model_plant.f.source, "b": model_plant.b.source}

@@ -166,8 +166,11 @@ class DaskExecutor:
             except (OSError, TimeoutError, ValueError, TypeError) as error:
                 raise ConfigurationError(f"cannot reach the Dask scheduler at {self.scheduler!r}: {error}") from None
         cluster = LocalCluster(
-            n_workers=self.workers, threads_per_worker=1, processes=True,
-            dashboard_address=":0", silence_logs=logging.ERROR,
+            n_workers=self.workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
+            silence_logs=logging.ERROR,
         )
         return Client(cluster, set_as_default=False), cluster
 

@@ -74,7 +74,9 @@ def chunk_columns(study: Study, result: ChunkResult) -> dict[str, np.ndarray]:
     columns: dict[str, np.ndarray] = {"trajectory": np.arange(result.start, result.start + status.size, dtype=np.int64)}
     columns.update({name: result.values[:, k] for k, name in enumerate(study.columns)})
     columns.update({name: metrics[:, k] for name, k in FLOAT_METRICS.items()})
-    columns.update(converged=study.succeeded(metrics), diverged=np.isin(status, DIVERGED), outcome=outcome, t_end=metrics[:, T_END])
+    columns.update(
+        converged=study.succeeded(metrics), diverged=np.isin(status, DIVERGED), outcome=outcome, t_end=metrics[:, T_END]
+    )
     return columns
 
 

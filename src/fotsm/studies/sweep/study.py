@@ -82,7 +82,9 @@ def _numeric_base(section: str, name: str, value: Any) -> Any:
             return float(Fraction(value))
     if value is None or _is_number(value) or (isinstance(value, list) and all(_is_number(v) for v in value)):
         return value
-    raise ConfigurationError(f"sweep.{section}.{name}: the file's {section}.{name} = {value!r} is not a number or a list of numbers")
+    raise ConfigurationError(
+        f"sweep.{section}.{name}: the file's {section}.{name} = {value!r} is not a number or a list of numbers"
+    )
 
 
 def swept_parameters(config: ExperimentConfig) -> list[SweptParameter]:
@@ -111,7 +113,9 @@ def swept_parameters(config: ExperimentConfig) -> list[SweptParameter]:
     for section, table, given in sections:
         for name, distribution in table.items():
             if section in ("sensor", "actuator") and name not in given:
-                raise ConfigurationError(f"sweep.{section}.{name}: [{section}] has no field {name!r}; its fields: {', '.join(given)}")
+                raise ConfigurationError(
+                    f"sweep.{section}.{name}: [{section}] has no field {name!r}; its fields: {', '.join(given)}"
+                )
             base = _numeric_base(section, name, _listed(given.get(name)))
             size = len(base) if isinstance(base, list) else 1 if base is not None else _widest(distribution)
             found.append(SweptParameter(f"{section}.{name}", base, size, distribution))
@@ -160,7 +164,9 @@ class Study:
         self.n_trajectories = self._count()
         tracking = isinstance(self.experiment.controller, TrackingController)
         self.batch = BatchRun(
-            self.experiment, self.spec.tolerance, divergence_bound=config.simulation.divergence_bound,
+            self.experiment,
+            self.spec.tolerance,
+            divergence_bound=config.simulation.divergence_bound,
             reference=self.experiment.controller.reference if tracking else None,
         )
         self.chunk_size = _chunk_size(self.spec.chunk_size, self.batch.n_samples, self.n_trajectories)
@@ -168,7 +174,9 @@ class Study:
         self.columns = tuple(column for parameter in self.parameters for column in parameter.columns)
         for column in self.spec.heatmap or ():
             if column not in self.columns:
-                raise ConfigurationError(f"sweep.heatmap: {column!r} is not a swept column; the swept columns are {', '.join(self.columns)}")
+                raise ConfigurationError(
+                    f"sweep.heatmap: {column!r} is not a swept column; the swept columns are {', '.join(self.columns)}"
+                )
         self.config_json = config.model_dump_json(exclude={"tune"})  # a sweep does not depend on [tune]
         identity = f"{self.config_json}|{__version__}|{self.n_trajectories}|{self.chunk_size}"
         self.fingerprint = hashlib.sha256(identity.encode("utf-8")).hexdigest()
@@ -267,7 +275,9 @@ class Study:
             parts = make_controller(self.config, self.plant, self.base_params, overrides).law_parts()
         base = self.base_parts
         if parts.law is not base.law or parts.prepare is not base.prepare:
-            raise ConfigurationError(f"varying {', '.join(overrides)} changes the controller's law; a sweep can only vary its values")
+            raise ConfigurationError(
+                f"varying {', '.join(overrides)} changes the controller's law; a sweep can only vary its values"
+            )
         for name in ("params", "initial_state", "prepare_params"):
             if getattr(parts, name).size != getattr(base, name).size:
                 raise ConfigurationError(
@@ -315,7 +325,11 @@ class Study:
         valid = np.full(rows, not isinstance(base, str))
         if isinstance(base, str):
             base = self.base_parts
-        law = {"law_params": base.params[None, :], "initial_states": base.initial_state[None, :], "prepare_params": base.prepare_params[None, :]}
+        law = {
+            "law_params": base.params[None, :],
+            "initial_states": base.initial_state[None, :],
+            "prepare_params": base.prepare_params[None, :],
+        }
         if controller and valid.any():
             law = {key: np.empty((rows, matrix.shape[1])) for key, matrix in law.items()}
             for j in range(rows):
@@ -325,7 +339,9 @@ class Study:
                     valid[j] = False
                     parts = base
                 law["law_params"][j], law["initial_states"][j], law["prepare_params"][j] = (
-                    parts.params, parts.initial_state, parts.prepare_params,
+                    parts.params,
+                    parts.initial_state,
+                    parts.prepare_params,
                 )
         loop = self._loop_rows(values, valid)
         return {"x0s": x0s, "plant_params": np.ascontiguousarray(plant_params), **law, **loop}, valid

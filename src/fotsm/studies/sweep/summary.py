@@ -72,7 +72,9 @@ def success_figure(cells: SuccessCells, title: str) -> Figure:
         if rate.size <= 100:
             for (i, j), value in np.ndenumerate(rate):
                 if np.isfinite(value):
-                    axis.text(j + 0.5, i + 0.5, f"{value:.2f}", ha="center", va="center", color="w" if value < 0.5 else "k", fontsize=8)
+                    axis.text(
+                        j + 0.5, i + 0.5, f"{value:.2f}", ha="center", va="center", color="w" if value < 0.5 else "k", fontsize=8
+                    )
     axis.set_title(title)
     return figure
 
@@ -129,8 +131,10 @@ def summarize_sweep(study: Study, store: ResultStore, name: str, csv: Path | Non
     counts, histogram, cells = Counts(), ConvergenceHistogram(), SuccessCells(heatmap_columns(study))
     worst_rows = WorstRows(spec.worst_cases, study.columns)
     statistics = {
-        "t_conv": Statistic("t_conv", "converged"), "residual_band": Statistic("residual_band", "converged"),
-        "chattering": Statistic("chattering", "ok"), "max_abs_u": Statistic("max_abs_u", "ok"),
+        "t_conv": Statistic("t_conv", "converged"),
+        "residual_band": Statistic("residual_band", "converged"),
+        "chattering": Statistic("chattering", "ok"),
+        "max_abs_u": Statistic("max_abs_u", "ok"),
     }
     gather(store.chunks, [counts, histogram, cells, worst_rows, *statistics.values()])
     within = f"within {spec.tolerance:g}" + (f" by {spec.deadline:g} s" if spec.deadline else "")
@@ -142,11 +146,17 @@ def summarize_sweep(study: Study, store: ResultStore, name: str, csv: Path | Non
         trajectory = int(row["trajectory"])
         file = f"{WORST}/trajectory-{trajectory:06d}.toml"
         _io.write_text(folder / file, config_toml(worst_case_document(study, name, trajectory, row)))
-        worst.append({
-            "trajectory": trajectory, "outcome": str(row["outcome"]), "converged": bool(row["converged"]),
-            "t_conv": finite_or_none(row["t_conv"]), "residual_band": finite_or_none(row["residual_band"]),
-            "parameters": {column: float(row[column]) for column in study.columns}, "file": file,
-        })
+        worst.append(
+            {
+                "trajectory": trajectory,
+                "outcome": str(row["outcome"]),
+                "converged": bool(row["converged"]),
+                "t_conv": finite_or_none(row["t_conv"]),
+                "residual_band": finite_or_none(row["residual_band"]),
+                "parameters": {column: float(row[column]) for column in study.columns},
+                "file": file,
+            }
+        )
     files = {"chunks": f"{CHUNKS}/", "histogram": HISTOGRAM, "success_rate": HEATMAP, "manifest": MANIFEST}
     if csv is not None:
         files["results"] = RESULTS

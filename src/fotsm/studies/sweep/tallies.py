@@ -218,7 +218,9 @@ class WorstRows:
 
     def __init__(self, count: int, columns: Iterable[str]) -> None:
         self.count = count
-        self.columns = tuple(dict.fromkeys(("trajectory", *columns, "t_conv", "residual_band", "converged", "diverged", "outcome")))
+        self.columns = tuple(
+            dict.fromkeys(("trajectory", *columns, "t_conv", "residual_band", "converged", "diverged", "outcome"))
+        )
         self.rows: dict[str, np.ndarray] | None = None
         self.done = False
 

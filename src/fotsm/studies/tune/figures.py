@@ -33,14 +33,25 @@ def front_figure(trials: list[FrozenTrial], chosen: FrozenTrial, start: Score, t
     if np.any(~feasible):
         axis.scatter(values[~feasible, 0], values[~feasible, 1], marker="x", color="0.7", s=18, label="infeasible")
     if np.any(feasible):
-        points = axis.scatter(values[feasible, 0], values[feasible, 1], c=values[feasible, 2], cmap="viridis", s=22, label="feasible")
+        points = axis.scatter(
+            values[feasible, 0], values[feasible, 1], c=values[feasible, 2], cmap="viridis", s=22, label="feasible"
+        )
         figure.colorbar(points, ax=axis, label=OBJECTIVES["max_abs_u"])
         kept = [t for t, ok in zip(trials, feasible, strict=True) if ok]
         front = _front_2d(kept)
         axis.plot(front[:, 0], front[:, 1], color="tab:red", linewidth=1, drawstyle="steps-post", label="feasible front")
     picked = score_of(chosen).objectives
     axis.scatter([start.objectives["t_conv"]], [start.objectives["chattering"]], marker="*", s=160, color="k", label="start")
-    axis.scatter([picked["t_conv"]], [picked["chattering"]], marker="o", s=110, facecolors="none", edgecolors="tab:red", linewidths=2, label="chosen")
+    axis.scatter(
+        [picked["t_conv"]],
+        [picked["chattering"]],
+        marker="o",
+        s=110,
+        facecolors="none",
+        edgecolors="tab:red",
+        linewidths=2,
+        label="chosen",
+    )
     axis.set_xlabel(OBJECTIVES["t_conv"])
     axis.set_ylabel(OBJECTIVES["chattering"])
     axis.set_yscale("log")
@@ -100,7 +111,10 @@ def importances(study: optuna.Study, target: Callable[[FrozenTrial], float]) -> 
 
 def importance_figure(found: dict[str, dict[str, float]], title: str) -> Figure:
     """Bars of each target's parameter importances."""
-    figure = Figure(figsize=(7.5, 1.0 + 0.45 * max(1, max((len(v) for v in found.values()), default=1)) * max(1, len(found))), layout="constrained")
+    figure = Figure(
+        figsize=(7.5, 1.0 + 0.45 * max(1, max((len(v) for v in found.values()), default=1)) * max(1, len(found))),
+        layout="constrained",
+    )
     axes = np.atleast_1d(figure.subplots(max(1, len(found)), 1))
     for axis, (label, values) in zip(axes, found.items(), strict=False):
         names = list(values)[::-1]

@@ -74,7 +74,10 @@ def _sweep_of(config: ExperimentConfig, tune: TuneTable) -> dict[str, Any]:
 
 
 def design_config(
-    config: ExperimentConfig, sweep: Mapping[str, Any] | None, design: Mapping[str, Any] | None = None, replaced: tuple[str, ...] = ()
+    config: ExperimentConfig,
+    sweep: Mapping[str, Any] | None,
+    design: Mapping[str, Any] | None = None,
+    replaced: tuple[str, ...] = (),
 ) -> ExperimentConfig:
     """The file with the controller parameters `design` (the names `replaced` removed first;
     the file's own controller if None), the [sweep] table `sweep` (none if None), no [tune]."""
@@ -94,7 +97,9 @@ class TuneProblem:
 
     def __init__(self, config: ExperimentConfig, name: str = "tune") -> None:
         if config.tune is None:
-            raise ConfigurationError("the file has no [tune] table: add one (free parameters, objectives, constraints) to tune it")
+            raise ConfigurationError(
+                "the file has no [tune] table: add one (free parameters, objectives, constraints) to tune it"
+            )
         self.config, self.tune = config, config.tune
         self.sweep = _sweep_of(config, self.tune)
         self.space = SearchSpace(self.tune, starting_values(config))
@@ -139,9 +144,13 @@ class TuneProblem:
 def scenario_columns(metrics: np.ndarray, converged: np.ndarray) -> Scenarios:
     """The scoring columns of batch-kernel metrics."""
     return {
-        "t_conv": metrics[:, T_CONV], "residual_band": metrics[:, BAND], "chattering": metrics[:, CHATTERING],
-        "max_abs_u": metrics[:, MAX_U], "energy": metrics[:, ENERGY],
-        "ok": metrics[:, STATUS] == Status.OK, "converged": converged,
+        "t_conv": metrics[:, T_CONV],
+        "residual_band": metrics[:, BAND],
+        "chattering": metrics[:, CHATTERING],
+        "max_abs_u": metrics[:, MAX_U],
+        "energy": metrics[:, ENERGY],
+        "ok": metrics[:, STATUS] == Status.OK,
+        "converged": converged,
     }
 
 
@@ -154,4 +163,3 @@ def problem_for(config_json: str) -> TuneProblem:
 def evaluate(config_json: str, design: Mapping[str, Any]) -> np.ndarray:
     """The metrics of every scenario under `design`: the task a Dask worker runs."""
     return problem_for(config_json).metrics(design)
-

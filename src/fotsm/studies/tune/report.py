@@ -55,7 +55,11 @@ def _number(value: Any) -> str:
 def _score_rows(columns: list[Mapping[str, Any]], statistic: str) -> list[str]:
     rows = []
     for name, label in OBJECTIVES.items():
-        rows.append(f"| {label.replace('|', chr(92) + '|')}, {statistic} | " + " | ".join(_number(c["objectives"].get(name)) for c in columns) + " |")
+        rows.append(
+            f"| {label.replace('|', chr(92) + '|')}, {statistic} | "
+            + " | ".join(_number(c["objectives"].get(name)) for c in columns)
+            + " |"
+        )
     rows.append("| success rate (all constraints met) | " + " | ".join(f"{c['success_rate']:.2%}" for c in columns) + " |")
     for name in columns[0]["missed"]:
         rows.append(f"| scenarios missing: {name} | " + " | ".join(f"{c['missed'][name]:.1%}" for c in columns) + " |")
@@ -75,9 +79,15 @@ def _validation_lines(summary: Mapping[str, Any]) -> list[str]:
     validation, chosen = summary["validation"], summary["chosen"]
     required = summary["constraints"]["success_rate"]
     lines = [
-        "", f"## Validation: {validation['scenarios']} fresh scenarios (seed {validation['seed']})", "",
-        "| | start | tuned |", "|---|---|---|", *_score_rows([validation["start"], validation["tuned"]], summary["statistic"]),
-        "", "(Control energy is not in a sweep's results, so validation does not show it.)", "",
+        "",
+        f"## Validation: {validation['scenarios']} fresh scenarios (seed {validation['seed']})",
+        "",
+        "| | start | tuned |",
+        "|---|---|---|",
+        *_score_rows([validation["start"], validation["tuned"]], summary["statistic"]),
+        "",
+        "(Control energy is not in a sweep's results, so validation does not show it.)",
+        "",
     ]
     return [*lines, verdict(validation["tuned"]["success_rate"], chosen["success_rate"], required)]
 
@@ -100,25 +110,35 @@ def report_text(summary: Mapping[str, Any], limits: TuneConstraints) -> str:
     objective = " + ".join(f"{w:g} {n}" for w, n in zip(weights, objectives, strict=True)) if weights else ", ".join(objectives)
     form = "a Pareto front" if len(objectives) > 1 and not weights else "one value"
     lines = [
-        f"# Tune of {summary['name']}", "",
+        f"# Tune of {summary['name']}",
+        "",
         (
             f"- {summary['scenarios']} scenarios (the [sweep] of `{summary['file']}`), {summary['trials']} trials, "
             f"sampler {summary['sampler']} (seed {summary['seed']}), optuna study `{summary['study']}` in `{summary['storage']}`"
         ),
         f"- minimised: {objective} ({form}), each the {summary['statistic']} over the scenarios",
-        f"- required: {_requirements(summary)}", "",
+        f"- required: {_requirements(summary)}",
+        "",
     ]
     if chosen["feasible"]:
         lines.append(f"The chosen design is trial {chosen['trial']}, written to `{summary['tuned_file']}`.")
     else:
-        lines.append(f"**No design met the constraints.** The least infeasible is trial {chosen['trial']} (`{summary['tuned_file']}`); it violates:")
+        lines.append(
+            f"**No design met the constraints.** The least infeasible is trial {chosen['trial']} (`{summary['tuned_file']}`); it violates:"
+        )
         lines += [f"- {text}" for text in violations(Score.from_dict(chosen), limits)]
     lines += ["", "## The design", "", "| parameter | start | tuned | bounds | scale |", "|---|---|---|---|---|"]
     for name, bounds in summary["free"].items():
         shown = bounds[0] if len(bounds) == 1 else [list(b) for b in zip(*bounds, strict=True)]
-        lines.append(f"| {name} | {_number(start['design'].get(name))} | {_number(chosen['design'][name])} | {_number(shown)} | {summary['scale'][name]} |")
+        lines.append(
+            f"| {name} | {_number(start['design'].get(name))} | {_number(chosen['design'][name])} | {_number(shown)} | {summary['scale'][name]} |"
+        )
     lines += [
-        "", f"## On the {summary['scenarios']} tuning scenarios", "", "| | start | tuned |", "|---|---|---|",
+        "",
+        f"## On the {summary['scenarios']} tuning scenarios",
+        "",
+        "| | start | tuned |",
+        "|---|---|---|",
         *_score_rows([start, chosen], summary["statistic"]),
     ]
     if summary["validation"] is not None:
@@ -126,9 +146,17 @@ def report_text(summary: Mapping[str, Any], limits: TuneConstraints) -> str:
     run = summary["run"]
     speed = f", {run['trials_per_second']:.2f} trials/s" if run["trials_per_second"] else ""
     lines += [
-        "", "## Figures", "", "![trials: t_conv against chattering, coloured by max |u|](front.png)", "",
-        "![optimisation history](history.png)", "", "![parameter importances](importances.png)", "",
-        "## Run", "",
+        "",
+        "## Figures",
+        "",
+        "![trials: t_conv against chattering, coloured by max |u|](front.png)",
+        "",
+        "![optimisation history](history.png)",
+        "",
+        "![parameter importances](importances.png)",
+        "",
+        "## Run",
+        "",
         f"{run['trials_run_now']} trials run now ({run['where']}) in {run['wall_time']:.1f} s{speed}; {run['resumed_from']} were in the study before.",
     ]
     return "\n".join(lines) + "\n"

@@ -127,7 +127,11 @@ def _targets(problem: TuneProblem) -> dict[str, Callable[[FrozenTrial], float]]:
     tune = problem.tune
     if tune.pareto:
         return {name: _value(i) for i, name in enumerate(tune.objectives)}
-    label = tune.objectives[0] if tune.weights is None else " + ".join(f"{w:g} {n}" for w, n in zip(tune.weights, tune.objectives, strict=True))
+    label = (
+        tune.objectives[0]
+        if tune.weights is None
+        else " + ".join(f"{w:g} {n}" for w, n in zip(tune.weights, tune.objectives, strict=True))
+    )
     return {label: _value(0)}
 
 
@@ -167,7 +171,10 @@ def validate(prepared: PreparedTune, tuned: Path, executor: InlineExecutor | Das
     start_file = prepared.folder / START
     start_config = design_config(problem.config, prepared.validation_sweep)
     scores = {}
-    for name, path, folder in ((VALIDATION, tuned, prepared.folder / VALIDATION), (VALIDATION_START, start_file, prepared.folder / VALIDATION_START)):
+    for name, path, folder in (
+        (VALIDATION, tuned, prepared.folder / VALIDATION),
+        (VALIDATION_START, start_file, prepared.folder / VALIDATION_START),
+    ):
         if path is start_file:
             _io.write_text(path, config_toml(start_config.model_dump(exclude_none=True)))
         sweep = _sweep_folder(path, folder)
@@ -214,7 +221,9 @@ def run_tune(
     figures = _write_figures(prepared, study, trials_done, choice, start)
     timing = {
         "where": executor.description if ran else "nothing left to run",
-        "trials_run_now": ran, "resumed_from": done_before, "wall_time": elapsed,
+        "trials_run_now": ran,
+        "resumed_from": done_before,
+        "wall_time": elapsed,
         "trials_per_second": ran / elapsed if ran and elapsed > 0 else None,
     }
     summary = _summary(prepared, choice, start, validation, len(trials_done), timing, figures)
@@ -223,7 +232,9 @@ def run_tune(
     return TuneOutcome(choice, start, validation, summary)
 
 
-def _write_figures(prepared: PreparedTune, study: optuna.Study, trials: list[FrozenTrial], choice: Choice, start: Score) -> dict[str, str]:
+def _write_figures(
+    prepared: PreparedTune, study: optuna.Study, trials: list[FrozenTrial], choice: Choice, start: Score
+) -> dict[str, str]:
     title = f"{prepared.file.name}: {len(trials)} trials"
     targets = _targets(prepared.problem)
     files = {"front": "front.png", "history": "history.png", "importances": "importances.png"}
@@ -241,8 +252,13 @@ def _plain(value: Any) -> Any:
 
 
 def _summary(
-    prepared: PreparedTune, choice: Choice, start: Score, validation: Validation | None, n_trials: int,
-    timing: dict[str, Any], figures: dict[str, str],
+    prepared: PreparedTune,
+    choice: Choice,
+    start: Score,
+    validation: Validation | None,
+    n_trials: int,
+    timing: dict[str, Any],
+    figures: dict[str, str],
 ) -> dict[str, Any]:
     problem, tune = prepared.problem, prepared.problem.tune
     return {
@@ -263,8 +279,11 @@ def _summary(
         "scale": {name: table.scale for name, table in tune.free.items()},
         "start": {"design": {f.name: starting_values(problem.config).get(f.name) for f in problem.space.free}, **start.as_dict()},
         "chosen": {
-            "trial": choice.trial.number, "feasible": choice.feasible, "design": choice.trial.user_attrs[DESIGN],
-            "value": list(choice.trial.values), **score_of(choice.trial).as_dict(),
+            "trial": choice.trial.number,
+            "feasible": choice.feasible,
+            "design": choice.trial.user_attrs[DESIGN],
+            "value": list(choice.trial.values),
+            **score_of(choice.trial).as_dict(),
         },
         "validation": None if validation is None else validation.as_dict(),
         "tuned_file": TUNED if choice.feasible else LEAST_INFEASIBLE,

@@ -68,7 +68,12 @@ class Score:
 
     def as_dict(self) -> dict[str, object]:
         """Plain values, for optuna's user attributes and JSON."""
-        return {"objectives": self.objectives, "constraints": self.constraints, "success_rate": self.success_rate, "missed": self.missed}
+        return {
+            "objectives": self.objectives,
+            "constraints": self.constraints,
+            "success_rate": self.success_rate,
+            "missed": self.missed,
+        }
 
     @classmethod
     def from_dict(cls, record: Mapping[str, Any]) -> Score:
@@ -101,7 +106,9 @@ def objective_values(scenarios: Scenarios, statistic: str, horizon: float) -> di
     reduce = STATISTICS[statistic]
     converged = np.asarray(scenarios["ok"], dtype=bool) & np.isfinite(scenarios["t_conv"])
     values = {"t_conv": np.where(converged, scenarios["t_conv"], horizon)}
-    values.update({name: np.nan_to_num(scenarios[name], nan=np.inf) for name in OBJECTIVES if name != "t_conv" and name in scenarios})
+    values.update(
+        {name: np.nan_to_num(scenarios[name], nan=np.inf) for name in OBJECTIVES if name != "t_conv" and name in scenarios}
+    )
     return {name: float(reduce(column)) for name, column in values.items()}
 
 

@@ -42,10 +42,7 @@ def score_of(trial: FrozenTrial) -> Score:
 def pareto_front(trials: list[FrozenTrial]) -> list[FrozenTrial]:
     """The trials that no other of `trials` dominates (every value <=, one <)."""
     values = np.array([t.values for t in trials])
-    keep = [
-        i for i in range(len(trials))
-        if not np.any(np.all(values <= values[i], axis=1) & np.any(values < values[i], axis=1))
-    ]
+    keep = [i for i in range(len(trials)) if not np.any(np.all(values <= values[i], axis=1) & np.any(values < values[i], axis=1))]
     return [trials[i] for i in keep]
 
 

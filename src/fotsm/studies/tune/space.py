@@ -60,7 +60,9 @@ class Free:
 
 def _component_bounds(name: str, bounds: list[float], size: int, which: str) -> list[float]:
     if len(bounds) not in (1, size):
-        raise ConfigurationError(f"tune.free.{name}.{which} has {len(bounds)} entries; {name} has {size} component(s): give 1 or {size}")
+        raise ConfigurationError(
+            f"tune.free.{name}.{which} has {len(bounds)} entries; {name} has {size} component(s): give 1 or {size}"
+        )
     return bounds * size if len(bounds) == 1 else bounds
 
 
@@ -81,7 +83,9 @@ def _free(name: str, table: FreeParameter, given: Mapping[str, Any]) -> Free:
     log = table.scale == "log"
     if not vector:
         return Free(name, False, (Dimension(name, lows[0], highs[0], log),))
-    return Free(name, True, tuple(Dimension(f"{name}_{i + 1}", lo, hi, log) for i, (lo, hi) in enumerate(zip(lows, highs, strict=True))))
+    return Free(
+        name, True, tuple(Dimension(f"{name}_{i + 1}", lo, hi, log) for i, (lo, hi) in enumerate(zip(lows, highs, strict=True)))
+    )
 
 
 class SearchSpace:
