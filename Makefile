@@ -1,5 +1,6 @@
 # Quick start: `make reproduce` (the paper's four cases) and `make test` (the test suite);
-# `make docs` builds the documentation site into site/, `make lint` runs ruff and mypy.
+# `make test` runs ruff first; `make docs` builds the documentation site into site/, `make lint`
+# runs ruff and mypy (mypy is not yet clean: see CHANGELOG).
 # Each target sets up its own virtual environment in .venv.
 
 PYTHON ?= python3
@@ -32,6 +33,8 @@ compare: $(VENV)/.installed
 	$(BIN)/fotsm compare --case 4 --plant mismatch-3rd-order --out results/compare
 
 test: $(VENV)/.installed-test
+	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/ruff format --check src tests benchmarks examples
 	$(BIN)/python -m pytest -q
 
 # Strict: a broken link or reference, a missing page or a docstring mkdocstrings cannot render fails.

@@ -80,7 +80,7 @@ def test_the_loops_inputs_add_an_input_disturbance_and_measurement_noise() -> No
     x = experiment.x0.copy()
     for k, t in enumerate(times):
         np.testing.assert_allclose(response.states[:2, k], x, rtol=0, atol=1e-12)
-        u = controller.step(t, [*x, noise[k], 0.0])
+        u = controller.step(t, x + np.array([noise[k], 0.0]))  # measurement noise on x1
         x = plant.integrate(t, x, u + 0.5, 1e-3)
 
 
