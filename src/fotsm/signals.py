@@ -152,7 +152,7 @@ class Signal:
 
     def __sub__(self, other: object) -> Signal:
         if isinstance(other, Real | Signal) and not isinstance(other, bool):
-            return self + (-other)  # type: ignore[operator]
+            return self + (-other)
         return NotImplemented
 
     def __call__(self, t: float, order: int = 0) -> float:

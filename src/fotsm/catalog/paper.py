@@ -9,6 +9,7 @@ choices it leaves open, are the reproduction's (`studies.claims`).
 from __future__ import annotations
 
 from fractions import Fraction
+from typing import NotRequired, TypedDict
 
 from fotsm.catalog.controllers import build_controller
 from fotsm.errors import ConfigurationError
@@ -24,9 +25,21 @@ NODE_RANGE = (-1.0, 1.0)
 
 CONTROLLER_KINDS = {1: "model-based", 2: "model-free", 3: "model-based", 4: "model-free"}
 
+
+class PaperDesign(TypedDict):
+    """One case of Tables 1-3: the manifold (alpha, beta), the switching gain k + eta, the
+    adaptation rate gamma and, for the model-free law (Cases 2, 4), the filter pole chi."""
+
+    alpha: Fraction
+    beta: list[float]
+    k_eta: float
+    gamma: float
+    chi: NotRequired[float]
+
+
 #: Tables 1-3 as the controller catalog's plain parameters (`catalog.controllers`): the
 #: manifold (Tables 1, 2: alpha = 9/23, 9/16; Table 3: alpha = 4/7, 2/3, 4/5) and the gains.
-PAPER_DESIGNS: dict[int, dict[str, object]] = {
+PAPER_DESIGNS: dict[int, PaperDesign] = {
     1: {"alpha": Fraction(9, 16), "beta": [10.0, 7.0], "k_eta": 3.0, "gamma": 50.0},
     2: {"alpha": Fraction(9, 16), "beta": [10.0, 7.0], "k_eta": 40.0, "gamma": 50.0, "chi": 5.0},
     3: {"alpha": Fraction(4, 5), "beta": [80.0, 66.0, 15.0], "k_eta": 3.0, "gamma": 50.0},
@@ -42,14 +55,14 @@ def check_case(case: int) -> int:
     return case
 
 
-def paper_design(case: int) -> dict[str, object]:
+def paper_design(case: int) -> PaperDesign:
     """The manifold and gains of Case `case` as plain parameters (a copy)."""
-    return dict(PAPER_DESIGNS[check_case(case)])
+    return PAPER_DESIGNS[check_case(case)].copy()
 
 
 def case_order(case: int) -> int:
     """The order n of the plant of Case `case`: 2 (Cases 1, 2) or 3 (Cases 3, 4)."""
-    return len(paper_design(case)["beta"])  # type: ignore[arg-type]
+    return len(paper_design(case)["beta"])
 
 
 def paper_case(case: int, Ts: float = DEFAULT_TS) -> Experiment:

@@ -33,7 +33,7 @@ class CheckedCommand(TyperCommand):
 class FotsmApp(typer.Typer):
     """A typer app whose commands are `CheckedCommand`s unless they name another class."""
 
-    def command(self, name: str | None = None, *, cls: type[TyperCommand] | None = None, **options: Any) -> Any:  # type: ignore[override]
+    def command(self, name: str | None = None, *, cls: type[TyperCommand] | None = None, **options: Any) -> Any:
         return super().command(name, cls=CheckedCommand if cls is None else cls, **options)
 
 

@@ -118,7 +118,7 @@ def load_controller(
     except FotsmError as error:
         raise ControllerFileError(f"{path}: the saved parameters do not build a {kind.__name__}: {error}") from None
     _restore(controller, document, path)
-    return controller  # type: ignore[return-value]
+    return controller
 
 
 def load_controller_state(controller: SampledController, path: str | os.PathLike[str]) -> None:

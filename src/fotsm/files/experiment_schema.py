@@ -47,6 +47,7 @@ from pydantic import (
     ValidationError,
     model_validator,
 )
+from pydantic_core import ErrorDetails
 
 MAX_ORDER = 50
 DISTRIBUTIONS = ("uniform", "normal", "grid")
@@ -364,7 +365,7 @@ def describe_validation_error(error: ValidationError) -> str:
     return message + (f" (and {others} more problem{'s' if others > 1 else ''})" if others else "")
 
 
-def _describe(field: str, problems: list[dict[str, Any]]) -> str:
+def _describe(field: str, problems: list[ErrorDetails]) -> str:
     first = problems[0]
     if first["type"] == "missing":
         return f"{field} is required"

@@ -177,7 +177,7 @@ def _first_reason(error: Exception) -> str:
 
 def is_compiled(function: object) -> bool:
     """Whether `function` is a numba dispatcher that compiled code can call."""
-    return bool(is_jitted(function))
+    return callable(function) and is_jitted(function)
 
 
 def interpreted(function: Any, _memo: dict[int, Any] | None = None) -> Callable[..., Any]:

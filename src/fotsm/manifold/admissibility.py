@@ -15,6 +15,7 @@ of Bhat and Bernstein); for n >= 3 the range is found here by simulation.
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,7 +106,7 @@ def reduced_dynamics_reach_origin(beta: np.ndarray, alpha: float) -> bool:
     return bool(reduced_dynamics_converge(reduced_rhs, params, _initial_states(n), h, n_steps, *scratch))
 
 
-def admissible_alpha_range(beta: object, *, resolution: float = 0.01, method: str = "auto") -> AlphaRange:
+def admissible_alpha_range(beta: Sequence[float] | np.ndarray, *, resolution: float = 0.01, method: str = "auto") -> AlphaRange:
     """The range of alpha for which the reduced dynamics of `beta` reach the origin.
 
     `method="auto"` uses theory for n <= 2 (every alpha in (0, 1]) and simulation for n >= 3;

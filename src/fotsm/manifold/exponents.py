@@ -30,7 +30,7 @@ def as_fraction(name: str, value: object) -> Fraction:
         if isinstance(value, bool):
             raise TypeError
         if isinstance(value, Rational | str):
-            return Fraction(value)  # type: ignore[arg-type]
+            return Fraction(value)
         if isinstance(value, Real):
             number = float(value)
             simple = Fraction(number).limit_denominator(1_000_000)

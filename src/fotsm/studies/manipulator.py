@@ -30,6 +30,7 @@ from matplotlib.figure import Figure
 from fotsm import _io
 from fotsm._validation import format_array, non_negative, positive, positive_int, vector
 from fotsm.catalog.controllers import build_controller
+from fotsm.controllers.joint.tracking import tracking_reference
 from fotsm.errors import ConfigurationError
 from fotsm.metrics.online import DWELL_TEXT
 from fotsm.metrics.report import format_time
@@ -205,7 +206,8 @@ def run_one(
     """Simulate one controller, measure it and write its figure."""
     experiment = manipulator_experiment(controller, payload_change=payload_change, model_scale=model_scale, Ts=Ts, T=T, x0=x0)
     result = simulate(experiment)
-    reference = experiment.controller.reference
+    reference = tracking_reference(experiment.controller)
+    assert reference is not None, "every controller of the study tracks the reference"
     scale_note = f", nominal model x {model_scale:g}" if controller in WITH_MODEL and model_scale != 1.0 else ""
     _io.save_figure(
         tracking_figure(result, reference, f"{controller} on the two-link arm{scale_note}", payload_change),

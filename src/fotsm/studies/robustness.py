@@ -46,7 +46,8 @@ from fotsm.catalog.controllers import build_controller
 from fotsm.catalog.paper import DEFAULT_TS, HORIZON, INITIAL_STATES
 from fotsm.controllers.base import SampledController
 from fotsm.controllers.derivative import BackwardDifference, FilteredDifference, LevantDifferentiator
-from fotsm.controllers.joint.tracking import TrackingController
+from fotsm.controllers.joint.tracking import tracking_reference
+from fotsm.controllers.paper.adaptive import AdaptiveFOTSMController
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.status import Status
 from fotsm.manifold.surface import FOTSMManifold
@@ -324,24 +325,18 @@ def run_rows(experiment: Experiment, rows: Sequence[Row], seeds: int, controller
     for i, row in enumerate(rows):
         block = metrics[i * seeds : (i + 1) * seeds]
         ok = block[:, STATUS] == Status.OK
-        medians = [float(np.median(block[ok, column])) if ok.any() else math.inf for column in (BAND, CHATTERING, MAX_U, T_CONV)]
-        share = high_frequency_share_of(stored_inputs(experiment.replace(sensor=row.sensor, actuator=row.actuator)), Ts)
-        points.append(
-            Point(controller, variant, row.axis, float(row.value), *medians[:2], share, *medians[2:], float(np.mean(~ok)))
+        band, chattering, max_u, t_conv = (
+            float(np.median(block[ok, column])) if ok.any() else math.inf for column in (BAND, CHATTERING, MAX_U, T_CONV)
         )
+        share = high_frequency_share_of(stored_inputs(experiment.replace(sensor=row.sensor, actuator=row.actuator)), Ts)
+        diverged = float(np.mean(~ok))
+        points.append(Point(controller, variant, row.axis, float(row.value), band, chattering, share, max_u, t_conv, diverged))
     return points
 
 
 def batch_run(experiment: Experiment) -> BatchRun:
     """The batch kernel for `experiment`, on the tracking errors of a tracking controller."""
-    controller = experiment.controller
-    tracking = isinstance(controller, TrackingController)
-    return BatchRun(
-        experiment,
-        TOLERANCE,
-        divergence_bound=DIVERGENCE_BOUND,
-        reference=controller.reference if tracking else None,
-    )
+    return BatchRun(experiment, TOLERANCE, divergence_bound=DIVERGENCE_BOUND, reference=tracking_reference(experiment.controller))
 
 
 def stored_inputs(experiment: Experiment) -> np.ndarray:
@@ -380,9 +375,9 @@ def ts_points(target: Target, label: str, periods: Sequence[float]) -> list[Poin
     return points
 
 
-def variant_controllers(controller: SampledController, grid: Grid) -> dict[str, SampledController]:
+def variant_controllers(controller: AdaptiveFOTSMController, grid: Grid) -> dict[str, SampledController]:
     """A paper law with each estimator of x_n' and each regularisation width of the grid."""
-    manifold = controller.manifold  # type: ignore[attr-defined]
+    manifold = controller.manifold
     variants = {}
     for estimator_name, estimator in grid.estimators:
         for width in grid.widths:
@@ -420,7 +415,9 @@ def robustness(
             on_progress(done, tasks, label)
     for label in target.paper_laws:
         experiment = target.make(label, target.Ts)
-        for variant, changed in variant_controllers(experiment.controller, grid).items():
+        law = experiment.controller
+        assert isinstance(law, AdaptiveFOTSMController), "the paper's laws adapt a network on a manifold"
+        for variant, changed in variant_controllers(law, grid).items():
             study.points += run_rows(experiment.replace(controller=changed), grid.noise_rows(), seeds, label, variant)
         done += 1
         if on_progress is not None:

@@ -77,3 +77,8 @@ class ExpressionSystem(Plant):
                 raise ConfigurationError(
                     f"{self.field}.{part} = {self.expressions[part].text!r} is {value} at t = {t:g}, x = {format_array(state)}"
                 )
+
+
+def parameter_names(plant: object) -> tuple[str, ...]:
+    """The names of `plant`'s `params`, in order: an `ExpressionSystem`'s; none for any other plant."""
+    return plant.parameter_names if isinstance(plant, ExpressionSystem) else ()

@@ -15,8 +15,9 @@ from __future__ import annotations
 import ast
 import keyword
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import NoReturn
 
 from fotsm.errors import ConfigurationError
 
@@ -51,6 +52,8 @@ OPERATORS: dict[type, str] = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div
 UNARY: dict[type, str] = {ast.UAdd: "+", ast.USub: "-"}
 #: Python's keywords and builtins a parameter must not shadow, beside the names above.
 RESERVED = {"t", "x", "np", "params", "sig_power"} | set(FUNCTIONS) | set(CONSTANTS)
+#: Raises the ConfigurationError of one expression, with the reason it is refused.
+Refuse = Callable[[str], NoReturn]
 
 _REFUSED: dict[type, str] = {
     ast.Attribute: "attributes (.name)",
@@ -150,10 +153,10 @@ class _Names:
         return f"{states}, t, pi, e{extra}"
 
 
-def _refuser(field: str, text: str):  # type: ignore[no-untyped-def]
+def _refuser(field: str, text: str) -> Refuse:
     shown = text if len(text) <= 80 else text[:77] + "..."
 
-    def refuse(reason: str) -> None:
+    def refuse(reason: str) -> NoReturn:
         raise ConfigurationError(f"{field} = {shown!r} is not allowed: {reason}")
 
     return refuse
@@ -167,7 +170,7 @@ def _state_index(name: str, n_states: int) -> int | None:
     return None
 
 
-def _check(node: ast.AST, depth: int, names: _Names, refuse) -> None:  # type: ignore[no-untyped-def]
+def _check(node: ast.AST, depth: int, names: _Names, refuse: Refuse) -> None:
     """Refuse any node outside the whitelist; recursion bounded by MAX_DEPTH."""
     where = f" (column {getattr(node, 'col_offset', 0) + 1})"
     if depth > MAX_DEPTH:
@@ -211,7 +214,7 @@ def _check(node: ast.AST, depth: int, names: _Names, refuse) -> None:  # type: i
         refuse(f"{_REFUSED.get(type(node), type(node).__name__ + ' nodes')} are not allowed{where}")
 
 
-def _check_call(node: ast.Call, depth: int, names: _Names, refuse, where: str) -> None:  # type: ignore[no-untyped-def]
+def _check_call(node: ast.Call, depth: int, names: _Names, refuse: Refuse, where: str) -> None:
     allowed = ", ".join(sorted(FUNCTIONS))
     if not isinstance(node.func, ast.Name):
         refuse(f"only the named functions may be called, not {ast.unparse(node.func)[:40]!r}{where}; functions: {allowed}")
@@ -235,7 +238,7 @@ class _Emitter:
         self.values = None if values is None else [float(v) for v in values]
 
     def emit(self, node: ast.AST, exponent: bool = False) -> str:
-        if isinstance(node, ast.Constant):
+        if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
             value = node.value
             if exponent and isinstance(value, int) and 0 <= value < 2**31:
                 return str(value)  # x**3 multiplies, as numba does for an integer power
@@ -248,8 +251,8 @@ class _Emitter:
             return f"({self.emit(node.left)} {operator} {right})"
         if isinstance(node, ast.UnaryOp):
             return f"({UNARY[type(node.op)]}{self.emit(node.operand)})"
-        if isinstance(node, ast.Call):
-            target = FUNCTIONS[node.func.id][1]  # type: ignore[attr-defined]
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            target = FUNCTIONS[node.func.id][1]
             return f"{target}({', '.join(self.emit(a) for a in node.args)})"
         raise AssertionError(f"unchecked node {type(node).__name__}")
 

@@ -9,7 +9,7 @@ surface $s = x_n + \\sum_{i<n} c_i x_i$ of the conventional laws, and their base
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -99,7 +99,7 @@ class KnownModelController(GivenModel, SampledController):
     """Base of the baselines given the model f, b (numbers or functions of (t, x), which may
     differ from the plant's): they read z = [x, f, b] and refuse b(t, x) = 0."""
 
-    needs = (MODEL,)
+    needs: ClassVar[tuple[str, ...]] = (MODEL,)
 
     def __init__(
         self,

@@ -35,7 +35,7 @@ from fotsm.systems.manipulator_kernels import bias_torques, mass_matrix
 NO_MODEL = -1.0
 #: The `prepare` parameters: m, the order r, the offset of the model's parameters (`NO_MODEL`
 #: without one), then the packed reference and, with a model, the model's parameters.
-TRACKING = Layout(
+TRACKING: Layout = Layout(
     "joints",
     "order",
     "model",
@@ -159,3 +159,8 @@ class TrackingController(SampledController):
     def _describe_knowledge(self, z: np.ndarray) -> str:
         errors = z[: self.n_joints * self.order]
         return f", tracking errors (per joint: e, e', ...) = {format_array(errors)}"
+
+
+def tracking_reference(controller: object) -> SignalVector | None:
+    """The reference $q_d(t)$ that `controller` tracks; None unless it is a `TrackingController`."""
+    return controller.reference if isinstance(controller, TrackingController) else None

@@ -28,7 +28,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from fractions import Fraction
 from typing import Any, get_type_hints
 
 import numpy as np
@@ -92,7 +91,7 @@ class MatchedDesign:
 def comparison_plant(case: int, plant_name: str = PAPER_PLANT) -> SinusoidallyDisturbedChain:
     """The plant of Case `case` ("paper"), or a built-in plant of the same order whose
     disturbance bounds are known (a `SinusoidallyDisturbedChain`, such as "mismatch-2nd-order")."""
-    order = len(paper_design(case)["beta"])  # type: ignore[arg-type]
+    order = len(paper_design(case)["beta"])
     if plant_name == PAPER_PLANT:
         return paper_plant(order)
     if plant_name not in BUILTIN_PLANTS:
@@ -145,14 +144,14 @@ def matched_design(case: int, plant: SinusoidallyDisturbedChain) -> MatchedDesig
     own = paper_design(case)
     n = plant.n_states
     model_based_case, model_free_case = (1, 2) if n == 2 else (3, 4)
-    gain = float(own["k_eta"])  # type: ignore[arg-type]
-    beta = list(own["beta"])  # type: ignore[call-overload]
-    alpha = Fraction(own["alpha"])  # type: ignore[call-overload]
+    gain = own["k_eta"]
+    beta = list(own["beta"])
+    alpha = own["alpha"]
     manifold = {"alpha": alpha, "beta": beta}
     model_plant = paper_plant(n)
     model = {"f": model_plant.f.source, "b": model_plant.b.source}
     c, q, slowest, fastest = _pole_split(beta)
-    chi = float(paper_design(model_free_case)["chi"])  # type: ignore[arg-type]
+    chi = paper_design(model_free_case)["chi"]
     k_d, k_T = plant.disturbance_rate_bound, chi * plant.disturbance_bound
     k1, k2 = levant_gains(gain / 1.1)
     layer = gain / (LAYER_BANDWIDTH_RATIO * fastest)
@@ -160,9 +159,9 @@ def matched_design(case: int, plant: SinusoidallyDisturbedChain) -> MatchedDesig
 
     def paper_rows(kind: str, design_case: int) -> list[Contender]:
         design = paper_design(design_case)
-        gains = {key: design[key] for key in ("k_eta", "gamma", "chi") if key in design}
+        gains: dict[str, float] = {key: design[key] for key in ("k_eta", "gamma", "chi") if key in design}
         extra = model if kind == "model-based" else {}
-        k = float(gains["k_eta"])  # type: ignore[arg-type]
+        k = gains["k_eta"]
         limit = (
             DisturbanceLimit("A omega < k + eta", _rate, k)
             if kind == "model-based"

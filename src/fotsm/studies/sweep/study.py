@@ -27,7 +27,7 @@ import numpy as np
 
 from fotsm._version import __version__
 from fotsm.controllers.base import LawParts
-from fotsm.controllers.joint.tracking import TrackingController
+from fotsm.controllers.joint.tracking import tracking_reference
 from fotsm.errors import AdmissibilityWarning, ConfigurationError
 from fotsm.files.experiment_file import (
     MODEL_PARAMETERS,
@@ -49,6 +49,7 @@ from fotsm.studies.sweep.sampling import (
     sample,
     sample_range,
 )
+from fotsm.systems.expression_system import parameter_names
 
 #: About this many samples per task (0.3 s at 150 ns a sample): far more than scheduling costs.
 SAMPLES_PER_CHUNK = 2_000_000
@@ -162,12 +163,11 @@ class Study:
         self.base_params = controller_parameters(config, self.plant)
         self.base_parts = self.experiment.controller.law_parts()
         self.n_trajectories = self._count()
-        tracking = isinstance(self.experiment.controller, TrackingController)
         self.batch = BatchRun(
             self.experiment,
             self.spec.tolerance,
             divergence_bound=config.simulation.divergence_bound,
-            reference=self.experiment.controller.reference if tracking else None,
+            reference=tracking_reference(self.experiment.controller),
         )
         self.chunk_size = _chunk_size(self.spec.chunk_size, self.batch.n_samples, self.n_trajectories)
         self.n_chunks = math.ceil(self.n_trajectories / self.chunk_size)
@@ -316,7 +316,7 @@ class Study:
             elif parameter.path.startswith("system.parameters."):
                 if plant_params.shape[0] == 1:
                     plant_params = np.tile(plant_params, (rows, 1))
-                index = self.plant.parameter_names.index(parameter.path.rsplit(".", 1)[1])
+                index = parameter_names(self.plant).index(parameter.path.rsplit(".", 1)[1])
                 plant_params[:, index] = values[:, columns.start]
             else:
                 controller.append((parameter, columns))
