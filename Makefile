@@ -1,6 +1,6 @@
 # Quick start: `make reproduce` (the paper's four cases) and `make test` (the test suite);
-# `make test` runs ruff first; `make docs` builds the documentation site into site/, `make lint`
-# runs ruff and mypy (mypy is not yet clean: see CHANGELOG).
+# `make test` runs ruff and mypy (the type check) before the tests; `make docs` builds the
+# documentation site into site/, `make lint` runs ruff and mypy alone.
 # Each target sets up its own virtual environment in .venv.
 
 PYTHON ?= python3
@@ -35,6 +35,7 @@ compare: $(VENV)/.installed
 test: $(VENV)/.installed-test
 	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/ruff format --check src tests benchmarks examples
+	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
 
 # Strict: a broken link or reference, a missing page or a docstring mkdocstrings cannot render fails.
@@ -44,7 +45,7 @@ docs: $(VENV)/.installed-test
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check src tests benchmarks examples
 	$(BIN)/ruff format --check src tests benchmarks examples
-	$(BIN)/mypy src
+	$(BIN)/mypy
 
 benchmark: $(VENV)/.installed
 	$(BIN)/python benchmarks/engine.py

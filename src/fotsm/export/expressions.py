@@ -54,8 +54,8 @@ class _Printer:
         self.reads: set[str] = set()
 
     def emit(self, node: ast.AST) -> str:
-        if isinstance(node, ast.Constant):
-            return self.precision.literal(float(node.value))  # type: ignore[arg-type]
+        if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+            return self.precision.literal(float(node.value))
         if isinstance(node, ast.Name):
             return self._name(node.id)
         if isinstance(node, ast.BinOp):
@@ -65,8 +65,8 @@ class _Printer:
             return f"({self.emit(node.left)} {operator} {self.emit(node.right)})"
         if isinstance(node, ast.UnaryOp):
             return f"({UNARY[type(node.op)]}{self.emit(node.operand)})"
-        if isinstance(node, ast.Call):
-            name = node.func.id  # type: ignore[attr-defined]
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            name = node.func.id
             arguments = ", ".join(self.emit(a) for a in node.args)
             if name == "abs":
                 return f"{self.precision.function('fabs')}({arguments})"
@@ -102,9 +102,9 @@ class _Printer:
 
 def _constant_value(node: ast.AST) -> float | None:
     """The value of a numeric constant, or of a negated one; None for anything else."""
-    if isinstance(node, ast.Constant):
-        return float(node.value)  # type: ignore[arg-type]
-    if isinstance(node, ast.UnaryOp) and isinstance(node.operand, ast.Constant):
-        value = float(node.operand.value)  # type: ignore[arg-type]
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+        return float(node.value)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.operand, ast.Constant) and isinstance(node.operand.value, int | float):
+        value = float(node.operand.value)
         return -value if isinstance(node.op, ast.USub) else value
     return None
