@@ -14,7 +14,7 @@ from __future__ import annotations
 import sys
 import warnings
 from collections.abc import Callable
-from typing import Any, TextIO
+from typing import Any, NoReturn, TextIO
 
 import typer
 from pydantic import ValidationError
@@ -30,7 +30,7 @@ def one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 
-def fail(message: str) -> None:
+def fail(message: str) -> NoReturn:
     """Print `error: message` as one line on stderr and exit with code 2."""
     print(f"error: {one_line(message)}", file=sys.stderr)
     raise SystemExit(USAGE_ERROR)
