@@ -19,6 +19,7 @@ from fotsm.controllers.derivative import MEMORY_NAMES
 from fotsm.export.laws.shared import (
     DERIVATIVE_FUNCTIONS,
     DERIVATIVE_TYPES,
+    MANIFOLD_FUNCTIONS,
     KNOWN_MODEL_FUNCTIONS,
     config_of,
     const_array,
@@ -278,7 +279,7 @@ def baseline_law(controller: KnownModelController, precision: Precision, prefix:
     P = prefix.upper()
     parts = [precision.render(KNOWN_MODEL_FUNCTIONS, prefix, P=P)]
     if baseline.needs_derivative:
-        parts.insert(0, precision.render(DERIVATIVE_TYPES + DERIVATIVE_FUNCTIONS, prefix))
+        parts.insert(0, precision.render(DERIVATIVE_TYPES + DERIVATIVE_FUNCTIONS + MANIFOLD_FUNCTIONS, prefix))
     parts += [data, model, precision.render(baseline.template, prefix, P=P, **values)]
     if baseline.needs_surface:
         parts.append(precision.render(LINEAR_SURFACE, prefix, P=P))

@@ -19,6 +19,7 @@ from fotsm.export.laws.paper import (
     MODEL_BASED_LOOP,
     MODEL_FREE_LOOP,
     Loop,
+    loop_law,
     loop_state_names,
     loops_code,
     nest_loops,
@@ -160,7 +161,7 @@ def joint_law(controller: MultiJointFOTSM, precision: Precision, prefix: str, fr
     config = config_of(controller)
     m, r = controller.n_joints, controller.order
     model_based = isinstance(controller, MultiJointModelBasedController)
-    values = {key: per_joint(key, config.get(key, 0.0), m) for key in ("k_eta", "gamma", "chi")}
+    values = {key: per_joint(key, config.get(key, 0.0), m) for key in ("k_eta", "gamma", "chi", "derivative")}
     loops = [
         Loop(
             controller.manifolds[i],
@@ -169,24 +170,24 @@ def joint_law(controller: MultiJointFOTSM, precision: Precision, prefix: str, fr
             float(values["k_eta"][i]),
             float(values["gamma"][i]),
             float(values["chi"][i]),
-            config["derivative"],
+            values["derivative"][i],
         )
         for i in range(m)
     ]
     nodes = controller.networks[0].n_nodes
     integral = "u2" if model_based else "u_filter"
-    names = tuple(f"{name}{i}" for i in range(1, m + 1) for name in loop_state_names(nodes, integral))
+    types, definitions, options = loops_code(loops, precision, prefix, frozen)
+    names = tuple(f"{name}{i}" for i in range(1, m + 1) for name in loop_state_names(nodes, integral, options.levant_size))
     require_state_names(controller, names)
-    types, definitions = loops_code(loops, precision, prefix, frozen)
     P = prefix.upper()
     errors = precision.render(ERRORS, prefix, P=P)
     if isinstance(controller, MultiJointModelBasedController):
-        law = manipulator_model_code(controller.model, precision, prefix) + precision.render(MODEL_BASED_LOOP, prefix, P=P)
+        law = manipulator_model_code(controller.model, precision, prefix) + loop_law(MODEL_BASED_LOOP, options, precision, prefix)
         step = precision.render(MODEL_BASED_STEP, prefix, P=P, errors=errors)
         title = "the multi-joint model-based FOTSM controller"
         equations = "Eqs. (6)-(9) of Cao et al. (2018) per joint with a nominal manipulator model (Remark 7)"
     else:
-        law = precision.render(MODEL_FREE_LOOP, prefix, P=P)
+        law = loop_law(MODEL_FREE_LOOP, options, precision, prefix)
         step = precision.render(STEP, prefix, P=P, errors=errors)
         title = "the decentralised joint-space model-free FOTSM controller"
         equations = "Eqs. (23), (28), (29) of Cao et al. (2018) on each joint's tracking errors (Remark 7)"
@@ -202,13 +203,13 @@ def joint_law(controller: MultiJointFOTSM, precision: Precision, prefix: str, fr
         initial_state=initial,
         header_types=types,
         state_members=f"    {prefix}_fotsm_state loop[{m}];",
-        nest=lambda v: nest_loops(v, m, nodes),
+        nest=lambda v: nest_loops(v, m, nodes, options.levant_size),
         definitions=f"\nenum {{ {P}_JOINTS = {m}, {P}_ORDER = {r} }};\n"
         + definitions
         + reference_code(controller, precision, prefix)
         + law,
         step=step,
-        helpers={"sign", "sig", "all_finite", "ipow"},
+        helpers={"sign", "sig", "all_finite", "ipow"} | options.helpers,
         weights=tuple(i for i, key in enumerate(names) if key.startswith("W")),
     )
 
