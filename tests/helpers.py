@@ -1,6 +1,7 @@
-"""Helpers of the tests of experiment files, sweeps and metrics: the command line run in this
-process, a small experiment file (the paper's Case 2 at Ts = 1e-3, its disturbance by
-parameters), and the metrics of a stored run laid out as a batch kernel's row."""
+"""Helpers of the tests of experiment files, sweeps, metrics and the C export: the command line
+run in this process, a small experiment file (the paper's Case 2 at Ts = 1e-3, its disturbance
+by parameters), the metrics of a stored run laid out as a batch kernel's row, and the check of
+a bit-identical agreement of exported C with Python."""
 
 from __future__ import annotations
 
@@ -68,3 +69,11 @@ def same_row(row: np.ndarray, stored: list[float]) -> bool:
     the batch sums sample by sample and `control_energy` pairwise (to 1e-12 then)."""
     energy = batch.ENERGY
     return row[:energy].tolist() == stored[:energy] and math.isclose(row[energy], stored[energy], rel_tol=1e-12)
+
+
+def assert_identical(agreement: object) -> None:
+    """Every good sample of a `fotsm.export.verify.Agreement` bit-identical, no flipped sign of
+    s, every status the same."""
+    assert agreement.status_mismatches == 0  # type: ignore[attr-defined]
+    assert agreement.sign_flips == 0  # type: ignore[attr-defined]
+    assert agreement.identical, agreement  # type: ignore[attr-defined]

@@ -44,7 +44,7 @@ from fotsm.export.verify import (
 )
 from fotsm.kernels.status import Status
 from fotsm.studies.compare.design import comparison_plant, matched_design
-from helpers import CASE2_FILE, fotsm_cli
+from helpers import CASE2_FILE, assert_identical, fotsm_cli
 
 pytest.importorskip("cffi")
 try:
@@ -60,12 +60,6 @@ def contenders(case: int) -> list[tuple[str, fotsm.SampledController, fotsm.Plan
 
 
 CHAIN = [(case, label) for case in (1, 2, 3, 4) for label, _, _ in contenders(case)]
-
-
-def assert_identical(agreement: object) -> None:
-    assert agreement.status_mismatches == 0  # type: ignore[attr-defined]
-    assert agreement.sign_flips == 0  # type: ignore[attr-defined]
-    assert agreement.identical, agreement  # type: ignore[attr-defined]
 
 
 @pytest.mark.parametrize(("case", "label"), CHAIN)

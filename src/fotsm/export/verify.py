@@ -7,7 +7,9 @@
   be bit-identical; a sample where s has another sign is counted apart (a flipped switching
   sign is a fault to explain, never a tolerance).
 - Closed loop: the C controller against the engine's plant (`Plant.integrate`, the engine's own
-  sample integrator), a Python loop; its band and convergence time against the engine's run.
+  sample integrator) through the experiment's sensor and actuator (`fotsm.Sensor`,
+  `fotsm.Actuator`, the engine's kernels), a Python loop; its band and convergence time
+  against the engine's run.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from fotsm.metrics.convergence import convergence_time, residual_band
 from fotsm.metrics.tracking import angle_error_result
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.loop_models import Actuator, Sensor
 from fotsm.simulation.result import SimulationResult
 
 #: Random excursions per verification, and how often one of them is not finite.
@@ -172,11 +175,15 @@ def engine_run(experiment: Experiment) -> SimulationResult:
 
 
 def trajectory_samples(experiment: Experiment) -> Iterator[tuple[float, np.ndarray]]:
-    """The measured states of a `simulate()` run of `experiment` (as far as it ran), sample by
-    sample."""
+    """The measurements the law read in a `simulate()` run of `experiment` (as far as it ran),
+    sample by sample: the states through the experiment's sensor (the states themselves with
+    the ideal one), from the first measurement that arrived."""
     result = engine_run(experiment)
+    sensor = Sensor(experiment.sensor, result.x.shape[1])
     for k in range(result.t.size - 1):
-        yield float(result.t[k]), result.x[k].copy()
+        measured = sensor.measure(result.x[k])
+        if measured is not None:
+            yield float(result.t[k]), measured.copy()
 
 
 def random_excursions(
@@ -220,23 +227,28 @@ class LoopOutcome:
 
 
 def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
-    """The C controller against the experiment's plant, u held over each sample and the plant
-    advanced by its own sample integrator (`Plant.integrate`), beside `simulate()`; both start
-    from the design's initial state (`NAME_reset`), as the engine does."""
+    """The C controller against the experiment's plant, through its sensor and actuator, u held
+    over each sample and the plant advanced by its own sample integrator (`Plant.integrate`),
+    beside `simulate()`; both start from the design's initial state (`NAME_reset`), as the
+    engine does, and the law waits for a delayed sensor's first measurement with u = 0."""
     reference = engine_run(experiment)
     c.reset()
     plant, Ts = experiment.plant, experiment.Ts
+    sensor = Sensor(experiment.sensor, plant.n_states)
+    actuator = Actuator(experiment.actuator, plant.n_inputs, Ts)
     x = np.array(experiment.x0, dtype=np.float64)
     states = np.empty((reference.t.size, x.size))
     states[0] = x
     stopped = -1
     for k in range(reference.t.size - 1):
         t = float(reference.t[k])
-        if c.step(t, x) != Status.OK:
+        measured = sensor.measure(x)
+        if measured is not None and c.step(t, measured) != Status.OK:
             stopped = k
             states = states[: k + 1]
             break
-        x = plant.integrate(t, x, c.u, Ts, experiment.substeps)
+        command = np.zeros(plant.n_inputs) if measured is None else c.u
+        x = plant.integrate(t, x, actuator.apply(command), Ts, experiment.substeps)
         states[k + 1] = x
     ours = reference.truncated(states.shape[0]).replace(x=states)
     difference = float(np.max(np.abs(states - reference.x[: states.shape[0]])))
