@@ -14,8 +14,10 @@ keeps its own float state, so it is held to the stated tolerances instead.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,7 +30,7 @@ from fotsm.export import c_files
 from fotsm.export.verify import closed_loop, compare, load_c_controller, random_excursions
 from fotsm.kernels.status import Status
 from fotsm.studies.compare.design import comparison_plant, matched_design
-from helpers import assert_identical
+from helpers import CASE2_FILE, assert_identical, fotsm_cli
 
 pytest.importorskip("cffi")
 
@@ -106,7 +108,9 @@ def arm_loop(kind: str) -> Callable[[Options], fotsm.Experiment]:
 
     def experiment(options: Options) -> fotsm.Experiment:
         run = fotsm.manipulator_experiment(kind, T=SAMPLES * 1e-3)
-        return run.replace(controller=options.applied(run.controller, 12.0), sensor=NOISE, actuator=fotsm.ActuatorModel(u_max=12.0))
+        return run.replace(
+            controller=options.applied(run.controller, 12.0), sensor=NOISE, actuator=fotsm.ActuatorModel(u_max=12.0)
+        )
 
     return experiment
 
@@ -234,3 +238,25 @@ def test_a_mix_of_estimators_over_the_joints_is_refused_in_one_line() -> None:
     with pytest.raises(ConfigurationError, match=r"^C export needs the same derivative estimator order") as refused:
         c_files(mixed, "mixed")
     assert "\n" not in str(refused.value) and "Levant order 2" in str(refused.value)
+
+
+REAL_LOOP_FILE = CASE2_FILE.replace(
+    "chi = 5\n",
+    'chi = 5\nregularization = 0.05\nderivative = "levant"\nlevant_lipschitz = 200.0\nlevant_order = 2\n'
+    'anti_windup = "back-calculation"\nu_max = 2.0\n',
+).replace(
+    "T = 3.0", "T = 1.0\n[sensor]\nnoise_std = 1e-3\ndelay = 1\nseed = 3\n[actuator]\nu_max = 2.0\ncomputation_delay = true"
+)
+
+
+def test_export_c_verifies_a_real_loop_experiment_file_through_its_sensor_and_actuator(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    source = tmp_path / "real_loop.toml"
+    source.write_text(REAL_LOOP_FILE)
+    code, out, err = fotsm_cli(capsys, monkeypatch, "export-c", str(source), "--out", str(tmp_path / "c"), "--verify", "--json")
+    assert code == 0, err
+    verification = json.loads(out)["verification"]
+    trajectory = verification["trajectory"]
+    assert verification["passed"] and trajectory["samples"] == 999  # the delayed sensor's first sample is empty
+    assert trajectory["bit_identical"] == trajectory["samples"] and verification["closed_loop"]["max_state_difference"] == 0.0

@@ -19,8 +19,8 @@ from fotsm.controllers.derivative import MEMORY_NAMES
 from fotsm.export.laws.shared import (
     DERIVATIVE_FUNCTIONS,
     DERIVATIVE_TYPES,
-    MANIFOLD_FUNCTIONS,
     KNOWN_MODEL_FUNCTIONS,
+    MANIFOLD_FUNCTIONS,
     config_of,
     const_array,
     derivative_initialiser,

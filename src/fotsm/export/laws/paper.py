@@ -21,7 +21,7 @@ from string import Template
 import numpy as np
 
 from fotsm.controllers.anti_windup import AntiWindup
-from fotsm.controllers.derivative import MEMORY_NAMES, LevantDifferentiator
+from fotsm.controllers.derivative import MEMORY_NAMES, DerivativeEstimator, LevantDifferentiator
 from fotsm.controllers.paper.adaptive import AdaptiveFOTSMController
 from fotsm.controllers.paper.model_based import ModelBasedController
 from fotsm.controllers.paper.model_free import ModelFreeController
@@ -31,8 +31,8 @@ from fotsm.export.laws.shared import (
     ANTI_WINDUP_TYPES,
     DERIVATIVE_FUNCTIONS,
     DERIVATIVE_TYPES,
-    MANIFOLD_FUNCTIONS,
     LEVANT_FUNCTIONS,
+    MANIFOLD_FUNCTIONS,
     REGULARISED_FUNCTIONS,
     anti_windup_initialiser,
     config_of,
@@ -202,7 +202,7 @@ class Loop:
     k_eta: float
     gamma: float
     chi: float
-    derivative: object
+    derivative: DerivativeEstimator
     anti_windup: AntiWindup | None = None
 
     def discretised(self) -> tuple[float, float]:
@@ -331,8 +331,8 @@ def loops_code(loops: Sequence[Loop], precision: Precision, prefix: str, frozen:
             "centres": (centres, "the RBF centres nu_i, row by row, Eq. (5)"),
             "inv_two_width_sq": (inv_two_width_sq, "1 / (2 omega_i^2) of the RBF widths, Eq. (5)"),
         }
-        if options.levant_order:
-            arrays["levant_stages"] = (loop.derivative.stages(), "Levant's c_0..c_r and exponents p_0..p_{r-1}")  # type: ignore[attr-defined]
+        if isinstance(loop.derivative, LevantDifferentiator):  # on every loop or none: `Options.of`
+            arrays["levant_stages"] = (loop.derivative.stages(), "Levant's c_0..c_r and exponents p_0..p_{r-1}")
         label = f" (joint {j + 1})" if len(loops) > 1 else ""
         for key, (values, comment) in arrays.items():
             data.append(const_array(f"{prefix}_{key}{j}", values, precision, comment + label))
