@@ -1,10 +1,12 @@
 """Nanoseconds per `NAME_step` of the exported C, in a tight C loop, beside `step()` from Python.
 
 The model-free law of the paper's Case 2 (5 RBF nodes, Ts = 1e-3) is exported in double and in
-single precision and compiled with the host compiler (-O2). A C loop calls `NAME_step` along the
-states of a closed-loop trajectory (10 s of Case 2, read from memory, so that the law takes the
-branches of a real loop) and times the calls with clock_gettime; `step()` is timed from Python
-along the same states, in the same run. The goal of the issue is at most 100 ns per step.
+single precision and compiled with the host compiler (-O2), as designed and with the real-loop
+options (`REAL_LOOP`: Levant's differentiator of order 2, the regularised power, back-calculation
+anti-windup). A C loop calls `NAME_step` along the states of a closed-loop trajectory (10 s of
+Case 2, read from memory, so that the law takes the branches of a real loop) and times the calls
+with clock_gettime; `step()` is timed from Python along the same states, in the same run. The
+goal of the issue is at most 100 ns per step.
 
 Run: .venv/bin/python benchmarks/c_export.py [--calls 2000000]
 """
@@ -65,13 +67,27 @@ int main(int argc, char **argv)
 """
 
 
-def c_nanoseconds(precision: str, states: str, calls: int, folder: Path) -> float:
+def case2_law(options: bool) -> fotsm.SampledController:
+    """Case 2's model-free law, with the real-loop options or without."""
+    law = fotsm.paper_case(2, Ts=1e-3).controller
+    if not options:
+        return law
+    manifold = fotsm.FOTSMManifold(law.manifold.beta, law.manifold.alpha, regularization=1e-3)  # type: ignore[attr-defined]
+    return law.replace(
+        derivative=fotsm.LevantDifferentiator(lipschitz=200.0, order=2),
+        manifold=manifold,
+        anti_windup=fotsm.AntiWindup(u_max=5.0),  # below the run's peak |u| of 7.6: it acts
+    )
+
+
+def c_nanoseconds(options: bool, precision: str, states: str, calls: int, folder: Path) -> float:
     """ns per NAME_step of Case 2's model-free law in `precision`, along `states`."""
-    files = c_files(fotsm.paper_case(2, Ts=1e-3).controller, f"bench_{precision}", precision)
+    name = f"bench_{'options' if options else 'plain'}_{precision}"
+    files = c_files(case2_law(options), name, precision)
     source = write_sources(files, folder)
-    loop = folder / f"loop_{precision}.c"
+    loop = folder / f"loop_{name}.c"
     loop.write_text(TIMING_LOOP.replace("$name", files.name), encoding="utf-8")
-    binary = folder / f"loop_{precision}"
+    binary = folder / f"loop_{name}"
     subprocess.run(
         [
             host_compiler(),
@@ -90,9 +106,9 @@ def c_nanoseconds(precision: str, states: str, calls: int, folder: Path) -> floa
     return float(output.split()[0])
 
 
-def python_nanoseconds(times: np.ndarray, states: np.ndarray) -> float:
+def python_nanoseconds(options: bool, times: np.ndarray, states: np.ndarray) -> float:
     """ns per `step()` from Python along the same states (the compiled law)."""
-    controller = fotsm.paper_case(2, Ts=1e-3).controller
+    controller = case2_law(options)
     controller.step(0.0, states[0])
     controller.reset()
     started = time.perf_counter_ns()
@@ -108,14 +124,16 @@ def main() -> None:
     result = fotsm.simulate(fotsm.paper_case(2, Ts=1e-3))
     times, states = result.t[:-1], np.ascontiguousarray(result.x[:-1])
     text = "\n".join(f"{float(t)!r} {float(a)!r} {float(b)!r}" for t, (a, b) in zip(times, states, strict=True))
-    with tempfile.TemporaryDirectory(prefix="fotsm-bench-") as folder:
-        double = c_nanoseconds("double", text, calls, Path(folder))
-        single = c_nanoseconds("single", text, calls, Path(folder))
-    python = python_nanoseconds(times, states)
     print("model-free law, Case 2, 5 RBF nodes, ns per step (goal: C <= 100 ns)")
-    print(f"  C, double:        {double:8.1f} ns")
-    print(f"  C, single:        {single:8.1f} ns")
-    print(f"  step() from Python: {python:8.1f} ns   ({python / double:.0f}x the C double step)")
+    for options in (False, True):
+        with tempfile.TemporaryDirectory(prefix="fotsm-bench-") as folder:
+            double = c_nanoseconds(options, "double", text, calls, Path(folder))
+            single = c_nanoseconds(options, "single", text, calls, Path(folder))
+        python = python_nanoseconds(options, times, states)
+        print("with Levant (order 2), regularisation and anti-windup:" if options else "as designed:")
+        print(f"  C, double:          {double:8.1f} ns")
+        print(f"  C, single:          {single:8.1f} ns")
+        print(f"  step() from Python: {python:8.1f} ns   ({python / double:.0f}x the C double step)")
 
 
 if __name__ == "__main__":
