@@ -1,8 +1,10 @@
 """The command line: outputs, JSON, and one-line errors with exit code 2."""
 
 import json
+import os
 import subprocess
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
@@ -14,10 +16,12 @@ from fotsm.cli.errors import run_command_line
 from fotsm.cli.main import app
 from helpers import fotsm_cli
 
+FOTSM = (sys.executable, "-c", "from fotsm.cli.main import main; main()")
+
 
 def fotsm(*arguments: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-c", "from fotsm.cli.main import main; main()", *arguments],
+        [*FOTSM, *arguments],
         check=False,
         capture_output=True,
         text=True,
@@ -149,6 +153,52 @@ def test_version_and_short_help(capsys, monkeypatch) -> None:  # type: ignore[no
 
 
 # --- streams, warnings, and what a run owns --------------------------------------------------
+
+
+def into_a_closing_pipe(command: Sequence[str], first: int) -> tuple[bytes, int, str]:
+    """Run `command` with stdout a pipe whose reader takes the `first` bytes and closes it (or,
+    for 0, has closed it before the command starts): what it read, the exit status, stderr."""
+    read, write = os.pipe()
+    if not first:
+        os.close(read)
+    process = subprocess.Popen(command, stdout=write, stderr=subprocess.PIPE, text=True)
+    os.close(write)
+    taken = b""
+    if first:
+        taken = os.read(read, first)  # unbuffered: the rest stays in the pipe
+        os.close(read)
+    _, stderr = process.communicate(timeout=600)
+    return taken, process.returncode, stderr
+
+
+#: A command run by the CLI's error path that writes 1.2 MB of results a line at a time, then a note.
+LINE_AFTER_LINE = """
+import typer
+from fotsm.cli.errors import run_command_line
+from fotsm.cli.progress import say, show
+app = typer.Typer()
+@app.command()
+def lines() -> None:
+    for k in range(100_000):
+        show(f"result {k}")
+    say("every line written")
+run_command_line(app)
+"""
+
+
+def test_a_reader_that_stops_after_the_first_bytes_ends_the_command_quietly() -> None:
+    first, code, stderr = into_a_closing_pipe([sys.executable, "-c", LINE_AFTER_LINE], 100)  # a pipe holds 64 kB
+    assert first.startswith(b"result 0\n") and code == 0
+    assert stderr == "", "no message, and no note: the command stopped at the write that failed"
+
+
+@pytest.mark.parametrize("arguments", [("--version",), ("--help",), ("compare", "--help"), ("reproduce", "--case", "1")])
+def test_a_reader_gone_before_the_first_byte_ends_the_command_quietly(arguments: tuple[str, ...], tmp_path: Path) -> None:
+    out = ("--out", str(tmp_path)) if "--case" in arguments else ()
+    _, code, stderr = into_a_closing_pipe([*FOTSM, *arguments, *out], 0)  # typer's echo, rich's help, a verdict
+    assert code == 0
+    assert "error" not in stderr and "Traceback" not in stderr and "Exception ignored" not in stderr, stderr
+    assert "figures and report" not in stderr, "the command stops at the write that failed"
 
 
 def test_results_go_to_stdout_unwrapped_and_notes_to_stderr(tmp_path: Path) -> None:

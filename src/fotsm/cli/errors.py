@@ -7,14 +7,21 @@ that no command can miss it. User errors are fotsm's own (`FotsmError`), option 
 (`OSError`: a folder or file that cannot be written or read, named with the reason), and a
 `MemoryError` that the size check of a run (`fotsm.simulation.memory`) did not foresee.
 Anything else is a bug, and keeps its traceback.
+
+A reader that closes the output early (`fotsm reproduce --json | head -1`) is no error: the
+command stops where it is, prints nothing and exits with 0 (`CLOSED_OUTPUT`), as ripgrep and
+ruff do. A 1 (Python's and click's choice) or a 141 (a C tool killed by SIGPIPE) would fail a
+`set -o pipefail` script whose reader stopped because it had what it wanted; a reader that
+failed still fails the pipeline with its own status.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import warnings
 from collections.abc import Callable
-from typing import Any, TextIO
+from typing import Any, NoReturn, TextIO
 
 import typer
 from pydantic import ValidationError
@@ -23,6 +30,8 @@ from fotsm.errors import FotsmError, FotsmWarning
 
 USAGE_ERROR = 2
 INTERRUPTED = 130
+#: The exit status when the reader of stdout has closed it (see the module's docstring).
+CLOSED_OUTPUT = 0
 
 
 def one_line(text: object) -> str:
@@ -79,12 +88,34 @@ def show_warning(
         (sys.stderr if file is None else file).write(warnings.formatwarning(message, category, filename, lineno, line))
 
 
+def closed_output(error: BaseException) -> bool:
+    """Whether `error` is a write to a pipe whose reader has gone, or the exit that click,
+    typer or rich raise while handling one (each exits with 1 from inside its `except`)."""
+    return isinstance(error, BrokenPipeError) or (
+        isinstance(error, SystemExit) and isinstance(error.__context__, BrokenPipeError)
+    )
+
+
+def leave_quietly() -> NoReturn:
+    """Exit with `CLOSED_OUTPUT`, stdout pointed at the null device first so that the flush at
+    the interpreter's exit writes nowhere rather than raising again (the recipe of Python's
+    documentation, "Note on SIGPIPE" of the signal module)."""
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, sys.stdout.fileno())
+    os.close(null)
+    raise SystemExit(CLOSED_OUTPUT)
+
+
 def run_command_line(app: Callable[..., Any]) -> None:
     """Run a typer/click app so that usage and input errors print one line and exit 2."""
     with warnings.catch_warnings():
         warnings.showwarning = show_warning
         try:
             code = app(standalone_mode=False)
+        except (BrokenPipeError, SystemExit) as error:
+            if closed_output(error):
+                leave_quietly()
+            raise
         except (typer.Abort, KeyboardInterrupt):
             print("error: interrupted", file=sys.stderr)
             raise SystemExit(INTERRUPTED) from None
