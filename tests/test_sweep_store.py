@@ -127,8 +127,7 @@ def test_an_interrupted_threaded_sweep_resumes_with_the_same_rows(threaded, tmp_
     source, folder, seen = write(tmp_path), tmp_path / "out", []
     with pytest.raises(KeyboardInterrupt):
         run_sweep(prepare_sweep(source, folder), ThreadExecutor(2), on_chunk=interrupt_after(3, seen))
-    manifest = json.loads((folder / "manifest.json").read_text())
-    assert sorted(manifest["done"]) == sorted(seen) and not manifest["complete"]
+    assert prepare_sweep(source, folder).store.done == set(seen)
     summary = run_sweep(prepare_sweep(source, folder), ThreadExecutor(2))
     assert summary["run"]["resumed_from"] == 150 and summary["run"]["trajectories_run_now"] == 650
     assert (folder / RESULTS).read_bytes() == (threaded[0] / RESULTS).read_bytes()

@@ -21,7 +21,7 @@ from fotsm.metrics import convergence_time
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
 from fotsm.studies.sweep.run import prepare_sweep, run_sweep
 from fotsm.studies.sweep.sampling import sample
-from fotsm.studies.sweep.store import read_results
+from fotsm.studies.sweep.store import JOURNAL, MANIFEST, read_results
 from fotsm.studies.sweep.study import Study
 from helpers import CASE2_FILE, fotsm_cli
 
@@ -210,17 +210,36 @@ def test_an_interrupted_sweep_resumes_where_it_stopped(inline_results, tmp_path:
     source, folder = write(tmp_path), tmp_path / "out"
     with pytest.raises(KeyboardInterrupt):
         run_sweep(prepare_sweep(source, folder), InlineExecutor(), on_chunk=interrupt_after(5, []))
-    manifest = json.loads((folder / "manifest.json").read_text())
-    assert manifest["done"] == [0, 1, 2, 3, 4] and not (folder / "results.csv").exists()
-    manifest["done"].remove(4)  # as if killed between writing chunk 4 and recording it
-    (folder / "manifest.json").write_text(json.dumps(manifest))
+    assert (folder / JOURNAL).read_text() == "0\n1\n2\n3\n4\n" and not (folder / "results.csv").exists()
+    assert json.loads((folder / MANIFEST).read_text())["done"] == []  # written when the run began
+    (folder / JOURNAL).write_text("0\n1\n2\n3\n4")  # as if killed while recording chunk 4: a torn last line
     resumed = prepare_sweep(source, folder)
     assert resumed.store.pending == list(range(4, 16))
     summary = run_sweep(resumed, InlineExecutor())
     assert summary["run"]["resumed_from"] == 200 and summary["run"]["trajectories_run_now"] == 600
     assert rows_of((folder / "results.csv").read_text()) == rows_of(inline_results[1])
+    manifest = json.loads((folder / MANIFEST).read_text())
+    assert manifest["done"] == list(range(16)) and manifest["complete"] and not (folder / JOURNAL).exists()
     again = run_sweep(prepare_sweep(source, folder), InlineExecutor())  # all done: nothing is rerun
     assert again["run"]["trajectories_run_now"] == 0
+
+
+def test_a_folder_of_the_manifest_alone_resumes(inline_results, tmp_path: Path) -> None:
+    """Before the journal, manifest.json listed the chunks done and was rewritten after each."""
+    source, folder = write(tmp_path), tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(prepare_sweep(source, folder), InlineExecutor(), on_chunk=interrupt_after(6, []))
+    manifest = json.loads((folder / MANIFEST).read_text())
+    del manifest["journal"]
+    (folder / MANIFEST).write_text(json.dumps({**manifest, "done": [0, 1, 2, 3, 4, 5]}, indent=1) + "\n")
+    (folder / JOURNAL).unlink()
+    resumed = prepare_sweep(source, folder)
+    assert resumed.store.pending == list(range(6, 16))
+    (folder / JOURNAL).write_text("5\n")  # a journal may repeat the manifest: a crash between the two writes
+    assert prepare_sweep(source, folder).store.pending == list(range(6, 16))
+    summary = run_sweep(resumed, InlineExecutor())
+    assert summary["run"]["resumed_from"] == 300 and summary["run"]["trajectories_run_now"] == 500
+    assert rows_of((folder / "results.csv").read_text()) == rows_of(inline_results[1])
 
 
 def test_results_of_another_sweep_are_not_mixed_in(inline_results, tmp_path: Path) -> None:

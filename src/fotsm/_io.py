@@ -1,5 +1,6 @@
-"""Atomic writes: a result file is either complete or absent, never half written; and the one
-rule by which results become JSON numbers (`finite_or_none`)."""
+"""Atomic writes: a result file is either complete or absent, never half written (or, for a
+journal of lines, complete but for a torn last line); and the one rule by which results
+become JSON numbers (`finite_or_none`)."""
 
 from __future__ import annotations
 
@@ -83,6 +84,29 @@ def write_with(path: str | os.PathLike[str], writer: Callable[[IO[Any]], None], 
     """Call `writer(file)` on a temporary file that then replaces `path`."""
     with atomic_path(path) as temporary, open(temporary, mode) as stream:
         writer(stream)
+
+
+def append_line(path: str | os.PathLike[str], line: str) -> None:
+    """Append `line` and a newline to `path` (created if missing), in one write call at the end
+    of the file: a crash leaves at worst a torn last line, without its newline, which the
+    readers of such a file ignore. O(1), whatever the size of the file."""
+    data = (line + "\n").encode("utf-8")
+    descriptor = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+    try:
+        while data:  # one call unless the disk fills
+            data = data[os.write(descriptor, data) :]
+    finally:
+        os.close(descriptor)
+
+
+def complete_lines(path: str | os.PathLike[str]) -> list[str]:
+    """The lines of `path` that end with a newline (none if it is missing): an `append_line`
+    file without its torn last line."""
+    try:
+        text = Path(path).read_text(encoding="utf-8", errors="replace")
+    except FileNotFoundError:
+        return []
+    return text.split("\n")[:-1]
 
 
 def save_figure(figure: Any, path: str | os.PathLike[str], **options: Any) -> None:

@@ -1,6 +1,7 @@
 """A sweep's results on disk, written so that a sweep can stop anywhere and resume.
 
-    OUT/manifest.json              the sweep's fingerprint, its size, the chunks done
+    OUT/manifest.json              the sweep's fingerprint, its size, the chunks done when it was written
+    OUT/chunks-done.log            the chunks finished since then, one number a line (a journal)
     OUT/experiment.toml            the experiment file swept (a copy)
     OUT/chunks/chunk-N.parquet     the rows of chunk N, one per trajectory: the only copy
     OUT/results.csv                every row in trajectory order, as text (an export, see below)
@@ -13,11 +14,17 @@ that the summary reads them a chunk at a time in memory that does not grow with 
 `CSV_ROWS` trajectories unless asked otherwise (`--csv`, `--no-csv`): a CSV of 1e7 rows
 would hold 2.4 GB of text.
 
-Each chunk file is written atomically and only then recorded in the manifest (atomically
-too), so a chunk is either done and complete on disk or will be run again: a killed run
-loses at most the chunks in flight and never leaves a half row. A chunk's file is named by
-its number and its rows are the same whoever runs it, so a chunk run twice (a rerun task, a
-resumed sweep) replaces its file with the same rows: none is duplicated.
+Each chunk file is written atomically and only then recorded: its number appended as one line
+to the journal, in one write call, so that recording a chunk costs the same whether 10 or 1e6
+chunks are done (the manifest is rewritten only when a run begins and when the sweep is
+complete). A chunk is either done and complete on disk or will be run again: a killed run
+loses at most the chunks in flight and the chunk it was recording, whose torn line (no
+newline) is ignored, and never leaves a half row. The chunks done are those of the manifest's
+list and of the journal's complete lines whose file exists; `begin` folds the journal into the
+manifest, so a run appends only to a journal of its own. A folder of the manifest alone (as
+written before the journal, rewritten after every chunk) resumes the same way. A chunk's file
+is named by its number and its rows are the same whoever runs it, so a chunk run twice (a
+rerun task, a resumed sweep) replaces its file with the same rows: none is duplicated.
 """
 
 from __future__ import annotations
@@ -40,6 +47,7 @@ from fotsm.simulation.batch import BAND, CHATTERING, MAX_U, STATUS, T_CONV, T_EN
 from fotsm.studies.sweep.study import ChunkResult, Study
 
 MANIFEST = "manifest.json"
+JOURNAL = "chunks-done.log"
 RESULTS = "results.csv"
 SOURCE = "experiment.toml"
 CHUNKS = "chunks"
@@ -128,7 +136,8 @@ class ResultStore:
                 "results format); give another folder, or remove it to start again"
             )
         store = cls(path, study, set())
-        store.done = {int(i) for i in manifest.get("done", []) if store.chunk_path(int(i)).is_file()}
+        recorded = {int(i) for i in manifest.get("done", [])} | journal_chunks(path / JOURNAL, study.n_chunks)
+        store.done = {i for i in recorded if store.chunk_path(i).is_file()}
         return store
 
     @property
@@ -151,19 +160,20 @@ class ResultStore:
         return self.folder / CHUNKS / f"chunk-{index:06d}.parquet"
 
     def begin(self, source: Path) -> None:
-        """Create the folder with the manifest and a copy of the experiment file `source`."""
+        """Create the folder with a copy of the experiment file `source` and the manifest of
+        the chunks done so far, into which the journal is folded (then removed)."""
         (self.folder / CHUNKS).mkdir(parents=True, exist_ok=True)
         if not (self.folder / SOURCE).exists():
             _io.text_file_copy(source, self.folder / SOURCE)
         self._write_manifest()
 
     def write_chunk(self, result: ChunkResult) -> None:
-        """Record a finished chunk: its rows, then the manifest."""
+        """Record a finished chunk: its rows, then its line in the journal (O(1))."""
         table = pa.Table.from_pydict(chunk_columns(self.study, result), schema=self.schema)
         with _io.atomic_path(self.chunk_path(result.index)) as temporary:
             pq.write_table(table, temporary, use_dictionary=["outcome"])  # floats rarely repeat: 4x faster
         self.done.add(result.index)
-        self._write_manifest()
+        _io.append_line(self.folder / JOURNAL, str(result.index))
 
     def read_chunk(self, index: int, columns: Iterable[str] | None = None) -> dict[str, np.ndarray]:
         """Columns of chunk `index` (all by default) as numpy arrays (the outcome as objects)."""
@@ -210,8 +220,16 @@ class ResultStore:
             "rows": f"{CHUNKS}/chunk-NNNNNN.parquet",
             "done": sorted(self.done),
             "complete": self.complete,
+            "journal": JOURNAL,
         }
         _io.write_text(self.folder / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+        _io.remove_files(self.folder, [JOURNAL])  # all in the manifest now: a crash before this only repeats it
+
+
+def journal_chunks(path: Path, n_chunks: int) -> set[int]:
+    """The chunks of the journal at `path`: its complete lines that are a chunk's number (a
+    torn or garbled line is a chunk that will run again)."""
+    return {int(line) for line in _io.complete_lines(path) if line.isdecimal() and int(line) < n_chunks}
 
 
 def read_results(path: str | Path) -> dict[str, np.ndarray]:
