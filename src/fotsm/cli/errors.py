@@ -39,7 +39,7 @@ def one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 
-def fail(message: str) -> None:
+def fail(message: str) -> NoReturn:
     """Print `error: message` as one line on stderr and exit with code 2."""
     print(f"error: {one_line(message)}", file=sys.stderr)
     raise SystemExit(USAGE_ERROR)
