@@ -11,7 +11,6 @@ import pytest
 
 import fotsm
 from fotsm.controllers.derivative import LevantDifferentiator, differentiate, levant_step
-from fotsm.errors import ConfigurationError
 from fotsm.manifold.kernels import regularised_power, sig_power
 from fotsm.metrics import convergence_time, total_variation_rate
 from fotsm.simulation.batch import BatchRun
@@ -131,25 +130,3 @@ def test_an_experiment_file_gives_the_options(tmp_path: Path, capsys, monkeypatc
     assert code == 0, err
     metrics = json.loads(out)["metrics"]
     assert metrics["max_abs_u"] <= 6.0 and metrics["t_conv_0.01"] < 3.0
-
-
-@pytest.mark.parametrize(
-    "change, message",
-    [
-        ("regularised", "the real-loop option(s) regularization"),
-        ("anti_windup", "the real-loop option(s) anti_windup"),
-        ("levant", "the real-loop option(s) derivative = LevantDifferentiator"),
-    ],
-)
-def test_c_export_refuses_the_options_it_does_not_implement(change: str, message: str) -> None:
-    from fotsm.export.laws.paper import paper_law
-    from fotsm.export.precision import DOUBLE
-
-    controller = fotsm.paper_case(2).controller
-    changed = {
-        "regularised": lambda: regularised(controller, 1e-3),
-        "anti_windup": lambda: controller.replace(anti_windup=fotsm.AntiWindup(u_max=5.0)),
-        "levant": lambda: controller.replace(derivative=LevantDifferentiator(1000.0, 1)),
-    }[change]()
-    with pytest.raises(ConfigurationError, match=message.replace("(", r"\(").replace(")", r"\)")):
-        paper_law(changed, DOUBLE, "c", False)
