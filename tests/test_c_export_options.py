@@ -15,6 +15,7 @@ keeps its own float state, so it is held to the stated tolerances instead.
 from __future__ import annotations
 
 import json
+import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +28,15 @@ from fotsm.catalog.controllers import build_controller
 from fotsm.controllers.paper.linear_case import with_linear_manifold
 from fotsm.errors import ConfigurationError
 from fotsm.export import c_files
-from fotsm.export.verify import closed_loop, compare, load_c_controller, random_excursions
+from fotsm.export.toolchains import (
+    build_cortex_m4,
+    build_driver,
+    build_shared,
+    emulated_arm_driver,
+    host_compiler,
+    run_driver,
+)
+from fotsm.export.verify import closed_loop, compare, load_c_controller, random_excursions, trajectory_samples
 from fotsm.kernels.status import Status
 from fotsm.studies.compare.design import comparison_plant, matched_design
 from helpers import CASE2_FILE, assert_identical, fotsm_cli
@@ -260,3 +269,45 @@ def test_export_c_verifies_a_real_loop_experiment_file_through_its_sensor_and_ac
     trajectory = verification["trajectory"]
     assert verification["passed"] and trajectory["samples"] == 999  # the delayed sensor's first sample is empty
     assert trajectory["bit_identical"] == trajectory["samples"] and verification["closed_loop"]["max_state_difference"] == 0.0
+
+
+#: The options all on, for the builds with other compilers and targets.
+COMBINED = [
+    ("model-free", "levant+regularised+back-calculation"),
+    ("model-based", "filtered+regularised+clamping"),
+    ("decentralised-model-free", "levant+regularised"),
+    ("multi-joint-model-based", "levant+regularised"),
+]
+
+
+def installed(name: str) -> str:
+    found = shutil.which(name)
+    if found is None:
+        pytest.skip(f"{name} is not installed (Debian packages clang, gcc-arm-none-eabi, gcc-arm-linux-gnueabihf, qemu-user)")
+    return found
+
+
+@pytest.mark.parametrize("precision", ["double", "single"])
+def test_clang_compiles_the_options_without_warnings(precision: str, tmp_path: Path) -> None:
+    clang = installed("clang")
+    for i, (kind, options) in enumerate(COMBINED):
+        files = c_files(experiment_of(kind, options).controller, f"clang{i}", precision)
+        assert build_shared(files, tmp_path / str(i), clang).is_file()
+
+
+def test_the_options_build_for_a_cortex_m4_and_run_on_emulated_arm_as_on_the_host(tmp_path: Path) -> None:
+    installed("arm-none-eabi-gcc")
+    installed("arm-linux-gnueabihf-gcc")
+    installed("qemu-arm")
+    for i, (kind, options) in enumerate(COMBINED):
+        experiment = experiment_of(kind, options)
+        files = c_files(experiment.controller, f"arm{i}", "single")
+        sizes = build_cortex_m4(files, tmp_path / f"m4_{i}")
+        assert 0 < sizes.text < 8192 and sizes.bss == 0
+        samples = np.array([[t, *x] for t, x in trajectory_samples(experiment)])
+        n_inputs = experiment.plant.n_inputs
+        host = run_driver(build_driver(files, tmp_path / f"host{i}", host_compiler()), samples, n_inputs)
+        binary, qemu = emulated_arm_driver(files, tmp_path / f"emulated{i}")
+        emulated = run_driver(binary, samples, n_inputs, qemu)
+        assert host.shape == (samples.shape[0], 1 + n_inputs) and np.all(host[:, 0] == 0)
+        assert np.array_equal(emulated, host)
