@@ -96,6 +96,12 @@ ADVANCE_SIGNATURE = types.void(F8, VECTOR, VECTOR, VECTOR, F8, I8, MATRIX)
 #: `prepare(t, x, params, z)`: what a controller knows besides x (its model, its reference),
 #: written into z, the input of its law.
 PREPARE_SIGNATURE = types.void(F8, VECTOR, VECTOR, VECTOR)
+#: `shared_advance(t, X, U, P, first, Ts, substeps, stages, table, running)`: the rows r of a
+#: block of states X with running[r] != 0 moved over one sample, each with its input U[r] held
+#: and its parameters P[first + r] (P[0] for every row when P has one row): a plant whose rows
+#: can share work (a disturbance that depends on time alone, `systems.sinusoidal`) provides it;
+#: `table` is its scratch.
+SHARED_ADVANCE_SIGNATURE = types.void(F8, MATRIX, MATRIX, MATRIX, I8, F8, I8, MATRIX, VECTOR, VECTOR)
 #: `law(t, z, params, state, work, u, log) -> status`: one sample of a discrete control law;
 #: it updates `state`, writes u and the logged signals, and returns 0 or an error status.
 LAW_SIGNATURE = I8(F8, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR)
@@ -103,6 +109,7 @@ LAW_SIGNATURE = I8(F8, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR)
 RHS_TYPE = types.FunctionType(RHS_SIGNATURE)
 ADVANCE_TYPE = types.FunctionType(ADVANCE_SIGNATURE)
 PREPARE_TYPE = types.FunctionType(PREPARE_SIGNATURE)
+SHARED_ADVANCE_TYPE = types.FunctionType(SHARED_ADVANCE_SIGNATURE)
 LAW_TYPE = types.FunctionType(LAW_SIGNATURE)
 
 

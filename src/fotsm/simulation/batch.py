@@ -1,8 +1,10 @@
 """Many trajectories of one experiment in one compiled call, with their metrics computed online.
 
-The batch loop runs each trajectory with the engine's own per-sample kernels
-(`control_sample`, `hold_and_advance`), so a trajectory of the batch is the trajectory
-`simulate` gives, sample for sample. Nothing is stored per sample: as it goes, the loop keeps
+The batch loop runs the trajectories in blocks, side by side, each with the engine's own
+per-sample kernels (`loop_control`, the plant's `advance`, `state_status`), so a trajectory of
+the batch is the trajectory `simulate` gives, sample for sample; a plant whose rows can share
+work (a disturbance of time alone) moves a whole block at once (`Plant.shared_advance`),
+with the same floats. Nothing is stored per sample: as it goes, the loop keeps
 what the metrics need (the last sample outside the tolerance, the peak of max|x_i| in the
 tail, the total variation and the peak of u) by the per-sample updates of
 `fotsm.metrics.online`, which the array functions of `fotsm.metrics` run over a stored run: so
@@ -21,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import types
 
+from fotsm._validation import positive_int
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import (
     ADVANCE_TYPE,
@@ -29,11 +32,13 @@ from fotsm.kernels.jit import (
     LAW_TYPE,
     MATRIX,
     PREPARE_TYPE,
+    SHARED_ADVANCE_TYPE,
     VECTOR,
     compiled,
     interpreted,
     kernel,
 )
+from fotsm.kernels.rk4 import STAGE_TABLE_ENTRIES
 from fotsm.kernels.status import OK
 from fotsm.metrics.online import (
     NOT_REACHED,
@@ -51,15 +56,19 @@ from fotsm.simulation.engine import (
     DEFAULT_DIVERGENCE_BOUND,
     PreparedRun,
     closed_loop,
-    hold_and_advance,
     loop_control,
+    state_status,
 )
 from fotsm.simulation.experiment import Experiment
 from fotsm.simulation.loop_models import A_ACTIVE, S_ACTIVE, S_DELAY, delay_line_size
+from fotsm.systems.base import no_shared_advance
 
 #: The columns of `BatchRun.execute`'s result.
 METRICS = ("status", "t_conv", "residual_band", "chattering", "max_abs_u", "t_end", "energy")
 STATUS, T_CONV, BAND, CHATTERING, MAX_U, T_END, ENERGY = range(len(METRICS))
+#: Trajectories run side by side in a block (`BatchRun`): enough to share a plant's
+#: time-only work, few enough that a block's scratch stays in the first-level cache.
+DEFAULT_BLOCK = 32
 
 
 @kernel
@@ -75,117 +84,106 @@ def copy_into(target, source):  # type: ignore[no-untyped-def]
         target[i] = source[i]
 
 
-@kernel
-def trajectory_metrics(  # type: ignore[no-untyped-def]
-    advance,
-    plant_params,
-    prepare,
-    uses_prepare,
-    prepare_params,
-    law,
-    law_params,
-    law_state,
-    work,
-    z,
-    x,
-    u,
-    u_previous,
-    log,
-    stages,
-    t0,
-    Ts,
-    substeps,
-    n_samples,
-    bound,
-    tol,
-    tail_start,
-    reference,
-    out,
-    trajectory,
-    loop_models,
-):
-    """Run one trajectory from the state in x and the law state in law_state; write its metrics.
+#: What the metrics keep of a trajectory while it runs (`fotsm.metrics.online`), a row per
+#: trajectory of a block: the last sample outside the tolerance, the tail peak, the total
+#: variation and the peak of u, the energy, the status, the sample it ended at.
+TALLY = ("last_outside", "tail_peak", "variation", "peak_u", "energy", "status", "end")
+LAST_OUTSIDE, TAIL_PEAK, VARIATION, PEAK_U, ENERGY_SUM, ROW_STATUS, END_SAMPLE = range(len(TALLY))
 
-    The metrics are those of `fotsm.metrics` on the stored run, by the same per-sample updates
-    (`fotsm.metrics.online`): the convergence time (the last sample time with a magnitude >= tol,
-    t0 if none, inf, "not reached", unless it then stays within tol over the dwell), the
-    residual band (the peak magnitude from `tail_start`) and the chattering index (the total
-    variation of u per second), of max|x_i| or, with a reference, of the angle errors
-    (`fotsm.metrics.tracking.error_magnitude`). The control energy $\\int u^T u\\,dt$ (u held
-    over each sample) is summed sample by sample, so it equals `fotsm.metrics.control_energy`
-    (a pairwise sum) to rounding. A run stopped early (status != OK) has t_conv = band = inf.
-    `loop_models` is (sensor params, delay line, measurement, actuator params, actuator state,
-    actuator output); `trajectory` keys the sensor's noise.
-    """
-    sensor_params, sensor_buffer, measured, actuator_params, actuator_state, applied = loop_models
-    seen = x if sensor_params[S_ACTIVE] == 0.0 else measured
-    held = u if actuator_params[A_ACTIVE] == 0.0 else applied
-    for i in range(actuator_state.size):
-        actuator_state[i] = 0.0
-    last_outside = -1
-    band = 0.0
-    variation = 0.0
-    peak_u = 0.0
-    energy = 0.0
-    status = OK
-    k_end = n_samples - 1
-    for k in range(n_samples):
-        t = t0 + k * Ts
-        magnitude = error_magnitude(t, x, reference)
-        last_outside = note_outside(last_outside, k, magnitude, tol)
-        band = note_tail_peak(band, t, tail_start, magnitude)
-        status = loop_control(
-            k,
-            t,
-            trajectory,
-            x,
-            seen,
-            sensor_params,
-            sensor_buffer,
-            uses_prepare,
-            prepare,
-            prepare_params,
-            law,
-            law_params,
-            law_state,
-            work,
-            z,
-            u,
-            log,
-            actuator_params,
-            actuator_state,
-            held,
-        )
-        if status != OK:
-            k_end = k
-            break
-        variation, peak_u = note_input(variation, peak_u, k, held, u_previous)
-        if k + 1 == n_samples:
-            break
-        for i in range(held.size):
-            energy += held[i] * held[i] * Ts
-        status = hold_and_advance(advance, t, x, held, plant_params, Ts, substeps, stages, bound)
-        if status != OK:
-            k_end = k + 1
-            break
-    t_end = t0 + k_end * Ts
+
+@kernel
+def start_block(first, rows, x0s, initial_states, x, law_state, actuator_state, tally, running, n_samples):  # type: ignore[no-untyped-def]
+    """Rows 0..rows-1 of the block start trajectories first..first+rows-1; the rest are idle."""
+    for r in range(x.shape[0]):
+        running[r] = 1.0 if r < rows else 0.0
+        if r < rows:
+            copy_into(x[r], x0s[first + r])
+            copy_into(law_state[r], row(initial_states, first + r))
+            for i in range(actuator_state.shape[1]):
+                actuator_state[r, i] = 0.0
+            for i in range(tally.shape[1]):
+                tally[r, i] = 0.0
+            tally[r, LAST_OUTSIDE] = -1.0
+            tally[r, ROW_STATUS] = OK
+            tally[r, END_SAMPLE] = n_samples - 1
+
+
+@kernel
+def end_row(r, status, k, tally, running):  # type: ignore[no-untyped-def]
+    """Trajectory r of the block stopped at sample k with `status`: the others run on."""
+    tally[r, ROW_STATUS] = status
+    tally[r, END_SAMPLE] = k
+    running[r] = 0.0
+
+
+@kernel
+def row_metrics(tally, t0, Ts, n_samples, out):  # type: ignore[no-untyped-def]
+    """A trajectory's metrics (columns `METRICS`) from its tally: those of `fotsm.metrics` on
+    the stored run, by the same per-sample updates. The convergence time is the last sample
+    time with a magnitude >= tol (t0 if none; inf, "not reached", unless it then stays within
+    tol over the dwell); a run stopped early (status != OK) has t_conv = band = inf."""
+    status = int(tally[ROW_STATUS])
+    t_end = t0 + int(tally[END_SAMPLE]) * Ts
     out[STATUS] = status
     if status != OK:
         out[T_CONV] = NOT_REACHED
         out[BAND] = np.inf
     else:
-        settled = settled_sample(last_outside, n_samples)
+        settled = settled_sample(int(tally[LAST_OUTSIDE]), n_samples)
         out[T_CONV] = NOT_REACHED if settled == NOT_REACHED_SAMPLE else t0 + settled * Ts
-        out[BAND] = band
-    out[CHATTERING] = per_second(variation, t_end - t0)
-    out[MAX_U] = peak_u
+        out[BAND] = tally[TAIL_PEAK]
+    out[CHATTERING] = per_second(tally[VARIATION], t_end - t0)
+    out[MAX_U] = tally[PEAK_U]
     out[T_END] = t_end
-    out[ENERGY] = energy
+    out[ENERGY] = tally[ENERGY_SUM]
+
+
+@kernel
+def control_row(k, t, tol, tail_start, reference, trajectory, x, controller, tally, u_previous, inputs, loop_models):  # type: ignore[no-untyped-def]
+    """Sample k of one row: note its magnitude (of max|x_i| or, with a reference, of the angle
+    errors, `fotsm.metrics.tracking.error_magnitude`), run the controller's side of the loop,
+    copy the input the plant receives into `inputs` and note it; the law's status.
+    `controller` is (uses_prepare, prepare, prepare_params, law, law_params, law_state, work,
+    z, u, log); `loop_models` is (sensor params, delay line, measurement, actuator params,
+    actuator state, actuator output)."""
+    uses_prepare, prepare, prepare_params, law, law_params, law_state, work, z, u, log = controller
+    sensor_params, sensor_buffer, measured, actuator_params, actuator_state, applied = loop_models
+    magnitude = error_magnitude(t, x, reference)
+    tally[LAST_OUTSIDE] = note_outside(int(tally[LAST_OUTSIDE]), k, magnitude, tol)
+    tally[TAIL_PEAK] = note_tail_peak(tally[TAIL_PEAK], t, tail_start, magnitude)
+    status = loop_control(
+        k,
+        t,
+        trajectory,
+        x,
+        x if sensor_params[S_ACTIVE] == 0.0 else measured,
+        sensor_params,
+        sensor_buffer,
+        uses_prepare,
+        prepare,
+        prepare_params,
+        law,
+        law_params,
+        law_state,
+        work,
+        z,
+        u,
+        log,
+        actuator_params,
+        actuator_state,
+        u if actuator_params[A_ACTIVE] == 0.0 else applied,
+    )
+    if status == OK:
+        copy_into(inputs, u if actuator_params[A_ACTIVE] == 0.0 else applied)
+        tally[VARIATION], tally[PEAK_U] = note_input(tally[VARIATION], tally[PEAK_U], k, inputs, u_previous)
+    return status
 
 
 @compiled(
     types.void(
         ADVANCE_TYPE,
+        SHARED_ADVANCE_TYPE,
+        types.boolean,
         MATRIX,
         PREPARE_TYPE,
         types.boolean,
@@ -194,14 +192,16 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
         MATRIX,
         MATRIX,
         MATRIX,
-        VECTOR,
-        VECTOR,
-        VECTOR,
-        VECTOR,
-        VECTOR,
-        VECTOR,
-        VECTOR,
         MATRIX,
+        MATRIX,
+        MATRIX,
+        MATRIX,
+        MATRIX,
+        MATRIX,
+        MATRIX,
+        MATRIX,
+        MATRIX,
+        VECTOR,
         F8,
         F8,
         I8,
@@ -213,15 +213,19 @@ def trajectory_metrics(  # type: ignore[no-untyped-def]
         MATRIX,
         types.int64[::1],
         MATRIX,
-        VECTOR,
-        VECTOR,
         MATRIX,
-        VECTOR,
+        MATRIX,
+        MATRIX,
+        MATRIX,
+        MATRIX,
+        MATRIX,
         VECTOR,
     )
 )
 def batch_loop(  # type: ignore[no-untyped-def]
     advance,
+    shared_advance,
+    shares,
     plant_params,
     prepare,
     uses_prepare,
@@ -236,8 +240,10 @@ def batch_loop(  # type: ignore[no-untyped-def]
     x,
     u,
     u_previous,
+    inputs,
     log,
     stages,
+    table,
     t0,
     Ts,
     substeps,
@@ -254,40 +260,86 @@ def batch_loop(  # type: ignore[no-untyped-def]
     actuator_params,
     actuator_state,
     applied,
+    tally,
+    running,
 ):
-    """Every trajectory j of x0s: from x0s[j] with the law state initial_states[j]; metrics
-    into out[j] (columns `METRICS`)."""
-    for j in range(x0s.shape[0]):
-        copy_into(x, x0s[j])
-        copy_into(law_state, row(initial_states, j))
-        trajectory_metrics(
-            advance,
-            row(plant_params, j),
-            prepare,
-            uses_prepare,
-            row(prepare_params, j),
-            law,
-            row(law_params, j),
-            law_state,
-            work,
-            z,
-            x,
-            u,
-            u_previous,
-            log,
-            stages,
-            t0,
-            Ts,
-            substeps,
-            n_samples,
-            bound,
-            tol,
-            tail_start,
-            reference,
-            out[j],
-            trajectories[j],
-            (row(sensor_params, j), sensor_buffer, measured, row(actuator_params, j), actuator_state, applied),
-        )
+    """Every trajectory j of x0s, from x0s[j] with the law state initial_states[j]; its
+    metrics into out[j] (columns `METRICS`).
+
+    The trajectories run in blocks of x.shape[0], side by side: at each sample the controller
+    of every running row, then the plant of every running row (`shared_advance` when the plant
+    `shares` work between rows, else its `advance` row by row). A row that stops (a law's error,
+    a non-finite or diverging state) leaves the block; the others run on. Each row computes
+    exactly what a trajectory run alone computes. The scratch matrices have a row per
+    trajectory of a block."""
+    width = x.shape[0]
+    for first in range(0, x0s.shape[0], width):
+        rows = min(width, x0s.shape[0] - first)
+        start_block(first, rows, x0s, initial_states, x, law_state, actuator_state, tally, running, n_samples)
+        for k in range(n_samples):
+            t = t0 + k * Ts
+            for r in range(rows):
+                if running[r] == 0.0:
+                    continue
+                j = first + r
+                status = control_row(
+                    k,
+                    t,
+                    tol,
+                    tail_start,
+                    reference,
+                    trajectories[j],
+                    x[r],
+                    (
+                        uses_prepare,
+                        prepare,
+                        row(prepare_params, j),
+                        law,
+                        row(law_params, j),
+                        law_state[r],
+                        work[r],
+                        z[r],
+                        u[r],
+                        log[r],
+                    ),
+                    tally[r],
+                    u_previous[r],
+                    inputs[r],
+                    (
+                        row(sensor_params, j),
+                        sensor_buffer[r],
+                        measured[r],
+                        row(actuator_params, j),
+                        actuator_state[r],
+                        applied[r],
+                    ),
+                )
+                if status != OK:
+                    end_row(r, status, k, tally, running)
+            if k + 1 == n_samples:
+                break
+            for r in range(rows):
+                if running[r] != 0.0:
+                    for i in range(inputs.shape[1]):
+                        tally[r, ENERGY_SUM] += inputs[r, i] * inputs[r, i] * Ts
+            if shares:
+                shared_advance(t, x, inputs, plant_params, first, Ts, substeps, stages, table, running)
+            else:
+                for r in range(rows):
+                    if running[r] != 0.0:
+                        advance(t, x[r], inputs[r], row(plant_params, first + r), Ts, substeps, stages)
+            alive = 0
+            for r in range(rows):
+                if running[r] != 0.0:
+                    status = state_status(x[r], bound)
+                    if status != OK:
+                        end_row(r, status, k + 1, tally, running)
+                    else:
+                        alive += 1
+            if alive == 0:
+                break
+        for r in range(rows):
+            row_metrics(tally[r], t0, Ts, n_samples, out[first + r])
 
 
 def _rows(name: str, values: np.ndarray, width: int) -> np.ndarray:
@@ -302,7 +354,8 @@ class BatchRun:
     in x0, plant parameters and law parameters; `execute` gives their metrics.
 
     `tolerance` sets the convergence time (max|x_i| below it from then on) and `tail` the
-    share of the horizon over which the residual band is taken (as `fotsm.metrics`). Given a
+    share of the horizon over which the residual band is taken (as `fotsm.metrics`). The
+    trajectories run `block` at a time, side by side. Given a
     `reference` (a `SignalVector` of m signals), the metrics are of the angle errors
     |q_i - q_d,i| of the first m states (`fotsm.metrics.tracking`) instead of x.
     """
@@ -315,17 +368,21 @@ class BatchRun:
         engine: str = "auto",
         divergence_bound: float = DEFAULT_DIVERGENCE_BOUND,
         reference: SignalVector | None = None,
+        block: int = DEFAULT_BLOCK,
     ) -> None:
         if run.T < run.Ts:
             raise ConfigurationError(f"T must be at least one sample period Ts = {run.Ts:g}; got T = {run.T:g}")
         self.prepared = PreparedRun(run.replace(T=run.Ts), engine, divergence_bound)  # checks, scratch arrays
         self.run = run
-        self.loop = batch_loop if self.prepared.loop is closed_loop else interpreted(batch_loop)
+        self.block = positive_int("block", block)
+        compiled_loop = self.prepared.loop is closed_loop
+        self.loop = batch_loop if compiled_loop else interpreted(batch_loop)
+        shared = getattr(run.plant, "shared_advance", None) if compiled_loop else None
+        self.shared_advance = no_shared_advance() if shared is None else shared
         self.tolerance = float(tolerance)
         self.n_samples = run.n_samples()
         t_last = run.t0 + (self.n_samples - 1) * run.Ts
         self.tail_start = tail_start(run.t0, t_last, tail)
-        self.u_previous = np.zeros(self.prepared.parts.n_inputs)
         if reference is None:
             self.reference = NO_REFERENCE
         elif reference.size > run.plant.n_states:
@@ -376,11 +433,13 @@ class BatchRun:
                 f"trajectories must have one index per row of x0s ({starts.shape[0]}); got shape {keys.shape}"
             )
         longest = int(sensor[:, S_DELAY].max()) if np.any(sensor[:, S_ACTIVE]) else 0
-        buffer = np.zeros(delay_line_size(longest, run.plant.n_states))
+        width = min(self.block, starts.shape[0])
+        n, m, n_logs = run.plant.n_states, parts.n_inputs, len(parts.log_names)
         out = np.empty((starts.shape[0], len(METRICS)))
-        x, u, log, stages = self.prepared.scratch
         self.loop(
             run.plant.advance,
+            self.shared_advance,
+            self.shared_advance is not no_shared_advance(),
             plant,
             self.prepared.prepare,
             parts.prepare is not None,
@@ -389,14 +448,16 @@ class BatchRun:
             law,
             states,
             starts,
-            self.prepared.state,
-            self.prepared.work,
-            self.prepared.z,
-            x,
-            u,
-            self.u_previous,
-            log,
-            stages,
+            np.empty((width, parts.initial_state.size)),
+            np.zeros((width, parts.work_size)),
+            np.zeros((width, parts.z_size)),
+            np.empty((width, n)),
+            np.zeros((width, m)),
+            np.zeros((width, m)),
+            np.zeros((width, m)),
+            np.zeros((width, n_logs)),
+            np.empty((5, n)),
+            np.zeros(1 + STAGE_TABLE_ENTRIES * run.substeps),
             run.t0,
             run.Ts,
             run.substeps,
@@ -408,10 +469,12 @@ class BatchRun:
             out,
             keys,
             sensor,
-            buffer,
-            models.measured,
+            np.zeros((width, delay_line_size(longest, n))),
+            np.zeros((width, n)),
             actuator,
-            models.actuator_state,
-            models.applied,
+            np.zeros((width, models.actuator_state.size)),
+            np.zeros((width, m)),
+            np.zeros((width, len(TALLY))),
+            np.zeros(width),
         )
         return out

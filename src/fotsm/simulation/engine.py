@@ -76,15 +76,21 @@ def control_sample(t, x, z, uses_prepare, prepare, prepare_params, law, law_para
 
 
 @kernel
-def hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound):  # type: ignore[no-untyped-def]
-    """The plant over one sample with u held; the status of the new state (finite, bounded)."""
-    advance(t, x, u, plant_params, Ts, substeps, stages)
+def state_status(x, bound):  # type: ignore[no-untyped-def]
+    """Whether the state is finite and within the divergence bound (max |x_i| <= bound)."""
     peak = max_abs(x)
     if not np.isfinite(peak):
         return NONFINITE_STATE
     if peak > bound:
         return DIVERGED
     return OK
+
+
+@kernel
+def hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound):  # type: ignore[no-untyped-def]
+    """The plant over one sample with u held; the status of the new state (`state_status`)."""
+    advance(t, x, u, plant_params, Ts, substeps, stages)
+    return state_status(x, bound)
 
 
 @kernel

@@ -13,10 +13,11 @@ from collections.abc import Callable, Sequence
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+from numba import njit
 
 from fotsm._validation import format_array, positive, positive_int, vector
 from fotsm.errors import NonFiniteError
-from fotsm.kernels.jit import ADVANCE_SIGNATURE, interpreted, is_compiled, try_compile
+from fotsm.kernels.jit import ADVANCE_SIGNATURE, JIT_OPTIONS, SHARED_ADVANCE_SIGNATURE, interpreted, is_compiled, try_compile
 from fotsm.kernels.rk4 import rk4_sample
 
 
@@ -40,6 +41,17 @@ def sample_integrator(rhs: Callable[..., None]) -> Callable[..., None]:
         rk4_sample(rhs, t, x, u, params, Ts, substeps, stages)
 
     return try_compile(advance, ADVANCE_SIGNATURE, "the plant's sample integrator", glue=True)
+
+
+def share_nothing(t, X, U, P, first, Ts, substeps, stages, table, running):  # type: ignore[no-untyped-def]
+    """The `shared_advance` slot of the batch kernel for a plant whose rows share nothing (the
+    kernel then moves each row by the plant's `advance`): never called."""
+
+
+@functools.cache
+def no_shared_advance() -> Callable[..., None]:
+    """`share_nothing`, compiled (cached on disk)."""
+    return njit(SHARED_ADVANCE_SIGNATURE, **JIT_OPTIONS)(share_nothing)  # type: ignore[no-any-return]
 
 
 @runtime_checkable
@@ -102,6 +114,13 @@ class Plant:
     def n_inputs(self) -> int:
         """The number of inputs."""
         return len(self.input_names)
+
+    @property
+    def shared_advance(self) -> Callable[..., None] | None:
+        """The plant's block integrator, when the rows of a block of trajectories can share
+        work (`fotsm.kernels.jit.SHARED_ADVANCE_SIGNATURE`); None: the batch kernel moves each
+        row by `advance`."""
+        return None
 
     @property
     def compiled(self) -> bool:

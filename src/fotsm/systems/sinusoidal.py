@@ -10,13 +10,15 @@ compiled right-hand side: a whole grid of disturbances runs on one compiled plan
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from fotsm._validation import non_negative, positive_int
 from fotsm.kernels.functions import ScalarLike, scalar_function
 from fotsm.kernels.jit import kernel
 from fotsm.systems.base import Plant
-from fotsm.systems.chain import chain_rhs, chain_state_names
+from fotsm.systems.chain import chain_rhs, chain_state_names, shared_chain_integrator
 
 P_AMPLITUDE, P_FREQUENCY = range(2)
 PAPER_AMPLITUDE = 0.1
@@ -55,6 +57,12 @@ class SinusoidallyDisturbedChain(Plant):
             input_names=["u"],
             name=name,
         )
+
+    @property
+    def shared_advance(self) -> Any:
+        """The block integrator whose rows share the disturbance (it depends on t alone):
+        `fotsm.systems.chain.shared_chain_integrator`, compiled on first use."""
+        return shared_chain_integrator(self.f, self.b, sinusoid)
 
     @property
     def disturbance_bound(self) -> float:
