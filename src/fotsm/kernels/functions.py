@@ -83,7 +83,7 @@ def _make_scalar_function(name: str, value: ScalarLike) -> ScalarFunction:
     inner = try_compile(value, SWAPPED_SCALAR_SIGNATURE, f"{name}(x, t)")
     if not is_compiled(inner):
         return ScalarFunction(name, value, lambda t, x: value(x, t), False)
-    return ScalarFunction(name, value, try_compile(_swap_arguments(inner), SCALAR_SIGNATURE, name), True)
+    return ScalarFunction(name, value, try_compile(_swap_arguments(inner), SCALAR_SIGNATURE, name, glue=True), True)
 
 
 @functools.lru_cache(maxsize=256)
@@ -91,7 +91,7 @@ def _constant_kernel(constant: float) -> Any:
     def constant_function(t: float, x: np.ndarray) -> float:
         return constant
 
-    return try_compile(constant_function, SCALAR_SIGNATURE, "a constant")
+    return try_compile(constant_function, SCALAR_SIGNATURE, "a constant", glue=True)
 
 
 def _swap_arguments(compiled_xt: Any) -> Callable[[float, np.ndarray], float]:

@@ -159,9 +159,11 @@ def try_compile(function: Callable[..., Any], signature: Any, what: str, *, glue
     plant's rhs and sample integrator), which allocate nothing themselves: they are compiled
     without reference counting, so that a call from Python allocates nothing either (numba
     otherwise wraps each array argument in a reference-counted record at every call, 144 bytes
-    for a `prepare`). The user functions they call keep the defaults, and may allocate.
+    for a `prepare`), and inlined into their callers (a plant's rhs into the RK4 stages: 27
+    against 41 ns per sample of the paper's second-order plant). The user functions they call
+    keep the defaults, and may allocate.
     """
-    options = {"error_model": "numpy", **NRT_OPTIONS} if glue else {"error_model": "numpy"}
+    options = {"error_model": "numpy", "inline": "always", **NRT_OPTIONS} if glue else {"error_model": "numpy"}
     dispatcher = function if is_jitted(function) else njit(**options)(function)
     try:
         dispatcher.compile(signature)
