@@ -41,6 +41,14 @@ def sweep_command(
             "--csv/--no-csv", help=f"Also write results.csv (default: for sweeps of at most {CSV_ROWS:,} trajectories)."
         ),
     ] = None,
+    exact: Annotated[
+        bool,
+        typer.Option(
+            "--exact",
+            help="The exact kernel: every row equals fotsm.simulate() bit for bit (default: the fast kernel, "
+            "which may differ in the last bits; the file's [sweep] exact = true does the same).",
+        ),
+    ] = False,
     out: OutFolder = None,
     as_json: JsonFlag = False,
 ) -> None:
@@ -50,7 +58,7 @@ def sweep_command(
 
     Writes into --out (default: results/<file name>-sweep). An interrupted sweep resumes where it stopped when run again with the same --out.
     """
-    sweep = prepare_sweep(file, out)
+    sweep = prepare_sweep(file, out, exact)
     executor = executor_for(sweep.study, scheduler, workers)
     study, store = sweep.study, sweep.store
     if store.done:

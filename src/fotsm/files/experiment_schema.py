@@ -242,7 +242,9 @@ class SweepTable(Table):
     """[sweep]: how many trajectories, the seed, and what varies (`[sweep.system.x0]`,
     `[sweep.system.parameters.NAME]`, `[sweep.controller.NAME]`, `[sweep.network.NAME]`,
     `[sweep.sensor.NAME]`, `[sweep.actuator.NAME]`, each a distribution), with the convergence tolerance and optional deadline that decide
-    success, how many worst cases to write, and which one or two columns the heat map shows."""
+    success, how many worst cases to write, and which one or two columns the heat map shows.
+    `exact = true` runs the exact batch kernel (every row equals `fotsm.simulate` bit for bit)
+    instead of the fast one (`fotsm.simulation.batch.BatchRun`)."""
 
     trajectories: int | None = Field(None, ge=1, le=100_000_000)
     seed: int = Field(0, ge=0)
@@ -250,6 +252,7 @@ class SweepTable(Table):
     tolerance: float = Field(1e-3, gt=0)
     deadline: float | None = Field(None, gt=0)
     worst_cases: int = Field(5, ge=0, le=1000)
+    exact: bool = False
     heatmap: list[str] | None = Field(None, min_length=1, max_length=2)
     system: SweepSystemTable = SweepSystemTable()
     controller: dict[str, Distribution] = {}

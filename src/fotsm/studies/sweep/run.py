@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -45,9 +45,13 @@ def default_folder(path: str | Path) -> Path:
     return Path("results") / f"{Path(path).stem}-sweep"
 
 
-def prepare_sweep(path: str | Path, out_dir: str | Path | None = None) -> PreparedSweep:
-    """Read and check the file's sweep and open its results folder (writing nothing)."""
+def prepare_sweep(path: str | Path, out_dir: str | Path | None = None, exact: bool = False) -> PreparedSweep:
+    """Read and check the file's sweep and open its results folder (writing nothing); `exact`
+    runs the exact kernel whatever the file's `[sweep] exact` says."""
     loaded = read_experiment_file(path)
+    sweep = loaded.config.sweep
+    if exact and sweep is not None and not sweep.exact:
+        loaded = replace(loaded, config=loaded.config.model_copy(update={"sweep": sweep.model_copy(update={"exact": True})}))
     with located(str(path)):
         study = Study(loaded.config, loaded.name)
         study.check()

@@ -168,6 +168,7 @@ class Study:
             self.spec.tolerance,
             divergence_bound=config.simulation.divergence_bound,
             reference=self.experiment.controller.reference if tracking else None,
+            exact=self.spec.exact,
         )
         self.chunk_size = _chunk_size(self.spec.chunk_size, self.batch.n_samples, self.n_trajectories)
         self.n_chunks = math.ceil(self.n_trajectories / self.chunk_size)
