@@ -5,8 +5,8 @@ actuator model at once):
 - the plain C loop (benchmarks/c/case2_loop.c, gcc -O2 -march=native; models off only, it has none),
 - the compiled engine into preallocated arrays (`PreparedRun.execute`),
 - `fotsm.simulate()` end to end (checks, allocation and the result included),
-- the batch kernel (`BatchRun.execute`, exact: each row is simulate()'s trajectory), per
-  trajectory, on a block of BATCH trajectories;
+- the batch kernel (`BatchRun.execute`), per trajectory, on BATCH trajectories (one block):
+  exact (each row is simulate()'s trajectory) and fast (the laws' fast twins);
 - the structure-of-arrays prototype of benchmarks/soa_case2.py (Case 2 written out by hand, a
   block of PROTOTYPE_BLOCK trajectories in lockstep; no loop models), per trajectory: what a fast
   batch kernel could reach, not a library path.
@@ -35,7 +35,7 @@ import fotsm
 from fotsm.simulation.batch import BatchRun
 from fotsm.simulation.engine import PreparedRun
 
-BATCH = 8
+BATCH = 32
 PROTOTYPE_BLOCK = 32
 
 
@@ -55,12 +55,13 @@ def best_times(candidates: dict[str, Callable[[], object]], repeats: int) -> dic
 
 def candidates(experiment: fotsm.Experiment) -> dict[str, Callable[[], object]]:
     """The engine, simulate() and the batch kernel on `experiment`, by name."""
-    prepared, batch = PreparedRun(experiment), BatchRun(experiment)
+    prepared, exact, fast = PreparedRun(experiment), BatchRun(experiment), BatchRun(experiment, exact=False)
     starts = np.tile(experiment.x0, (BATCH, 1))
     return {
         "engine loop (preallocated)": prepared.execute,
         "simulate() end to end": lambda: fotsm.simulate(experiment),
-        f"exact batch kernel, {BATCH} trajectories": lambda: batch.execute(starts),
+        f"exact batch kernel, {BATCH} trajectories": lambda: exact.execute(starts),
+        f"fast batch kernel, {BATCH} trajectories": lambda: fast.execute(starts),
     }
 
 

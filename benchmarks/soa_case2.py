@@ -13,14 +13,10 @@ trajectories advanced in lockstep buys over the scalar loop, and by which step:
 A trajectory whose state leaves 1e6 in magnitude, or becomes NaN, is masked: its input is
 zeroed and its state frozen at 0, so the block runs on; `alive` marks it.
 
-With `--agreement N` it also runs N trajectories of Case 2 at Ts = 1e-3 (x0 uniform in
-[-2, 2]^2) through the prototype and through the exact batch kernel, and through the exact
-kernel again with every x0 moved by one ulp: the share of trajectories whose t_conv agrees
-within one sample and whose residual band agrees within 10%, for both pairs. (The band of a
-sliding run is the peak of its chattering; it moves with the last bit of x0 in the exact
-kernel itself, so the second pair is the yardstick of the first.)
+The library's own fast kernel (`BatchRun(exact=False)`) and its agreement with the exact one:
+benchmarks/agreement.py.
 
-Run: .venv/bin/python benchmarks/soa_case2.py [--agreement 10000]
+Run: .venv/bin/python benchmarks/soa_case2.py
 """
 
 from __future__ import annotations
@@ -35,8 +31,6 @@ import numpy as np
 from numba import njit
 
 import fotsm
-from fotsm.metrics.online import required_dwell, tail_start
-from fotsm.simulation.batch import BAND, T_CONV, BatchRun
 
 BOUND = 1e6
 
@@ -160,42 +154,8 @@ def packed_share(kernel: Any) -> tuple[int, int, list[str]]:
     return packed, scalar, sorted(set(re.findall(r"movabsq\s+\$(\w*(?:exp|log|pow|sin)\w*)", assembly)))
 
 
-def agreement(first: np.ndarray, second: np.ndarray, Ts: float) -> tuple[float, float]:
-    """Shares of rows (columns T_CONV, BAND) whose t_conv agree within one sample and whose band within 10%."""
-    same_time = np.isclose(first[:, T_CONV], second[:, T_CONV], rtol=0.0, atol=1.000001 * Ts) | (
-        np.isinf(first[:, T_CONV]) & np.isinf(second[:, T_CONV])
-    )
-    same_band = np.abs(first[:, BAND] - second[:, BAND]) <= 0.1 * np.abs(second[:, BAND])
-    return float(np.mean(same_time)), float(np.mean(same_band))
-
-
-def measure_agreement(n_trajectories: int) -> None:
-    """The prototype against the exact batch kernel, and the exact kernel against itself from x0 one ulp away."""
-    Ts = 1e-3
-    experiment = fotsm.paper_case(2)
-    experiment = experiment.replace(controller=experiment.controller.with_sample_period(Ts))
-    n = experiment.n_samples()
-    x0s = np.random.default_rng(7).uniform(-2.0, 2.0, (n_trajectories, 2))
-    batch = BatchRun(experiment)
-    exact, moved = batch.execute(x0s), batch.execute(np.nextafter(x0s, np.inf))
-    last, band, alive = run_block(FAST, x0s, n, Ts, tail_start=tail_start(experiment.t0, experiment.t0 + (n - 1) * Ts, 0.2))
-    fast = np.full_like(exact, np.inf)
-    settled = (n - 1 - last >= required_dwell(n)) & (alive > 0)
-    fast[settled, T_CONV] = np.maximum(last[settled], 0.0) * Ts
-    fast[alive > 0, BAND] = band[alive > 0]
-    print(f"Case 2, Ts = {Ts:g} s, {n_trajectories} trajectories: t_conv within one sample / band within 10%")
-    print("  prototype (fastmath, shared exp) vs exact batch kernel   {:.4f} / {:.4f}".format(*agreement(fast, exact, Ts)))
-    print("  exact kernel from x0 one ulp away vs exact batch kernel  {:.4f} / {:.4f}".format(*agreement(moved, exact, Ts)))
-    print(
-        f"  band of the exact kernel: {exact[:, BAND].min():.3g} to {exact[:, BAND].max():.3g}; "
-        f"of the prototype {fast[:, BAND].min():.3g} to {fast[:, BAND].max():.3g}"
-    )
-
-
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--agreement", type=int, default=0, metavar="N")
-    n_agreement = parser.parse_args().agreement
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     experiment = fotsm.paper_case(2)
     n, Ts = experiment.n_samples(), experiment.Ts
     print(f"Case 2, Ts = {Ts:g} s, {n} samples; CPU ns per trajectory-sample, best of 5")
@@ -210,8 +170,6 @@ def main() -> None:
             print(f"  block of {width:2d}, {name:<42} {1e9 * per_sample(kernel, width, n, Ts, 5, **options):6.1f}")
     packed, scalar, called = packed_share(FAST)
     print(f"fastmath kernel's assembly: {packed} packed ymm/zmm double instructions, {scalar} scalar; calls {called}")
-    if n_agreement > 0:
-        measure_agreement(n_agreement)
 
 
 if __name__ == "__main__":

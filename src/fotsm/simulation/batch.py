@@ -38,6 +38,7 @@ from fotsm.kernels.jit import (
     interpreted,
     kernel,
 )
+from fotsm.kernels.flavour import fast_twin
 from fotsm.kernels.rk4 import STAGE_TABLE_ENTRIES
 from fotsm.kernels.status import OK
 from fotsm.metrics.online import (
@@ -355,7 +356,10 @@ class BatchRun:
 
     `tolerance` sets the convergence time (max|x_i| below it from then on) and `tail` the
     share of the horizon over which the residual band is taken (as `fotsm.metrics`). The
-    trajectories run `block` at a time, side by side. Given a
+    trajectories run `block` at a time, side by side. With `exact=False` the law is its fast
+    twin (`fotsm.kernels.flavour.fast_twin`: the same law with fewer transcendental calls),
+    whose rows may differ from `simulate`'s in the last bits (docs/performance.md states the
+    agreement measured); `exact=True` rows are `simulate`'s, bit for bit. Given a
     `reference` (a `SignalVector` of m signals), the metrics are of the angle errors
     |q_i - q_d,i| of the first m states (`fotsm.metrics.tracking`) instead of x.
     """
@@ -369,6 +373,7 @@ class BatchRun:
         divergence_bound: float = DEFAULT_DIVERGENCE_BOUND,
         reference: SignalVector | None = None,
         block: int = DEFAULT_BLOCK,
+        exact: bool = True,
     ) -> None:
         if run.T < run.Ts:
             raise ConfigurationError(f"T must be at least one sample period Ts = {run.Ts:g}; got T = {run.T:g}")
@@ -379,6 +384,8 @@ class BatchRun:
         self.loop = batch_loop if compiled_loop else interpreted(batch_loop)
         shared = getattr(run.plant, "shared_advance", None) if compiled_loop else None
         self.shared_advance = no_shared_advance() if shared is None else shared
+        self.exact = bool(exact)
+        self.law = self.prepared.parts.law if self.exact or not compiled_loop else fast_twin(self.prepared.parts.law)
         self.tolerance = float(tolerance)
         self.n_samples = run.n_samples()
         t_last = run.t0 + (self.n_samples - 1) * run.Ts
@@ -444,7 +451,7 @@ class BatchRun:
             self.prepared.prepare,
             parts.prepare is not None,
             prepared,
-            parts.law,
+            self.law,
             law,
             states,
             starts,

@@ -51,7 +51,7 @@ def share_nothing(t, X, U, P, first, Ts, substeps, stages, table, running):  # t
 @functools.cache
 def no_shared_advance() -> Callable[..., None]:
     """`share_nothing`, compiled (cached on disk)."""
-    return njit(SHARED_ADVANCE_SIGNATURE, **JIT_OPTIONS)(share_nothing)  # type: ignore[no-any-return]
+    return njit(SHARED_ADVANCE_SIGNATURE, **JIT_OPTIONS)(share_nothing)
 
 
 @runtime_checkable
