@@ -8,6 +8,10 @@ and the weights adapt by $\\dot{\\hat W} = s\\,\\varphi(y)/\\gamma$ (Eq. 9 with 
 with gamma2). The paper gives neither l, nor the centres nu_i, nor the widths omega_i:
 `RBFNetwork.evenly_spaced` is the layout of the field's convention (centres spread evenly over
 the expected range of y, one shared width), and any other layout can be given explicitly.
+
+On such a line of centres the features follow from one another by a factor, and
+`gaussian_features_fast`, the fast flavour of `gaussian_features` (`kernels.flavour`), computes
+them from three exponentials instead of l.
 """
 
 from __future__ import annotations
@@ -18,7 +22,16 @@ import numpy as np
 
 from fotsm._validation import positive, positive_int, vector
 from fotsm.errors import ConfigurationError
+from fotsm.kernels.flavour import fast_version_of
 from fotsm.kernels.jit import kernel
+
+#: The smallest normal float64: a feature below it has lost bits (it is subnormal), which the
+#: recursion of `gaussian_features_fast` would carry on to the next nodes.
+SMALLEST_NORMAL = float(np.finfo(np.float64).tiny)
+#: How far a second difference of the centres, $\\nu_{i+1} - 2\\nu_i + \\nu_{i-1}$, may be from 0,
+#: in ulps of the layout's size, for the centres to count as evenly on a line (those of
+#: `RBFNetwork.evenly_spaced` are within 1.6).
+LINE_TOLERANCE = 4.0 * float(np.finfo(np.float64).eps)
 
 
 @kernel
@@ -31,6 +44,78 @@ def gaussian_features(y, centres, inv_two_width_sq, phi):  # type: ignore[no-unt
             delta = y[j] - centres[i * dim + j]
             distance_sq += delta * delta
         phi[i] = np.exp(-distance_sq * inv_two_width_sq[i])
+
+
+@kernel
+def on_a_line(centres, inv_two_width_sq, dim):  # type: ignore[no-untyped-def]
+    """Whether l >= 2 nodes share one width and their centres lie evenly on a line: every second
+    difference $\\nu_{i+1} - 2\\nu_i + \\nu_{i-1}$ within `LINE_TOLERANCE` B of 0, with
+    $B = \\max_j (|\\nu_{0j}| + |\\nu_{l-1,j}|)$. The centres then lie within
+    $2 (l-1)^2\\varepsilon B$ of the line through the first two.
+
+    The loops run on unsigned indices and do not stop at the first failure: numba then leaves
+    out its handling of negative indices, and LLVM vectorises them (3x faster for 5 nodes).
+    """
+    nodes = inv_two_width_sq.size
+    if nodes < 2:
+        return False
+    last = (nodes - 1) * dim
+    size = 0.0
+    for j in range(dim):
+        size = max(size, abs(centres[j]) + abs(centres[last + j]))
+    bound = LINE_TOLERANCE * size
+    width = inv_two_width_sq[0]
+    off = False
+    for i in range(np.uint64(1), np.uint64(nodes)):
+        off |= inv_two_width_sq[i] != width
+    step = np.uint64(dim)
+    for m in range(step, np.uint64(last)):
+        off |= abs(centres[m + step] - 2.0 * centres[m] + centres[m - step]) > bound
+    return not off
+
+
+@fast_version_of(gaussian_features)
+@kernel
+def gaussian_features_fast(y, centres, inv_two_width_sq, phi):  # type: ignore[no-untyped-def]
+    """phi_i(y) of Eq. (5) from three exponentials when l > 3 centres lie evenly on a line,
+    $\\nu_i = \\nu_0 + i v$, with one width omega; `gaussian_features` otherwise.
+
+    With $k = 1/(2\\omega^2)$ and $w = y - \\nu_0$,
+    $\\varphi_i = e^{-k|w - i v|^2} = \\varphi_0\\, g^i q^{i^2}$, where
+    $\\varphi_0 = e^{-k|w|^2}$, $g = e^{2k\\, v \\cdot w}$ and $q = e^{-k|v|^2}$: so
+    $\\varphi_{i+1} = \\varphi_i\\, (g q^{2i+1})$, the factor in brackets multiplied by $q^2$
+    from one node to the next. phi_0 is `gaussian_features`' own; the others differ from it
+    by rounding (bounds in docs/performance.md). When phi_0 or $q^2$ is not a normal float
+    (underflow) or g is not finite (overflow), the recursion would lose what the direct
+    formula keeps: then `gaussian_features` computes them, as it does for NaN input.
+    """
+    dim = y.size
+    nodes = phi.size
+    if nodes <= 3 or not on_a_line(centres, inv_two_width_sq, dim):
+        gaussian_features(y, centres, inv_two_width_sq, phi)
+        return
+    k = inv_two_width_sq[0]
+    distance_sq = 0.0
+    along = 0.0
+    step_sq = 0.0
+    for j in range(dim):
+        delta = y[j] - centres[j]
+        step = centres[dim + j] - centres[j]
+        distance_sq += delta * delta
+        along += step * delta
+        step_sq += step * step
+    first = np.exp(-distance_sq * k)
+    growth = np.exp(2.0 * k * along)
+    shrink = np.exp(-k * step_sq)
+    shrink_sq = shrink * shrink
+    if not (first >= SMALLEST_NORMAL and np.isfinite(growth) and shrink_sq >= SMALLEST_NORMAL):
+        gaussian_features(y, centres, inv_two_width_sq, phi)
+        return
+    phi[0] = first
+    factor = growth * shrink
+    for i in range(1, nodes):
+        phi[i] = phi[i - 1] * factor
+        factor *= shrink_sq
 
 
 @kernel
