@@ -133,7 +133,9 @@ def case2_laws(Ts: float) -> dict[str, LawParts]:
     """The law parts of each of `LABELS` in the Case 2 design, at sample period Ts."""
     plant = comparison_plant(2)
     contenders = {c.label: c for c in matched_design(2, plant).contenders}
-    return {label: build_controller(contenders[label].kind, plant, Ts, **contenders[label].params).law_parts() for label in LABELS}
+    return {
+        label: build_controller(contenders[label].kind, plant, Ts, **contenders[label].params).law_parts() for label in LABELS
+    }
 
 
 def compile_times() -> dict[str, list[float]]:
@@ -153,7 +155,10 @@ def print_compile_times() -> None:
     with tempfile.TemporaryDirectory() as cache:
         environment = {**os.environ, "NUMBA_CACHE_DIR": cache}
         command = [sys.executable, __file__, "--compile-times", "--in-process"]
-        runs = [json.loads(subprocess.run(command, env=environment, capture_output=True, text=True, check=True).stdout) for _ in range(2)]
+        runs = [
+            json.loads(subprocess.run(command, env=environment, capture_output=True, text=True, check=True).stdout)
+            for _ in range(2)
+        ]
     print(f"{'law':22s} {'exact cold s':>12s} {'fast cold s':>12s} {'exact warm s':>13s} {'fast warm s':>12s}")
     for label in LABELS:
         (exact_cold, fast_cold), (exact_warm, fast_warm) = runs[0][label], runs[1][label]

@@ -129,7 +129,9 @@ def kind_parts(kind: str) -> tuple[Any, LawParts, np.ndarray, np.ndarray]:
     return plant, parts, run.t, zs
 
 
-def one_sample(law: Any, parts: LawParts, t: float, z: np.ndarray, state: np.ndarray) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+def one_sample(
+    law: Any, parts: LawParts, t: float, z: np.ndarray, state: np.ndarray
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """(status, u, log, next state) of one call of `law` on a copy of `state`."""
     after, work = state.copy(), np.zeros(parts.work_size)
     u, log = np.zeros(parts.n_inputs), np.zeros(len(parts.log_names))
@@ -183,6 +185,13 @@ def test_a_twin_is_named_apart_and_is_the_law_when_nothing_is_fast(kind: str) ->
     else:
         assert twin is not law and twin.py_func.__code__ is law.py_func.__code__
         assert twin.py_func.__qualname__ == law.py_func.__qualname__ + FAST_SUFFIX
+
+
+def test_a_function_numba_did_not_compile_is_its_own_twin() -> None:
+    def law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+        return sig_power(z[0], 0.5)
+
+    assert fast_twin(law) is law
 
 
 @pytest.mark.parametrize("kind", sorted(KIND_EXAMPLES))
@@ -255,7 +264,9 @@ def test_the_disk_cache_keeps_exact_and_fast_code_apart(tmp_path: Path) -> None:
     environment = {**os.environ, "PYTHONPATH": str(SOURCE), "NUMBA_CACHE_DIR": str(tmp_path)}
 
     def run(*order: str) -> tuple[dict[str, list[list[str]]], dict[str, int]]:
-        done = subprocess.run([sys.executable, "-c", CACHE_SCRIPT, *order], env=environment, capture_output=True, text=True, check=True)
+        done = subprocess.run(
+            [sys.executable, "-c", CACHE_SCRIPT, *order], env=environment, capture_output=True, text=True, check=True
+        )
         controls, hits = json.loads(done.stdout)
         return controls, hits
 

@@ -51,10 +51,12 @@ def fast_version_of(exact: Any) -> Callable[[Any], Any]:
 def fast_twin(kernel: Any) -> Any:
     """The fast flavour of the numba dispatcher `kernel`, memoised: compiled from the same
     source with every fast primitive it reaches swapped in, or `kernel` itself when it reaches
-    none. A control law's twin compiles for `LAW_SIGNATURE` like the law, so the batch kernel
-    can take it as a `LAW_TYPE` argument."""
+    none (or is not compiled: a law numba could not compile stays as it is). A control law's
+    twin compiles for `LAW_SIGNATURE` like the law, so the batch kernel can take it as a
+    `LAW_TYPE` argument."""
     key = id(kernel)
     if key not in _TWINS:
+        _TWINS[key] = (kernel, kernel)  # meanwhile: a kernel that calls itself keeps that call
         _TWINS[key] = (kernel, _make_twin(kernel))
     return _TWINS[key][1]
 
@@ -62,6 +64,8 @@ def fast_twin(kernel: Any) -> Any:
 def _make_twin(kernel: Any) -> Any:
     if id(kernel) in _FAST_VERSIONS:
         return _FAST_VERSIONS[id(kernel)][1]
+    if not is_jitted(kernel):
+        return kernel
     source = kernel.py_func
     swapped = {name: twin for name, callee in _kernels_called(source) if (twin := fast_twin(callee)) is not callee}
     if not swapped:
@@ -72,7 +76,7 @@ def _make_twin(kernel: Any) -> Any:
     function.__qualname__ = source.__qualname__ + FAST_SUFFIX
     function.__doc__ = source.__doc__
     function.__kwdefaults__ = source.__kwdefaults__
-    cached = not isinstance(kernel._cache, NullCache)
+    cached = not isinstance(kernel._cache, NullCache)  # numba's private record of cache=True
     return jit(cache=cached, **kernel.targetoptions)(function)
 
 
