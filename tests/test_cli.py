@@ -2,6 +2,7 @@
 
 import json
 import os
+import signal
 import subprocess
 import sys
 from collections.abc import Sequence
@@ -238,3 +239,26 @@ def test_a_run_too_large_to_hold_is_refused_in_one_line(tmp_path: Path, capsys, 
     assert (
         err.startswith("error: a run of T = 1e+06 s at Ts = 1e-09 s stores 1e+15 samples") and "or a sweep (fotsm sweep)" in err
     )
+
+
+#: A command run by the CLI's error path that says it started, then waits to be interrupted.
+WAITING = """
+import time
+import typer
+from fotsm.cli.errors import run_command_line
+from fotsm.cli.progress import say
+app = typer.Typer()
+@app.command()
+def wait() -> None:
+    say("started")
+    time.sleep(60)
+run_command_line(app)
+"""
+
+
+def test_ctrl_c_says_interrupted_and_exits_130() -> None:
+    process = subprocess.Popen([sys.executable, "-c", WAITING], stderr=subprocess.PIPE, text=True)
+    assert process.stderr is not None and process.stderr.readline().strip() == "started"
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130 and stderr.strip().splitlines()[-1] == "error: interrupted", stderr

@@ -130,4 +130,6 @@ def run_command_line(app: Callable[..., Any]) -> None:
             fail(os_error_message(error))
         except MemoryError as error:  # what the size estimate of a run (simulation.memory) did not foresee
             fail(f"not enough memory{': ' + str(error) if str(error) else ''}")
+    if code == INTERRUPTED:  # typer turns Ctrl-C in a command into its exit status 130
+        print("error: interrupted", file=sys.stderr)
     raise SystemExit(code if isinstance(code, int) else 0)
