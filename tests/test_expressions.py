@@ -143,3 +143,12 @@ def test_a_non_finite_part_is_named_at_the_start() -> None:
     plant = ExpressionSystem(1, f="log(x1)")
     with pytest.raises(ConfigurationError, match=r"system.f = 'log\(x1\)' is -inf at t = 0, x = \[0"):
         plant.check(0.0, np.array([0.0]))
+
+
+@pytest.mark.parametrize(
+    ("number", "reason"),
+    [(10**400, "an integer of 401 digits, too large for a 64-bit float"), (float("inf"), "must be finite; got inf")],
+)
+def test_a_number_that_is_no_finite_float_is_refused_in_one_line(number: float, reason: str) -> None:
+    with pytest.raises(ConfigurationError, match=reason):
+        parse_expression("f", number, 2)

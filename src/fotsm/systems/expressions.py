@@ -99,12 +99,26 @@ class Expression:
         return any(isinstance(node, ast.Name) and node.id == name for node in ast.walk(self.tree))
 
 
+def _finite_number(field: str, number: int | float) -> float:
+    """`number` as a finite float, or a `ConfigurationError` naming it."""
+    try:
+        value = float(number)
+    except OverflowError:
+        digits = len(str(abs(int(number))))
+        raise ConfigurationError(
+            f"{field} is an integer of {digits} digits, too large for a 64-bit float (at most about 1.8e308)"
+        ) from None
+    if not math.isfinite(value):
+        raise ConfigurationError(f"{field} must be finite; got {value}")
+    return value
+
+
 def parse_expression(field: str, source: object, n_states: int, parameters: Sequence[str] = ()) -> Expression:
     """Check `source` (text, or a number) as an expression of t, x1..x_{n_states} and
     `parameters`; a `ConfigurationError` pointing at the expression otherwise."""
     if isinstance(source, bool) or not isinstance(source, str | int | float):
         raise ConfigurationError(f"{field} must be an expression (text) or a number; got {source!r}")
-    text = repr(float(source)) if not isinstance(source, str) else source
+    text = source if isinstance(source, str) else repr(_finite_number(field, source))
     refuse = _refuser(field, text)
     if len(text) > MAX_LENGTH:
         refuse(f"it is {len(text)} characters long; at most {MAX_LENGTH} are allowed")
