@@ -53,7 +53,9 @@ def main() -> None:
         print(f"  {name:<38} {shares[0]:.4f} / {shares[1]:.4f} / {shares[2]:.4f}")
     _, same_time, _ = agreement(fast, exact, Ts)
     for j in np.flatnonzero(~same_time)[:20]:
-        print(f"  t_conv differs, x0 = ({x0s[j, 0]:+.6f}, {x0s[j, 1]:+.6f}): exact {describe(exact[j])}; fast {describe(fast[j])}")
+        print(
+            f"  t_conv differs, x0 = ({x0s[j, 0]:+.6f}, {x0s[j, 1]:+.6f}): exact {describe(exact[j])}; fast {describe(fast[j])}"
+        )
 
 
 if __name__ == "__main__":

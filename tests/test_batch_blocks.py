@@ -5,6 +5,7 @@ import pytest
 
 import fotsm
 from fotsm.errors import ConfigurationError
+from fotsm.kernels.rk4 import stage_table_size
 from fotsm.kernels.status import Status
 from fotsm.simulation.batch import STATUS, T_END, BatchRun
 from fotsm.systems.sinusoidal import SinusoidallyDisturbedChain
@@ -46,7 +47,7 @@ def test_the_shared_disturbance_moves_rows_as_the_plant_does(substeps: int) -> N
     P = np.array([plant.params, [0.1, 20.0], [0.0, 1.0], [2.0, 3.0], [0.4, 7.0]])
     running = np.array([1.0, 1.0, 0.0, 1.0, 1.0])
     for params in (plant.params[None, :], P):
-        moved, table = X.copy(), np.zeros(1 + 6 * substeps)
+        moved, table = X.copy(), np.zeros(stage_table_size(2, substeps))
         plant.shared_advance(0.3, moved, U, params, 0, 0.01, substeps, np.empty((5, 3)), table, running)
         for r in range(5):
             expected = X[r].copy()

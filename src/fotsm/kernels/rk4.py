@@ -70,25 +70,55 @@ def rk4_sample(rhs, t, x, u, params, Ts, substeps, stages):  # type: ignore[no-u
 STAGE_TABLE_ENTRIES = 6
 
 
+def stage_table_size(n_params: int, substeps: int) -> int:
+    """The length of the table `tabulate_stages` fills for `n_params` parameters."""
+    return n_params + STAGE_TABLE_ENTRIES * substeps + 1
+
+
 @kernel
 def tabulate_stages(signal, t, x, params, Ts, substeps, table):  # type: ignore[no-untyped-def]
-    """table = [count, t_1, v_1, ..., t_count, v_count]: `signal(t_i, x, params)` at every
-    stage time of `rk4_sample` over [t, t + Ts], computed once and read back by
-    `tabulated_value` at the very same (bit-identical) times."""
+    """Fill `table` (at least `stage_table_size` long) with the parameters, then the values
+    `signal(t_i, x, params)` at every stage time t_i of `rk4_sample` over [t, t + Ts]:
+    [params | ... | t_1, v_1, ..., t_c, v_c | c]. A right-hand side given the table as its
+    parameters reads them as before (they lead), and the values by `tabulated_value` at the
+    very same (bit-identical) times: the signal is computed once for many rows."""
+    for i in range(params.size):
+        table[i] = params[i]
     h = Ts / substeps
-    count = 0
+    count = 3 * substeps
+    start = table.size - 1 - 2 * count
+    i = 0
     for j in range(substeps):
         for time in stage_times(substep_start(t, Ts, substeps, j), h):
-            table[1 + 2 * count] = time
-            table[2 + 2 * count] = signal(time, x, params)
-            count += 1
-    table[0] = count
+            table[start + 2 * i] = time
+            table[start + 2 * i + 1] = signal(time, x, params)
+            i += 1
+    table[table.size - 1] = count
 
 
 @kernel
 def tabulated_value(t, x, table):  # type: ignore[no-untyped-def]
     """The value `tabulate_stages` stored for time t (NaN for a time it did not tabulate)."""
-    for i in range(int(table[0])):
-        if table[1 + 2 * i] == t:
-            return table[2 + 2 * i]
+    count = int(table[table.size - 1])
+    start = table.size - 1 - 2 * count
+    for i in range(count):
+        if table[start + 2 * i] == t:
+            return table[start + 2 * i + 1]
     return np.nan
+
+
+@kernel
+def advance_rows_sharing(signal, tabulated_rhs, t, X, U, P, first, Ts, substeps, stages, table, running):  # type: ignore[no-untyped-def]
+    """`SHARED_ADVANCE_SIGNATURE` for a plant whose rhs adds a `signal(t, x, params)` of time
+    and parameters alone: each running row r of X over one sample by `rk4_sample` of
+    `tabulated_rhs` (the plant's rhs reading the signal by `tabulated_value`), the signal
+    tabulated once for the block when the rows share their parameters (P has one row), else
+    once per row."""
+    shared = P.shape[0] == 1
+    if shared:
+        tabulate_stages(signal, t, X[0], P[0], Ts, substeps, table)
+    for r in range(X.shape[0]):
+        if running[r] != 0.0:
+            if not shared:
+                tabulate_stages(signal, t, X[r], P[first + r], Ts, substeps, table)
+            rk4_sample(tabulated_rhs, t, X[r], U[r], table, Ts, substeps, stages)

@@ -25,6 +25,7 @@ from numba import types
 
 from fotsm._validation import positive_int
 from fotsm.errors import ConfigurationError
+from fotsm.kernels.flavour import fast_twin
 from fotsm.kernels.jit import (
     ADVANCE_TYPE,
     F8,
@@ -38,8 +39,7 @@ from fotsm.kernels.jit import (
     interpreted,
     kernel,
 )
-from fotsm.kernels.flavour import fast_twin
-from fotsm.kernels.rk4 import STAGE_TABLE_ENTRIES
+from fotsm.kernels.rk4 import stage_table_size
 from fotsm.kernels.status import OK
 from fotsm.metrics.online import (
     NOT_REACHED,
@@ -464,7 +464,7 @@ class BatchRun:
             np.zeros((width, m)),
             np.zeros((width, n_logs)),
             np.empty((5, n)),
-            np.zeros(1 + STAGE_TABLE_ENTRIES * run.substeps),
+            np.zeros(stage_table_size(plant.shape[1], run.substeps)),
             run.t0,
             run.Ts,
             run.substeps,

@@ -18,7 +18,7 @@ import numpy as np
 from fotsm._validation import positive_int
 from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
 from fotsm.kernels.jit import F8, RHS_SIGNATURE, SHARED_ADVANCE_SIGNATURE, VECTOR, is_compiled, try_compile
-from fotsm.kernels.rk4 import rk4_sample, tabulate_stages, tabulated_value
+from fotsm.kernels.rk4 import advance_rows_sharing, tabulated_value
 from fotsm.systems.base import Plant
 
 #: `d(t, x, params) -> float`: the disturbance of Eq. (1), given the plant's parameters.
@@ -58,23 +58,16 @@ def shared_chain_integrator(f: ScalarFunction, b: ScalarFunction, disturbance: D
     disturbance depends on t and the parameters only, not on x; None unless all are compiled.
 
     The rows of a block then share the disturbance: it is tabulated once per sample at the
-    RK4 stage times (`tabulate_stages`; once per row when the rows have parameters of their
-    own) and each row runs `chain_rhs` with the tabulated values, which are the very floats
-    the rhs computes itself: a row moves exactly as the plant's own `advance` moves it.
+    RK4 stage times (`fotsm.kernels.rk4.advance_rows_sharing`; once per row when the rows have
+    parameters of their own) and each row runs `chain_rhs` with the tabulated values, which are
+    the very floats the rhs computes itself: a row moves exactly as the plant's `advance` would.
     """
     if not (f.compiled and b.compiled and is_compiled(disturbance)):
         return None
     rhs = chain_rhs(f, b, tabulated_value)
 
     def shared_advance(t, X, U, P, first, Ts, substeps, stages, table, running):  # type: ignore[no-untyped-def]
-        shared = P.shape[0] == 1
-        if shared:
-            tabulate_stages(disturbance, t, X[0], P[0], Ts, substeps, table)
-        for r in range(X.shape[0]):
-            if running[r] != 0.0:
-                if not shared:
-                    tabulate_stages(disturbance, t, X[r], P[first + r], Ts, substeps, table)
-                rk4_sample(rhs, t, X[r], U[r], table, Ts, substeps, stages)
+        advance_rows_sharing(disturbance, rhs, t, X, U, P, first, Ts, substeps, stages, table, running)
 
     return try_compile(shared_advance, SHARED_ADVANCE_SIGNATURE, "the chain's block integrator", glue=True)
 

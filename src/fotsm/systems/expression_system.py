@@ -9,8 +9,10 @@ compiling anything again.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +21,7 @@ from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import scalar_function
 from fotsm.systems.base import Plant
 from fotsm.systems.expressions import Expression, check_parameter_name, parse_expression
-from fotsm.systems.generated import compile_chain, compile_scalar
+from fotsm.systems.generated import compile_chain, compile_scalar, compile_shared_advance
 
 PARTS = ("f", "d", "b")
 
@@ -68,6 +70,12 @@ class ExpressionSystem(Plant):
             name=name or f"x{n}' = {parts['f'].text} + {parts['d'].text} + ({parts['b'].text}) u",
         )
         self.f, self.d, self.b = (scalar_function(part, compile_scalar(parts[part], values)) for part in PARTS)
+
+    @functools.cached_property
+    def shared_advance(self) -> Any:
+        """The block integrator whose rows share d, when d reads no state (compiled, or loaded
+        from the cache, on first use); else None."""
+        return compile_shared_advance(self.order, self.expressions)
 
     def check(self, t: float, x: np.ndarray) -> None:
         state = np.ascontiguousarray(x, dtype=np.float64)

@@ -26,6 +26,7 @@ from fotsm.kernels.jit import (
     ADVANCE_SIGNATURE,
     RHS_SIGNATURE,
     SCALAR_SIGNATURE,
+    SHARED_ADVANCE_SIGNATURE,
     try_compile,
 )
 from fotsm.systems.expressions import Expression
@@ -40,7 +41,7 @@ from numba import njit
 
 from fotsm.kernels.jit import JIT_OPTIONS, kernel
 from fotsm.kernels.power import sig_power
-from fotsm.kernels.rk4 import rk4_sample
+from fotsm.kernels.rk4 import advance_rows_sharing, rk4_sample, tabulated_value
 '''
 
 _LOADED: dict[str, ModuleType] = {}
@@ -65,8 +66,10 @@ def _comment(expression: Expression) -> str:
 
 def chain_module_source(order: int, parts: Mapping[str, Expression]) -> str:
     """A module with kernels f, d, b (of t, x, params), the rhs of Eq. (1) and its RK4 sample
-    integrator `advance`. Its functions compile lazily: `compile_chain` compiles them for the
-    engine's signatures (or loads them from numba's cache)."""
+    integrator `advance`, and, when d reads no state, the block integrator `shared_advance`
+    whose rows share d (`fotsm.kernels.rk4.advance_rows_sharing`). Its functions compile
+    lazily: `compile_chain` compiles them for the engine's signatures (or loads them from
+    numba's cache)."""
     lines = [_HEADER]
     for name in ("f", "d", "b"):
         expression = parts[name]
@@ -78,21 +81,50 @@ def chain_module_source(order: int, parts: Mapping[str, Expression]) -> str:
             f"    return {expression.python_source()}",
             "",
         ]
-    lines += [
+    lines += [*_rhs_lines("rhs", "d", order), *_advance_lines()]
+    if time_only(parts["d"]):
+        lines += [
+            "",
+            "@kernel",
+            "def d_tabulated(t, x, params):",
+            "    return tabulated_value(t, x, params)",
+            "",
+            *_rhs_lines("rhs_tabulated", "d_tabulated", order),
+            "",
+            "@njit(**JIT_OPTIONS)",
+            "def shared_advance(t, X, U, P, first, Ts, substeps, stages, table, running):",
+            "    advance_rows_sharing(d, rhs_tabulated, t, X, U, P, first, Ts, substeps, stages, table, running)",
+            "",
+        ]
+    return "\n".join(lines)
+
+
+def time_only(expression: Expression) -> bool:
+    """Whether the expression reads no state (only t and parameters)."""
+    return not any(expression.uses(f"x{i}") for i in range(1, expression.states + 1))
+
+
+def _rhs_lines(name: str, disturbance: str, order: int) -> list[str]:
+    """The rhs of Eq. (1) named `name`, with the disturbance kernel `disturbance`."""
+    return [
         "",
-        "@njit(**JIT_OPTIONS)",
-        "def rhs(t, x, u, params, dx):",
+        "@kernel",
+        f"def {name}(t, x, u, params, dx):",
         f"    for i in range({order - 1}):",
         "        dx[i] = x[i + 1]",
-        f"    dx[{order - 1}] = f(t, x, params) + d(t, x, params) + b(t, x, params) * u[0]  # Eq. (1)",
+        f"    dx[{order - 1}] = f(t, x, params) + {disturbance}(t, x, params) + b(t, x, params) * u[0]  # Eq. (1)",
         "",
+    ]
+
+
+def _advance_lines() -> list[str]:
+    return [
         "",
         "@njit(**JIT_OPTIONS)",
         "def advance(t, x, u, params, Ts, substeps, stages):",
         "    rk4_sample(rhs, t, x, u, params, Ts, substeps, stages)",
         "",
     ]
-    return "\n".join(lines)
 
 
 def scalar_module_source(expression: Expression, parameter_values: Sequence[float]) -> str:
@@ -157,3 +189,11 @@ def compile_chain(order: int, parts: Mapping[str, Expression]) -> tuple[Any, Any
     rhs = try_compile(module.rhs, RHS_SIGNATURE, "the plant's right-hand side")
     advance = try_compile(module.advance, ADVANCE_SIGNATURE, "the plant's sample integrator")
     return rhs, advance, {part: getattr(module, part) for part in ("f", "d", "b")}
+
+
+def compile_shared_advance(order: int, parts: Mapping[str, Expression]) -> Any:
+    """The chain's `shared_advance` (SHARED_ADVANCE_SIGNATURE) when d reads no state, else None."""
+    if not time_only(parts["d"]):
+        return None
+    module = load_generated(chain_module_source(order, parts))
+    return try_compile(module.shared_advance, SHARED_ADVANCE_SIGNATURE, "the plant's block integrator")
