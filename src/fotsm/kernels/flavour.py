@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import types as pytypes
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 from numba import jit
 from numba.core.caching import NullCache
@@ -66,7 +66,7 @@ def _make_twin(kernel: Any) -> Any:
         return _FAST_VERSIONS[id(kernel)][1]
     if not is_jitted(kernel):
         return kernel
-    source = kernel.py_func
+    source = cast(pytypes.FunctionType, kernel.py_func)
     swapped = {name: twin for name, callee in _kernels_called(source) if (twin := fast_twin(callee)) is not callee}
     if not swapped:
         return kernel
@@ -76,12 +76,17 @@ def _make_twin(kernel: Any) -> Any:
     function.__qualname__ = source.__qualname__ + FAST_SUFFIX
     function.__doc__ = source.__doc__
     function.__kwdefaults__ = source.__kwdefaults__
-    cached = not isinstance(kernel._cache, NullCache)  # numba's private record of cache=True
-    return jit(cache=cached, **kernel.targetoptions)(function)
+    dispatcher = cast(Any, kernel)
+    cached = not isinstance(dispatcher._cache, NullCache)  # numba's private record of cache=True
+    return jit(cache=cached, **dispatcher.targetoptions)(function)
 
 
 def _kernels_called(source: pytypes.FunctionType) -> list[tuple[str, Any]]:
     """(name, dispatcher) of the kernels that `source`'s code names among its globals (as
     `kernels.jit.interpreted` finds them)."""
-    names = dict.fromkeys(source.__code__.co_names)
-    return [(name, value) for name in names if is_jitted(value := source.__globals__.get(name))]
+    called = []
+    for name in dict.fromkeys(source.__code__.co_names):
+        value: Any = source.__globals__.get(name)
+        if is_jitted(value):
+            called.append((name, value))
+    return called
