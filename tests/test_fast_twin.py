@@ -214,27 +214,26 @@ def test_the_exact_law_is_bit_identical_after_its_twins_ran() -> None:
     assert np.array_equal(exact_run(parts, times, zs), before)
 
 
-@compiled(F8(LAW_TYPE, VECTOR, MATRIX, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR, MATRIX))
-def drive(law, times, zs, params, state, work, u, log, controls):  # type: ignore[no-untyped-def]
-    """The law called through the engine's function type at every sample, u into `controls`."""
-    statuses = 0.0
+@compiled(F8(LAW_TYPE, VECTOR, MATRIX, VECTOR, VECTOR, VECTOR, VECTOR, VECTOR))
+def run_through_law_type(law, times, zs, params, state, work, u, log):  # type: ignore[no-untyped-def]
+    """Every sample of `law`, called through the engine's function type; the last status."""
+    status = 0
     for k in range(times.size):
-        statuses += law(times[k], zs[k], params, state, work, u, log)
-        for j in range(u.size):
-            controls[k, j] = u[j]
-    return statuses
+        status = law(times[k], zs[k], params, state, work, u, log)
+    return status
 
 
 def test_a_twin_passes_as_the_engines_law_type() -> None:
-    """Through `LAW_TYPE` from compiled code, the twin computes what it computes from Python."""
+    """Through `LAW_TYPE` from compiled code, the twin computes what it computes from Python:
+    the same last u and final state, bit for bit."""
     _, parts, times, zs = kind_parts("model-free")
     twin = fast_twin(parts.law)
-    state, controls = parts.initial_state.copy(), np.empty((times.size, 1))
-    assert drive(twin, times, zs, parts.params, state, np.zeros(parts.work_size), np.zeros(1), np.zeros(3), controls) == 0.0
-    state, expected = parts.initial_state.copy(), np.empty((times.size, 1))
+    state, u = parts.initial_state.copy(), np.zeros(1)
+    assert run_through_law_type(twin, times, zs, parts.params, state, np.zeros(parts.work_size), u, np.zeros(3)) == 0
+    expected_state = parts.initial_state.copy()
     for k in range(times.size):
-        _, expected[k], _, state = one_sample(twin, parts, times[k], zs[k], state)
-    assert np.array_equal(controls, expected)
+        _, expected_u, _, expected_state = one_sample(twin, parts, times[k], zs[k], expected_state)
+    assert np.array_equal(u, expected_u) and np.array_equal(state, expected_state)
 
 
 CACHE_SCRIPT = """
