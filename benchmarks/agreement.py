@@ -51,10 +51,18 @@ def main() -> None:
     for name, rows in (("fast kernel vs exact", fast), ("exact from x0 one ulp away vs exact", moved)):
         shares = [float(np.mean(flags)) for flags in agreement(rows, exact, Ts)]
         print(f"  {name:<38} {shares[0]:.4f} / {shares[1]:.4f} / {shares[2]:.4f}")
-    _, same_time, _ = agreement(fast, exact, Ts)
+    _, same_time, same_band = agreement(fast, exact, Ts)
     for j in np.flatnonzero(~same_time)[:20]:
         print(
             f"  t_conv differs, x0 = ({x0s[j, 0]:+.6f}, {x0s[j, 1]:+.6f}): exact {describe(exact[j])}; fast {describe(fast[j])}"
+        )
+    differing = np.flatnonzero(~same_band)
+    if differing.size:
+        ratio = fast[differing, BAND] / exact[differing, BAND]
+        print(
+            f"  band differs by more than 10% in {differing.size} trajectories: fast / exact from {ratio.min():.3g} to "
+            f"{ratio.max():.3g}; exact band there {exact[differing, BAND].min():.3g} to {exact[differing, BAND].max():.3g} "
+            f"(all trajectories: {exact[:, BAND].min():.3g} to {exact[:, BAND].max():.3g}, median {np.median(exact[:, BAND]):.3g})"
         )
 
 
