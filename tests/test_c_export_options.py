@@ -27,15 +27,7 @@ import fotsm
 from fotsm.catalog.controllers import build_controller
 from fotsm.controllers.paper.linear_case import with_linear_manifold
 from fotsm.errors import ConfigurationError
-from fotsm.export import c_files
-from fotsm.export.toolchains import (
-    build_cortex_m4,
-    build_driver,
-    build_shared,
-    emulated_arm_driver,
-    host_compiler,
-    run_driver,
-)
+from fotsm.export import c_files, toolchains
 from fotsm.export.verify import closed_loop, compare, load_c_controller, random_excursions, trajectory_samples
 from fotsm.kernels.status import Status
 from fotsm.studies.compare.design import comparison_plant, matched_design
@@ -292,7 +284,7 @@ def test_clang_compiles_the_options_without_warnings(precision: str, tmp_path: P
     clang = installed("clang")
     for i, (kind, options) in enumerate(COMBINED):
         files = c_files(experiment_of(kind, options).controller, f"clang{i}", precision)
-        assert build_shared(files, tmp_path / str(i), clang).is_file()
+        assert toolchains.build_shared(files, tmp_path / str(i), clang).is_file()
 
 
 def test_the_options_build_for_a_cortex_m4_and_run_on_emulated_arm_as_on_the_host(tmp_path: Path) -> None:
@@ -302,12 +294,14 @@ def test_the_options_build_for_a_cortex_m4_and_run_on_emulated_arm_as_on_the_hos
     for i, (kind, options) in enumerate(COMBINED):
         experiment = experiment_of(kind, options)
         files = c_files(experiment.controller, f"arm{i}", "single")
-        sizes = build_cortex_m4(files, tmp_path / f"m4_{i}")
+        sizes = toolchains.build_cortex_m4(files, tmp_path / f"m4_{i}")
         assert 0 < sizes.text < 8192 and sizes.bss == 0
         samples = np.array([[t, *x] for t, x in trajectory_samples(experiment)])
         n_inputs = experiment.plant.n_inputs
-        host = run_driver(build_driver(files, tmp_path / f"host{i}", host_compiler()), samples, n_inputs)
-        binary, qemu = emulated_arm_driver(files, tmp_path / f"emulated{i}")
-        emulated = run_driver(binary, samples, n_inputs, qemu)
+        host = toolchains.run_driver(
+            toolchains.build_driver(files, tmp_path / f"host{i}", toolchains.host_compiler()), samples, n_inputs
+        )
+        binary, qemu = toolchains.emulated_arm_driver(files, tmp_path / f"emulated{i}")
+        emulated = toolchains.run_driver(binary, samples, n_inputs, qemu)
         assert host.shape == (samples.shape[0], 1 + n_inputs) and np.all(host[:, 0] == 0)
         assert np.array_equal(emulated, host)
