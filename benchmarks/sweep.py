@@ -5,10 +5,11 @@ Prints, measured side by side in one run:
 - the plain C loop of Case 2 (benchmarks/c/case2_loop.c, one trajectory, best of 30): the
   reference; the goal is the whole command within 1.0x its time on one core for all the
   trajectories divided by the number of cores;
-- the batch kernel on one core (best of 30 runs of 20 trajectories, as the C loop): the bound
-  the command can reach, given the kernel;
+- the batch kernel on one core, fast (the default of `fotsm sweep`) and exact (`--exact`),
+  best of 30 runs of 32 trajectories (one block): the bound the command can reach;
 - the whole command, `fotsm sweep FILE` (in a new process: start, import, checks, chunks on
-  threads, Parquet, CSV export, figures, worst cases), and `--workers 0` (one chunk at a time);
+  threads, Parquet, CSV export, figures, worst cases), with `--exact`, and `--workers 0` (one
+  chunk at a time);
   its fixed cost: the same command at T = Ts (one sample a trajectory);
 - the sweep in this process on threads against the same sweep on a local Dask cluster of as
   many processes, its start included (what `fotsm sweep` did before it ran threads);
@@ -95,17 +96,23 @@ def main() -> None:
         sweep = prepare_sweep(source, folder / "threads-here")  # builds, checks, loads the kernels
         experiment = sweep.study.experiment
         samples = experiment.n_samples()
-        batch = BatchRun(experiment, tolerance=1e-3)
-        x0s = np.random.default_rng(1).uniform(-2.0, 2.0, (600, 2))
-        batch.execute(x0s[:10])
-        blocks = [x0s[i : i + 20] for i in range(0, 600, 20)]
-        kernel = min(timed(lambda block=block: batch.execute(block))[0] for block in blocks) / 20
-        kernel_cpu = min(timed(lambda block=block: batch.execute(block), time.thread_time)[0] for block in blocks) / 20
+        x0s = np.random.default_rng(1).uniform(-2.0, 2.0, (960, 2))
+        blocks = [x0s[i : i + 32] for i in range(0, 960, 32)]
+        kernels = {}
+        for exact in (False, True):
+            batch = BatchRun(experiment, tolerance=1e-3, exact=exact)
+            batch.execute(x0s[:10])
+            kernels[exact] = (
+                min(timed(lambda block=block, batch=batch: batch.execute(block))[0] for block in blocks) / 32,
+                min(timed(lambda block=block, batch=batch: batch.execute(block), time.thread_time)[0] for block in blocks) / 32,
+            )
+        kernel, kernel_cpu = kernels[False]
         reference = c_reference(samples, experiment.Ts)
         fixed_wall, fixed_cpu, _ = command(
             "sweep", str(sweep_file(folder, n, T=experiment.Ts, name="fixed")), "--out", str(folder / "fixed")
         )
         threads_wall, threads_cpu, threads = command("sweep", str(source), "--out", str(folder / "threads"))
+        exact_wall, exact_cpu, _ = command("sweep", str(source), "--exact", "--out", str(folder / "exact"))
         inline_wall, inline_cpu, inline = command("sweep", str(source), "--workers", "0", "--out", str(folder / "inline"))
         here_threads, _ = timed(lambda: run_sweep(sweep, ThreadExecutor(cores)))
         here_dask, dask = timed(lambda: run_sweep(prepare_sweep(source, folder / "dask-here"), DaskExecutor(workers=cores)))
@@ -124,9 +131,12 @@ def main() -> None:
         print("  (no C compiler: the C loop is not measured)")
     else:
         line("plain C loop, one core (one trajectory)", reference[0], 1)
-    line("batch kernel, one core (best of 30 x 20 trajectories)", kernel, 1)
+    line("fast batch kernel, one core (best of 30 x 32 trajectories)", kernel, 1)
     line("the same, thread CPU time", kernel_cpu, 1)
+    line("exact batch kernel, one core (best of 30 x 32)", kernels[True][0], 1)
+    line("the same, thread CPU time", kernels[True][1], 1)
     line(f"fotsm sweep, whole command, {cores} threads", threads_wall, cpu=threads_cpu)
+    line(f"fotsm sweep --exact, whole command, {cores} threads", exact_wall, cpu=exact_cpu)
     line("fotsm sweep --workers 0, whole command", inline_wall, cpu=inline_cpu)
     print(f"  {'fixed cost: the same command at T = Ts (start, checks, files)':<52} {fixed_wall:8.2f} s   CPU {fixed_cpu:.2f} s")
     line(f"run_sweep in this process, {cores} threads", here_threads)
@@ -135,7 +145,9 @@ def main() -> None:
     if budget is not None:
         print(f"  fotsm sweep / (C one core x {n} / {cores})              {threads_wall / budget:8.2f} x   (goal <= 1.0 x)")
         print(f"  fotsm sweep --workers 0 / (C one core x {n})          {inline_wall / (reference[0] * n):8.2f} x")
-        print(f"  batch kernel / C, per core                             {kernel / reference[0]:8.2f} x   (the command's bound)")
+        print(f"  fotsm sweep --exact / (C one core x {n} / {cores})      {exact_wall / budget:8.2f} x")
+        print(f"  fast batch kernel / C, per core                        {kernel / reference[0]:8.2f} x   (the command's bound)")
+        print(f"  exact batch kernel / C, per core                       {kernels[True][0] / reference[0]:8.2f} x")
         free = fixed_cpu + (threads_cpu - fixed_cpu) / cores  # the fixed part serial, the rest spread over the cores
         print(
             f"  fotsm sweep on free cores, from its CPU seconds        {free / budget:8.2f} x   "
