@@ -23,9 +23,9 @@ import re
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from fotsm import _io
 from fotsm._validation import format_array, non_negative, positive, positive_int, vector
@@ -40,6 +40,9 @@ from fotsm.simulation.engine import simulate
 from fotsm.simulation.experiment import Experiment
 from fotsm.simulation.result import SimulationResult
 from fotsm.systems.manipulator import FENG_INITIAL_STATE, feng_two_link_arm
+
+if TYPE_CHECKING:  # matplotlib loads when a figure is drawn, not with `import fotsm` (0.3 s)
+    from matplotlib.figure import Figure
 
 DEFAULT_TS = 1e-3
 HORIZON = 10.0
@@ -148,6 +151,8 @@ def tracking_figure(
     tol: float = TOLERANCE,
 ) -> Figure:
     """Joint angles against the reference, |tracking errors| on a log scale, and the torques."""
+    from matplotlib.figure import Figure
+
     n = reference.size
     figure = Figure(figsize=(7.5, 7.2), layout="constrained")
     angles, errors, torques = figure.subplots(3, 1, sharex=True, height_ratios=(3, 3, 2))
