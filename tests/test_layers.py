@@ -7,6 +7,8 @@ the imports under `if TYPE_CHECKING:` (annotations, never run).
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -101,3 +103,9 @@ def test_no_module_imports_upward(path: Path) -> None:
         if module == "fotsm" or (layer(module) or 0) > own
     ]
     assert not upward, f"{module_name(path)} (layer {own}) imports upward: " + "; ".join(upward)
+
+
+def test_import_fotsm_leaves_plotting_for_when_a_figure_is_drawn() -> None:
+    check = "import sys, fotsm; print(sorted(m for m in ('matplotlib', 'pyarrow', 'optuna', 'distributed') if m in sys.modules))"
+    loaded = subprocess.run([sys.executable, "-c", check], check=True, capture_output=True, text=True).stdout.strip()
+    assert loaded == "[]"
