@@ -57,6 +57,9 @@ def test_the_shared_disturbance_moves_rows_as_the_plant_does(substeps: int) -> N
             assert np.array_equal(moved[r], expected)
 
 
-def test_a_block_of_zero_trajectories_is_refused() -> None:
+def test_a_block_of_zero_trajectories_and_a_mode_not_a_bool_are_refused() -> None:
+    experiment = fotsm.paper_case(2, Ts=1e-3).replace(T=0.1)
     with pytest.raises(ConfigurationError, match="block must be"):
-        BatchRun(fotsm.paper_case(2, Ts=1e-3).replace(T=0.1), block=0)
+        BatchRun(experiment, block=0)
+    with pytest.raises(ConfigurationError, match="exact must be True or False; got 'no'"):
+        BatchRun(experiment, exact="no")  # type: ignore[arg-type]

@@ -384,7 +384,9 @@ class BatchRun:
         self.loop = batch_loop if compiled_loop else interpreted(batch_loop)
         shared = getattr(run.plant, "shared_advance", None) if compiled_loop else None
         self.shared_advance = no_shared_advance() if shared is None else shared
-        self.exact = bool(exact)
+        if not isinstance(exact, bool):
+            raise ConfigurationError(f"exact must be True or False; got {exact!r}")
+        self.exact = exact
         self.law = self.prepared.parts.law if self.exact or not compiled_loop else fast_twin(self.prepared.parts.law)
         self.tolerance = float(tolerance)
         self.n_samples = run.n_samples()
