@@ -140,42 +140,21 @@ def row_metrics(tally, t0, Ts, n_samples, out):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def control_row(k, t, tol, tail_start, reference, trajectory, x, controller, tally, u_previous, inputs, loop_models):  # type: ignore[no-untyped-def]
+def control_row(k, t, tol, tail_start, reference, trajectory, x, controller, u, tally, u_previous, inputs, loop_models):  # type: ignore[no-untyped-def]
     """Sample k of one row: note its magnitude (of max|x_i| or, with a reference, of the angle
-    errors, `fotsm.metrics.tracking.error_magnitude`), run the controller's side of the loop,
-    copy the input the plant receives into `inputs` and note it; the law's status.
-    `controller` is (uses_prepare, prepare, prepare_params, law, law_params, law_state, work,
-    z, u, log); `loop_models` is (sensor params, delay line, measurement, actuator params,
-    actuator state, actuator output)."""
-    uses_prepare, prepare, prepare_params, law, law_params, law_state, work, z, u, log = controller
-    sensor_params, sensor_buffer, measured, actuator_params, actuator_state, applied = loop_models
+    errors, `fotsm.metrics.tracking.error_magnitude`), run the controller's side of the loop
+    (`loop_control`: `controller` as it takes it, u the law's output), copy the input the plant
+    receives into `inputs` and note it; the law's status. `loop_models` is ((sensor params,
+    delay line), measurement, (actuator params, actuator state), actuator output)."""
+    sensor, measured, actuator, applied = loop_models
     magnitude = error_magnitude(t, x, reference)
     tally[LAST_OUTSIDE] = note_outside(int(tally[LAST_OUTSIDE]), k, magnitude, tol)
     tally[TAIL_PEAK] = note_tail_peak(tally[TAIL_PEAK], t, tail_start, magnitude)
-    status = loop_control(
-        k,
-        t,
-        trajectory,
-        x,
-        x if sensor_params[S_ACTIVE] == 0.0 else measured,
-        sensor_params,
-        sensor_buffer,
-        uses_prepare,
-        prepare,
-        prepare_params,
-        law,
-        law_params,
-        law_state,
-        work,
-        z,
-        u,
-        log,
-        actuator_params,
-        actuator_state,
-        u if actuator_params[A_ACTIVE] == 0.0 else applied,
-    )
+    held = u if actuator[0][A_ACTIVE] == 0.0 else applied
+    seen = x if sensor[0][S_ACTIVE] == 0.0 else measured
+    status = loop_control(k, t, trajectory, x, seen, sensor, controller, u, actuator, held)
     if status == OK:
-        copy_into(inputs, u if actuator_params[A_ACTIVE] == 0.0 else applied)
+        copy_into(inputs, held)
         tally[VARIATION], tally[PEAK_U] = note_input(tally[VARIATION], tally[PEAK_U], k, inputs, u_previous)
     return status
 
@@ -190,18 +169,7 @@ def control_row(k, t, tol, tail_start, reference, trajectory, x, controller, tal
         types.boolean,
         MATRIX,
         LAW_TYPE,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
+        *(MATRIX,) * 12,  # law_params, initial_states, x0s, then the block's scratch: law_state .. stages
         VECTOR,
         F8,
         F8,
@@ -213,13 +181,7 @@ def control_row(k, t, tol, tail_start, reference, trajectory, x, controller, tal
         VECTOR,
         MATRIX,
         types.int64[::1],
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
-        MATRIX,
+        *(MATRIX,) * 7,  # sensor_params .. tally
         VECTOR,
     )
 )
@@ -291,27 +253,15 @@ def batch_loop(  # type: ignore[no-untyped-def]
                     reference,
                     trajectories[j],
                     x[r],
-                    (
-                        uses_prepare,
-                        prepare,
-                        row(prepare_params, j),
-                        law,
-                        row(law_params, j),
-                        law_state[r],
-                        work[r],
-                        z[r],
-                        u[r],
-                        log[r],
-                    ),
+                    (uses_prepare, prepare, row(prepare_params, j), law, row(law_params, j), law_state[r], work[r], z[r], log[r]),
+                    u[r],
                     tally[r],
                     u_previous[r],
                     inputs[r],
                     (
-                        row(sensor_params, j),
-                        sensor_buffer[r],
+                        (row(sensor_params, j), sensor_buffer[r]),
                         measured[r],
-                        row(actuator_params, j),
-                        actuator_state[r],
+                        (row(actuator_params, j), actuator_state[r]),
                         applied[r],
                     ),
                 )

@@ -94,32 +94,16 @@ def hold_and_advance(advance, t, x, u, plant_params, Ts, substeps, stages, bound
 
 
 @kernel
-def loop_control(  # type: ignore[no-untyped-def]
-    k,
-    t,
-    trajectory,
-    x,
-    measured,
-    sensor_params,
-    sensor_buffer,
-    uses_prepare,
-    prepare,
-    prepare_params,
-    law,
-    law_params,
-    law_state,
-    work,
-    z,
-    u,
-    log,
-    actuator_params,
-    actuator_state,
-    applied,
-):
+def loop_control(k, t, trajectory, x, measured, sensor, controller, u, actuator, applied):  # type: ignore[no-untyped-def]
     """The controller's side of sample k: measure (unless the sensor is ideal, when
     `measured` is x itself), run the law, and drive the actuator (unless it is ideal, when
     `applied` is u itself); the law's status. While a delayed sensor has not delivered its
-    first measurement the law does not run: u = 0 and the logs are NaN."""
+    first measurement the law does not run: u = 0 and the logs are NaN. `sensor` is (params,
+    delay line), `actuator` (params, state), `controller` (uses_prepare, prepare,
+    prepare_params, law, law_params, law_state, work, z, log); u is the law's output."""
+    sensor_params, sensor_buffer = sensor
+    actuator_params, actuator_state = actuator
+    uses_prepare, prepare, prepare_params, law, law_params, law_state, work, z, log = controller
     ready = True
     if sensor_params[S_ACTIVE] != 0.0:
         ready = measure(k, trajectory, x, sensor_params, sensor_buffer, measured)
@@ -213,32 +197,13 @@ def closed_loop(  # type: ignore[no-untyped-def]
     held = u if ideal_actuator else applied
     for i in range(actuator_state.size):
         actuator_state[i] = 0.0
+    sensor, actuator = (sensor_params, sensor_buffer), (actuator_params, actuator_state)
+    controller = (uses_prepare, prepare, prepare_params, law, law_params, law_state, work, z, log)
     for k in range(n_samples):
         t = t0 + k * Ts
         t_out[k] = t
         store_row(x_out, k, x)
-        status = loop_control(
-            k,
-            t,
-            trajectory,
-            x,
-            seen,
-            sensor_params,
-            sensor_buffer,
-            uses_prepare,
-            prepare,
-            prepare_params,
-            law,
-            law_params,
-            law_state,
-            work,
-            z,
-            u,
-            log,
-            actuator_params,
-            actuator_state,
-            held,
-        )
+        status = loop_control(k, t, trajectory, x, seen, sensor, controller, u, actuator, held)
         store_row(u_out, k, held)
         store_row(log_out, k, log)
         if not ideal_actuator:
