@@ -19,6 +19,7 @@ from fotsm.kernels.functions import ScalarLike, scalar_function
 from fotsm.kernels.jit import kernel
 from fotsm.systems.base import Plant
 from fotsm.systems.chain import chain_rhs, chain_state_names, shared_chain_integrator
+from fotsm.systems.generated import compile_function_chain
 
 P_AMPLITUDE, P_FREQUENCY = range(2)
 PAPER_AMPLITUDE = 0.1
@@ -50,8 +51,13 @@ class SinusoidallyDisturbedChain(Plant):
         self.b = scalar_function("b", b)
         self.amplitude = non_negative("amplitude", amplitude)
         self.frequency = non_negative("frequency", frequency)
+        generated = compile_function_chain(self.f, self.b, sinusoid)  # cached on disk: the paper's plants
+        self._shared: Any = None if generated is None else generated[2]
+        rhs = chain_rhs(self.f, self.b, sinusoid) if generated is None else generated[0]
+        advance = None if generated is None else generated[1]
         super().__init__(
-            rhs=chain_rhs(self.f, self.b, sinusoid),
+            rhs=rhs,
+            advance=advance,
             params=np.array([self.amplitude, self.frequency]),
             state_names=chain_state_names(self.order),
             input_names=["u"],
@@ -60,9 +66,10 @@ class SinusoidallyDisturbedChain(Plant):
 
     @property
     def shared_advance(self) -> Any:
-        """The block integrator whose rows share the disturbance (it depends on t alone):
-        `fotsm.systems.chain.shared_chain_integrator`, compiled on first use."""
-        return shared_chain_integrator(self.f, self.b, sinusoid)
+        """The block integrator whose rows share the disturbance (it depends on t alone): the
+        generated one, or for f or b of the user's `fotsm.systems.chain.shared_chain_integrator`,
+        compiled on first use."""
+        return shared_chain_integrator(self.f, self.b, sinusoid) if self._shared is None else self._shared
 
     @property
     def disturbance_bound(self) -> float:
