@@ -133,7 +133,7 @@ def test_trajectories_are_spread_over_the_grid_as_evenly_as_possible() -> None:
         ),
         (
             ("[sweep.system.parameters.frequency]", "[sweep.system.parameters.mass]"),
-            "sweep.system.parameters.mass: [system.parameters] has no 'mass'",
+            "sweep.system.parameters.mass: [system.parameters] has no parameter 'mass'; its parameters: amplitude, frequency",
         ),
         (
             (

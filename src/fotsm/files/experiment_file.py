@@ -29,7 +29,7 @@ from fotsm.files.experiment_schema import (
 )
 from fotsm.simulation.experiment import Experiment
 from fotsm.simulation.loop_models import ActuatorModel, SensorModel
-from fotsm.systems.expression_system import ExpressionSystem, parameter_names
+from fotsm.systems.expression_system import ExpressionSystem
 from fotsm.systems.expressions import parse_expression
 from fotsm.systems.generated import compile_scalar
 
@@ -113,8 +113,8 @@ def controller_parameters(config: ExperimentConfig, plant: Any) -> dict[str, Any
     params = config.controller.parameters()
     if config.network is not None:
         params.update(config.network.parameters())
-    names = parameter_names(plant)
-    values = [float(v) for v in getattr(plant, "params", ())] if names else []
+    names = plant.parameter_names if isinstance(plant, ExpressionSystem) else ()
+    values = [float(v) for v in plant.params] if names else []
     for key in MODEL_PARAMETERS:
         if isinstance(params.get(key), str):
             expression = parse_expression(f"controller.{key}", params[key], plant.n_states, names)

@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numba import njit
 
 from fotsm._validation import format_array, positive, positive_int, vector
-from fotsm.errors import NonFiniteError
+from fotsm.errors import ConfigurationError, NonFiniteError
 from fotsm.kernels.jit import ADVANCE_SIGNATURE, JIT_OPTIONS, SHARED_ADVANCE_SIGNATURE, interpreted, is_compiled, try_compile
 from fotsm.kernels.rk4 import rk4_sample
 
@@ -79,6 +79,32 @@ class PlantLike(Protocol):
     def check(self, t: float, x: np.ndarray) -> None: ...
 
 
+@runtime_checkable
+class NamedParameters(Protocol):
+    """A plant some of whose `params` entries have names: a sweep (and so a tune) varies them
+    per trajectory in the batch kernel's rows of `params`, with nothing compiled again."""
+
+    @property
+    def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
+        """Each name's entries of `params`: a name sets one or several (a length and the
+        centre of mass that moves with it), all to the same value."""
+        ...
+
+
+def parameter_columns(plant: object) -> Mapping[str, tuple[int, ...]]:
+    """The named entries of `plant`'s params (`NamedParameters`); none for a plant without them."""
+    return plant.parameter_columns if isinstance(plant, NamedParameters) else {}
+
+
+def parameter_entries(plant: object, name: str, where: str) -> tuple[int, ...]:
+    """The entries of `plant`'s params that the parameter `name` sets, or an error naming the
+    plant (`where`) and the names it has."""
+    columns = parameter_columns(plant)
+    if name not in columns:
+        raise ConfigurationError(f"{where} has no parameter {name!r}; its parameters: {', '.join(columns) or 'none'}")
+    return columns[name]
+
+
 class Plant:
     """Base of the plants of fotsm.
 
@@ -121,6 +147,11 @@ class Plant:
         work (`fotsm.kernels.jit.SHARED_ADVANCE_SIGNATURE`); None: the batch kernel moves each
         row by `advance`."""
         return None
+
+    @property
+    def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
+        """The named entries of `params` (`NamedParameters`): none unless a subclass names them."""
+        return {}
 
     @property
     def compiled(self) -> bool:

@@ -71,6 +71,11 @@ class ExpressionSystem(Plant):
         )
         self.f, self.d, self.b = (scalar_function(part, compile_scalar(parts[part], values)) for part in PARTS)
 
+    @property
+    def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
+        """[system.parameters] by name: entry i of `params` is the i-th parameter given."""
+        return {name: (i,) for i, name in enumerate(self.parameter_names)}
+
     @functools.cached_property
     def shared_advance(self) -> Any:
         """The block integrator whose rows share d, when d reads no state (compiled, or loaded
@@ -85,8 +90,3 @@ class ExpressionSystem(Plant):
                 raise ConfigurationError(
                     f"{self.field}.{part} = {self.expressions[part].text!r} is {value} at t = {t:g}, x = {format_array(state)}"
                 )
-
-
-def parameter_names(plant: object) -> tuple[str, ...]:
-    """The names of `plant`'s `params`, in order: an `ExpressionSystem`'s; none for any other plant."""
-    return plant.parameter_names if isinstance(plant, ExpressionSystem) else ()

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import functools
 import itertools
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -126,14 +126,37 @@ def compiled_manipulator_rhs() -> Any:
     return compile_cached(manipulator_rhs, RHS_SIGNATURE)
 
 
+def link_parameter_columns(header: Mapping[str, float]) -> dict[str, tuple[int, ...]]:
+    """The entries of a manipulator's params (`PARAMS`, with this header) by their plain names:
+    `gravity`, `<field><i>` for each link field of `LINK_FIELDS` and link i = 1..n (`mass1`,
+    `com2`, ...), and `payload`, the tip mass from the start (the schedule's first mass)."""
+    n = int(header["joints"])
+    columns: dict[str, tuple[int, ...]] = {"gravity": (PARAMS.offset("gravity"),)}
+    for field in LINK_FIELDS:
+        start = PARAMS.start(field, **header)
+        columns.update({f"{field}{i + 1}": (start + i,) for i in range(n)})
+    columns["payload"] = (PARAMS.start("payload_masses", **header),)
+    return columns
+
+
 class PlanarManipulator(Plant):
     """An n-link planar arm in a vertical plane (gravity `gravity` along -y; 0 for a horizontal
     plane), joint angles relative, measured from the x axis for the first joint.
 
     Parameters: the `links` (base to tip), `payload` (kg at the tip: a number, or a schedule
     ((t, mass), ...)), the `disturbance` torque d(t) (a `SignalVector` of n components, or
-    None), and `coulomb_velocity`, the joint speed (rad/s) over which the Coulomb friction's
-    sign is smoothed by tanh (0: the exact sign).
+    None), `coulomb_velocity`, the joint speed (rad/s) over which the Coulomb friction's
+    sign is smoothed by tanh (0: the exact sign), and `named_parameters`, the names a sweep
+    varies (`parameter_columns`): each name sets the plain entries it lists together (see
+    `link_parameter_columns`; `{"r2": ("length2", "com2")}` moves a mass at the tip with the
+    length); None names every plain entry by its plain name.
+
+    A point payload $m_p$ at the tip of link n is link n made heavier: with the parallel-axis
+    theorem about the joint, the link of mass $m' = m + m_p$, centre of mass
+    $c' = (m c + m_p l)/m'$ and inertia about it $I' = I + m c^2 + m_p l^2 - m' c'^2$ has the
+    same $a_{nn} = I + m c^2 + m_p l^2$ and $s_n = m c + m_p l$ (`manipulator_kernels`), hence
+    the same M, C, G; the kernels carry $m_p$ in $B_k$, so a sweep of `payload` changes one
+    entry of params (a mass that is itself at the tip, c = l and I = 0, just becomes $m'$).
     """
 
     def __init__(
@@ -144,6 +167,7 @@ class PlanarManipulator(Plant):
         payload: PayloadLike = 0.0,
         disturbance: SignalVector | None = None,
         coulomb_velocity: float = DEFAULT_COULOMB_VELOCITY,
+        named_parameters: Mapping[str, Sequence[str]] | None = None,
         name: str = "planar manipulator",
     ) -> None:
         chain = tuple(links)
@@ -157,6 +181,7 @@ class PlanarManipulator(Plant):
         self.payload = payload_schedule(payload)
         self.disturbance = disturbance
         self.coulomb_velocity = non_negative("coulomb_velocity", coulomb_velocity)
+        self.named_parameters = None if named_parameters is None else {k: tuple(v) for k, v in named_parameters.items()}
         super().__init__(
             rhs=compiled_manipulator_rhs(),
             params=self._pack(),
@@ -165,6 +190,24 @@ class PlanarManipulator(Plant):
             name=name,
         )
         self._require_positive_definite()
+        self._columns = self._named_columns()
+
+    def _named_columns(self) -> dict[str, tuple[int, ...]]:
+        plain = link_parameter_columns(PARAMS.header(self.params))
+        if self.named_parameters is None:
+            return plain
+        for name, entries in self.named_parameters.items():
+            unknown = [entry for entry in entries if entry not in plain]
+            if not entries or unknown:
+                raise ConfigurationError(
+                    f"named_parameters[{name!r}] must list entries among {', '.join(plain)}; got {list(entries)}"
+                )
+        return {name: tuple(c for entry in entries for c in plain[entry]) for name, entries in self.named_parameters.items()}
+
+    @property
+    def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
+        """The entries of params a sweep varies by name (`named_parameters`, else the plain names)."""
+        return self._columns
 
     def _pack(self) -> np.ndarray:
         header = dict(
@@ -196,18 +239,21 @@ class PlanarManipulator(Plant):
 
     @property
     def config(self) -> dict[str, Any]:
-        """The constructor's arguments: links, gravity, payload, disturbance, coulomb_velocity, name."""
+        """The constructor's arguments: links, gravity, payload, disturbance, coulomb_velocity,
+        named_parameters, name."""
         return {
             "links": self.links,
             "gravity": self.gravity,
             "payload": self.payload,
             "disturbance": self.disturbance,
             "coulomb_velocity": self.coulomb_velocity,
+            "named_parameters": self.named_parameters,
             "name": self.name,
         }
 
     def replace(self, **changes: Any) -> PlanarManipulator:
-        """A copy with some of links, gravity, payload, disturbance, coulomb_velocity, name changed."""
+        """A copy with some of links, gravity, payload, disturbance, coulomb_velocity,
+        named_parameters, name changed."""
         config = self.config
         check_changes("manipulator", changes, config)
         return PlanarManipulator(**{**config, **changes})
@@ -291,6 +337,19 @@ class PlanarManipulator(Plant):
 FENG_INITIAL_STATE = (1.0, 1.5, 0.0, 0.0)
 
 
+#: The two-link arm's parameters as its model names them, each with the entries it sets.
+FENG_PARAMETERS = {
+    "m1": ("mass1",),
+    "m2": ("mass2",),
+    "r1": ("length1", "com1"),
+    "r2": ("length2", "com2"),
+    "J1": ("rotor_inertia1",),
+    "J2": ("rotor_inertia2",),
+    "g": ("gravity",),
+    "payload": ("payload",),
+}
+
+
 def feng_two_link_arm() -> PlanarManipulator:
     """The two-link benchmark arm of Feng, Yu, Man (2002) and Feng, Yu, Han (2013).
 
@@ -312,12 +371,22 @@ def feng_two_link_arm() -> PlanarManipulator:
     the widely copied textbook code for this arm has cos q2 in G1 (not the gradient of any
     potential: dG1/dq2 != dG2/dq1), m2 r1 sin q2 for the Coriolis coefficient (r2 dropped), q1
     for q1' in C21, sometimes no g, and no J. The payload, at the tip, adds to m2's point mass.
+
+    Its parameters by name (`FENG_PARAMETERS`, what `[sweep.system.parameters.NAME]` varies):
+    m1, m2 (kg), r1, r2 (m; each moves its point mass with it: length and com), J1, J2
+    (kg m^2), g (m/s^2) and payload (kg at the tip: the model with m2 + payload in place of m2).
     """
     links = (
         Link(mass=0.5, length=1.0, com=1.0, inertia=0.0, rotor_inertia=5.0),
         Link(mass=1.5, length=0.8, com=0.8, inertia=0.0, rotor_inertia=5.0),
     )
-    return PlanarManipulator(links, gravity=9.81, disturbance=feng_disturbance(), name="two-link arm (Feng, Yu, Man 2002)")
+    return PlanarManipulator(
+        links,
+        gravity=9.81,
+        disturbance=feng_disturbance(),
+        named_parameters=FENG_PARAMETERS,
+        name="two-link arm (Feng, Yu, Man 2002)",
+    )
 
 
 def uniform_arm(

@@ -5,11 +5,12 @@ $$\\dot x_i = x_{i+1}\\ (i < n),\\qquad \\dot x_n = f(x,t) + A\\sin(\\omega t) +
 
 so $|d| \\le A$ and $|\\dot d| \\le A\\omega$. A and omega live in the parameter vector, not in the
 compiled right-hand side: a whole grid of disturbances runs on one compiled plant
-(`with_disturbance`). The paper's plants are the case A = 0.1, omega = 20 rad/s.
+(`with_disturbance`, or a sweep's `[sweep.system.parameters.amplitude]` and `.frequency`). The paper's plants are the case A = 0.1, omega = 20 rad/s.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -57,6 +58,11 @@ class SinusoidallyDisturbedChain(Plant):
             input_names=["u"],
             name=name,
         )
+
+    @property
+    def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
+        """`amplitude` (A) and `frequency` (omega, rad/s) of d: what a sweep can vary per trajectory."""
+        return {"amplitude": (P_AMPLITUDE,), "frequency": (P_FREQUENCY,)}
 
     @property
     def shared_advance(self) -> Any:

@@ -4,7 +4,8 @@ the batch kernel.
 A `Study` is built from the file's validated configuration alone, so a Dask worker rebuilds it
 from that configuration (`run_chunk`) rather than receiving compiled functions, which do not
 pickle. What a trajectory varies lands where the batch kernel reads it: x0 in its row of x0s,
-a system parameter in its row of the plant's parameters, a controller or network parameter in
+a system parameter (of [system.parameters], or a builtin plant's named one) in its entries of
+the row of the plant's parameters, a controller or network parameter in
 the law's parameters and initial state of a controller built for that row (by the registry,
 memoised per distinct value). The controller's model (model-based) stays at the file's
 nominal parameters: a sweep of the plant's parameters studies robustness to model error.
@@ -49,7 +50,7 @@ from fotsm.studies.sweep.sampling import (
     sample,
     sample_range,
 )
-from fotsm.systems.expression_system import parameter_names
+from fotsm.systems.base import parameter_entries
 
 #: About this many samples per task (0.3 s at 150 ns a sample): far more than scheduling costs.
 SAMPLES_PER_CHUNK = 2_000_000
@@ -88,23 +89,26 @@ def _numeric_base(section: str, name: str, value: Any) -> Any:
     )
 
 
-def swept_parameters(config: ExperimentConfig) -> list[SweptParameter]:
-    """What the [sweep] table varies, in the file's order, each checked against the file."""
+def plant_parameter_entries(config: ExperimentConfig, plant: Any, name: str) -> tuple[int, ...]:
+    """The entries of the plant's params that `[sweep.system.parameters.NAME]` sets: the named
+    parameters of [system.parameters], or of the builtin plant (`NamedParameters`)."""
+    builtin = config.system.builtin
+    where = "[system.parameters]" if builtin is None else f"the builtin plant {builtin!r}"
+    with located(f"sweep.system.parameters.{name}"):
+        return parameter_entries(plant, name, where)
+
+
+def swept_parameters(config: ExperimentConfig, plant: Any) -> list[SweptParameter]:
+    """What the [sweep] table varies, in the file's order, each checked against the file and
+    its plant (built from it); a plant parameter's nominal value is the plant's."""
     spec, system = config.sweep, config.system
     assert spec is not None
     found: list[SweptParameter] = []
     if spec.system.x0 is not None:
         found.append(SweptParameter("system.x0", list(system.x0), len(system.x0), spec.system.x0))
     for name, distribution in spec.system.parameters.items():
-        if system.builtin is not None:
-            raise ConfigurationError(
-                f"sweep.system.parameters.{name}: the builtin plant {system.builtin!r} has no named parameters; "
-                "describe the plant by order, f, d, b and [system.parameters] to vary them"
-            )
-        if name not in system.parameters:
-            known = ", ".join(system.parameters) or "none"
-            raise ConfigurationError(f"sweep.system.parameters.{name}: [system.parameters] has no {name!r} (it has: {known})")
-        found.append(SweptParameter(f"system.parameters.{name}", system.parameters[name], 1, distribution))
+        nominal = float(plant.params[plant_parameter_entries(config, plant, name)[0]])
+        found.append(SweptParameter(f"system.parameters.{name}", nominal, 1, distribution))
     sections = (
         ("controller", spec.controller, config.controller.parameters()),
         ("network", spec.network, config.network.parameters() if config.network else {}),
@@ -152,14 +156,14 @@ class Study:
         if config.sweep is None:
             raise ConfigurationError("the file has no [sweep] table: add one (trajectories, seed, distributions) to sweep it")
         self.config, self.spec = config, config.sweep
-        self.parameters = swept_parameters(config)
+        self.experiment = build_experiment(config, name)
+        self.plant = self.experiment.plant
+        self.parameters = swept_parameters(config, self.plant)
         if not self.parameters:
             raise ConfigurationError(
                 "[sweep] varies nothing: give a distribution in [sweep.system.x0], [sweep.system.parameters.NAME], "
                 "[sweep.controller.NAME], [sweep.network.NAME], [sweep.sensor.NAME] or [sweep.actuator.NAME]"
             )
-        self.experiment = build_experiment(config, name)
-        self.plant = self.experiment.plant
         self.base_params = controller_parameters(config, self.plant)
         self.base_parts = self.experiment.controller.law_parts()
         self.n_trajectories = self._count()
@@ -317,8 +321,8 @@ class Study:
             elif parameter.path.startswith("system.parameters."):
                 if plant_params.shape[0] == 1:
                     plant_params = np.tile(plant_params, (rows, 1))
-                index = parameter_names(self.plant).index(parameter.path.rsplit(".", 1)[1])
-                plant_params[:, index] = values[:, columns.start]
+                for entry in plant_parameter_entries(self.config, self.plant, parameter.path.rsplit(".", 1)[1]):
+                    plant_params[:, entry] = values[:, columns.start]
             else:
                 controller.append((parameter, columns))
         fixed = dict(fixed or {})
