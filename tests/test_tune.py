@@ -253,9 +253,21 @@ values = [5.0, 50.0]
     )  # the design, then each row's own draws
 
 
-@pytest.mark.parametrize("example", ["tune_case2.toml", "tune_case3.toml"])
-def test_the_example_tune_files_are_valid(example: str) -> None:
+@pytest.mark.parametrize(
+    ("example", "scenarios", "replaced"),
+    [("tune_case2.toml", 300, ("beta", "alphas")), ("tune_case3.toml", 150, ("beta", "alphas")), ("tune_manipulator.toml", 40, ("beta",))],
+)
+def test_the_example_tune_files_are_valid(example: str, scenarios: int, replaced: tuple[str, ...]) -> None:
     path = Path(__file__).resolve().parents[1] / "examples" / example
     problem = TuneProblem(read_experiment_file(path).config)
     problem.check()
-    assert problem.n_scenarios in (150, 300) and "poles" in problem.tune.free and problem.space.replaced == ("beta", "alphas")
+    assert problem.n_scenarios == scenarios and "poles" in problem.tune.free and problem.space.replaced == replaced
+
+
+def test_the_manipulator_example_draws_payloads_the_controller_does_not_know() -> None:
+    path = Path(__file__).resolve().parents[1] / "examples" / "tune_manipulator.toml"
+    problem = TuneProblem(read_experiment_file(path).config)
+    payloads = problem.values[:, problem.study.columns.index("system.parameters.payload")]
+    assert 0.0 <= payloads.min() < 0.2 and 1.8 < payloads.max() <= 2.0
+    arrays, valid = problem.study.arrays(problem.values, {"k_eta": [20.0, 30.0]})
+    assert valid.all() and arrays["prepare_params"].shape[0] == 1 and arrays["plant_params"].shape[0] == problem.n_scenarios

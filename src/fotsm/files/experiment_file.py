@@ -93,10 +93,13 @@ def read_experiment_file(path: str | Path) -> ExperimentFile:
 
 
 def build_plant(system: SystemTable) -> Any:
-    """The plant of [system]: a chain of expressions, or the built-in plant it names."""
+    """The plant of [system]: a chain of expressions, or the built-in plant it names with
+    [system.parameters] replacing some of its named parameters (`NamedParameters`)."""
     if system.builtin is not None:
         with located("system.builtin"):
-            return builtin_plant(system.builtin)
+            plant = builtin_plant(system.builtin)
+        with located("system.parameters"):
+            return plant.with_parameters(system.parameters) if system.parameters else plant
     return ExpressionSystem(
         system.order,  # type: ignore[arg-type]
         f=0.0 if system.f is None else system.f,

@@ -11,7 +11,9 @@ x0 = [1.0, 0.0]
 [system.parameters]              # optional named constants for f, d, b (a sweep can vary them)
 amplitude = 0.1
 frequency = 20.0
-# or: builtin = "paper-2nd-order" (any plant of fotsm.catalog.plants) and x0 only
+# or: builtin = "paper-2nd-order" (any plant of fotsm.catalog.plants), x0 and optionally
+#   [system.parameters] of its named ones (NamedParameters: amplitude, frequency; the arm's m2,
+#   payload, ...), which a sweep varies too
 [controller]
 kind = "model-free"              # any kind of fotsm.catalog.controllers
 alpha = 0.5625                   # then the kind's own parameters
@@ -105,10 +107,8 @@ class SystemTable(Table):
                 raise ValueError(f"x0 = {self.x0} has {len(self.x0)} entries; order = {self.order} needs {self.order}")
             return self
         given = [name for name in ("order", "f", "d", "b") if getattr(self, name) is not None]
-        if self.parameters:
-            given.append("parameters")
         if given:
-            raise ValueError(f"builtin = {self.builtin!r} takes only x0; remove {', '.join(given)}")
+            raise ValueError(f"builtin = {self.builtin!r} takes only x0 and parameters; remove {', '.join(given)}")
         return self
 
 
@@ -233,7 +233,8 @@ Distribution = Annotated[Uniform | Normal | Grid, Field(discriminator="distribut
 
 
 class SweepSystemTable(Table):
-    """[sweep.system]: distributions of x0 and of the system's named parameters."""
+    """[sweep.system]: distributions of x0 and of the system's named parameters (those of
+    [system.parameters], or a builtin plant's `parameter_columns`)."""
 
     x0: Distribution | None = None
     parameters: dict[str, Distribution] = {}

@@ -90,6 +90,10 @@ class NamedParameters(Protocol):
         centre of mass that moves with it), all to the same value."""
         ...
 
+    def with_parameters(self, values: Mapping[str, float]) -> Any:
+        """The plant built anew with these named parameters (checked as its constructor checks them)."""
+        ...
+
 
 def parameter_columns(plant: object) -> Mapping[str, tuple[int, ...]]:
     """The named entries of `plant`'s params (`NamedParameters`); none for a plant without them."""
@@ -103,6 +107,12 @@ def parameter_entries(plant: object, name: str, where: str) -> tuple[int, ...]:
     if name not in columns:
         raise ConfigurationError(f"{where} has no parameter {name!r}; its parameters: {', '.join(columns) or 'none'}")
     return columns[name]
+
+
+def require_parameters(plant: object, values: Mapping[str, float], where: str) -> None:
+    """Refuse a name among `values` that `plant` does not have (see `parameter_entries`)."""
+    for name in values:
+        parameter_entries(plant, name, where)
 
 
 class Plant:
@@ -152,6 +162,12 @@ class Plant:
     def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
         """The named entries of `params` (`NamedParameters`): none unless a subclass names them."""
         return {}
+
+    def with_parameters(self, values: Mapping[str, float]) -> Any:
+        """The plant with these named parameters (`NamedParameters`); a plant without names
+        takes none."""
+        require_parameters(self, values, f"the plant {self.name!r}")
+        return self
 
     @property
     def compiled(self) -> bool:

@@ -19,7 +19,7 @@ import numpy as np
 from fotsm._validation import format_array, positive_int, real_number
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import scalar_function
-from fotsm.systems.base import Plant
+from fotsm.systems.base import Plant, require_parameters
 from fotsm.systems.expressions import Expression, check_parameter_name, parse_expression
 from fotsm.systems.generated import compile_chain, compile_scalar, compile_shared_advance
 
@@ -75,6 +75,13 @@ class ExpressionSystem(Plant):
     def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
         """[system.parameters] by name: entry i of `params` is the i-th parameter given."""
         return {name: (i,) for i, name in enumerate(self.parameter_names)}
+
+    def with_parameters(self, values: Mapping[str, float]) -> ExpressionSystem:
+        """The same expressions with some parameters' values changed (compiled code reused)."""
+        require_parameters(self, values, f"{self.field}.parameters")
+        given = {**dict(zip(self.parameter_names, self.params.tolist(), strict=True)), **values}
+        texts = {part: self.expressions[part].text for part in PARTS}
+        return ExpressionSystem(self.order, **texts, parameters=given, name=self.name, field=self.field)
 
     @functools.cached_property
     def shared_advance(self) -> Any:

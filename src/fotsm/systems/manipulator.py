@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import itertools
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -36,7 +37,7 @@ from fotsm._validation import (
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import RHS_SIGNATURE, compile_cached
 from fotsm.signals import SignalVector, feng_disturbance
-from fotsm.systems.base import Plant
+from fotsm.systems.base import Plant, require_parameters
 from fotsm.systems.manipulator_kernels import (
     LINK_FIELDS,
     NO_DISTURBANCE,
@@ -49,6 +50,8 @@ from fotsm.systems.manipulator_kernels import (
 )
 
 DEFAULT_COULOMB_VELOCITY = 1e-2
+#: A plain entry of a link: its field and its joint, `mass2`.
+PLAIN_ENTRY = re.compile(rf"({'|'.join(LINK_FIELDS)})([0-9]+)")
 
 
 @dataclass(frozen=True)
@@ -208,6 +211,26 @@ class PlanarManipulator(Plant):
     def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
         """The entries of params a sweep varies by name (`named_parameters`, else the plain names)."""
         return self._columns
+
+    def with_parameters(self, values: Mapping[str, float]) -> PlanarManipulator:
+        """The arm with these named parameters (`parameter_columns`), each setting its plain
+        entries: a link's field, `gravity`, or `payload` (the schedule's first mass)."""
+        require_parameters(self, values, f"the plant {self.name!r}")
+        plain: dict[str, float] = {}
+        for name, value in values.items():
+            entries = (name,) if self.named_parameters is None else self.named_parameters[name]
+            plain.update(dict.fromkeys(entries, value))
+        fields: list[dict[str, float]] = [{} for _ in self.links]
+        for entry, value in plain.items():
+            link = PLAIN_ENTRY.fullmatch(entry)
+            if link is not None:
+                fields[int(link.group(2)) - 1][link.group(1)] = value
+        changes: dict[str, Any] = {"links": tuple(link.replace(**given) for link, given in zip(self.links, fields, strict=True))}
+        if "gravity" in plain:
+            changes["gravity"] = plain["gravity"]
+        if "payload" in plain:
+            changes["payload"] = ((self.payload[0][0], plain["payload"]), *self.payload[1:])
+        return self.replace(**changes)
 
     def _pack(self) -> np.ndarray:
         header = dict(

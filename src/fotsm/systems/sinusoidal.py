@@ -18,7 +18,7 @@ import numpy as np
 from fotsm._validation import non_negative, positive_int
 from fotsm.kernels.functions import ScalarLike, scalar_function
 from fotsm.kernels.jit import kernel
-from fotsm.systems.base import Plant
+from fotsm.systems.base import Plant, require_parameters
 from fotsm.systems.chain import chain_rhs, chain_state_names, shared_chain_integrator
 
 P_AMPLITUDE, P_FREQUENCY = range(2)
@@ -87,6 +87,12 @@ class SinusoidallyDisturbedChain(Plant):
     def disturbance_rate(self, t: np.ndarray) -> np.ndarray:
         """d' at the times t."""
         return self.amplitude * self.frequency * np.cos(self.frequency * np.asarray(t))
+
+    def with_parameters(self, values: Mapping[str, float]) -> SinusoidallyDisturbedChain:
+        """The plant with some of `amplitude`, `frequency` changed."""
+        require_parameters(self, values, f"the plant {self.name!r}")
+        given = {"amplitude": self.amplitude, "frequency": self.frequency, **values}
+        return self.with_disturbance(given["amplitude"], given["frequency"])
 
     def with_disturbance(self, amplitude: float, frequency: float) -> SinusoidallyDisturbedChain:
         """The same plant (the same compiled rhs) with another disturbance."""
