@@ -4,6 +4,7 @@ runs of the plant built with those values, the controller's model kept nominal, 
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,7 +20,9 @@ from fotsm.studies.sweep.study import Study
 from fotsm.studies.sweep.summary import worst_case_document
 from fotsm.systems.base import parameter_columns
 from fotsm.systems.manipulator import FENG_PARAMETERS, Link, PlanarManipulator, feng_two_link_arm, uniform_arm
-from helpers import same_row, stored_row
+from helpers import fotsm_cli, same_row, stored_row
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 ARM_SWEEP = """
 name = "arm over payload"
@@ -219,16 +222,27 @@ def test_the_controllers_model_stays_nominal_when_the_sweep_varies_the_plant() -
 
 
 @pytest.mark.parametrize(
-    ("name", "message"),
+    ("command", "name", "message"),
     [
         (
+            "sweep",
             "mass",
-            "sweep.system.parameters.mass: the builtin plant 'manipulator-2link' has no parameter 'mass'; its parameters: m1, m2, r1, r2, J1, J2, g, payload",
+            "sweep.system.parameters.mass: the builtin plant 'manipulator-2link' has no parameter 'mass'; "
+            "its parameters: m1, m2, r1, r2, J1, J2, g, payload",
         ),
-        ("m3", "its parameters: m1, m2, r1, r2, J1, J2, g, payload"),
+        ("tune", "m3", "has no parameter 'm3'; its parameters: m1, m2, r1, r2, J1, J2, g, payload"),
     ],
 )
-def test_a_parameter_the_builtin_plant_lacks_is_refused_in_one_line(name: str, message: str) -> None:
-    with pytest.raises(ConfigurationError) as refused:
-        Study(parse_config(ARM_SWEEP.replace("parameters.payload", f"parameters.{name}")))
-    assert message in str(refused.value) and "\n" not in str(refused.value)
+def test_a_parameter_the_builtin_plant_lacks_is_refused_in_one_line(
+    command: str, name: str, message: str, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    source = EXAMPLES / ("tune_manipulator.toml" if command == "tune" else "manipulator_2link.toml")
+    text = source.read_text().replace(
+        "[controller]", "[sweep.system.parameters.NAME]\ndistribution = 'uniform'\nlow = 0\nhigh = 1\n[controller]", 1
+    )
+    if command == "sweep":
+        text += "[sweep]\ntrajectories = 2\n"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("NAME", name))
+    code, _, err = fotsm_cli(capsys, monkeypatch, command, str(bad), "--workers", "0", "--out", str(tmp_path / "out"))
+    assert code == 2 and err.startswith("error: ") and message in err and err.count("\n") == 1

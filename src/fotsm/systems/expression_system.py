@@ -77,7 +77,7 @@ class ExpressionSystem(Plant):
         return {name: (i,) for i, name in enumerate(self.parameter_names)}
 
     def with_parameters(self, values: Mapping[str, float]) -> ExpressionSystem:
-        """The same expressions with some parameters' values changed (compiled code reused)."""
+        """The same expressions with some parameters' values changed."""
         require_parameters(self, values, f"{self.field}.parameters")
         given = {**dict(zip(self.parameter_names, self.params.tolist(), strict=True)), **values}
         texts = {part: self.expressions[part].text for part in PARTS}
