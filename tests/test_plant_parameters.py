@@ -148,7 +148,7 @@ def test_a_manipulator_without_names_has_its_plain_entries_and_the_names_are_che
     with pytest.raises(
         ConfigurationError, match=r"named_parameters\['m'\] must list entries among gravity, mass1, .*; got \['mass9'\]"
     ):
-        arm.replace(named_parameters={"m": ["mass9"]})
+        PlanarManipulator(arm.links, named_parameters={"m": ["mass9"]})
 
 
 def test_the_sinusoidal_chains_name_amplitude_and_frequency() -> None:

@@ -255,7 +255,11 @@ values = [5.0, 50.0]
 
 @pytest.mark.parametrize(
     ("example", "scenarios", "replaced"),
-    [("tune_case2.toml", 300, ("beta", "alphas")), ("tune_case3.toml", 150, ("beta", "alphas")), ("tune_manipulator.toml", 40, ("beta",))],
+    [
+        ("tune_case2.toml", 300, ("beta", "alphas")),
+        ("tune_case3.toml", 150, ("beta", "alphas")),
+        ("tune_manipulator.toml", 40, ("beta",)),
+    ],
 )
 def test_the_example_tune_files_are_valid(example: str, scenarios: int, replaced: tuple[str, ...]) -> None:
     path = Path(__file__).resolve().parents[1] / "examples" / example

@@ -152,7 +152,8 @@ class PlanarManipulator(Plant):
     sign is smoothed by tanh (0: the exact sign), and `named_parameters`, the names a sweep
     varies (`parameter_columns`): each name sets the plain entries it lists together (see
     `link_parameter_columns`; `{"r2": ("length2", "com2")}` moves a mass at the tip with the
-    length); None names every plain entry by its plain name.
+    length); None names every plain entry by its plain name. The names are the plant's, for
+    sweeps: `replace` keeps them, `config` (what a controller file saves of a model) leaves them out.
 
     A point payload $m_p$ at the tip of link n is link n made heavier: with the parallel-axis
     theorem about the joint, the link of mass $m' = m + m_p$, centre of mass
@@ -262,24 +263,23 @@ class PlanarManipulator(Plant):
 
     @property
     def config(self) -> dict[str, Any]:
-        """The constructor's arguments: links, gravity, payload, disturbance, coulomb_velocity,
-        named_parameters, name."""
+        """The constructor's arguments but `named_parameters`: links, gravity, payload,
+        disturbance, coulomb_velocity, name."""
         return {
             "links": self.links,
             "gravity": self.gravity,
             "payload": self.payload,
             "disturbance": self.disturbance,
             "coulomb_velocity": self.coulomb_velocity,
-            "named_parameters": self.named_parameters,
             "name": self.name,
         }
 
     def replace(self, **changes: Any) -> PlanarManipulator:
-        """A copy with some of links, gravity, payload, disturbance, coulomb_velocity,
-        named_parameters, name changed."""
+        """A copy with some of links, gravity, payload, disturbance, coulomb_velocity, name
+        changed (and the same `named_parameters`)."""
         config = self.config
         check_changes("manipulator", changes, config)
-        return PlanarManipulator(**{**config, **changes})
+        return PlanarManipulator(**{**config, **changes}, named_parameters=self.named_parameters)
 
     def with_payload_change(self, mass: float, at: float) -> PlanarManipulator:
         """The arm whose tip payload steps to `mass` (kg) at time `at` (s) (the schedule extended)."""
