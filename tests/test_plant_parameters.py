@@ -24,7 +24,13 @@ from helpers import fotsm_cli, same_row, stored_row
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
-ARM_SWEEP = """
+GAINS = 'alpha = "9/16"\nbeta = [10, 7]\nk_eta = 40\ngamma = 50\nchi = 5\n'
+#: 3 trajectories of 1.5 s on the exact kernel, whose rows equal simulate()'s.
+EXACT_SWEEP = (
+    "[simulation]\nTs = 1e-3\nT = 1.5\nsubsteps = 2\n[sweep]\ntrajectories = 3\nseed = 3\ntolerance = 1e-2\nexact = true\n"
+)
+
+ARM_SWEEP = f"""
 name = "arm over payload"
 [system]
 builtin = "manipulator-2link"
@@ -32,21 +38,7 @@ x0 = [1.0, 1.5, 0.0, 0.0]
 [controller]
 kind = "decentralised-model-free"
 reference = "feng-2002"
-alpha = "9/16"
-beta = [10, 7]
-k_eta = 40
-gamma = 50
-chi = 5
-[simulation]
-Ts = 1e-3
-T = 1.5
-substeps = 2
-[sweep]
-trajectories = 3
-seed = 3
-tolerance = 1e-2
-exact = true
-[sweep.system.parameters.payload]
+{GAINS}{EXACT_SWEEP}[sweep.system.parameters.payload]
 distribution = "uniform"
 low = 0.0
 high = 2.0
@@ -59,27 +51,14 @@ kp = 100
 kd = 20
 """
 
-CHAIN_SWEEP = """
+CHAIN_SWEEP = f"""
 name = "paper's plant over its disturbance"
 [system]
 builtin = "paper-2nd-order"
 x0 = [1.0, 0.0]
 [controller]
 kind = "model-free"
-alpha = "9/16"
-beta = [10, 7]
-k_eta = 40
-gamma = 50
-chi = 5
-[simulation]
-Ts = 1e-3
-T = 1.5
-[sweep]
-trajectories = 3
-seed = 3
-tolerance = 1e-2
-exact = true
-[sweep.system.parameters.amplitude]
+{GAINS}{EXACT_SWEEP}[sweep.system.parameters.amplitude]
 distribution = "uniform"
 low = 0.0
 high = 2.0
