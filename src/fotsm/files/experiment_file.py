@@ -29,7 +29,7 @@ from fotsm.files.experiment_schema import (
 )
 from fotsm.simulation.experiment import Experiment
 from fotsm.simulation.loop_models import ActuatorModel, SensorModel
-from fotsm.systems.expression_system import ExpressionSystem, parameter_names
+from fotsm.systems.expression_system import ExpressionSystem
 from fotsm.systems.expressions import parse_expression
 from fotsm.systems.generated import compile_scalar
 
@@ -93,10 +93,13 @@ def read_experiment_file(path: str | Path) -> ExperimentFile:
 
 
 def build_plant(system: SystemTable) -> Any:
-    """The plant of [system]: a chain of expressions, or the built-in plant it names."""
+    """The plant of [system]: a chain of expressions, or the built-in plant it names with
+    [system.parameters] replacing some of its named parameters (`NamedParameters`)."""
     if system.builtin is not None:
         with located("system.builtin"):
-            return builtin_plant(system.builtin)
+            plant = builtin_plant(system.builtin)
+        with located("system.parameters"):
+            return plant.with_parameters(system.parameters) if system.parameters else plant
     return ExpressionSystem(
         system.order,  # type: ignore[arg-type]
         f=0.0 if system.f is None else system.f,
@@ -113,8 +116,8 @@ def controller_parameters(config: ExperimentConfig, plant: Any) -> dict[str, Any
     params = config.controller.parameters()
     if config.network is not None:
         params.update(config.network.parameters())
-    names = parameter_names(plant)
-    values = [float(v) for v in getattr(plant, "params", ())] if names else []
+    names = plant.parameter_names if isinstance(plant, ExpressionSystem) else ()
+    values = [float(v) for v in plant.params] if names else []
     for key in MODEL_PARAMETERS:
         if isinstance(params.get(key), str):
             expression = parse_expression(f"controller.{key}", params[key], plant.n_states, names)

@@ -5,11 +5,12 @@ $$\\dot x_i = x_{i+1}\\ (i < n),\\qquad \\dot x_n = f(x,t) + A\\sin(\\omega t) +
 
 so $|d| \\le A$ and $|\\dot d| \\le A\\omega$. A and omega live in the parameter vector, not in the
 compiled right-hand side: a whole grid of disturbances runs on one compiled plant
-(`with_disturbance`). The paper's plants are the case A = 0.1, omega = 20 rad/s.
+(`with_disturbance`, or a sweep's `[sweep.system.parameters.amplitude]` and `.frequency`). The paper's plants are the case A = 0.1, omega = 20 rad/s.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -17,7 +18,7 @@ import numpy as np
 from fotsm._validation import non_negative, positive_int
 from fotsm.kernels.functions import ScalarLike, scalar_function
 from fotsm.kernels.jit import kernel
-from fotsm.systems.base import Plant
+from fotsm.systems.base import Plant, require_parameters
 from fotsm.systems.chain import chain_rhs, chain_state_names, shared_chain_integrator
 from fotsm.systems.generated import compile_function_chain
 
@@ -65,6 +66,11 @@ class SinusoidallyDisturbedChain(Plant):
         )
 
     @property
+    def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
+        """`amplitude` (A) and `frequency` (omega, rad/s) of d: what a sweep can vary per trajectory."""
+        return {"amplitude": (P_AMPLITUDE,), "frequency": (P_FREQUENCY,)}
+
+    @property
     def shared_advance(self) -> Any:
         """The block integrator whose rows share the disturbance (it depends on t alone): the
         generated one, or for f or b of the user's `fotsm.systems.chain.shared_chain_integrator`,
@@ -88,6 +94,12 @@ class SinusoidallyDisturbedChain(Plant):
     def disturbance_rate(self, t: np.ndarray) -> np.ndarray:
         """d' at the times t."""
         return self.amplitude * self.frequency * np.cos(self.frequency * np.asarray(t))
+
+    def with_parameters(self, values: Mapping[str, float]) -> SinusoidallyDisturbedChain:
+        """The plant with some of `amplitude`, `frequency` changed."""
+        require_parameters(self, values, f"the plant {self.name!r}")
+        given = {"amplitude": self.amplitude, "frequency": self.frequency, **values}
+        return self.with_disturbance(given["amplitude"], given["frequency"])
 
     def with_disturbance(self, amplitude: float, frequency: float) -> SinusoidallyDisturbedChain:
         """The same plant (the same compiled rhs) with another disturbance."""
