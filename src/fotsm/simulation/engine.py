@@ -52,10 +52,11 @@ ENGINES = ("auto", "compiled", "python")
 
 
 @kernel
-def store_row(table, k, values):  # type: ignore[no-untyped-def]
-    """table[k, :] = values, element by element (a slice assignment costs ~30 ns in numba)."""
+def store_row(table, k, values, start=0):  # type: ignore[no-untyped-def]
+    """table[k, start:start + values.size] = values, element by element (a slice assignment
+    costs ~30 ns in numba)."""
     for i in range(values.size):
-        table[k, i] = values[i]
+        table[k, start + i] = values[i]
 
 
 @kernel
@@ -151,7 +152,6 @@ def loop_control(k, t, trajectory, x, measured, sensor, controller, u, actuator,
         VECTOR,
         VECTOR,
         I8,
-        MATRIX,
     )
 )
 def closed_loop(  # type: ignore[no-untyped-def]
@@ -184,10 +184,10 @@ def closed_loop(  # type: ignore[no-untyped-def]
     actuator_state,
     applied,
     trajectory,
-    command_out,
 ):
     """Run the loop from the state in `x` over `t_out.size` samples, writing t, x, the input
-    the plant received and the logs (and, with an actuator model, the law's command); returns
+    the plant received and the logs (and, with an actuator model, the law's command in the
+    columns of `log_out` after the logs); returns
     (status, k). The law reads x itself unless `uses_prepare`, then z as prepared. `u`, `log`,
     `stages` (5 x n), `measured` and `applied` are scratch; `trajectory` keys the noise."""
     n_samples = t_out.size
@@ -207,7 +207,7 @@ def closed_loop(  # type: ignore[no-untyped-def]
         store_row(u_out, k, held)
         store_row(log_out, k, log)
         if not ideal_actuator:
-            store_row(command_out, k, u)
+            store_row(log_out, k, u, log.size)
         if status != OK:
             return status, k
         if k + 1 == n_samples:
@@ -240,10 +240,11 @@ class PreparedRun:
         self.loop = closed_loop if fast and engine != "python" else interpreted(closed_loop)
         n, n_states, n_logs, m = run.n_samples(), plant.n_states, len(parts.log_names), parts.n_inputs
         self.t_out, self.x_out = np.empty(n), np.empty((n, n_states))
-        self.u_out, self.log_out = np.empty((n, m)), np.empty((n, n_logs))
+        commands = 0 if run.actuator.ideal else m  # the law's command, after the logs
+        self.u_out, self.log_out = np.empty((n, m)), np.empty((n, n_logs + commands))
         self.state, self.work, self.z = np.empty_like(parts.initial_state), np.zeros(parts.work_size), np.zeros(parts.z_size)
         self.scratch = (np.empty(n_states), np.zeros(m), np.zeros(n_logs), np.empty((5, n_states)))
-        self.loop_models = LoopArrays(run, rows=n)
+        self.loop_models = LoopArrays(run)
 
     def execute(self, trajectory: int = 0) -> tuple[int, int]:
         """Run the loop from the experiment's initial state; (status, last sample index).
@@ -282,21 +283,19 @@ class PreparedRun:
             models.actuator_state,
             models.applied,
             int(trajectory),
-            models.command_out,
         )
         return int(status), int(k)
 
     def result(self, wall_time: float = float("nan")) -> SimulationResult:
         """The arrays as a result (not copied)."""
-        plant, logs, log_names = self.run.plant, self.log_out, self.parts.log_names
+        plant, log_names = self.run.plant, self.parts.log_names
         if not self.run.actuator.ideal:  # the law's command beside what the plant received
-            logs = np.hstack([logs, self.loop_models.command_out])
             log_names = (*log_names, *(f"{name}_command" for name in plant.input_names))
         return SimulationResult(
             t=self.t_out,
             x=self.x_out,
             inputs=self.u_out,
-            logs=logs,
+            logs=self.log_out,
             state_names=plant.state_names,
             input_names=plant.input_names,
             log_names=log_names,
@@ -309,10 +308,10 @@ class PreparedRun:
 
 
 class LoopArrays:
-    """The loop models' packed parameters and scratch for one run (or, with `rows`, the
-    commands of that many samples): what `closed_loop` and the batch kernel read."""
+    """The loop models' packed parameters and scratch for one run: what `closed_loop` and the
+    batch kernel read."""
 
-    def __init__(self, run: Experiment, rows: int = 1) -> None:
+    def __init__(self, run: Experiment) -> None:
         n, m = run.plant.n_states, run.plant.n_inputs
         self.sensor_params = run.sensor.packed(n)
         self.actuator_params = run.actuator.packed(m, run.Ts)
@@ -320,7 +319,6 @@ class LoopArrays:
         self.measured = np.zeros(n)
         self.actuator_state = np.zeros(ACTUATOR_STATE_BLOCKS * m)
         self.applied = np.zeros(m)
-        self.command_out = np.zeros((0 if run.actuator.ideal else rows, m))
 
 
 def simulate(

@@ -56,7 +56,9 @@ def check_result_fits(run: Experiment, memory: int | None = None) -> None:
 
 
 def _values_per_sample(run: Experiment) -> int:
-    return 1 + run.plant.n_states + run.plant.n_inputs + len(run.controller.law_parts().log_names)
+    """t, x, u and the logs, with an actuator model the law's command too."""
+    commands = 0 if run.actuator.ideal else run.plant.n_inputs
+    return 1 + run.plant.n_states + run.plant.n_inputs + len(run.controller.law_parts().log_names) + commands
 
 
 def _round(value: float, direction: object, digits: int = 3) -> float:
