@@ -216,7 +216,7 @@ def test_the_emulated_arm_run_agrees_with_the_host_single_precision_run(tmp_path
         arm = run_driver(binary, samples, 1, qemu)
         assert host.shape == arm.shape == (samples.shape[0], 2)
         assert np.all(host[:, 0] == 0)
-        assert np.allclose(arm, host, rtol=1e-5, atol=1e-6)
+        assert np.array_equal(arm, host)  # the same IEEE single arithmetic and libm results, bit for bit
 
 
 def test_every_kind_of_the_issue_is_supported() -> None:
