@@ -262,3 +262,11 @@ def test_ctrl_c_says_interrupted_and_exits_130() -> None:
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130 and stderr.strip().splitlines()[-1] == "error: interrupted", stderr
+
+
+def test_an_error_exits_with_2_when_stderr_is_closed() -> None:
+    read, write = os.pipe()
+    os.close(read)  # whoever read stderr is gone
+    process = subprocess.Popen([*FOTSM, "compare", "--case", "9"], stdout=subprocess.DEVNULL, stderr=write)
+    os.close(write)
+    assert process.wait(timeout=120) == 2

@@ -17,6 +17,7 @@ failed still fails the pipeline with its own status.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import warnings
@@ -40,8 +41,10 @@ def one_line(text: object) -> str:
 
 
 def fail(message: str) -> NoReturn:
-    """Print `error: message` as one line on stderr and exit with code 2."""
-    print(f"error: {one_line(message)}", file=sys.stderr)
+    """Print `error: message` as one line on stderr and exit with code 2 (2 still when
+    stderr is closed: the status is the message that remains)."""
+    with contextlib.suppress(BrokenPipeError):
+        print(f"error: {one_line(message)}", file=sys.stderr, flush=True)
     raise SystemExit(USAGE_ERROR)
 
 
