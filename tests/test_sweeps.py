@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import fotsm
+from fotsm._io import LOCK_FILE, sha256_of
 from fotsm.errors import ConfigurationError
 from fotsm.files.experiment_file import (
     build_experiment,
@@ -210,36 +211,50 @@ def test_an_interrupted_sweep_resumes_where_it_stopped(inline_results, tmp_path:
     source, folder = write(tmp_path), tmp_path / "out"
     with pytest.raises(KeyboardInterrupt):
         run_sweep(prepare_sweep(source, folder), InlineExecutor(), on_chunk=interrupt_after(5, []))
-    assert (folder / JOURNAL).read_text() == "0\n1\n2\n3\n4\n" and not (folder / "results.csv").exists()
+    lines = (folder / JOURNAL).read_text().splitlines()
+    assert [line.split()[:3] for line in lines] == [[str(i), str(50 * i), str(50 * i + 50)] for i in range(5)]
+    assert [line.split()[3] for line in lines] == [sha256_of(folder / "chunks" / f"chunk-{i:06d}.parquet") for i in range(5)]
+    assert not (folder / "results.csv").exists() and not (folder / LOCK_FILE).exists()
     assert json.loads((folder / MANIFEST).read_text())["done"] == []  # written when the run began
-    (folder / JOURNAL).write_text("0\n1\n2\n3\n4")  # as if killed while recording chunk 4: a torn last line
+    (folder / JOURNAL).write_text("\n".join(lines))  # as if killed while recording chunk 4: a torn last line
     resumed = prepare_sweep(source, folder)
-    assert resumed.store.pending == list(range(4, 16))
+    assert resumed.store.pending == list(range(4, 16)) and not resumed.store.repairs
     summary = run_sweep(resumed, InlineExecutor())
     assert summary["run"]["resumed_from"] == 200 and summary["run"]["trajectories_run_now"] == 600
     assert rows_of((folder / "results.csv").read_text()) == rows_of(inline_results[1])
     manifest = json.loads((folder / MANIFEST).read_text())
-    assert manifest["done"] == list(range(16)) and manifest["complete"] and not (folder / JOURNAL).exists()
+    assert [entry[:3] for entry in manifest["done"]] == [[i, 50 * i, 50 * i + 50] for i in range(16)]
+    assert manifest["complete"] and not (folder / JOURNAL).exists()
     again = run_sweep(prepare_sweep(source, folder), InlineExecutor())  # all done: nothing is rerun
     assert again["run"]["trajectories_run_now"] == 0
 
 
-def test_a_folder_of_the_manifest_alone_resumes(inline_results, tmp_path: Path) -> None:
-    """Before the journal, manifest.json listed the chunks done and was rewritten after each."""
+def test_the_manifest_and_the_journal_together_record_the_chunks(inline_results, tmp_path: Path) -> None:
+    """A crash between folding the journal into the manifest and removing it leaves both: each
+    chunk counts once; a garbled journal line is a chunk that runs again."""
     source, folder = write(tmp_path), tmp_path / "out"
     with pytest.raises(KeyboardInterrupt):
         run_sweep(prepare_sweep(source, folder), InlineExecutor(), on_chunk=interrupt_after(6, []))
+    journal = (folder / JOURNAL).read_text().splitlines()
     manifest = json.loads((folder / MANIFEST).read_text())
-    del manifest["journal"]
-    (folder / MANIFEST).write_text(json.dumps({**manifest, "done": [0, 1, 2, 3, 4, 5]}, indent=1) + "\n")
-    (folder / JOURNAL).unlink()
+    (folder / MANIFEST).write_text(json.dumps({**manifest, "done": [line.split() for line in journal[:5]]}))
+    (folder / JOURNAL).write_text("\n".join([journal[4], "5 250 300 not-a-checksum", ""]))
     resumed = prepare_sweep(source, folder)
-    assert resumed.store.pending == list(range(6, 16))
-    (folder / JOURNAL).write_text("5\n")  # a journal may repeat the manifest: a crash between the two writes
-    assert prepare_sweep(source, folder).store.pending == list(range(6, 16))
+    assert resumed.store.pending == list(range(5, 16))
     summary = run_sweep(resumed, InlineExecutor())
-    assert summary["run"]["resumed_from"] == 300 and summary["run"]["trajectories_run_now"] == 500
+    assert summary["run"]["resumed_from"] == 250 and summary["run"]["trajectories_run_now"] == 550
     assert rows_of((folder / "results.csv").read_text()) == rows_of(inline_results[1])
+
+
+def test_a_folder_of_an_earlier_results_format_is_refused(tmp_path: Path) -> None:
+    """fotsm-sweep/2 recorded chunk numbers without checksums: it cannot be checked, so it is not resumed."""
+    source, folder = write(tmp_path), tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(prepare_sweep(source, folder), InlineExecutor(), on_chunk=interrupt_after(2, []))
+    manifest = json.loads((folder / MANIFEST).read_text())
+    (folder / MANIFEST).write_text(json.dumps({**manifest, "format": "fotsm-sweep/2", "done": [0, 1]}))
+    with pytest.raises(ConfigurationError, match=r"holds the results of another sweep .* results format"):
+        prepare_sweep(source, folder)
 
 
 def test_results_of_another_sweep_are_not_mixed_in(inline_results, tmp_path: Path) -> None:

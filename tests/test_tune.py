@@ -197,6 +197,125 @@ def test_an_interrupted_tune_resumes_to_the_total(tmp_path: Path) -> None:
     assert more.summary["run"]["resumed_from"] == 8 and more.summary["trials"] == 10
 
 
+def _trials(prepared) -> list[tuple]:  # type: ignore[no-untyped-def]
+    """The study's complete trials as (params, values), in order."""
+    study = open_study(prepared.problem, prepared.storage, prepared.study_name)
+    return [(t.params, t.values) for t in completed(study)]
+
+
+BATCHED = TUNE.replace("trials = 8", "trials = 7\nbatch = 3")
+SAMPLERS = {
+    "tpe": BATCHED,
+    "nsga2": BATCHED.replace("weights = [1.0, 0.001]", 'sampler = "nsga2"'),
+    "cmaes": BATCHED.replace("weights = [1.0, 0.001]", 'weights = [1.0, 0.001]\nsampler = "cmaes"'),
+    "random": BATCHED.replace("weights = [1.0, 0.001]", 'weights = [1.0, 0.001]\nsampler = "random"'),
+}
+
+
+@pytest.mark.parametrize("sampler", sorted(SAMPLERS))
+def test_a_stopped_tune_resumes_to_the_study_of_an_uninterrupted_one(sampler: str, tmp_path: Path) -> None:
+    text = SAMPLERS[sampler]
+    whole = prepare_tune(write(tmp_path, text), tmp_path / "whole")
+    uninterrupted = run_tune(whole, InlineExecutor())
+    stopped = prepare_tune(write(tmp_path, text), tmp_path / "stopped")
+    told: list[int] = []
+
+    def stop(trial: optuna.trial.FrozenTrial) -> None:
+        told.append(trial.number)
+        if len(told) == 4:  # the batch of positions 3..5 is asked; 4 and 5 are in flight
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_tune(stopped, InlineExecutor(), on_trial=stop)
+    study = open_study(stopped.problem, stopped.storage, stopped.study_name)
+    assert [t.number for t in study.get_trials(states=(optuna.trial.TrialState.RUNNING,))] == [4, 5]
+    with pytest.warns(
+        fotsm.errors.RepairWarning, match=r"2 trial\(s\) left running by a stopped run are scored again \(trial 4, 5\)"
+    ):
+        resumed = run_tune(stopped, InlineExecutor())
+    assert _trials(stopped) == _trials(whole)
+    assert resumed.choice.trial.number == uninterrupted.choice.trial.number
+    assert resumed.summary["chosen"]["design"] == uninterrupted.summary["chosen"]["design"]
+
+
+def test_a_trial_stopped_while_it_was_asked_is_asked_again(tmp_path: Path) -> None:
+    whole = prepare_tune(write(tmp_path, BATCHED), tmp_path / "whole")
+    run_tune(whole, InlineExecutor())
+    stopped = prepare_tune(write(tmp_path, BATCHED), tmp_path / "stopped")
+    with pytest.raises(KeyboardInterrupt):
+        run_tune(stopped, InlineExecutor(), on_trial=lambda trial: trial.number == 2 and _raise(KeyboardInterrupt()))
+    study = open_study(stopped.problem, stopped.storage, stopped.study_name)
+    study.ask({"alpha": optuna.distributions.FloatDistribution(0.5, 0.9)})  # killed between two parameters of trial 3
+    with pytest.warns(
+        fotsm.errors.RepairWarning, match=r"1 stopped while being asked are marked failed and asked again \(trial 3\)"
+    ):
+        resumed = run_tune(stopped, InlineExecutor())
+    assert _trials(stopped) == _trials(whole) and resumed.summary["trials"] == 7
+
+
+def _raise(error: BaseException) -> None:
+    raise error
+
+
+KILL_AFTER_TRIALS = """
+import sqlite3, subprocess, sys, time
+process = subprocess.Popen([sys.executable, "-c", "from fotsm.cli.main import main; main()", *sys.argv[3:]],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+while process.poll() is None:
+    try:
+        found = sqlite3.connect(f"file:{sys.argv[1]}?mode=ro", uri=True, timeout=0.05).execute(
+            "select count(*) from trials where state = 'COMPLETE'").fetchone()[0]
+    except sqlite3.Error:
+        found = 0
+    if found >= int(sys.argv[2]):
+        process.kill()  # SIGKILL: no handler runs
+        break
+    time.sleep(0.02)
+print(process.wait())
+"""
+
+
+def test_a_tune_killed_with_sigkill_resumes_to_the_uninterrupted_design(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    source = write(tmp_path, BATCHED)
+    killed = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            KILL_AFTER_TRIALS,
+            str(tmp_path / "killed" / "study.db"),
+            "4",
+            "tune",
+            str(source),
+            "--workers",
+            "0",
+            "--out",
+            str(tmp_path / "killed"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=True,
+    )
+    assert killed.stdout.strip() == "-9", killed.stdout  # killed, not finished
+    code = "from fotsm.cli.main import main; main()"
+    resumed = subprocess.run(
+        [sys.executable, "-c", code, "tune", str(source), "--workers", "0", "--out", str(tmp_path / "killed"), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    assert "left running by a stopped run are scored again" in resumed.stderr
+    whole = run_tune(prepare_tune(source, tmp_path / "whole"), InlineExecutor())
+    assert json.loads(resumed.stdout)["chosen"]["design"] == whole.summary["chosen"]["design"]
+    killed_study = prepare_tune(source, tmp_path / "killed")
+    assert _trials(killed_study) == _trials(prepare_tune(source, tmp_path / "whole"))
+
+
 def test_infeasible_constraints_report_the_least_infeasible_design_and_exit_1(tmp_path: Path, capsys, monkeypatch) -> None:
     path = write(tmp_path, TUNE.replace("trials = 8", "trials = 3").replace("max_abs_u = 100.0", "max_abs_u = 1.0"))
     code, out, err = fotsm_cli(capsys, monkeypatch, "tune", str(path), "--workers", "0", "--out", str(tmp_path / "out"))

@@ -44,6 +44,8 @@ def _describe(value: object) -> str:
 
 def real_number(name: str, value: object) -> float:
     """`value` as a finite float, or an error that names `name`."""
+    if type(value) is float and math.isfinite(value):  # the common case, without the ABC checks
+        return value
     if isinstance(value, bool) or not isinstance(value, Real | np.floating | np.integer):
         raise ConfigurationError(f"{name} must be a real number; got {_describe(value)}")
     number = float(value)

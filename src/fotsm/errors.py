@@ -68,3 +68,8 @@ class NumbaVersionWarning(FotsmWarning):
 
 class PerformanceWarning(FotsmWarning):
     """A user function could not be compiled: the slower Python engine runs it."""
+
+
+class RepairWarning(FotsmWarning):
+    """Results found damaged or incomplete on disk are recomputed, or what a stopped run left
+    behind is cleaned up: what, and why."""

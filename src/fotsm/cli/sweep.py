@@ -94,5 +94,11 @@ def sweep_command(
         f"{summary['converged']} of {summary['trajectories']} trajectories converged "
         f"({100 * summary['success_rate']:.1f}%), {summary['diverged']} diverged; results in {store.folder}"
     )
+    if summary["first_invalid"] is not None:
+        first = summary["first_invalid"]
+        say(
+            f"{counted(summary['invalid_parameters'], 'trajectory', 'trajectories')} not simulated: their parameters were "
+            f"refused (column reason), the first, trajectory {first['trajectory']}, for {first['reason']}"
+        )
     for case in summary["worst_cases"]:
         show(f"  worst: trajectory {case['trajectory']} ({case['outcome']}): fotsm run {store.folder / case['file']}")

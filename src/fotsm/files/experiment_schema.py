@@ -26,7 +26,8 @@ chi = 5
 Ts = 1e-4
 T = 10.0
 [metrics]                        # optional: the tolerances of the convergence times
-[sensor]                         # optional: noise_std or noise_half_width, resolution, delay, seed
+[sensor]                         # optional: noise_std or noise_half_width, resolution, delay, seed,
+                                 #   stream (the noise of that trajectory of a sweep)
 [actuator]                       # optional: u_max (u_min), rate_limit, resolution, time_constant,
                                  #   computation_delay (see fotsm.simulation.loop_models)
 [sweep]                          # for fotsm sweep: see SweepTable
@@ -52,6 +53,8 @@ from pydantic import (
 from pydantic_core import ErrorDetails
 
 MAX_ORDER = 50
+#: The most trajectories a sweep runs, its grid points included (and a tune's validation sweep).
+MAX_TRAJECTORIES = 100_000_000
 DISTRIBUTIONS = ("uniform", "normal", "grid")
 Objective = Literal["t_conv", "chattering", "energy", "max_abs_u"]
 
@@ -163,6 +166,7 @@ class SensorTable(Table):
     resolution: PerEntry | None = None
     delay: int = 0
     seed: int = 0
+    stream: int = 0
 
 
 class ActuatorTable(Table):
@@ -248,7 +252,7 @@ class SweepTable(Table):
     `exact = true` runs the exact batch kernel (every row equals `fotsm.simulate` bit for bit)
     instead of the fast one (`fotsm.simulation.batch.BatchRun`)."""
 
-    trajectories: int | None = Field(None, ge=1, le=100_000_000)
+    trajectories: int | None = Field(None, ge=1, le=MAX_TRAJECTORIES)
     seed: int = Field(0, ge=0)
     chunk_size: int | None = Field(None, ge=1, le=1_000_000)
     tolerance: float = Field(1e-3, gt=0)
@@ -296,7 +300,9 @@ class TuneTable(Table):
     """[tune]: the free parameters (`[tune.free.NAME]`), the objectives (one, several weighted
     into one by `weights`, or several for a Pareto front), the statistic over the scenarios
     that each objective takes, the constraints, the optuna sampler, the number of trials and
-    the seed, and the validation sweep (scenarios and seed; default 10x [sweep]'s, seed + 1)."""
+    the seed, the trials asked together (`batch`, default: one per worker; the design found
+    depends on seed and batch only), and the validation sweep (scenarios and seed; default 10x
+    [sweep]'s, seed + 1)."""
 
     free: dict[str, FreeParameter] = Field(min_length=1)
     objectives: list[Objective] = Field(["t_conv"], min_length=1)
@@ -306,7 +312,8 @@ class TuneTable(Table):
     sampler: Literal["tpe", "cmaes", "nsga2", "random"] | None = None
     trials: int = Field(100, ge=1, le=1_000_000)
     seed: int = Field(0, ge=0)
-    validation_scenarios: int | None = Field(None, ge=1, le=100_000_000)
+    batch: int | None = Field(None, ge=1, le=10_000)
+    validation_scenarios: int | None = Field(None, ge=1, le=MAX_TRAJECTORIES)
     validation_seed: int | None = Field(None, ge=0)
 
     @model_validator(mode="after")

@@ -109,7 +109,7 @@ def sampled_loop_system(
     substeps: int = 1,
     sensor: SensorModel | None = None,
     actuator: ActuatorModel | None = None,
-    trajectory: int = 0,
+    trajectory: int | None = None,
     name: str = "sampled loop",
 ) -> control.NonlinearIOSystem:
     """The sampled closed loop as one discrete-time python-control system, dt = Ts.
@@ -120,7 +120,8 @@ def sampled_loop_system(
     ideal actuator) plus $d_k$ held, by its compiled RK4 sample integrator in `substeps`
     steps: the engine's loop and its loop models' kernels, one call per sample. With
     n = d = 0 and the engine's sample times $t_0 + k T_s$ it follows `fotsm.simulate` sample
-    for sample (the sensor's noise is that of the engine's trajectory `trajectory`).
+    for sample (the sensor's noise is that of the engine's trajectory `trajectory`, by default
+    the sensor's `stream`).
 
     States: the plant's, then the controller's (named `controller_<name>`), then, when the
     sensor or the actuator is not ideal, theirs (`sensor_sample`, the delay line
@@ -132,6 +133,7 @@ def sampled_loop_system(
     check_plant_and_controller(plant, controller)
     steps = positive_int("substeps", substeps)
     sensor = SensorModel() if sensor is None else sensor
+    noise_key = sensor.stream if trajectory is None else int(trajectory)
     actuator = ActuatorModel() if actuator is None else actuator
     n, m, n_c = plant.n_states, plant.n_inputs, controller.state.size
     sensor_params, actuator_params = sensor.packed(n), actuator.packed(m, controller.Ts)
@@ -156,7 +158,7 @@ def sampled_loop_system(
         measured, ready = x + w[m:], True
         if not sensor.ideal:
             k, line = int(loop_state[0]), loop_state[1:n_sensor]
-            ready = measure(k, int(trajectory), x + w[m:], sensor_params, line, measured)
+            ready = measure(k, noise_key, x + w[m:], sensor_params, line, measured)
             loop_state[0] = k + 1
         if ready:
             evaluation = controller.evaluate(t, measured, state[n : n + n_c])

@@ -233,9 +233,10 @@ class PreparedRun:
         self.scratch = (np.empty(n_states), np.zeros(m), np.zeros(n_logs), np.empty((5, n_states)))
         self.loop_models = LoopArrays(run)
 
-    def execute(self, trajectory: int = 0) -> tuple[int, int]:
+    def execute(self, trajectory: int | None = None) -> tuple[int, int]:
         """Run the loop from the experiment's initial state; (status, last sample index).
-        `trajectory` keys the sensor's noise (trajectory j of a batch draws the same noise)."""
+        `trajectory` keys the sensor's noise (trajectory j of a batch draws the same noise;
+        by default the sensor's `stream`)."""
         run, parts, models = self.run, self.parts, self.loop_models
         x, u, log, stages = self.scratch
         x[:] = run.x0
@@ -269,7 +270,7 @@ class PreparedRun:
             models.actuator_params,
             models.actuator_state,
             models.applied,
-            int(trajectory),
+            run.sensor.stream if trajectory is None else int(trajectory),
         )
         return int(status), int(k)
 

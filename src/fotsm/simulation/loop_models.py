@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import format_array, non_negative, positive, real_number
+from fotsm._validation import format_array, non_negative, positive, positive_int, real_number
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 
@@ -110,13 +110,16 @@ class SensorModel:
     `noise_std` (Gaussian) or half-width `noise_half_width` (uniform), per state or one number
     for all; quantization of step `resolution` (one number for every state, or one per state,
     0 for a state that is not quantized); a measurement `delay` in samples; the noise's
-    `seed`. Everything off by default (the ideal sensor)."""
+    `seed`, and its `stream`: a run draws the noise of trajectory `stream` of a sweep (a
+    sweep's trajectory j draws stream + j), so that a sweep's row reruns alone. Everything off
+    by default (the ideal sensor)."""
 
     noise_std: Values = 0.0
     noise_half_width: Values = 0.0
     resolution: Values = None
     delay: int = 0
     seed: int = 0
+    stream: int = 0
 
     def __post_init__(self) -> None:
         set_field = object.__setattr__
@@ -130,6 +133,9 @@ class SensorModel:
         seed = self.seed
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < MAX_SEED:
             raise ConfigurationError(f"sensor.seed must be an integer in 0..2**53 - 1; got {seed!r}")
+        stream = self.stream
+        if isinstance(stream, bool) or not isinstance(stream, int | np.integer) or not 0 <= stream < MAX_SEED:
+            raise ConfigurationError(f"sensor.stream must be an integer in 0..2**53 - 1; got {stream!r}")
         if _any_positive(self.noise_std) and _any_positive(self.noise_half_width):
             raise ConfigurationError(
                 f"sensor: give noise_std (Gaussian) or noise_half_width (uniform), not both; got "
@@ -223,7 +229,12 @@ class ActuatorModel:
                 raise ConfigurationError(f"actuator.u_min = {self.u_min!r} needs u_max too: the limits are [u_min, u_max]")
             set_field(self, "u_min", _per_entry("actuator.u_min", self.u_min, real_number))
             set_field(self, "u_max", _per_entry("actuator.u_max", self.u_max, real_number))
-            low, high = np.broadcast_arrays(np.array(self.u_min, dtype=float), np.array(self.u_max, dtype=float))
+            low, high = np.array(self.u_min, dtype=float), np.array(self.u_max, dtype=float)
+            if low.size != high.size and 1 not in (low.size, high.size):
+                raise ConfigurationError(
+                    f"actuator.u_min has {low.size} entries and u_max {high.size}: give one number, or as many as each other"
+                )
+            low, high = np.broadcast_arrays(low, high)
             if low.shape != high.shape or np.any(low >= high):
                 raise ConfigurationError(
                     f"actuator limits must be ordered u_min < u_max; got u_min = {format_array(low)}, u_max = {format_array(high)}"
@@ -465,12 +476,16 @@ def actuate(command, params, state, v):  # type: ignore[no-untyped-def]
 
 class Sensor:
     """A `SensorModel` sample by sample, for a loop of `step()` calls: `measure(x)` runs the
-    engine's kernel on the next sample; `reset()` starts again at sample 0."""
+    engine's kernel on the next sample; `reset()` starts again at sample 0. Its noise is
+    that of trajectory `trajectory` (by default the model's `stream`)."""
 
-    def __init__(self, model: SensorModel, n_states: int, trajectory: int = 0) -> None:
+    def __init__(self, model: SensorModel, n_states: int, trajectory: int | None = None) -> None:
+        if not isinstance(model, SensorModel):
+            raise ConfigurationError(f"model must be a SensorModel; got {model!r}")
+        n_states = positive_int("n_states", n_states)
         self.model = model
         self.params = model.packed(n_states)
-        self.trajectory = int(trajectory)
+        self.trajectory = model.stream if trajectory is None else positive_int("trajectory", trajectory, minimum=0)
         self.buffer = np.zeros(max(model.buffer_size(n_states), 1))
         self.y = np.zeros(n_states)
         self.k = 0
@@ -493,8 +508,11 @@ class Actuator:
     command u (the engine's kernel); `reset()` returns it to rest."""
 
     def __init__(self, model: ActuatorModel, n_inputs: int, Ts: float) -> None:
+        if not isinstance(model, ActuatorModel):
+            raise ConfigurationError(f"model must be an ActuatorModel; got {model!r}")
+        n_inputs = positive_int("n_inputs", n_inputs)
         self.model = model
-        self.params = model.packed(n_inputs, Ts)
+        self.params = model.packed(n_inputs, positive("Ts", Ts))
         self.state = np.zeros(ACTUATOR_STATE_BLOCKS * n_inputs)
         self.v = np.zeros(n_inputs)
 

@@ -97,6 +97,8 @@ class NamedParameters(Protocol):
 
 def parameter_columns(plant: object) -> Mapping[str, tuple[int, ...]]:
     """The named entries of `plant`'s params (`NamedParameters`); none for a plant without them."""
+    if isinstance(plant, Plant):  # a fotsm plant, named or not, without a protocol check (slow)
+        return plant.parameter_columns
     return plant.parameter_columns if isinstance(plant, NamedParameters) else {}
 
 
@@ -107,6 +109,17 @@ def parameter_entries(plant: object, name: str, where: str) -> tuple[int, ...]:
     if name not in columns:
         raise ConfigurationError(f"{where} has no parameter {name!r}; its parameters: {', '.join(columns) or 'none'}")
     return columns[name]
+
+
+def check_parameters(plant: object, values: Mapping[str, float]) -> None:
+    """Raise the `ConfigurationError` of `plant` for these values of its named parameters
+    (`Plant.check_parameters`; for another `NamedParameters` plant, its `with_parameters`)."""
+    if isinstance(plant, Plant):
+        plant.check_parameters(values)
+    elif isinstance(plant, NamedParameters):
+        plant.with_parameters(values)
+    else:
+        require_parameters(plant, values, f"the plant {plant!r}")
 
 
 def require_parameters(plant: object, values: Mapping[str, float], where: str) -> None:
@@ -168,6 +181,13 @@ class Plant:
         takes none."""
         require_parameters(self, values, f"the plant {self.name!r}")
         return self
+
+    def check_parameters(self, values: Mapping[str, float]) -> None:
+        """Raise a `ConfigurationError` naming the value if the plant refuses these values of
+        its named parameters: the rule of `with_parameters` (so of [system.parameters]), which
+        a sweep applies to every row it draws. Subclasses check the same rule without building
+        the plant."""
+        self.with_parameters(values)
 
     @property
     def compiled(self) -> bool:

@@ -48,7 +48,7 @@ class ExpressionSystem(Plant):
         n = positive_int(f"{field}.order", order)
         given = dict(parameters or {})
         names = tuple(check_parameter_name(f"{field}.parameters", key, n) for key in given)
-        values = [real_number(f"{field}.parameters.{key}", value) for key, value in given.items()]
+        values = self._values(given, field)
         sources = {"f": f, "d": d, "b": b}
         parts = {part: parse_expression(f"{field}.{part}", sources[part], n, names) for part in PARTS}
         for key in names:
@@ -75,6 +75,16 @@ class ExpressionSystem(Plant):
     def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
         """[system.parameters] by name: entry i of `params` is the i-th parameter given."""
         return {name: (i,) for i, name in enumerate(self.parameter_names)}
+
+    @staticmethod
+    def _values(given: Mapping[str, float], field: str) -> list[float]:
+        """The parameters' values, each a finite real number."""
+        return [real_number(f"{field}.parameters.{key}", value) for key, value in given.items()]
+
+    def check_parameters(self, values: Mapping[str, float]) -> None:
+        """Refuse values `with_parameters` refuses (a name it does not have, a value not finite)."""
+        require_parameters(self, values, f"{self.field}.parameters")
+        self._values(values, self.field)
 
     def with_parameters(self, values: Mapping[str, float]) -> ExpressionSystem:
         """The same expressions with some parameters' values changed."""

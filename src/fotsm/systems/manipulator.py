@@ -142,6 +142,41 @@ def link_parameter_columns(header: Mapping[str, float]) -> dict[str, tuple[int, 
     return columns
 
 
+def _pack(
+    links: Sequence[Link],
+    gravity: float,
+    coulomb_velocity: float,
+    payload: tuple[tuple[float, float], ...],
+    disturbance: SignalVector | None,
+) -> np.ndarray:
+    """The kernels' params (`PARAMS`) of an arm."""
+    header = dict(
+        joints=len(links),
+        gravity=gravity,
+        coulomb_velocity=coulomb_velocity,
+        payload_entries=len(payload),
+        disturbance=NO_DISTURBANCE,
+    )
+    if disturbance is not None:
+        header["disturbance"] = PARAMS.start("disturbance_signal", **header)
+    times, masses = np.array(payload).T
+    fields = dict(zip(LINK_FIELDS, np.array([link.values() for link in links]).T, strict=True))
+    signal = np.zeros(0) if disturbance is None else disturbance.packed()
+    return PARAMS.pack(**header, **fields, payload_times=times, payload_masses=masses, disturbance_signal=signal)
+
+
+def _require_positive_definite(params: np.ndarray, n: int) -> None:
+    """Refuse an arm (its params) whose mass matrix at q = 0 is singular."""
+    out = np.empty(n * n)
+    mass_matrix(params, 0.0, np.zeros(n), out)
+    matrix = out.reshape(n, n)
+    if np.min(np.linalg.eigvalsh(matrix)) <= 1e-12 * max(1.0, float(np.max(np.abs(matrix)))):
+        raise ConfigurationError(
+            f"the mass matrix is singular at q = 0 (eigenvalues {format_array(np.linalg.eigvalsh(matrix))}): "
+            "every joint must move some inertia (a link inertia, a rotor inertia, or a mass off its axis)"
+        )
+
+
 class PlanarManipulator(Plant):
     """An n-link planar arm in a vertical plane (gravity `gravity` along -y; 0 for a horizontal
     plane), joint angles relative, measured from the x axis for the first joint.
@@ -188,12 +223,12 @@ class PlanarManipulator(Plant):
         self.named_parameters = None if named_parameters is None else {k: tuple(v) for k, v in named_parameters.items()}
         super().__init__(
             rhs=compiled_manipulator_rhs(),
-            params=self._pack(),
+            params=_pack(chain, self.gravity, self.coulomb_velocity, self.payload, disturbance),
             state_names=[f"q{i}" for i in range(1, n + 1)] + [f"dq{i}" for i in range(1, n + 1)],
             input_names=[f"tau{i}" for i in range(1, n + 1)],
             name=name,
         )
-        self._require_positive_definite()
+        _require_positive_definite(self.params, n)
         self._columns = self._named_columns()
 
     def _named_columns(self) -> dict[str, tuple[int, ...]]:
@@ -216,6 +251,19 @@ class PlanarManipulator(Plant):
     def with_parameters(self, values: Mapping[str, float]) -> PlanarManipulator:
         """The arm with these named parameters (`parameter_columns`), each setting its plain
         entries: a link's field, `gravity`, or `payload` (the schedule's first mass)."""
+        return self.replace(**self._changes(values))
+
+    def check_parameters(self, values: Mapping[str, float]) -> None:
+        """Refuse values `with_parameters` refuses (a link's field out of its range, a
+        negative payload, a mass matrix that is not positive definite), without building the arm."""
+        config = {**self.config, **self._changes(values)}
+        payload = payload_schedule(config["payload"])
+        gravity = real_number("gravity", config["gravity"])
+        params = _pack(config["links"], gravity, self.coulomb_velocity, payload, self.disturbance)
+        _require_positive_definite(params, len(self.links))
+
+    def _changes(self, values: Mapping[str, float]) -> dict[str, Any]:
+        """The changes to `config` these named parameters make (the links checked)."""
         require_parameters(self, values, f"the plant {self.name!r}")
         plain: dict[str, float] = {}
         for name, value in values.items():
@@ -231,30 +279,7 @@ class PlanarManipulator(Plant):
             changes["gravity"] = plain["gravity"]
         if "payload" in plain:
             changes["payload"] = ((self.payload[0][0], plain["payload"]), *self.payload[1:])
-        return self.replace(**changes)
-
-    def _pack(self) -> np.ndarray:
-        header = dict(
-            joints=len(self.links),
-            gravity=self.gravity,
-            coulomb_velocity=self.coulomb_velocity,
-            payload_entries=len(self.payload),
-            disturbance=NO_DISTURBANCE,
-        )
-        if self.disturbance is not None:
-            header["disturbance"] = PARAMS.start("disturbance_signal", **header)
-        times, masses = np.array(self.payload).T
-        links = dict(zip(LINK_FIELDS, np.array([link.values() for link in self.links]).T, strict=True))
-        signal = np.zeros(0) if self.disturbance is None else self.disturbance.packed()
-        return PARAMS.pack(**header, **links, payload_times=times, payload_masses=masses, disturbance_signal=signal)
-
-    def _require_positive_definite(self) -> None:
-        matrix = self.mass_matrix(np.zeros(self.n_joints))
-        if np.min(np.linalg.eigvalsh(matrix)) <= 1e-12 * max(1.0, float(np.max(np.abs(matrix)))):
-            raise ConfigurationError(
-                f"the mass matrix is singular at q = 0 (eigenvalues {format_array(np.linalg.eigvalsh(matrix))}): "
-                "every joint must move some inertia (a link inertia, a rotor inertia, or a mass off its axis)"
-            )
+        return changes
 
     @property
     def n_joints(self) -> int:

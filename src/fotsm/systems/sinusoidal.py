@@ -33,6 +33,11 @@ def sinusoid(t, x, params):  # type: ignore[no-untyped-def]
     return params[P_AMPLITUDE] * np.sin(params[P_FREQUENCY] * t)
 
 
+def disturbance_parameters(amplitude: float, frequency: float) -> tuple[float, float]:
+    """A and omega of d = A sin(omega t), checked: both finite and >= 0."""
+    return non_negative("amplitude", amplitude), non_negative("frequency", frequency)
+
+
 class SinusoidallyDisturbedChain(Plant):
     """Eq. (1) of order n with f, b given as numbers or functions of (t, x), and
     d = amplitude sin(frequency t) (frequency in rad/s)."""
@@ -50,8 +55,7 @@ class SinusoidallyDisturbedChain(Plant):
         self.order = positive_int("order", order)
         self.f = scalar_function("f", f)
         self.b = scalar_function("b", b)
-        self.amplitude = non_negative("amplitude", amplitude)
-        self.frequency = non_negative("frequency", frequency)
+        self.amplitude, self.frequency = disturbance_parameters(amplitude, frequency)
         generated = compile_function_chain(self.f, self.b, sinusoid)  # cached on disk: the paper's plants
         self._shared: Any = None if generated is None else generated[2]
         rhs = chain_rhs(self.f, self.b, sinusoid) if generated is None else generated[0]
@@ -97,9 +101,17 @@ class SinusoidallyDisturbedChain(Plant):
 
     def with_parameters(self, values: Mapping[str, float]) -> SinusoidallyDisturbedChain:
         """The plant with some of `amplitude`, `frequency` changed."""
-        require_parameters(self, values, f"the plant {self.name!r}")
-        given = {"amplitude": self.amplitude, "frequency": self.frequency, **values}
+        given = self._given(values)
         return self.with_disturbance(given["amplitude"], given["frequency"])
+
+    def check_parameters(self, values: Mapping[str, float]) -> None:
+        """Refuse values `with_parameters` refuses (amplitude and frequency >= 0)."""
+        given = self._given(values)
+        disturbance_parameters(given["amplitude"], given["frequency"])
+
+    def _given(self, values: Mapping[str, float]) -> dict[str, float]:
+        require_parameters(self, values, f"the plant {self.name!r}")
+        return {"amplitude": self.amplitude, "frequency": self.frequency, **values}
 
     def with_disturbance(self, amplitude: float, frequency: float) -> SinusoidallyDisturbedChain:
         """The same plant (the same compiled rhs) with another disturbance."""

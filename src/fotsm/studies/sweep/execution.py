@@ -57,6 +57,8 @@ class InlineExecutor:
     """Runs the chunks one after the other in this process (no Dask): one core."""
 
     description = "in this process"
+    #: Tasks it runs at a time.
+    slots = 1
 
     def __enter__(self) -> InlineExecutor:
         return self
@@ -95,6 +97,11 @@ class ThreadExecutor:
     def description(self) -> str:
         """Where the tasks run, in words."""
         return f"in this process, on {self.threads} thread(s)"
+
+    @property
+    def slots(self) -> int:
+        """Tasks it runs at a time."""
+        return self.threads
 
     def __enter__(self) -> ThreadExecutor:
         self.pool = ThreadPoolExecutor(self.threads, thread_name_prefix="fotsm-sweep")
@@ -156,6 +163,14 @@ class DaskExecutor:
         self.depth += 1
         return self
 
+    @property
+    def slots(self) -> int:
+        """Tasks it runs at a time: the cluster's worker threads (known once entered), else
+        the workers asked for."""
+        if self.client is None:
+            return self.workers
+        return max(1, sum(self.client.nthreads().values()))
+
     def _connect(self) -> tuple[Any, Any]:
         """A client of the cluster at the scheduler's address, or of a new local cluster."""
         from distributed import Client, LocalCluster
@@ -190,7 +205,7 @@ class DaskExecutor:
         from distributed import as_completed
 
         key = "fotsm-chunk-" + hashlib.sha256(config_json.encode("utf-8")).hexdigest()[:16]
-        slots = IN_FLIGHT * max(1, sum(self.client.nthreads().values()))
+        slots = IN_FLIGHT * self.slots
         waiting, running = iter(indices), set[Any]()
         finished = as_completed(loop=self.client.loop)
 
@@ -217,7 +232,7 @@ class DaskExecutor:
         that chooses items from the outcomes so far (an optimiser's ask and tell) sees them."""
         from distributed import as_completed
 
-        slots = max(1, sum(self.client.nthreads().values()))
+        slots = self.slots
         pending: dict[Any, Item] = {}
         finished = as_completed(loop=self.client.loop)
 

@@ -8,14 +8,17 @@ the scheduler (the cluster is reached before the folder is created).
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from fotsm import _io
+from fotsm.errors import RepairWarning
 from fotsm.files.experiment_file import ExperimentFile, located, read_experiment_file
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor, ThreadExecutor
-from fotsm.studies.sweep.store import ResultStore
+from fotsm.studies.sweep.store import CHUNKS, ResultStore
 from fotsm.studies.sweep.study import CONTROLLER_SECTIONS, ChunkResult, Study
 from fotsm.studies.sweep.summary import summarize_sweep
 
@@ -82,6 +85,26 @@ def task_executor(scheduler: str | None, workers: int | None) -> InlineExecutor 
     return DaskExecutor(scheduler, workers)
 
 
+def repair_message(store: ResultStore, shown: int = 3) -> str:
+    """One line: the chunks recorded as done whose files failed their check, and why."""
+    repairs = sorted(store.repairs.items())
+    listed = "; ".join(f"chunk {index}: {why}" for index, why in repairs[:shown])
+    more = f"; and {len(repairs) - shown} more" if len(repairs) > shown else ""
+    return f"{len(repairs)} chunk file(s) in {store.folder / CHUNKS} failed their check and run again ({listed}{more})"
+
+
+def warn_removed(removed: list[Path], folder: Path, shown: int = 3) -> None:
+    """Say, as a `RepairWarning`, which partial files left by a stopped run were removed from `folder`."""
+    if removed:
+        names = ", ".join(str(path.relative_to(folder)) for path in removed[:shown])
+        more = f" and {len(removed) - shown} more" if len(removed) > shown else ""
+        warnings.warn(
+            f"removed {len(removed)} partial file(s) left by a stopped run in {folder}: {names}{more}",
+            RepairWarning,
+            stacklevel=3,
+        )
+
+
 def run_sweep(
     sweep: PreparedSweep,
     executor: Executor,
@@ -96,22 +119,29 @@ def run_sweep(
     default: for sweeps of at most `store.CSV_ROWS` trajectories).
 
     Interrupted (KeyboardInterrupt or a failed task), the folder keeps every chunk finished
-    so far: running the same sweep again resumes from there.
+    so far: running the same sweep again resumes from there. The folder is locked for the
+    whole run (`fotsm._io.folder_lock`): a second run on it is refused at once. Chunks whose
+    files fail their check run again, with a `RepairWarning` that says which.
     """
     store, study = sweep.store, sweep.study
-    pending, started = store.pending, time.perf_counter()
-    if pending:
-        with executor:
-            store.begin(sweep.file.path)
-            if on_start is not None:
-                on_start()
-            for result in executor.run(study.config_json, pending):
-                store.write_chunk(result)
-                if on_chunk is not None:
-                    on_chunk(result)
-    elapsed = time.perf_counter() - started
-    exported = store.finish(csv)
-    summary = summarize_sweep(study, store, sweep.file.name, exported)
+    with _io.folder_lock(store.folder):
+        store.reload()  # another run may have written the folder since it was opened
+        if store.repairs:
+            warnings.warn(repair_message(store), RepairWarning, stacklevel=2)
+        warn_removed(_io.remove_partial_files(store.folder), store.folder)
+        pending, started = store.pending, time.perf_counter()
+        if pending:
+            with executor:
+                store.begin(sweep.file.path)
+                if on_start is not None:
+                    on_start()
+                for result in executor.run(study.config_json, pending):
+                    store.write_chunk(result)
+                    if on_chunk is not None:
+                        on_chunk(result)
+        elapsed = time.perf_counter() - started
+        exported = store.finish(csv)
+        summary = summarize_sweep(study, store, sweep.file.name, exported)
     ran = study.trajectories_in(pending)
     summary["run"] = {
         "where": executor.description if pending else "nothing left to run",

@@ -3,7 +3,9 @@
 - Grids are crossed: a vector's components, then the grids of all parameters, in the order
   the file gives them. Trajectory i takes grid point i mod G, which spreads the N trajectories
   over the G grid points as evenly as possible: each gets floor(N / G) of them, and the first
-  N mod G points one more.
+  N mod G points one more. The points are never built: G is counted from the grids' axes
+  (Python integers, so it cannot overflow), and trajectory i's point is found by unravelling
+  i mod G over the axes.
 - Random draws are made in blocks of `BLOCK` trajectories, each block from its own generator
   seeded by (seed, the parameter's path, the block's number): trajectory i's values depend
   on the file and the seed only, not on how the trajectories are split into tasks, nor on
@@ -12,7 +14,7 @@
 
 from __future__ import annotations
 
-import itertools
+import math
 import zlib
 from dataclasses import dataclass
 from typing import Any
@@ -62,20 +64,24 @@ def _broadcast(values: list[float], size: int, what: str) -> np.ndarray:
     return np.array(values * size if len(values) == 1 else values, dtype=np.float64)
 
 
-def grid_points(parameter: SweptParameter) -> np.ndarray:
-    """The points of a grid distribution, shape (G, size): the components' grids crossed."""
+def grid_axes(parameter: SweptParameter) -> list[np.ndarray]:
+    """The values of a grid distribution per component (one axis each); its points are the
+    axes crossed, the last component varying fastest."""
     grid = parameter.distribution
     assert isinstance(grid, Grid)
     size = parameter.size
     if grid.values is not None:
         if len(grid.values) not in (1, size):
             raise ValueError(f"values has {len(grid.values)} rows; the value has {size} component(s): give 1 or {size}")
-        axes = [np.array(row) for row in (grid.values * size if len(grid.values) == 1 else grid.values)]
-    else:
-        starts = _broadcast(grid.start, size, "start")  # type: ignore[arg-type]
-        stops = _broadcast(grid.stop, size, "stop")  # type: ignore[arg-type]
-        axes = [np.linspace(a, b, grid.num) for a, b in zip(starts, stops, strict=True)]  # type: ignore[arg-type]
-    return np.array(list(itertools.product(*axes)), dtype=np.float64).reshape(-1, size)
+        return [np.array(row, dtype=np.float64) for row in (grid.values * size if len(grid.values) == 1 else grid.values)]
+    starts = _broadcast(grid.start, size, "start")  # type: ignore[arg-type]
+    stops = _broadcast(grid.stop, size, "stop")  # type: ignore[arg-type]
+    return [np.linspace(a, b, grid.num) for a, b in zip(starts, stops, strict=True)]  # type: ignore[arg-type]
+
+
+def grid_count(parameter: SweptParameter) -> int:
+    """The number of points of a grid distribution: its axes' lengths multiplied (a Python int)."""
+    return math.prod(len(axis) for axis in grid_axes(parameter))
 
 
 def check_samplable(parameter: SweptParameter) -> None:
@@ -88,7 +94,7 @@ def check_samplable(parameter: SweptParameter) -> None:
         _broadcast(distribution.mean, size, "mean")
         _broadcast(distribution.std, size, "std")
     else:
-        grid_points(parameter)
+        grid_axes(parameter)
 
 
 def sample_range(parameter: SweptParameter) -> tuple[np.ndarray, np.ndarray]:
@@ -99,8 +105,8 @@ def sample_range(parameter: SweptParameter) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(distribution, Normal):
         mean, std = _broadcast(distribution.mean, size, "mean"), _broadcast(distribution.std, size, "std")
         return mean - 3 * std, mean + 3 * std
-    points = grid_points(parameter)
-    return points.min(axis=0), points.max(axis=0)
+    axes = grid_axes(parameter)
+    return np.array([axis.min() for axis in axes]), np.array([axis.max() for axis in axes])
 
 
 def range_end_names(parameter: SweptParameter) -> tuple[str, str]:
@@ -131,21 +137,21 @@ def _random(parameter: SweptParameter, seed: int, start: int, stop: int) -> np.n
 
 
 def grid_size(parameters: list[SweptParameter]) -> int:
-    """G: the number of points of all grids crossed (1 without grids)."""
-    return int(np.prod([len(grid_points(p)) for p in parameters if isinstance(p.distribution, Grid)], dtype=np.int64))
+    """G: the number of points of all grids crossed (1 without grids), a Python int."""
+    return math.prod(grid_count(p) for p in parameters if isinstance(p.distribution, Grid))
 
 
 def sample(parameters: list[SweptParameter], seed: int, start: int, stop: int) -> np.ndarray:
-    """The values of trajectories start..stop-1, one column per component of each parameter."""
-    grids = [grid_points(p) for p in parameters if isinstance(p.distribution, Grid)]
-    sizes = [len(points) for points in grids]
-    index = np.arange(start, stop) % int(np.prod(sizes, dtype=np.int64))
-    grid_index = np.unravel_index(index, sizes) if sizes else ()
-    columns, g = [], 0
-    for parameter in parameters:
+    """The values of trajectories start..stop-1, one column per component of each parameter
+    (G must fit an int64: `Study` refuses more grid points than trajectories allowed)."""
+    axes = [grid_axes(p) if isinstance(p.distribution, Grid) else [] for p in parameters]
+    lengths = [len(axis) for per_parameter in axes for axis in per_parameter]
+    index = np.arange(start, stop, dtype=np.int64) % math.prod(lengths)
+    cells = iter(np.unravel_index(index, lengths) if lengths else ())
+    columns = []
+    for parameter, per_parameter in zip(parameters, axes, strict=True):
         if isinstance(parameter.distribution, Grid):
-            columns.append(grids[g][grid_index[g]])
-            g += 1
+            columns.append(np.column_stack([axis[next(cells)] for axis in per_parameter]))
         else:
             columns.append(_random(parameter, seed, start, stop))
     return np.ascontiguousarray(np.hstack(columns)) if columns else np.empty((stop - start, 0))

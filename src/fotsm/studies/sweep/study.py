@@ -39,18 +39,20 @@ from fotsm.files.experiment_file import (
     make_controller,
     sensor_model,
 )
-from fotsm.files.experiment_schema import ExperimentConfig, Grid
+from fotsm.files.experiment_schema import MAX_TRAJECTORIES, ExperimentConfig, Grid
 from fotsm.kernels.status import Status
 from fotsm.simulation.batch import BAND, METRICS, STATUS, T_CONV, BatchRun
 from fotsm.studies.sweep.sampling import (
     SweptParameter,
     check_samplable,
+    grid_axes,
+    grid_count,
     grid_size,
     range_end_names,
     sample,
     sample_range,
 )
-from fotsm.systems.base import parameter_entries
+from fotsm.systems.base import check_parameters, parameter_entries
 
 #: About this many samples per task (0.3 s at 150 ns a sample): far more than scheduling costs.
 SAMPLES_PER_CHUNK = 2_000_000
@@ -65,12 +67,14 @@ LOOP_SECTIONS = ("sensor.", "actuator.")
 
 @dataclass(frozen=True)
 class ChunkResult:
-    """Trajectories start .. start + len(values) - 1: their parameters and metrics (`METRICS`)."""
+    """Trajectories start .. start + len(values) - 1: their parameters, their metrics
+    (`METRICS`) and why each row refused was not simulated (None for a row simulated)."""
 
     index: int
     start: int
     values: np.ndarray
     metrics: np.ndarray
+    reasons: np.ndarray
 
 
 def _is_number(value: Any) -> bool:
@@ -87,6 +91,29 @@ def _numeric_base(section: str, name: str, value: Any) -> Any:
     raise ConfigurationError(
         f"sweep.{section}.{name}: the file's {section}.{name} = {value!r} is not a number or a list of numbers"
     )
+
+
+#: A grid of at most this many values per component is checked value by value.
+CHECKED_GRID_VALUES = 1000
+
+
+def _probes(parameter: SweptParameter) -> list[tuple[str, Any]]:
+    """The values `Study.check` tries, each with what it is: both ends of the range, and every
+    value of a grid of one component (up to `CHECKED_GRID_VALUES`)."""
+    probes = [
+        (end, parameter.plain(bound)) for end, bound in zip(range_end_names(parameter), sample_range(parameter), strict=True)
+    ]
+    if isinstance(parameter.distribution, Grid) and parameter.size == 1:
+        (axis,) = grid_axes(parameter)
+        if axis.size <= CHECKED_GRID_VALUES:
+            probes += [("a value of its grid", parameter.plain(np.array([v]))) for v in np.unique(axis)]
+    return list({repr(probe): probe for probe in probes}.values())
+
+
+def _refusal(values: Mapping[str, Any], error: ConfigurationError) -> str:
+    """Why a row's values are refused, in one line: the values, then the refusal."""
+    shown = ", ".join(f"{name} = {value}" for name, value in values.items())
+    return f"{shown}: {error}" if shown else str(error)
 
 
 def plant_parameter_entries(config: ExperimentConfig, plant: Any, name: str) -> tuple[int, ...]:
@@ -187,15 +214,29 @@ class Study:
         self.fingerprint = hashlib.sha256(identity.encode("utf-8")).hexdigest()
         self._parts_memo: dict[tuple[tuple[str, Any], ...], LawParts | str] = {}
         self._loop_memo: dict[tuple[str, tuple[float, ...]], np.ndarray | str] = {}
+        self._plant_memo: dict[tuple[tuple[str, float], ...], str | None] = {}
 
     def _count(self) -> int:
+        """The number of trajectories: [sweep] trajectories, else the grids' points; the grid
+        points are counted (Python ints) before anything is drawn, and count towards the limit."""
         points = grid_size(self.parameters)
+        grids = " x ".join(f"{p.path} ({grid_count(p):,})" for p in self.parameters if isinstance(p.distribution, Grid))
+        if points > MAX_TRAJECTORIES:
+            raise ConfigurationError(
+                f"sweep: the grids cross to {points:,} points ({grids}); a sweep runs at most {MAX_TRAJECTORIES:,} "
+                "trajectories: give fewer grid values"
+            )
         randomised = any(p.distribution.distribution != "grid" for p in self.parameters)
         given = self.spec.trajectories
         if given is None:
             if randomised:
                 raise ConfigurationError("sweep.trajectories is required when a distribution is random (uniform, normal)")
             return points
+        if given < points:
+            raise ConfigurationError(
+                f"sweep.trajectories = {given:,} is fewer than the {points:,} points the grids cross to ({grids}): "
+                f"some would never run; give at least {points:,} trajectories, or omit trajectories to run each point once"
+            )
         return given
 
     def bounds(self, index: int) -> tuple[int, int]:
@@ -214,27 +255,50 @@ class Study:
         return (metrics[:, STATUS] == Status.OK) & np.isfinite(t_conv) & (t_conv <= deadline)
 
     def check(self) -> None:
-        """Build the controller at both ends of each swept controller parameter's range, and run
-        one trajectory: a value the controller refuses is reported now, before any result."""
-        for parameter in self._controller_parameters():
-            for end, bound in zip(range_end_names(parameter), sample_range(parameter), strict=True):
-                name = parameter.path.split(".", 1)[1]
-                value = parameter.plain(bound)
-                with located(f"sweep.{parameter.path}: at {name} = {value} ({end})"):
-                    self.parts_for({name: value})
-        for parameter in self._loop_parameters():
-            for end, bound in zip(("low", "high"), sample_range(parameter), strict=True):
-                section, name = parameter.path.split(".", 1)
-                value = parameter.plain(bound)
-                with located(f"sweep.{parameter.path}: at {name} = {value} (the {end} end of its distribution)"):
-                    self._loop_row(section, {name: value})
+        """Check each swept value where it can be drawn, and run one trajectory: a value the
+        plant, the controller or a loop model refuses at an end of its range (or at any value
+        of a grid of numbers) is reported now, before any result, as is a field that takes
+        whole numbers only (sensor.delay, sensor.seed, ...) drawn from a continuous distribution."""
+        for parameter in self.parameters:
+            if parameter.path == "system.x0":
+                continue
+            section, name = (
+                parameter.path.rsplit(".", 1) if parameter.path.startswith("system.") else parameter.path.split(".", 1)
+            )
+            for where, value in _probes(parameter):
+                with located(f"sweep.{parameter.path}: at {name} = {value} ({where})"):
+                    self._refuse(section, name, value)
+            self._refuse_fractions(parameter, section, name)
         self.batch.execute(self.experiment.x0)
 
-    def _controller_parameters(self) -> list[SweptParameter]:
-        return [p for p in self.parameters if p.path.startswith(CONTROLLER_SECTIONS)]
+    def _refuse(self, section: str, name: str, value: Any) -> None:
+        """Raise the refusal of one swept value (the others at the file's values)."""
+        if section == "system.parameters":
+            check_parameters(self.plant, {name: float(value)})
+        elif section in ("sensor", "actuator"):
+            self._loop_row(section, {name: value})
+        else:
+            self.parts_for({name: value})
 
-    def _loop_parameters(self) -> list[SweptParameter]:
-        return [p for p in self.parameters if p.path.startswith(LOOP_SECTIONS)]
+    def _refuse_fractions(self, parameter: SweptParameter, section: str, name: str) -> None:
+        """Refuse a continuous distribution of a field that takes whole numbers only: one that
+        refuses a fraction between two whole numbers it accepts."""
+        low, high = (float(bound[0]) for bound in sample_range(parameter))
+        if isinstance(parameter.distribution, Grid) or parameter.size != 1 or not math.floor(low) + 1 < high:
+            return
+        whole = float(math.floor(low) + 1)
+        try:
+            self._refuse(section, name, whole + 0.5)
+        except ConfigurationError:
+            try:
+                self._refuse(section, name, int(whole))
+            except ConfigurationError:
+                return  # refused for another reason: the draws' own reasons will say
+            raise ConfigurationError(
+                f"sweep.{parameter.path}: {name} takes whole numbers only ({name} = {whole + 0.5} is refused); a "
+                f"{parameter.distribution.distribution} distribution draws fractions: give a grid of whole numbers "
+                f'(distribution = "grid", values = [...])'
+            ) from None
 
     def _loop_row(self, section: str, overrides: dict[str, Any]) -> np.ndarray:
         """The packed sensor or actuator of the file with some fields replaced."""
@@ -242,8 +306,8 @@ class Study:
             return sensor_model(self.config, overrides).packed(self.plant.n_states)
         return actuator_model(self.config, overrides).packed(self.plant.n_inputs, self.experiment.Ts)
 
-    def _loop_rows(self, values: np.ndarray, valid: np.ndarray) -> dict[str, np.ndarray]:
-        """The batch kernel's rows of sensor and actuator parameters; rows refused turn invalid."""
+    def _loop_rows(self, values: np.ndarray, reasons: np.ndarray) -> dict[str, np.ndarray]:
+        """The batch kernel's rows of sensor and actuator parameters; a row refused gets its reason."""
         rows: dict[str, np.ndarray] = {}
         for section in ("sensor", "actuator"):
             swept = [(p, c) for p, c in self._columns() if p.path.startswith(section + ".")]
@@ -257,10 +321,10 @@ class Study:
                     try:
                         self._loop_memo[key] = self._loop_row(section, overrides)
                     except ConfigurationError as error:
-                        self._loop_memo[key] = str(error)
+                        self._loop_memo[key] = _refusal(overrides, error)
                 packed = self._loop_memo[key]
                 if isinstance(packed, str):
-                    valid[j] = False
+                    reasons[j] = reasons[j] or packed
                     packed = self._loop_row(section, {})
                 matrix.append(packed)
             rows[f"{section}_params"] = np.array(matrix)
@@ -300,19 +364,36 @@ class Study:
             try:
                 self._parts_memo[key] = self.parts_for(overrides)
             except ConfigurationError as error:
-                self._parts_memo[key] = str(error)
+                self._parts_memo[key] = _refusal(overrides, error)
         return self._parts_memo[key]
 
+    def _plant_problem(self, values: dict[str, float]) -> str | None:
+        """Why the plant refuses these values of its named parameters (the rule of
+        [system.parameters], `check_parameters`), or None."""
+        key = tuple(values.items())
+        if key not in self._plant_memo:
+            if len(self._plant_memo) >= MEMO_LIMIT:
+                self._plant_memo.clear()
+            try:
+                check_parameters(self.plant, values)
+                self._plant_memo[key] = None
+            except ConfigurationError as error:
+                self._plant_memo[key] = _refusal(values, error)
+        return self._plant_memo[key]
+
     def arrays(self, values: np.ndarray, fixed: Mapping[str, Any] | None = None) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """The batch kernel's per-trajectory rows for these values, and which rows are valid.
+        """The batch kernel's per-trajectory rows for these values, and why each row is refused
+        (None for a row to simulate): the plant, the controller or a loop model refused its values.
 
         `fixed` replaces controller parameters in every row (a tuner's candidate); the rows'
         own swept controller parameters are applied on top of it.
         """
         rows = values.shape[0]
+        reasons = np.full(rows, None, dtype=object)
         x0s = np.tile(self.experiment.x0, (rows, 1))
         plant_params = self.plant.params[None, :]
         controller: list[tuple[SweptParameter, slice]] = []
+        plant_columns: list[tuple[str, int]] = []
         for parameter, columns in self._columns():
             if parameter.path.startswith(LOOP_SECTIONS):
                 continue
@@ -321,49 +402,63 @@ class Study:
             elif parameter.path.startswith("system.parameters."):
                 if plant_params.shape[0] == 1:
                     plant_params = np.tile(plant_params, (rows, 1))
-                for entry in plant_parameter_entries(self.config, self.plant, parameter.path.rsplit(".", 1)[1]):
+                name = parameter.path.rsplit(".", 1)[1]
+                plant_columns.append((name, columns.start))
+                for entry in plant_parameter_entries(self.config, self.plant, name):
                     plant_params[:, entry] = values[:, columns.start]
             else:
                 controller.append((parameter, columns))
+        for j in range(rows) if plant_columns else ():
+            reasons[j] = self._plant_problem({name: float(values[j, column]) for name, column in plant_columns})
         fixed = dict(fixed or {})
         base = self._row_parts(fixed) if fixed else self.base_parts
-        valid = np.full(rows, not isinstance(base, str))
         if isinstance(base, str):
+            reasons[:] = [reason or base for reason in reasons]
             base = self.base_parts
         law = {
             "law_params": base.params[None, :],
             "initial_states": base.initial_state[None, :],
             "prepare_params": base.prepare_params[None, :],
         }
-        if controller and valid.any():
+        if controller and any(reason is None for reason in reasons):
             law = {key: np.empty((rows, matrix.shape[1])) for key, matrix in law.items()}
             for j in range(rows):
                 overrides = {**fixed, **{p.path.split(".", 1)[1]: p.plain(values[j, c]) for p, c in controller}}
                 parts = self._row_parts(overrides)
                 if isinstance(parts, str):
-                    valid[j] = False
+                    reasons[j] = reasons[j] or parts
                     parts = base
                 law["law_params"][j], law["initial_states"][j], law["prepare_params"][j] = (
                     parts.params,
                     parts.initial_state,
                     parts.prepare_params,
                 )
-        loop = self._loop_rows(values, valid)
-        return {"x0s": x0s, "plant_params": np.ascontiguousarray(plant_params), **law, **loop}, valid
+        loop = self._loop_rows(values, reasons)
+        return {"x0s": x0s, "plant_params": np.ascontiguousarray(plant_params), **law, **loop}, reasons
 
-    def run_values(self, values: np.ndarray, fixed: Mapping[str, Any] | None = None, first: int = 0) -> np.ndarray:
+    def run_rows(
+        self, values: np.ndarray, fixed: Mapping[str, Any] | None = None, first: int = 0
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The metrics (`METRICS`) of the trajectories of these sampled values, with the
-        controller parameters `fixed` in every row; invalid rows get status `Status.INVALID_PARAMETERS`.
-        The rows are trajectories first, first + 1, ...: the index keys a row's sensor noise."""
-        arrays, valid = self.arrays(values, fixed)
+        controller parameters `fixed` in every row, and each row's refusal (see `arrays`); a
+        refused row is not simulated: its status is `Status.INVALID_PARAMETERS`. The rows are
+        trajectories first, first + 1, ...: the index keys a row's sensor noise (from the
+        file's [sensor] stream on)."""
+        arrays, reasons = self.arrays(values, fixed)
+        valid = np.array([reason is None for reason in reasons], dtype=bool)
         metrics = np.full((values.shape[0], len(METRICS)), np.nan)
         metrics[:, STATUS] = Status.INVALID_PARAMETERS
         metrics[:, T_CONV] = metrics[:, BAND] = np.inf
         if valid.any():
             picked = {key: matrix if matrix.shape[0] == 1 else matrix[valid] for key, matrix in arrays.items()}
-            trajectories = np.arange(first, first + values.shape[0], dtype=np.int64)[valid]
+            stream = self.experiment.sensor.stream
+            trajectories = np.arange(stream + first, stream + first + values.shape[0], dtype=np.int64)[valid]
             metrics[valid] = self.batch.execute(**picked, trajectories=trajectories)
-        return metrics
+        return metrics, reasons
+
+    def run_values(self, values: np.ndarray, fixed: Mapping[str, Any] | None = None, first: int = 0) -> np.ndarray:
+        """The metrics of `run_rows`, without the reasons."""
+        return self.run_rows(values, fixed, first)[0]
 
     def sample(self, start: int, stop: int) -> np.ndarray:
         """The swept values of trajectories start..stop-1 (one column per component)."""
@@ -373,7 +468,7 @@ class Study:
         """Sample, build and run chunk `index` (see `run_values`)."""
         start, stop = self.bounds(index)
         values = self.sample(start, stop)
-        return ChunkResult(index, start, values, self.run_values(values, first=start))
+        return ChunkResult(index, start, values, *self.run_rows(values, first=start))
 
 
 @functools.lru_cache(maxsize=4)

@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from fotsm import _io
 from fotsm._io import finite_or_none
 from fotsm.files.experiment_file import config_document, config_toml
+from fotsm.simulation.loop_models import NOISE_NONE, SensorModel
 from fotsm.studies.sweep.store import (
     CHUNKS,
     MANIFEST,
@@ -30,6 +31,7 @@ from fotsm.studies.sweep.study import Study
 from fotsm.studies.sweep.tallies import (
     ConvergenceHistogram,
     Counts,
+    FirstInvalid,
     Statistic,
     SuccessCells,
     WorstRows,
@@ -105,10 +107,14 @@ def _set(document: dict[str, Any], path: str, value: Any) -> None:
 
 
 def worst_case_document(study: Study, name: str, trajectory: int, row: Mapping[str, Any]) -> dict[str, Any]:
-    """The experiment file of one trajectory: the swept file with that trajectory's values."""
+    """The experiment file of one trajectory: the swept file with that trajectory's values,
+    and with a noisy sensor, the noise of that trajectory (`stream`), so that `fotsm run`
+    reruns its row (bit for bit, from a sweep run with --exact)."""
     document = config_document(study.config)
     for parameter in study.parameters:
         _set(document, parameter.path, parameter.plain(np.array([row[c] for c in parameter.columns])))
+    if SensorModel(**document.get("sensor", {})).noise_kind != NOISE_NONE:
+        document["sensor"]["stream"] = study.experiment.sensor.stream + trajectory
     document["name"] = f"{name}, trajectory {trajectory}"
     document["description"] = f"trajectory {trajectory} of the sweep of {name} (seed {study.spec.seed}), rerun alone"
     return document
@@ -129,14 +135,14 @@ def summarize_sweep(study: Study, store: ResultStore, name: str, csv: Path | Non
     cases and summary.json into its folder; the summary. `csv` is the CSV export, if any."""
     folder, spec = store.folder, study.spec
     counts, histogram, cells = Counts(), ConvergenceHistogram(), SuccessCells(heatmap_columns(study))
-    worst_rows = WorstRows(spec.worst_cases, study.columns)
+    worst_rows, invalid = WorstRows(spec.worst_cases, study.columns), FirstInvalid()
     statistics = {
         "t_conv": Statistic("t_conv", "converged"),
         "residual_band": Statistic("residual_band", "converged"),
         "chattering": Statistic("chattering", "ok"),
         "max_abs_u": Statistic("max_abs_u", "ok"),
     }
-    gather(store.chunks, [counts, histogram, cells, worst_rows, *statistics.values()])
+    gather(store.chunks, [counts, histogram, cells, worst_rows, invalid, *statistics.values()])
     within = f"within {spec.tolerance:g}" + (f" by {spec.deadline:g} s" if spec.deadline else "")
     title = f"{name}: {counts.converged} of {counts.total} converged {within}"
     _io.save_figure(histogram_figure(histogram, spec.deadline, title), folder / HISTOGRAM, dpi=110)
@@ -171,6 +177,7 @@ def summarize_sweep(study: Study, store: ResultStore, name: str, csv: Path | Non
         "diverged": counts.diverged,
         "stopped_early": counts.stopped_early,
         "invalid_parameters": counts.invalid,
+        "first_invalid": invalid.found,
         **{key: _stats(statistic) for key, statistic in statistics.items()},
         "worst_cases": worst,
         "files": files,

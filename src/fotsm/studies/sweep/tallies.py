@@ -76,6 +76,26 @@ class Counts:
         self.done = True
 
 
+class FirstInvalid:
+    """The first trajectory whose parameters were refused, and why (None when none was)."""
+
+    columns = ("trajectory", "outcome", "reason")
+
+    def __init__(self) -> None:
+        self.found: dict[str, Any] | None = None
+        self.done = False
+
+    def add(self, rows: Rows) -> None:
+        if self.found is None:
+            refused = np.flatnonzero(rows["outcome"] == INVALID)
+            if refused.size:
+                first = int(refused[0])
+                self.found = {"trajectory": int(rows["trajectory"][first]), "reason": str(rows["reason"][first])}
+
+    def end_pass(self) -> None:
+        self.done = True
+
+
 class Statistic:
     """The median, p90, p99 and maximum of a column over the converged rows (`among =
     "converged"`) or the rows that ran to the end (`among = "ok"`), exactly."""

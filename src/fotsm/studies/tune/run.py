@@ -38,7 +38,7 @@ from fotsm.files.experiment_file import (
 )
 from fotsm.kernels.status import Status
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
-from fotsm.studies.sweep.run import prepare_sweep, run_sweep
+from fotsm.studies.sweep.run import prepare_sweep, run_sweep, warn_removed
 from fotsm.studies.sweep.store import MANIFEST, read_results
 from fotsm.studies.sweep.study import Study
 from fotsm.studies.tune.figures import (
@@ -53,6 +53,7 @@ from fotsm.studies.tune.scoring import Score, score
 from fotsm.studies.tune.search import (
     completed,
     open_study,
+    recording,
     run_trials,
     sampler_name,
     seed_start,
@@ -109,17 +110,24 @@ def default_folder(path: str | Path) -> Path:
 
 
 def prepare_tune(path: str | Path, out_dir: str | Path | None = None, storage: str | None = None) -> PreparedTune:
-    """Read and check the file's tune, and make its output folder."""
+    """Read and check the file's tune and its output folder, writing nothing (a refused tune
+    leaves nothing behind); `run_tune` creates the folder."""
     loaded = read_experiment_file(path)
     with located(str(path)):
         problem = TuneProblem(loaded.config, loaded.name)
         problem.check()
-    folder = _io.check_writable_folder(default_folder(path) if out_dir is None else out_dir)
-    folder.mkdir(parents=True, exist_ok=True)
-    prepared = PreparedTune(loaded, problem, folder, storage or f"sqlite:///{(folder / DATABASE).resolve()}")
+    folder = Path(default_folder(path) if out_dir is None else out_dir)
+    _io.check_not_locked(folder)
+    _io.check_writable_folder(folder)
+    prepared = PreparedTune(loaded, problem, folder, storage or own_storage(folder))
     with located(f"{path}: tune.validation_scenarios"):
         Study(design_config(loaded.config, prepared.validation_sweep))  # the validation sweep can be drawn
     return prepared
+
+
+def own_storage(folder: Path) -> str:
+    """The study's default storage: SQLite in the output folder."""
+    return f"sqlite:///{(folder / DATABASE).resolve()}"
 
 
 def _targets(problem: TuneProblem) -> dict[str, Callable[[FrozenTrial], float]]:
@@ -179,7 +187,7 @@ def validate(prepared: PreparedTune, tuned: Path, executor: InlineExecutor | Das
             _io.write_text(path, config_toml(start_config.model_dump(exclude_none=True)))
         sweep = _sweep_folder(path, folder)
         summary = run_sweep(sweep, executor)
-        table = read_results(folder / "results.csv")
+        table = read_results(folder)
         scenarios = {**table, "ok": table["outcome"] == Status.OK.outcome}
         scores[name] = (score(scenarios, problem.tune.constraints, problem.tune.statistic, problem.horizon), summary)
     (tuned_score, summary), (start_score, _) = scores[VALIDATION], scores[VALIDATION_START]
@@ -199,17 +207,31 @@ def run_tune(
     `on_trial` after each trial is told. Interrupted, the study keeps every trial told so far:
     running the same tune again resumes from there.
     """
+    with _io.folder_lock(prepared.folder):
+        warn_removed(_io.remove_partial_files(prepared.folder), prepared.folder)
+        return _run_locked(prepared, executor, trials, on_trial, on_start)
+
+
+def _run_locked(
+    prepared: PreparedTune,
+    executor: InlineExecutor | DaskExecutor,
+    trials: int | None,
+    on_trial: Callable[[FrozenTrial], None] | None,
+    on_start: Callable[[int], None] | None,
+) -> TuneOutcome:
     problem, tune = prepared.problem, prepared.problem.tune
     total = tune.trials if trials is None else trials
-    study = open_study(problem, prepared.storage, prepared.study_name)
     start = problem.score(problem.starting_metrics())
-    seed_start(study, problem, starting_values(problem.config))
-    done_before = len(completed(study))
+    sole = prepared.storage == own_storage(prepared.folder)
+    study = open_study(problem, prepared.storage, prepared.study_name)
+    with recording(study):
+        seed_start(study, problem, starting_values(problem.config))
+        done_before = len(completed(study))
     started = time.perf_counter()
     with executor:
         if on_start is not None:
             on_start(done_before)
-        ran = run_trials(study, problem, executor, total, on_trial)
+        ran = run_trials(study, problem, executor, total, on_trial, sole=sole)
         elapsed = time.perf_counter() - started
         trials_done = completed(study)
         choice = choose(trials_done, tune.pareto)
