@@ -9,13 +9,15 @@ import contextlib
 import hashlib
 import math
 import os
+import shutil
 import tempfile
 import threading
+import warnings
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
-from fotsm.errors import OutputError
+from fotsm.errors import FigureWarning, OutputError
 
 try:
     import fcntl
@@ -57,6 +59,75 @@ def remove_partial_files(folder: str | os.PathLike[str]) -> list[Path]:
         with contextlib.suppress(FileNotFoundError):
             path.unlink()
     return found
+
+
+STAGING_PREFIX = ".fotsm-staging-"
+
+
+def write_files(folder: str | os.PathLike[str], texts: Mapping[str, str]) -> tuple[list[Path], list[Path]]:
+    """Write the text files `texts` ({name: text}) into `folder` as one unit: all of them into a
+    staging folder inside it first, then each renamed into place, the files they replace kept
+    (hard links) until every rename is done and put back if one fails; so that a failure
+    leaves the files as they were (never a new header beside an old source), and a reader sees
+    each file old or new, never missing. The staging folders that killed runs left in `folder`
+    are removed first. Returns the paths written, and the leftovers removed (to say so)."""
+    target = Path(folder)
+    target.mkdir(parents=True, exist_ok=True)
+    removed = remove_stale_staging(target)
+    staging = Path(tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{os.getpid()}-", dir=target))
+    replaced: list[tuple[Path, Path | None]] = []  # (target, its former version kept in staging)
+    try:
+        for name, text in texts.items():
+            (staging / name).write_text(text, encoding="utf-8")
+            os.chmod(staging / name, 0o666 & ~_umask())
+        for name in texts:
+            kept = _keep(target / name, staging / f".former.{name}")
+            os.replace(staging / name, target / name)
+            replaced.append((target / name, kept))
+    except BaseException:
+        for path, kept in reversed(replaced):  # back as it was
+            with contextlib.suppress(OSError):
+                if kept is None:
+                    path.unlink()
+                else:
+                    os.replace(kept, path)
+        raise
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return [target / name for name in texts], removed
+
+
+def _keep(path: Path, keep: Path) -> Path | None:
+    """A second name (a hard link, else a copy) for the file at `path`, if there is one."""
+    if not path.is_file():
+        return None
+    try:
+        os.link(path, keep)
+    except OSError:
+        shutil.copy2(path, keep)
+    return keep
+
+
+def remove_stale_staging(folder: Path) -> list[Path]:
+    """Remove the staging folders of `write_files` in `folder` whose process has ended."""
+    removed = []
+    for path in folder.glob(f"{STAGING_PREFIX}*"):
+        pid = path.name.removeprefix(STAGING_PREFIX).split("-", 1)[0]
+        if path.is_dir() and pid.isdecimal() and not process_alive(int(pid)):
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
+
+
+def process_alive(pid: int) -> bool:
+    """Whether a process of this id runs on this machine."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's
+        return True
+    return True
 
 
 def check_writable_folder(folder: str | os.PathLike[str], what: str = "--out") -> Path:
@@ -141,6 +212,26 @@ def save_figure(figure: Any, path: str | os.PathLike[str], **options: Any) -> No
     target = Path(path)
     with atomic_path(target) as temporary:
         figure.savefig(temporary, format=target.suffix.lstrip(".") or "png", **options)
+
+
+def draw_figure(build: Callable[[], Any], path: str | os.PathLike[str], **options: Any) -> bool:
+    """Build a matplotlib figure by `build()` and save it atomically at `path`; whether it was
+    drawn. A figure never decides whether data is saved: if matplotlib cannot draw it (values
+    its tickers or layout refuse), a `FigureWarning` says so and nothing is written; an
+    `OSError` (the folder cannot be written) is raised as for any other file."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # numpy's overflow inside matplotlib: said below if it fails
+            save_figure(build(), path, **options)
+    except OSError:
+        raise
+    except Exception as error:  # matplotlib's refusals have no common class
+        reason = " ".join(f"{type(error).__name__}: {error}".split())
+        warnings.warn(
+            f"{Path(path).name} was not drawn ({reason[:200]}); the data files are written", FigureWarning, stacklevel=2
+        )
+        return False
+    return True
 
 
 def finite_or_none(value: float | None) -> float | None:

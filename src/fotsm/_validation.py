@@ -5,7 +5,8 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import math
-from collections.abc import Iterable, Sequence
+import os
+from collections.abc import Iterable, Mapping, Sequence
 from numbers import Real
 from typing import Any, Self
 
@@ -42,6 +43,14 @@ def _describe(value: object) -> str:
     return format_array(value) if isinstance(value, np.ndarray) else repr(value)
 
 
+#: The highest order of a chain of integrators (and of a manifold), and the most entries of a
+#: per-state or per-input vector: bounds of counts that would otherwise allocate without limit.
+MAX_ORDER = 50
+MAX_ENTRIES = 10_000
+#: The most RK4 steps per sample.
+MAX_SUBSTEPS = 100_000
+
+
 def real_number(name: str, value: object) -> float:
     """`value` as a finite float, or an error that names `name`."""
     if type(value) is float and math.isfinite(value):  # the common case, without the ABC checks
@@ -70,13 +79,29 @@ def non_negative(name: str, value: object) -> float:
     return number
 
 
-def positive_int(name: str, value: object, minimum: int = 1) -> int:
-    """`value` as an int >= `minimum`."""
+def positive_int(name: str, value: object, minimum: int = 1, maximum: int | None = None) -> int:
+    """`value` as an int >= `minimum` (and <= `maximum`, for a count of things to allocate)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         raise ConfigurationError(f"{name} must be an integer >= {minimum}; got {_describe(value)}")
     if int(value) < minimum:
         raise ConfigurationError(f"{name} must be an integer >= {minimum}; got {int(value)}")
+    if maximum is not None and int(value) > maximum:
+        raise ConfigurationError(f"{name} must be an integer in {minimum}..{maximum:,}; got {int(value):,}")
     return int(value)
+
+
+def path_like(name: str, value: object) -> str | os.PathLike[str]:
+    """`value` if it names a file (text or a path), or an error naming `name`."""
+    if not isinstance(value, str | os.PathLike) or not str(value):
+        raise ConfigurationError(f"{name} must be a file path (text or a pathlib.Path); got {_describe(value)}")
+    return value
+
+
+def name_mapping(name: str, value: object) -> dict[str, Any]:
+    """`value` as a dict of names (text) to values, or an error naming `name`."""
+    if not isinstance(value, Mapping) or not all(isinstance(key, str) for key in value):
+        raise ConfigurationError(f"{name} must be a mapping of names to values, such as {{'m1': 1.0}}; got {_describe(value)}")
+    return dict(value)
 
 
 def vector(name: str, value: object, size: int | None = None) -> np.ndarray:

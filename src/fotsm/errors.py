@@ -73,3 +73,8 @@ class PerformanceWarning(FotsmWarning):
 class RepairWarning(FotsmWarning):
     """Results found damaged or incomplete on disk are recomputed, or what a stopped run left
     behind is cleaned up: what, and why."""
+
+
+class FigureWarning(FotsmWarning):
+    """A figure could not be drawn (matplotlib refused the data, such as states near 1e300):
+    the data files are written all the same."""

@@ -14,10 +14,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from fotsm.catalog.params import (
+    DERIVATIVE_PARAMS,
     LOOP_OPTION_PARAMS,
     MANIFOLD_PARAMS,
     MODEL_PARAMS,
     NETWORK_PARAMS,
+    derivative_option,
     joint_manifold,
     loop_options,
     manifold_from_params,
@@ -88,23 +90,25 @@ def _on_linear_manifold(kind: str, build: Builder) -> Builder:
 
 
 def _decentralised_model_free(plant: Any, Ts: float, **given: Any) -> SampledController:
-    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | {"reference", "k_eta", "gamma", "chi", "initial_u"}
+    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | DERIVATIVE_PARAMS | {"reference", "k_eta", "gamma", "chi", "initial_u"}
     params = take(given, allowed, {"reference", "k_eta", "gamma", "chi"}, "decentralised-model-free")
     order = order_per_joint(plant)
     reference = reference_from_spec(params.pop("reference"), plant.n_inputs)
     manifold = joint_manifold(params, order)
     network = network_from_params(params, order + 1)
-    return DecentralisedModelFreeController(reference, manifold, network, Ts=Ts, **params)
+    options = derivative_option(params)
+    return DecentralisedModelFreeController(reference, manifold, network, Ts=Ts, **options, **params)
 
 
 def _multi_joint_model_based(plant: Any, Ts: float, **given: Any) -> SampledController:
-    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | MODEL_PARAMS | {"reference", "k_eta", "gamma", "initial_u2"}
+    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | MODEL_PARAMS | DERIVATIVE_PARAMS | {"reference", "k_eta", "gamma", "initial_u2"}
     params = take(given, allowed, {"reference", "k_eta", "gamma"}, "multi-joint-model-based")
     model = nominal_model(plant, params)
     reference = reference_from_spec(params.pop("reference"), model.n_joints)
     manifold = joint_manifold(params, 2)
     network = network_from_params(params, 3)
-    return MultiJointModelBasedController(reference, model, manifold, network, Ts=Ts, **params)
+    options = derivative_option(params)
+    return MultiJointModelBasedController(reference, model, manifold, network, Ts=Ts, **options, **params)
 
 
 def _computed_torque(plant: Any, Ts: float, **given: Any) -> SampledController:

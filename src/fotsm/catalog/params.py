@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from fotsm._validation import positive, positive_int
 from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.baselines.known_model import surface_gains
-from fotsm.controllers.derivative import FilteredDifference, LevantDifferentiator
+from fotsm.controllers.derivative import LEVANT_GAINS, FilteredDifference, LevantDifferentiator
 from fotsm.errors import ConfigurationError
 from fotsm.manifold.hurwitz import beta_from_poles
 from fotsm.manifold.surface import FOTSMManifold
@@ -24,20 +25,11 @@ from fotsm.systems.chain import ModelledChain
 from fotsm.systems.manipulator import PlanarManipulator
 
 MANIFOLD_PARAMS = frozenset({"alpha", "alphas", "beta", "poles"})
-#: The paper's laws' real-loop options, as plain numbers and names (see `loop_options`).
-LOOP_OPTION_PARAMS = frozenset(
-    {
-        "regularization",
-        "derivative",
-        "derivative_time_constant",
-        "levant_lipschitz",
-        "levant_order",
-        "anti_windup",
-        "u_max",
-        "u_min",
-        "tracking_time",
-    }
-)
+#: The estimator of x_n' as plain numbers and names (see `derivative_option`), and the
+#: regularised power of the manifold: the options every FOTSM law takes, the joint laws too.
+DERIVATIVE_PARAMS = frozenset({"regularization", "derivative", "derivative_time_constant", "levant_lipschitz", "levant_order"})
+#: The paper's laws' real-loop options (see `loop_options`): those, and the anti-windup.
+LOOP_OPTION_PARAMS = DERIVATIVE_PARAMS | {"anti_windup", "u_max", "u_min", "tracking_time"}
 DERIVATIVE_KINDS = ("backward", "filtered", "levant")
 NETWORK_PARAMS = frozenset({"n_nodes", "node_range", "width"})
 MODEL_PARAMS = frozenset({"model", "model_scale"})
@@ -79,10 +71,25 @@ def manifold_from_params(params: dict[str, Any], order: int, what: str | None = 
 
 def loop_options(params: dict[str, Any]) -> dict[str, Any]:
     """The estimator of x_n' and the anti-windup of the paper's laws from plain parameters:
+    `derivative_option`, and `anti_windup` = "clamping" or "back-calculation" (with `u_max`,
+    optional `u_min`, and `tracking_time`)."""
+    options = derivative_option(params)
+    limits = {name: params.pop(name) for name in ("u_max", "u_min", "tracking_time") if name in params}
+    scheme = params.pop("anti_windup", None)
+    if scheme is None and limits:
+        raise ConfigurationError(f"{', '.join(limits)} need anti_windup = 'clamping' or 'back-calculation'")
+    if scheme is not None:
+        if "u_max" not in limits:
+            raise ConfigurationError(f"anti_windup = {scheme!r} needs u_max (the actuator's limit)")
+        options["anti_windup"] = AntiWindup(method=scheme, **limits)
+    return options
+
+
+def derivative_option(params: dict[str, Any]) -> dict[str, Any]:
+    """{"derivative": the estimator of x_n'} from plain parameters (empty for the default):
     `derivative` = "backward" (default), "filtered" (with `derivative_time_constant`) or
-    "levant" (with `levant_lipschitz` and `levant_order`, 2 by default); `anti_windup` =
-    "clamping" or "back-calculation" (with `u_max`, optional `u_min`, and `tracking_time`)."""
-    options: dict[str, Any] = {}
+    "levant" (with `levant_lipschitz` and `levant_order`, 2 by default); errors name these
+    fields, as a file gives them."""
     kind = params.pop("derivative", "backward")
     if kind not in DERIVATIVE_KINDS:
         raise ConfigurationError(f"derivative must be one of {', '.join(map(repr, DERIVATIVE_KINDS))}; got {kind!r}")
@@ -99,18 +106,18 @@ def loop_options(params: dict[str, Any]) -> dict[str, Any]:
     if missing:
         raise ConfigurationError(f"derivative = {kind!r} needs {', '.join(missing)}")
     if kind == "filtered":
-        options["derivative"] = FilteredDifference(constant)
-    elif kind == "levant":
-        options["derivative"] = LevantDifferentiator(lipschitz, 2 if order is None else order)
-    limits = {name: params.pop(name) for name in ("u_max", "u_min", "tracking_time") if name in params}
-    scheme = params.pop("anti_windup", None)
-    if scheme is None and limits:
-        raise ConfigurationError(f"{', '.join(limits)} need anti_windup = 'clamping' or 'back-calculation'")
-    if scheme is not None:
-        if "u_max" not in limits:
-            raise ConfigurationError(f"anti_windup = {scheme!r} needs u_max (the actuator's limit)")
-        options["anti_windup"] = AntiWindup(method=scheme, **limits)
-    return options
+        return {"derivative": FilteredDifference(positive("derivative_time_constant", constant))}
+    if kind == "levant":
+        highest = len(LEVANT_GAINS) - 1
+        levels = 2 if order is None else positive_int("levant_order", order)
+        if levels > highest:
+            raise ConfigurationError(
+                f"levant_order must be at most {highest} (the orders with Levant's gains); got {levels}: a higher order "
+                "needs its own gains, which an experiment file cannot give (fotsm.LevantDifferentiator(lipschitz, order, "
+                "gains=[...]) in Python)"
+            )
+        return {"derivative": LevantDifferentiator(positive("levant_lipschitz", lipschitz), levels)}
+    return {}
 
 
 def network_from_params(params: dict[str, Any], dim: int) -> RBFNetwork:

@@ -16,6 +16,7 @@ from fotsm.export import export_c, load_source
 from fotsm.export.precision import PRECISIONS
 from fotsm.export.toolchains import ToolchainMissing, build_cortex_m4
 from fotsm.export.verify import verify_export
+from fotsm.simulation.memory import check_result_fits
 
 
 @app.command("export-c")
@@ -61,6 +62,8 @@ def export_c_command(
         if experiment is None:
             raise ConfigurationError(f"--experiment must be an experiment file (.toml); got {plant_from!r}")
         experiment = experiment.replace(controller=controller)
+    if verify and experiment is not None:
+        check_result_fits(experiment)  # the runs --verify makes: refused before any file is written
     written = export_c(controller, name, out or Path("results/c") / name, precision, frozen)
     report: dict[str, object] = {
         "folder": str(written.folder),
@@ -103,4 +106,7 @@ def _show_verification(report: dict[str, object]) -> None:
     sizes = report["cortex_m4"]
     shown = f"text {sizes['text']} B, data {sizes['data']} B, bss {sizes['bss']} B" if isinstance(sizes, dict) else sizes
     show(f"Cortex-M4F build: {shown}")
-    show("verification passed" if verification["passed"] else "verification FAILED")
+    if verification["checked_nothing"]:
+        show("verification FAILED: it checked nothing, the law refused every sample on both sides (see non_ok_samples)")
+    else:
+        show("verification passed" if verification["passed"] else "verification FAILED")

@@ -19,7 +19,7 @@ from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from fotsm._validation import format_array, positive, vector
+from fotsm._validation import format_array, positive, real_number, vector
 from fotsm.errors import (
     ConfigurationError,
     FotsmError,
@@ -147,13 +147,16 @@ class SampledController:
         (overwritten at the next call: copy it to keep it). Allocates nothing when x is a
         float64 array and the controller is compiled.
         """
-        measured = np.ascontiguousarray(x, dtype=np.float64)
+        try:
+            measured = np.ascontiguousarray(x, dtype=np.float64)
+        except (TypeError, ValueError):
+            measured = vector("x", x, self.n_states)  # raises, naming x
         if measured.shape != self._shape:
             raise ConfigurationError(
                 f"x must have shape {self._shape} (the plant's {self.n_states} states); got shape {measured.shape}"
             )
         parts = self._parts
-        time = float(t)
+        time = t if type(t) is float else real_number("t", t)
         if parts.prepare is None:
             z = measured
         else:

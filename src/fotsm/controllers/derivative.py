@@ -11,6 +11,7 @@ the estimate is `initial` (0 by default: the plant is taken to start at rest in 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,8 @@ FILTERED = 1
 LEVANT = 2
 #: Levant's gains lambda_0 .. lambda_5 of the recursive form, for orders up to 5 (Levant 2003).
 LEVANT_GAINS = (1.1, 1.5, 3.0, 5.0, 8.0, 12.0)
+#: The highest order of a differentiator (with gains given): its state has order + 1 entries.
+MAX_LEVANT_ORDER = 20
 #: The estimator's state slots: whether a sample has been seen, the previous x_n, the previous estimate.
 MEMORY = Layout("xn_seen", "xn_previous", "xn_dot_previous")
 M_SEEN, M_PREVIOUS, M_ESTIMATE = MEMORY.offsets("xn_seen", "xn_previous", "xn_dot_previous")
@@ -100,20 +103,22 @@ class LevantDifferentiator:
     initial: float = 0.0
 
     def __post_init__(self) -> None:
-        positive("derivative.lipschitz", self.lipschitz)
-        order = positive_int("derivative.order", self.order)
+        positive("lipschitz", self.lipschitz)
+        order = positive_int("order", self.order, maximum=MAX_LEVANT_ORDER)
         real_number("initial", self.initial)
         if self.gains is None:
             if order >= len(LEVANT_GAINS):
                 raise ConfigurationError(
-                    f"derivative.order = {order} has no default gains (Levant's go to order {len(LEVANT_GAINS) - 1}); "
+                    f"order = {order} has no default gains (Levant's go to order {len(LEVANT_GAINS) - 1}); "
                     f"give gains = [lambda_0, ..., lambda_{order}]"
                 )
             return
-        gains = tuple(positive(f"derivative.gains[{i}]", g) for i, g in enumerate(self.gains))
+        if isinstance(self.gains, str) or not isinstance(self.gains, Sequence | np.ndarray):
+            raise ConfigurationError(f"gains must be a sequence of order + 1 = {order + 1} numbers > 0; got {self.gains!r}")
+        gains = tuple(positive(f"gains[{i}]", g) for i, g in enumerate(self.gains))
         if len(gains) != order + 1:
             raise ConfigurationError(
-                f"derivative.gains must have order + 1 = {order + 1} entries (lambda_0..lambda_{order}); got {len(gains)}"
+                f"gains must have order + 1 = {order + 1} entries (lambda_0..lambda_{order}); got {len(gains)}"
             )
         object.__setattr__(self, "gains", gains)
 

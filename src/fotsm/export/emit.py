@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import keyword
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 from fotsm import _io
 from fotsm.controllers.base import SampledController
-from fotsm.errors import ConfigurationError
+from fotsm.errors import ConfigurationError, RepairWarning
 from fotsm.export.laws import law_code
 from fotsm.export.precision import precision_named
 from fotsm.export.program import CFiles, assemble
@@ -19,7 +20,7 @@ from fotsm.files.experiment_file import load_experiment
 from fotsm.simulation.experiment import Experiment
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
-#: C99's keywords and the names of <math.h>, <stdint.h>, <stddef.h> a prefix could clash with.
+#: C99's keywords (C is case-sensitive: `Int` is a valid name).
 C_RESERVED = {
     "auto",
     "break",
@@ -55,7 +56,37 @@ C_RESERVED = {
     "void",
     "volatile",
     "while",
+    "_Bool",
+    "_Complex",
+    "_Imaginary",
+}
+#: The C99 standard headers: a NAME.h of one of these names (in any case, for file systems
+#: that ignore it) would shadow the system's header for code compiled with the folder on its path.
+C_HEADERS = {
+    "assert",
+    "complex",
+    "ctype",
+    "errno",
+    "fenv",
+    "float",
+    "inttypes",
+    "iso646",
+    "limits",
+    "locale",
     "math",
+    "setjmp",
+    "signal",
+    "stdarg",
+    "stdbool",
+    "stddef",
+    "stdint",
+    "stdio",
+    "stdlib",
+    "string",
+    "tgmath",
+    "time",
+    "wchar",
+    "wctype",
 }
 #: The significant length of an external identifier that C99 guarantees, less the longest suffix.
 MAX_NAME = 31 - len("_reset")
@@ -73,17 +104,17 @@ class CExport:
 
 
 def check_name(name: str) -> str:
-    """`name` if it can prefix the exported C names: a C identifier, not a keyword."""
-    if (
-        not isinstance(name, str)
-        or not IDENTIFIER.fullmatch(name)
-        or name.lower() in C_RESERVED
-        or keyword.iskeyword(name)
-        or len(name) > MAX_NAME
-    ):
+    """`name` if it can prefix the exported C names and name their files: a C identifier, not a
+    C keyword (nor a Python one), and not the name of a standard C header (NAME.h would shadow it)."""
+    if not isinstance(name, str) or not IDENTIFIER.fullmatch(name) or len(name) > MAX_NAME:
         raise ConfigurationError(
-            f"name must be a C identifier (a letter, then letters, digits or _; at most {MAX_NAME} characters; "
-            f"not a C keyword); got {name!r}"
+            f"name must be a C identifier (a letter, then letters, digits or _; at most {MAX_NAME} characters); got {name!r}"
+        )
+    if name in C_RESERVED or keyword.iskeyword(name):
+        raise ConfigurationError(f"name must not be a C or Python keyword; got {name!r}")
+    if name.lower() in C_HEADERS:
+        raise ConfigurationError(
+            f"name must not be a standard C header's name: {name}.h would shadow <{name.lower()}.h>; got {name!r}"
         )
     return name
 
@@ -107,10 +138,12 @@ def export_c(
     """Write NAME.h, NAME.c and README.md of `controller` into `folder` (created if need be)."""
     files = c_files(controller, name, precision, frozen)
     target = _io.check_writable_folder(folder, "the output folder")
-    paths = (target / f"{name}.h", target / f"{name}.c", target / "README.md")
-    for path, text in zip(paths, (files.header, files.source, readme(files, frozen)), strict=True):
-        _io.write_text(path, text)
-    return CExport(target, *paths, files)
+    texts = {f"{name}.h": files.header, f"{name}.c": files.source, "README.md": readme(files, frozen)}
+    (header, source, notes), removed = _io.write_files(target, texts)  # one unit: never a new header beside an old source
+    if removed:
+        names = ", ".join(path.name for path in removed)
+        warnings.warn(f"removed what a stopped export left in {target}: {names}", RepairWarning, stacklevel=2)
+    return CExport(target, header, source, notes, files)
 
 
 def load_source(path: str | Path) -> tuple[SampledController, Experiment | None]:

@@ -102,6 +102,7 @@ class Agreement:
     sign_flips: int
     status_mismatches: int
     failed_samples: int
+    compared: int = 0
 
     @property
     def identical(self) -> bool:
@@ -117,6 +118,7 @@ class Agreement:
             "sign_flips": self.sign_flips,
             "status_mismatches": self.status_mismatches,
             "non_ok_samples": self.failed_samples,
+            "compared": self.compared,
         }
 
 
@@ -131,7 +133,7 @@ def compare(
     """Feed both the same samples, from `state` (the controller's own by default); count
     the samples where u and the whole state are bit-identical."""
     state = controller.state if state is None else state.copy()
-    total = identical = flips = mismatches = failed = 0
+    total = identical = flips = mismatches = failed = compared = 0
     worst = 0.0
     s_slots = [i for i, name in enumerate(controller.log_names) if name.startswith("s")]
     for t, x in samples:
@@ -147,13 +149,14 @@ def compare(
             mismatches += 1
             continue
         state = sample.state
+        compared += 1
         ours, theirs = c.u, sample.u
         if np.array_equal(ours, theirs) and np.array_equal(c.flat_state(), state):
             identical += 1
         scale = np.maximum(np.abs(theirs), np.finfo(np.float64).tiny)
         worst = max(worst, float(np.max(np.abs(ours - theirs) / scale)))
         flips += int(np.any(np.sign(c.log[s_slots]) != np.sign(sample.log[s_slots])))
-    return Agreement(c.files.precision.name, total, identical, worst, flips, mismatches, failed)
+    return Agreement(c.files.precision.name, total, identical, worst, flips, mismatches, failed, compared)
 
 
 def frozen_twin(controller: SampledController) -> SampledController:
@@ -275,12 +278,18 @@ class Verification:
     loop: LoopOutcome | None
 
     @property
+    def checked_nothing(self) -> bool:
+        """Whether no sample was good on both sides (the law refused every one, e.g. b = 0):
+        then nothing was compared, and the verification cannot pass."""
+        return all(a.compared == 0 for a in (self.trajectory, self.excursions) if a is not None)
+
+    @property
     def passed(self) -> bool:
         """Double precision: every good sample bit-identical or within `RELATIVE_TOLERANCE`,
         no flipped sign of s, every status the same. Single precision: the statuses agree and
-        the closed loop ran to the end."""
+        the closed loop ran to the end. Never when nothing was compared (`checked_nothing`)."""
         agreements = [a for a in (self.trajectory, self.excursions) if a is not None]
-        if any(a.status_mismatches for a in agreements):
+        if self.checked_nothing or any(a.status_mismatches for a in agreements):
             return False
         if agreements[0].precision == "double":
             return all(a.max_relative <= RELATIVE_TOLERANCE and a.sign_flips == 0 for a in agreements)
@@ -289,6 +298,7 @@ class Verification:
     def as_dict(self) -> dict[str, Any]:
         return {
             "passed": self.passed,
+            "checked_nothing": self.checked_nothing,
             "trajectory": None if self.trajectory is None else self.trajectory.as_dict(),
             "excursions": self.excursions.as_dict(),
             "closed_loop": None if self.loop is None else self.loop.as_dict(),

@@ -46,6 +46,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from fotsm import _io
+from fotsm._validation import path_like
 from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.base import SampledController
 from fotsm.controllers.derivative import BackwardDifference, FilteredDifference, LevantDifferentiator
@@ -72,6 +73,7 @@ def save_controller(controller: SampledController, path: str | os.PathLike[str])
     """Write `controller` (its parameters and its current state) to `path`, atomically."""
     if not isinstance(controller, SampledController):
         raise ControllerFileError(f"only a fotsm SampledController can be saved; got {controller!r}")
+    path_like("path", path)
     config = _encoded_config(controller)
     parts = controller.law_parts()
     body = {
@@ -102,6 +104,8 @@ def load_controller(
     A file that holds no `expected` (a subclass of it) is refused; model functions are given by
     name (`f=..., b=...`) where the file records one that it cannot hold.
     """
+    if not (isinstance(expected, type) and issubclass(expected, SampledController)):
+        raise ControllerFileError(f"expected must be a SampledController class; got {expected!r}")
     document = read_controller_file(path)
     kind = _controller_class(document["class"], path)
     if not issubclass(kind, expected):
@@ -130,7 +134,7 @@ def load_controller_state(controller: SampledController, path: str | os.PathLike
 def read_controller_file(path: str | os.PathLike[str]) -> dict[str, Any]:
     """The checked contents of a controller file (format, version, checksum, fields)."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        text = Path(path_like("path", path)).read_text(encoding="utf-8")
     except OSError as error:
         raise ControllerFileError(f"cannot read the controller file {path}: {error.strerror}") from None
     try:

@@ -17,6 +17,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from fotsm._validation import path_like
 from fotsm.catalog.controllers import build_controller
 from fotsm.catalog.plants import builtin_plant
 from fotsm.controllers.base import SampledController
@@ -79,7 +80,7 @@ def parse_config(text: str) -> ExperimentConfig:
 
 def read_experiment_file(path: str | Path) -> ExperimentFile:
     """Read and validate the experiment file at `path`."""
-    source = Path(path)
+    source = Path(path_like("path", path))
     if source.suffix != ".toml":
         raise ConfigurationError(f"an experiment file must be a .toml file; got {str(path)!r}")
     try:

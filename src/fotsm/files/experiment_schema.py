@@ -52,7 +52,10 @@ from pydantic import (
 )
 from pydantic_core import ErrorDetails
 
-MAX_ORDER = 50
+from fotsm._validation import MAX_ORDER
+from fotsm.errors import ConfigurationError
+from fotsm.simulation.experiment import sample_count
+
 #: The most trajectories a sweep runs, its grid points included (and a tune's validation sweep).
 MAX_TRAJECTORIES = 100_000_000
 DISTRIBUTIONS = ("uniform", "normal", "grid")
@@ -147,6 +150,14 @@ class SimulationTable(Table):
     t0: float = 0.0
     substeps: int = Field(1, ge=1, le=1000)
     divergence_bound: float = Field(1e6, gt=0)
+
+    @model_validator(mode="after")
+    def _countable(self) -> SimulationTable:
+        try:
+            sample_count(self.T, self.Ts, self.t0)
+        except ConfigurationError as error:
+            raise ValueError(str(error)) from None
+        return self
 
 
 class MetricsTable(Table):

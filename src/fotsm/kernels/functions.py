@@ -75,6 +75,8 @@ def _make_scalar_function(name: str, value: ScalarLike) -> ScalarFunction:
         if not math.isfinite(constant):
             raise ConfigurationError(f"{name} must be finite; got {constant}")
         return ScalarFunction(name, value, _constant_kernel(constant), True)
+    if isinstance(value, ScalarFunction):  # a plant's own part (`plant.f`), given as a model
+        return ScalarFunction(name, value.source, value.call, value.compiled)
     if not callable(value):
         raise ConfigurationError(f"{name} must be a number or a function of (t, x); got {value!r}")
     if not _takes_state_first(name, value):

@@ -164,8 +164,8 @@ def try_compile(function: Callable[..., Any], signature: Any, what: str, *, glue
     keep the defaults, and may allocate.
     """
     options = {"error_model": "numpy", "inline": "always", **NRT_OPTIONS} if glue else {"error_model": "numpy"}
-    dispatcher = function if is_jitted(function) else njit(**options)(function)
     try:
+        dispatcher = function if is_jitted(function) else njit(**options)(function)
         dispatcher.compile(signature)
     except Exception as error:  # numba raises many kinds; any of them means "not compilable"
         warnings.warn(

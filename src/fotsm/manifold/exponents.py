@@ -15,7 +15,7 @@ from __future__ import annotations
 from fractions import Fraction
 from numbers import Rational, Real
 
-from fotsm._validation import positive_int
+from fotsm._validation import MAX_ORDER, positive_int
 from fotsm.errors import ConfigurationError
 
 AlphaLike = Fraction | int | float | str
@@ -53,7 +53,7 @@ def exponents(order: int, alpha: AlphaLike) -> tuple[Fraction, ...]:
 
     Raises `ConfigurationError` unless `order >= 1` and `alpha` lies in (0, 1].
     """
-    n = positive_int("order", order)
+    n = positive_int("order", order, maximum=MAX_ORDER)
     a = exponent_in_unit_interval("alpha", alpha)
     alphas = [Fraction(0)] * (n + 2)  # alphas[i] is alpha_i; index 0 is unused
     alphas[n] = a

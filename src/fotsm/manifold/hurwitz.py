@@ -66,7 +66,10 @@ def beta_from_poles(poles: Sequence[complex] | np.ndarray) -> np.ndarray:
     Complex poles must come in conjugate pairs and every pole needs a negative real part:
     `beta_from_poles([-2, -5])` gives `[10, 7]`, the paper's second-order gains.
     """
-    roots = np.atleast_1d(np.asarray(poles, dtype=np.complex128))
+    try:
+        roots = np.atleast_1d(np.asarray(poles, dtype=np.complex128))
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"poles must be a non-empty sequence of finite numbers; got {poles!r}") from None
     if roots.ndim != 1 or roots.size == 0 or not np.all(np.isfinite(roots)):
         raise ConfigurationError(f"poles must be a non-empty sequence of finite numbers; got {poles!r}")
     if np.any(roots.real >= 0):

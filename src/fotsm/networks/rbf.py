@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fotsm._validation import positive, positive_int, vector
+from fotsm._validation import MAX_ENTRIES, positive, positive_int, vector
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.flavour import fast_version_of
 from fotsm.kernels.jit import kernel
@@ -162,9 +162,12 @@ class RBFNetwork:
 
         `ranges` is one (lo, hi) pair for every input, or a single pair for all of them.
         """
-        d = positive_int("dim", dim)
-        nodes = positive_int("n_nodes", n_nodes)
-        bounds = np.array(ranges, dtype=np.float64)
+        d = positive_int("dim", dim, maximum=MAX_ENTRIES)
+        nodes = positive_int("n_nodes", n_nodes, maximum=MAX_ENTRIES)
+        try:
+            bounds = np.array(ranges, dtype=np.float64)
+        except (TypeError, ValueError):
+            bounds = np.empty(0)  # refused below, naming ranges
         if bounds.shape == (2,):
             bounds = np.tile(bounds, (d, 1))
         if bounds.shape != (d, 2) or not np.all(np.isfinite(bounds)) or np.any(bounds[:, 1] <= bounds[:, 0]):

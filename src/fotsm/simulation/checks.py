@@ -10,13 +10,16 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import format_array, require_members, vector
+from fotsm._validation import format_array, positive_int, real_number, require_members, vector
 from fotsm.controllers.base import ControllerLike
 from fotsm.errors import ConfigurationError, FotsmError
 from fotsm.simulation.engine import simulate
 from fotsm.simulation.experiment import Experiment
 from fotsm.systems.base import PlantLike
 from fotsm.systems.chain import ChainSystem
+
+#: The most samples `check_controller` runs.
+MAX_CHECK_STEPS = 1_000_000
 
 
 def _problem(what: str, detail: str) -> ConfigurationError:
@@ -32,6 +35,7 @@ def check_plant(plant: Any, x: Any = None, u: Any = None, t: float = 0.0) -> Non
         raise _problem(name, "params must be a C-contiguous float64 array")
     state = np.zeros(plant.n_states) if x is None else vector("x", x, plant.n_states)
     inputs = np.zeros(plant.n_inputs) if u is None else vector("u", np.atleast_1d(u), plant.n_inputs)
+    t = real_number("t", t)
     plant.check(t, state)
     dx = np.full(plant.n_states, np.nan)
     plant.rhs(float(t), state, inputs, plant.params, dx)
@@ -63,6 +67,7 @@ def check_controller(controller: Any, x: Any = None, t: float = 0.0, n_steps: in
             f"input, or none for a law without a sliding variable); got {parts.log_names}",
         )
     state = np.ones(controller.n_states) if x is None else vector("x", x, controller.n_states)
+    t, n_steps = real_number("t", t), positive_int("n_steps", n_steps, maximum=MAX_CHECK_STEPS)
     given = state.copy()
 
     def run() -> list[np.ndarray]:

@@ -19,7 +19,7 @@ import time
 import numpy as np
 from numba import types
 
-from fotsm._validation import format_array, one_of, positive, positive_int
+from fotsm._validation import MAX_SUBSTEPS, format_array, one_of, positive, positive_int
 from fotsm.errors import ConfigurationError, DivergenceError, FotsmError, NonFiniteError
 from fotsm.kernels.jit import (
     ADVANCE_TYPE,
@@ -337,7 +337,7 @@ def simulate(
     if T is not None:
         run = run.replace(T=positive("T", T))
     if substeps is not None:
-        run = run.replace(substeps=positive_int("substeps", substeps))
+        run = run.replace(substeps=positive_int("substeps", substeps, maximum=MAX_SUBSTEPS))
     prepared = PreparedRun(run, engine, divergence_bound)
     run.plant.check(run.t0, run.x0)
     started = time.perf_counter()

@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import format_array, non_negative, positive, positive_int, real_number
+from fotsm._validation import MAX_ENTRIES, format_array, non_negative, positive, positive_int, real_number
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 
@@ -482,7 +482,7 @@ class Sensor:
     def __init__(self, model: SensorModel, n_states: int, trajectory: int | None = None) -> None:
         if not isinstance(model, SensorModel):
             raise ConfigurationError(f"model must be a SensorModel; got {model!r}")
-        n_states = positive_int("n_states", n_states)
+        n_states = positive_int("n_states", n_states, maximum=MAX_ENTRIES)
         self.model = model
         self.params = model.packed(n_states)
         self.trajectory = model.stream if trajectory is None else positive_int("trajectory", trajectory, minimum=0)
@@ -510,7 +510,7 @@ class Actuator:
     def __init__(self, model: ActuatorModel, n_inputs: int, Ts: float) -> None:
         if not isinstance(model, ActuatorModel):
             raise ConfigurationError(f"model must be an ActuatorModel; got {model!r}")
-        n_inputs = positive_int("n_inputs", n_inputs)
+        n_inputs = positive_int("n_inputs", n_inputs, maximum=MAX_ENTRIES)
         self.model = model
         self.params = model.packed(n_inputs, positive("Ts", Ts))
         self.state = np.zeros(ACTUATOR_STATE_BLOCKS * n_inputs)

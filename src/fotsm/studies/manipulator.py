@@ -92,7 +92,7 @@ class PayloadChange:
 
 
 def _controller_name(name: str) -> str:
-    if name not in CONTROLLERS:
+    if not isinstance(name, str) or name not in CONTROLLERS:
         raise ConfigurationError(f"controller must be one of {', '.join(CONTROLLERS)}; got {name!r}")
     return name
 
@@ -126,6 +126,8 @@ def manipulator_experiment(
     every mass, inertia and friction coefficient times `model_scale` (0.7: 30% too light)."""
     name = _controller_name(controller)
     arm = feng_two_link_arm()
+    if payload_change is not None and not isinstance(payload_change, PayloadChange):
+        raise ConfigurationError(f"payload_change must be a PayloadChange(mass, at) or None; got {payload_change!r}")
     plant = arm if payload_change is None else arm.with_payload_change(payload_change.mass, payload_change.at)
     params = dict(CONTROLLERS[name], reference="feng-2002")
     scale = positive("model_scale", model_scale)
@@ -214,8 +216,8 @@ def run_one(
     reference = tracking_reference(experiment.controller)
     assert reference is not None, "every controller of the study tracks the reference"
     scale_note = f", nominal model x {model_scale:g}" if controller in WITH_MODEL and model_scale != 1.0 else ""
-    _io.save_figure(
-        tracking_figure(result, reference, f"{controller} on the two-link arm{scale_note}", payload_change),
+    _io.draw_figure(
+        lambda: tracking_figure(result, reference, f"{controller} on the two-link arm{scale_note}", payload_change),
         out_dir / figure_name(controller),
         dpi=100,
     )

@@ -131,13 +131,13 @@ def write_figures(result: SimulationResult, outcome: CaseOutcome, out_dir: Path)
     """The case's state and control figures (the paper's figure numbers in the names)."""
     state_number, control_number = outcome.claim.figures
     label = f"Case {outcome.case} ({outcome.controller})"
-    _io.save_figure(
-        states_figure(result, f"{label}: states (paper Fig. {state_number})", TOLERANCES),
+    _io.draw_figure(
+        lambda: states_figure(result, f"{label}: states (paper Fig. {state_number})", TOLERANCES),
         out_dir / outcome.figures[0],
         dpi=120,
     )
-    _io.save_figure(
-        control_figure(result, f"{label}: control (paper Fig. {control_number})", outcome.claim.figure_u_axis),
+    _io.draw_figure(
+        lambda: control_figure(result, f"{label}: control (paper Fig. {control_number})", outcome.claim.figure_u_axis),
         out_dir / outcome.figures[1],
         dpi=120,
     )

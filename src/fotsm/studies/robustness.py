@@ -31,6 +31,7 @@ the grid).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from collections.abc import Callable, Sequence
@@ -563,13 +564,11 @@ def write_robustness(study: Robustness, out_dir: str | Path) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     stem = f"robustness_{study.stem}"
     written = []
-    figures = [("noise", noise_figure(study)), ("ts", ts_figure(study))]
-    if study.variants:
-        figures.append(("estimators", variants_figure(study)))
-    for suffix, figure in figures:
+    figures = [("noise", noise_figure), ("ts", ts_figure)] + ([("estimators", variants_figure)] if study.variants else [])
+    for suffix, build in figures:
         path = folder / f"{stem}_{suffix}.png"
-        _io.save_figure(figure, path, dpi=110)
-        written.append(path)
+        if _io.draw_figure(functools.partial(build, study), path, dpi=110):
+            written.append(path)
     report, data = folder / f"{stem}.md", folder / f"{stem}.json"
     _io.write_text(report, render_report(study))
     _io.write_text(data, json.dumps(study.as_json(), indent=1) + "\n")

@@ -113,9 +113,9 @@ def run_experiment_file(path: str | Path, out_dir: str | Path | None = None) -> 
     run = FileRun(loaded.name, loaded.path, folder, result, summarize(measured, tolerances), stopped, joints)
     label = f"{run.name}" + (" (stopped early)" if stopped else "")
     title = f"{label}: angle errors q_i - q_d,i" if run.tracking else f"{label}: states"
-    _io.save_figure(states_figure(measured, title, config.metrics.tolerances), folder / STATES_FIGURE, dpi=120)
-    _io.save_figure(control_figure(result, f"{label}: control"), folder / CONTROL_FIGURE, dpi=120)
-    write_trajectory(result, folder / TRAJECTORY_FILE)
+    write_trajectory(result, folder / TRAJECTORY_FILE)  # the data first: figures never decide whether it is saved
     _io.write_text(folder / METRICS_FILE, json.dumps(run.as_json(), indent=2) + "\n")
     _io.text_file_copy(loaded.path, folder / SOURCE_FILE)
+    _io.draw_figure(lambda: states_figure(measured, title, config.metrics.tolerances), folder / STATES_FIGURE, dpi=120)
+    _io.draw_figure(lambda: control_figure(result, f"{label}: control"), folder / CONTROL_FIGURE, dpi=120)
     return run

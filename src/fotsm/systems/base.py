@@ -15,7 +15,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numba import njit
 
-from fotsm._validation import format_array, positive, positive_int, vector
+from fotsm._validation import MAX_SUBSTEPS, format_array, name_mapping, positive, positive_int, real_number, vector
 from fotsm.errors import ConfigurationError, NonFiniteError
 from fotsm.kernels.jit import ADVANCE_SIGNATURE, JIT_OPTIONS, SHARED_ADVANCE_SIGNATURE, interpreted, is_compiled, try_compile
 from fotsm.kernels.rk4 import rk4_sample
@@ -123,9 +123,10 @@ def check_parameters(plant: object, values: Mapping[str, float]) -> None:
 
 
 def require_parameters(plant: object, values: Mapping[str, float], where: str) -> None:
-    """Refuse a name among `values` that `plant` does not have (see `parameter_entries`)."""
-    for name in values:
+    """Refuse `values` unless a mapping of names `plant` has (see `parameter_entries`) to numbers."""
+    for name, value in name_mapping("values", values).items():
         parameter_entries(plant, name, where)
+        real_number(name, value)
 
 
 class Plant:
@@ -199,7 +200,7 @@ class Plant:
         state = vector("x", x, self.n_states)
         inputs = vector("u", np.atleast_1d(u), self.n_inputs)
         dx = np.empty(self.n_states)
-        self.rhs(float(t), state, inputs, self.params, dx)
+        self.rhs(real_number("t", t), state, inputs, self.params, dx)
         return dx
 
     def integrate(self, t: float, x: Any, u: Any, Ts: float, substeps: int = 1) -> np.ndarray:
@@ -207,14 +208,18 @@ class Plant:
 
         Returns a new array; x is not modified. Cheap enough for a Python loop (about 1 us).
         """
-        state = np.array(x, dtype=np.float64)
-        inputs = np.array(u, dtype=np.float64, ndmin=1)
+        try:
+            state = np.array(x, dtype=np.float64)
+            inputs = np.array(u, dtype=np.float64, ndmin=1)
+        except (TypeError, ValueError):
+            state, inputs = np.empty(0), np.empty(0)  # checked below, naming the argument
         if state.shape != (self.n_states,) or inputs.shape != (self.n_inputs,):
             state, inputs = vector("x", x, self.n_states).copy(), vector("u", np.atleast_1d(u), self.n_inputs)
-        if not (Ts > 0 and substeps >= 1):
-            positive("Ts", Ts)
-            positive_int("substeps", substeps)
-        self.advance(float(t), state, inputs, self.params, float(Ts), int(substeps), self._stages)
+        if not (type(Ts) is float and Ts > 0 and type(substeps) is int and 1 <= substeps <= MAX_SUBSTEPS):
+            Ts = positive("Ts", Ts)
+            substeps = positive_int("substeps", substeps, maximum=MAX_SUBSTEPS)
+        time = t if type(t) is float else real_number("t", t)
+        self.advance(time, state, inputs, self.params, float(Ts), int(substeps), self._stages)
         if not math.isfinite(state.sum()):
             raise NonFiniteError(
                 f"the state became non-finite over [{t:g}, {t + Ts:g}] s from x = {format_array(x)}, u = {format_array(u)}",

@@ -15,7 +15,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from fotsm._validation import positive_int
+from fotsm._validation import MAX_ORDER, positive_int
 from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
 from fotsm.kernels.jit import F8, RHS_SIGNATURE, SHARED_ADVANCE_SIGNATURE, VECTOR, is_compiled, try_compile
 from fotsm.kernels.rk4 import advance_rows_sharing, tabulated_value
@@ -102,7 +102,7 @@ class ChainSystem(Plant):
         *,
         name: str = "chain of integrators",
     ) -> None:
-        self.order = positive_int("order", order)
+        self.order = positive_int("order", order, maximum=MAX_ORDER)
         self.f = scalar_function("f", f)
         self.d = scalar_function("d", d)
         self.b = scalar_function("b", b)

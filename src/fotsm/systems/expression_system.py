@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import format_array, positive_int, real_number
+from fotsm._validation import MAX_ORDER, format_array, name_mapping, positive_int, real_number
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import scalar_function
 from fotsm.systems.base import Plant, require_parameters
@@ -45,8 +45,8 @@ class ExpressionSystem(Plant):
         name: str | None = None,
         field: str = "system",
     ) -> None:
-        n = positive_int(f"{field}.order", order)
-        given = dict(parameters or {})
+        n = positive_int(f"{field}.order", order, maximum=MAX_ORDER)
+        given = name_mapping(f"{field}.parameters", parameters or {})
         names = tuple(check_parameter_name(f"{field}.parameters", key, n) for key in given)
         values = self._values(given, field)
         sources = {"f": f, "d": d, "b": b}

@@ -28,6 +28,7 @@ from fotsm._validation import (
     Replaceable,
     check_changes,
     format_array,
+    name_mapping,
     non_negative,
     positive,
     positive_int,
@@ -142,6 +143,15 @@ def link_parameter_columns(header: Mapping[str, float]) -> dict[str, tuple[int, 
     return columns
 
 
+def _named(named_parameters: object) -> dict[str, tuple[str, ...]]:
+    """`named_parameters` as {name: (plain entry, ...)}."""
+    names = name_mapping("named_parameters", named_parameters)
+    for name, entries in names.items():
+        if isinstance(entries, str) or not isinstance(entries, Sequence) or not all(isinstance(e, str) for e in entries):
+            raise ConfigurationError(f"named_parameters[{name!r}] must be a sequence of plain entry names; got {entries!r}")
+    return {name: tuple(entries) for name, entries in names.items()}
+
+
 def _pack(
     links: Sequence[Link],
     gravity: float,
@@ -209,7 +219,7 @@ class PlanarManipulator(Plant):
         named_parameters: Mapping[str, Sequence[str]] | None = None,
         name: str = "planar manipulator",
     ) -> None:
-        chain = tuple(links)
+        chain = tuple(links) if isinstance(links, Sequence) else ()
         if not chain or not all(isinstance(link, Link) for link in chain):
             raise ConfigurationError(f"links must be a non-empty sequence of Link; got {links!r}")
         n = len(chain)
@@ -220,7 +230,7 @@ class PlanarManipulator(Plant):
         self.payload = payload_schedule(payload)
         self.disturbance = disturbance
         self.coulomb_velocity = non_negative("coulomb_velocity", coulomb_velocity)
-        self.named_parameters = None if named_parameters is None else {k: tuple(v) for k, v in named_parameters.items()}
+        self.named_parameters = None if named_parameters is None else _named(named_parameters)
         super().__init__(
             rhs=compiled_manipulator_rhs(),
             params=_pack(chain, self.gravity, self.coulomb_velocity, self.payload, disturbance),

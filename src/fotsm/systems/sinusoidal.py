@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import non_negative, positive_int
+from fotsm._validation import MAX_ORDER, non_negative, positive_int
 from fotsm.kernels.functions import ScalarLike, scalar_function
 from fotsm.kernels.jit import kernel
 from fotsm.systems.base import Plant, require_parameters
@@ -52,7 +52,7 @@ class SinusoidallyDisturbedChain(Plant):
         frequency: float = PAPER_FREQUENCY,
         name: str = "chain with a sinusoidal disturbance",
     ) -> None:
-        self.order = positive_int("order", order)
+        self.order = positive_int("order", order, maximum=MAX_ORDER)
         self.f = scalar_function("f", f)
         self.b = scalar_function("b", b)
         self.amplitude, self.frequency = disturbance_parameters(amplitude, frequency)

@@ -83,7 +83,7 @@ def set_cancelling_control(u, z, drift, v):  # type: ignore[no-untyped-def]
 def surface_gains(c: Sequence[float] | np.ndarray) -> np.ndarray:
     """`c = [c_1, ..., c_{n-1}]` of $s = x_n + \\sum_{i<n} c_i x_i$, checked: on s = 0 the state
     obeys $p^{n-1} + c_{n-1} p^{n-2} + \\dots + c_1$, which must be Hurwitz. Empty for n = 1."""
-    if len(c) == 0:
+    if isinstance(c, list | tuple | np.ndarray) and len(c) == 0:
         return np.zeros(0)
     gains = vector("c", c)
     if not is_hurwitz(gains):

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import positive, real_number, vector
+from fotsm._validation import non_negative, positive, real_number, vector
 from fotsm.controllers.anti_windup import AntiWindup, limit_integrator, packed_anti_windup
 from fotsm.controllers.base import LawParts, SampledController
 from fotsm.controllers.derivative import (
@@ -206,7 +206,7 @@ def adaptive_law_parts(
         Ts=period,
         gain=positive("k_eta", k_eta),
         adapt_rate=period / positive("gamma", gamma),
-        chi=chi,
+        chi=non_negative("chi", chi),
         filter=np.exp(-chi * period),
         **estimator_fields(derivative, period, levant=True),
         beta=manifold.beta,

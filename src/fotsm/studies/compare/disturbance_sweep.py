@@ -349,7 +349,7 @@ def write_sweep(sweep: DisturbanceSweep, out_dir: str | Path) -> list[Path]:
     """The sweep's figure and markdown report, atomically; their paths."""
     folder = Path(out_dir)
     figure_path = folder / f"{sweep.stem}.png"
-    _io.save_figure(sweep_figure(sweep), figure_path, dpi=110)
+    _io.draw_figure(lambda: sweep_figure(sweep), figure_path, dpi=110)
     report = folder / f"{sweep.stem}.md"
     _io.write_text(report, render_sweep_report(sweep, figure_path.name))
     return [figure_path, report]

@@ -4,6 +4,7 @@ overlay figures of `compare.figures` and the report, atomically).
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 from fotsm import _io
@@ -98,11 +99,12 @@ def write_comparison(comparison: Comparison, out_dir: str | Path) -> list[Path]:
     names = []
     runs = [(o.contender.label, o.result) for o in comparison.outcomes]
     title = f"Case {comparison.design.case} ({comparison.plant_description})"
-    for suffix, figure in overlay_figures(runs, title).items():
+    figures = overlay_figures(runs, title)
+    for suffix in figures:
         path = folder / f"{stem}_{suffix}.png"
-        _io.save_figure(figure, path, dpi=110)
-        paths.append(path)
-        names.append(path.name)
+        if _io.draw_figure(functools.partial(figures.__getitem__, suffix), path, dpi=110):
+            paths.append(path)
+            names.append(path.name)
     report = folder / f"{stem}.md"
     _io.write_text(report, render_report(comparison, names))
     return [*paths, report]

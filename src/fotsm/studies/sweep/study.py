@@ -110,6 +110,15 @@ def _probes(parameter: SweptParameter) -> list[tuple[str, Any]]:
     return list({repr(probe): probe for probe in probes}.values())
 
 
+def check_deadline(field: str, deadline: float, config: ExperimentConfig) -> None:
+    """Refuse a deadline after the run's end (t0 + T): no trajectory could meet it there."""
+    end = config.simulation.t0 + config.simulation.T
+    if deadline > end:
+        raise ConfigurationError(
+            f"{field} = {deadline:g} s is after the run ends at t0 + T = {end:g} s; give a deadline <= {end:g}"
+        )
+
+
 def _refusal(values: Mapping[str, Any], error: ConfigurationError) -> str:
     """Why a row's values are refused, in one line: the values, then the refusal."""
     shown = ", ".join(f"{name} = {value}" for name, value in values.items())
@@ -183,6 +192,8 @@ class Study:
         if config.sweep is None:
             raise ConfigurationError("the file has no [sweep] table: add one (trajectories, seed, distributions) to sweep it")
         self.config, self.spec = config, config.sweep
+        if self.spec.deadline is not None:
+            check_deadline("sweep.deadline", self.spec.deadline, config)
         self.experiment = build_experiment(config, name)
         self.plant = self.experiment.plant
         self.parameters = swept_parameters(config, self.plant)

@@ -145,8 +145,6 @@ def summarize_sweep(study: Study, store: ResultStore, name: str, csv: Path | Non
     gather(store.chunks, [counts, histogram, cells, worst_rows, invalid, *statistics.values()])
     within = f"within {spec.tolerance:g}" + (f" by {spec.deadline:g} s" if spec.deadline else "")
     title = f"{name}: {counts.converged} of {counts.total} converged {within}"
-    _io.save_figure(histogram_figure(histogram, spec.deadline, title), folder / HISTOGRAM, dpi=110)
-    _io.save_figure(success_figure(cells, title), folder / HEATMAP, dpi=110)
     worst = []
     for row in worst_rows.worst():
         trajectory = int(row["trajectory"])
@@ -183,4 +181,6 @@ def summarize_sweep(study: Study, store: ResultStore, name: str, csv: Path | Non
         "files": files,
     }
     _io.write_text(folder / SUMMARY, json.dumps(summary, indent=2) + "\n")
+    _io.draw_figure(lambda: histogram_figure(histogram, spec.deadline, title), folder / HISTOGRAM, dpi=110)
+    _io.draw_figure(lambda: success_figure(cells, title), folder / HEATMAP, dpi=110)
     return summary

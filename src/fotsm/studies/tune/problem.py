@@ -27,7 +27,7 @@ from fotsm.files.experiment_schema import ExperimentConfig, TuneTable
 from fotsm.kernels.status import Status
 from fotsm.manifold.hurwitz import closed_loop_poles
 from fotsm.simulation.batch import BAND, CHATTERING, ENERGY, MAX_U, STATUS, T_CONV
-from fotsm.studies.sweep.study import Study
+from fotsm.studies.sweep.study import Study, check_deadline
 from fotsm.studies.tune.scoring import Scenarios, Score, score
 from fotsm.studies.tune.space import SearchSpace
 
@@ -66,6 +66,7 @@ def _sweep_of(config: ExperimentConfig, tune: TuneTable) -> dict[str, Any]:
         raise ConfigurationError("a [tune] table needs a [sweep] table: its trajectories and distributions are the scenarios")
     sweep = config.sweep.model_dump(exclude_none=True)
     if tune.constraints.deadline is not None:
+        check_deadline("tune.constraints.deadline", tune.constraints.deadline, config)
         sweep["deadline"] = tune.constraints.deadline
     for name in tune.free:
         if name in config.sweep.controller or name in config.sweep.network:

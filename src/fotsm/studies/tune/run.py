@@ -260,10 +260,10 @@ def _write_figures(
     title = f"{prepared.file.name}: {len(trials)} trials"
     targets = _targets(prepared.problem)
     files = {"front": "front.png", "history": "history.png", "importances": "importances.png"}
-    _io.save_figure(front_figure(trials, choice.trial, start, title), prepared.folder / files["front"], dpi=110)
-    _io.save_figure(history_figure(trials, targets, title), prepared.folder / files["history"], dpi=110)
+    _io.draw_figure(lambda: front_figure(trials, choice.trial, start, title), prepared.folder / files["front"], dpi=110)
+    _io.draw_figure(lambda: history_figure(trials, targets, title), prepared.folder / files["history"], dpi=110)
     found = {label: importances(study, target) for label, target in targets.items()}
-    _io.save_figure(importance_figure(found, title), prepared.folder / files["importances"], dpi=110)
+    _io.draw_figure(lambda: importance_figure(found, title), prepared.folder / files["importances"], dpi=110)
     return files
 
 

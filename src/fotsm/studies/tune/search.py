@@ -42,6 +42,7 @@ import numpy as np
 import optuna
 from optuna.trial import FrozenTrial, TrialState
 
+from fotsm._io import process_alive
 from fotsm.errors import ConfigurationError, OutputError, RepairWarning
 from fotsm.files.experiment_schema import ExperimentConfig, TuneTable
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
@@ -146,16 +147,6 @@ def runner() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def stale_trials(study: optuna.Study, sole: bool) -> list[FrozenTrial]:
     """The RUNNING trials no run is scoring: all of them when this run is the study's `sole`
     user (its own storage, in a locked folder); on a shared storage, those whose runner was a
@@ -167,7 +158,7 @@ def stale_trials(study: optuna.Study, sole: bool) -> list[FrozenTrial]:
     found = []
     for trial in running:
         name, _, pid = str(trial.user_attrs.get(RUNNER, "")).rpartition(":")
-        if name == host and pid.isdecimal() and (int(pid) == os.getpid() or not _alive(int(pid))):
+        if name == host and pid.isdecimal() and (int(pid) == os.getpid() or not process_alive(int(pid))):
             found.append(trial)
     return found
 
@@ -268,10 +259,15 @@ def recording(study: optuna.Study) -> Iterator[None]:
 
 
 def storage_error(study: optuna.Study, error: BaseException) -> OutputError:
-    """A storage that failed during the trials, as one line naming it and the reason."""
-    storage = getattr(study._storage, "url", None) or type(study._storage).__name__
-    reason = str(getattr(error, "orig", None) or error).splitlines()[0]
-    return OutputError(f"cannot write the study storage {storage!r}: {reason}; the trials told so far are kept")
+    """A storage that failed during the trials, as one line naming it and the first cause
+    (the database's own words, such as "database or disk is full")."""
+    storage = study._storage
+    url = getattr(getattr(storage, "_backend", storage), "url", None) or type(storage).__name__
+    cause = error
+    while cause.__cause__ is not None:
+        cause = cause.__cause__
+    reason = str(getattr(cause, "orig", None) or cause).splitlines()[0]
+    return OutputError(f"cannot write the study storage {str(url)!r}: {reason}; the trials told so far are kept")
 
 
 @contextlib.contextmanager
