@@ -8,16 +8,11 @@ from typing import Annotated
 import typer
 
 from fotsm.cli.app import app
-from fotsm.cli.options import ExperimentFileArgument, JsonFlag, OutFolder
-from fotsm.cli.progress import counted, progress_bar, say, show
-from fotsm.studies.sweep.run import (
-    LOCAL_CLUSTER_TRAJECTORIES,
-    executor_for,
-    prepare_sweep,
-    run_sweep,
-)
+from fotsm.cli.options import ExperimentFileArgument, JsonFlag, OutFolder, SetOption, overrides
+from fotsm.cli.progress import show
+from fotsm.studies.sweep.result import run_prepared
+from fotsm.studies.sweep.run import LOCAL_CLUSTER_TRAJECTORIES, prepare_sweep
 from fotsm.studies.sweep.store import CSV_ROWS
-from fotsm.studies.sweep.study import ChunkResult
 
 
 @app.command("sweep")
@@ -49,6 +44,15 @@ def sweep_command(
             "which may differ in the last bits; the file's [sweep] exact = true does the same).",
         ),
     ] = False,
+    fresh: Annotated[
+        bool,
+        typer.Option(
+            "--fresh",
+            help="Start over in --out: remove the files of the sweep there (another file's, or this one's before an edit), "
+            "saying which, when the run begins (default: resume the same sweep).",
+        ),
+    ] = False,
+    set_fields: SetOption = None,
     out: OutFolder = None,
     as_json: JsonFlag = False,
 ) -> None:
@@ -56,37 +60,11 @@ def sweep_command(
 
     One row per trajectory in chunks/*.parquet (and results.csv), summary figures, worst cases.
 
-    Writes into --out (default: results/<file name>-sweep). An interrupted sweep resumes where it stopped when run again with the same --out.
+    Writes into --out (default: results/<file name>-sweep). An interrupted sweep resumes where it stopped when run again with the same --out; --fresh starts over.
     """
-    sweep = prepare_sweep(file, out, exact)
-    executor = executor_for(sweep.study, scheduler, workers)
-    study, store = sweep.study, sweep.store
-    if store.done:
-        say(f"resuming: {len(store.done)} of {counted(study.n_chunks, 'chunk')} are already done in {store.folder}")
-    bar = progress_bar()
-    task = bar.add_task(
-        "trajectories", total=study.n_trajectories, completed=study.n_trajectories - study.trajectories_in(store.pending)
-    )
-
-    def start() -> None:
-        say(
-            f"{sweep.file.name}: {counted(study.n_trajectories, 'trajectory', 'trajectories')} in {counted(study.n_chunks, 'chunk')}, {executor.description}"
-        )
-        bar.start()
-
-    def advance(result: ChunkResult) -> None:
-        bar.advance(task, len(result.values))
-
-    try:
-        summary = run_sweep(sweep, executor, on_chunk=advance, on_start=start, csv=csv)
-    except KeyboardInterrupt:
-        say(
-            f"{len(store.done)} of {counted(study.n_chunks, 'chunk')} are saved in {store.folder}; run the same command to resume"
-        )
-        raise
-    finally:
-        if bar.live.is_started:
-            bar.stop()
+    sweep = prepare_sweep(file, out, exact, overrides(set_fields), fresh)
+    summary = run_prepared(sweep, workers, scheduler, csv)
+    store = sweep.store
     if as_json:
         show(json.dumps(summary, indent=2))
         return
@@ -94,11 +72,5 @@ def sweep_command(
         f"{summary['converged']} of {summary['trajectories']} trajectories converged "
         f"({100 * summary['success_rate']:.1f}%), {summary['diverged']} diverged; results in {store.folder}"
     )
-    if summary["first_invalid"] is not None:
-        first = summary["first_invalid"]
-        say(
-            f"{counted(summary['invalid_parameters'], 'trajectory', 'trajectories')} not simulated: their parameters were "
-            f"refused (column reason), the first, trajectory {first['trajectory']}, for {first['reason']}"
-        )
     for case in summary["worst_cases"]:
         show(f"  worst: trajectory {case['trajectory']} ({case['outcome']}): fotsm run {store.folder / case['file']}")

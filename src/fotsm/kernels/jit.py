@@ -20,16 +20,19 @@ that code compiled under one setting is never loaded under the other).
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import re
+import threading
 import types as pytypes
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numba
 from numba import njit, types
+from numba.core import event as numba_event
 from numba.extending import is_jitted
 
 from fotsm.errors import FotsmWarning, NumbaVersionWarning, PerformanceWarning
@@ -211,3 +214,58 @@ def interpreted(function: Any, _memo: dict[int, Any] | None = None) -> Callable[
         if hasattr(value, "py_func"):
             namespace[name] = interpreted(value, memo)
     return twin
+
+
+class _SlowCompile(numba_event.Listener):
+    """Calls `callback(name)` once, when numba has been compiling for `delay` seconds (not a
+    cache load, nor the quick compile of a small closure)."""
+
+    def __init__(self, callback: Callable[[str], None], delay: float) -> None:
+        self.callback, self.delay = callback, delay
+        self.depth, self.told = 0, False
+        self.timer: threading.Timer | None = None
+        self.lock = threading.Lock()
+
+    def on_start(self, event: Any) -> None:
+        with self.lock:
+            self.depth += 1
+            if self.depth == 1 and not self.told:
+                name = getattr(event.data["dispatcher"], "__qualname__", "a kernel")
+                timer = threading.Timer(self.delay, self._tell, (name,))
+                timer.daemon = True
+                timer.start()
+                self.timer = timer
+
+    def on_end(self, event: Any) -> None:
+        with self.lock:
+            self.depth -= 1
+            if self.depth == 0 and self.timer is not None:
+                self.timer.cancel()
+                self.timer = None
+
+    def _tell(self, name: str) -> None:
+        with self.lock:
+            if self.told or self.timer is None:
+                return
+            self.told = True
+        self.callback(name)
+
+    def close(self) -> None:
+        with self.lock:
+            if self.timer is not None:
+                self.timer.cancel()
+
+
+@contextlib.contextmanager
+def compile_notice(notify: Callable[[str], None], delay: float = 0.5) -> Iterator[None]:
+    """Within the block, `notify(name)` is called once, when numba has been compiling for
+    `delay` seconds (`name`: the outermost function being compiled). A function loaded from
+    numba's on-disk cache does not compile, so the notice comes on the slow first run of a
+    plant or a controller, as it starts, and not on later runs."""
+    listener = _SlowCompile(notify, delay)
+    numba_event.register("numba:compile", listener)
+    try:
+        yield
+    finally:
+        numba_event.unregister("numba:compile", listener)
+        listener.close()

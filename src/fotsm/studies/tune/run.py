@@ -17,8 +17,8 @@ Into the output folder:
 from __future__ import annotations
 
 import json
-import shutil
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,13 +29,15 @@ import optuna
 from optuna.trial import FrozenTrial
 
 from fotsm import _io
-from fotsm.errors import ConfigurationError
+from fotsm.errors import ConfigurationError, RepairWarning
 from fotsm.files.experiment_file import (
     ExperimentFile,
     config_toml,
     located,
     read_experiment_file,
+    where,
 )
+from fotsm.files.overrides import Override
 from fotsm.kernels.status import Status
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
 from fotsm.studies.sweep.run import prepare_sweep, run_sweep, warn_removed
@@ -109,11 +111,13 @@ def default_folder(path: str | Path) -> Path:
     return Path("results") / f"{Path(path).stem}-tune"
 
 
-def prepare_tune(path: str | Path, out_dir: str | Path | None = None, storage: str | None = None) -> PreparedTune:
-    """Read and check the file's tune and its output folder, writing nothing (a refused tune
-    leaves nothing behind); `run_tune` creates the folder."""
-    loaded = read_experiment_file(path)
-    with located(str(path)):
+def prepare_tune(
+    path: str | Path, out_dir: str | Path | None = None, storage: str | None = None, overrides: tuple[Override, ...] = ()
+) -> PreparedTune:
+    """Read and check the file's tune, with `overrides` set, and its output folder, writing
+    nothing (a refused tune leaves nothing behind); `run_tune` creates the folder."""
+    loaded = read_experiment_file(path, overrides)
+    with located(where(loaded)):
         problem = TuneProblem(loaded.config, loaded.name)
         problem.check()
     folder = Path(default_folder(path) if out_dir is None else out_dir)
@@ -163,14 +167,20 @@ def _write_design(prepared: PreparedTune, choice: Choice, file: str) -> Path:
 
 
 def _sweep_folder(path: Path, folder: Path) -> Any:
-    """The sweep of `path` into `folder`; a folder holding another design's sweep is emptied."""
+    """The sweep of `path` into `folder`; a folder holding another design's validation is
+    started over (`fresh`: only a sweep's files go, when the run begins), saying so."""
     try:
         return prepare_sweep(path, folder)
     except ConfigurationError:
         if not (folder / MANIFEST).is_file():
             raise
-        shutil.rmtree(folder)
-        return prepare_sweep(path, folder)
+        sweep = prepare_sweep(path, folder, fresh=True)
+        warnings.warn(
+            f"{folder} held the validation of another design: its {len(sweep.stale)} file(s) are replaced",
+            RepairWarning,
+            stacklevel=2,
+        )
+        return sweep
 
 
 def validate(prepared: PreparedTune, tuned: Path, executor: InlineExecutor | DaskExecutor) -> Validation:
