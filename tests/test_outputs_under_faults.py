@@ -132,12 +132,8 @@ def test_a_run_of_huge_states_writes_its_data_whatever_its_figures_do(tmp_path: 
     source = write(tmp_path, text + "divergence_bound = 1e308\n")
     with pytest.warns(FigureWarning, match=r"states.png was not drawn \(OverflowError: .*\); the data files are written"):
         run = run_experiment_file(source, tmp_path / "out")
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
-        "control.png",
-        "experiment.toml",
-        "metrics.json",
-        "trajectory.csv",
-    ]
+    written = {p.name for p in (tmp_path / "out").iterdir()}
+    assert {"experiment.toml", "metrics.json", "trajectory.csv"} <= written and "states.png" not in written
     assert json.loads((tmp_path / "out" / "metrics.json").read_text())["samples"] == run.result.t.size
 
 

@@ -65,30 +65,13 @@ def test_the_sensor_stream_keys_the_noise_of_a_run() -> None:
         dataclasses.replace(experiment.sensor, stream=-1)
 
 
-ARM = """
-name = "arm"
-[system]
-builtin = "manipulator-2link"
-x0 = [1.0, 1.5, 0.0, 0.0]
-[controller]
-kind = "decentralised-model-free"
-reference = "feng-2002"
-alpha = "9/16"
-beta = [10, 7]
-k_eta = 40
-gamma = 50
-chi = 5
-[simulation]
-Ts = 1e-3
-T = 0.02
-[sweep]
-trajectories = 600
-seed = 21  # draws m1 <= 0 five times: beyond mean - 3 std, which the check up front tries
-[sweep.system.parameters.m1]
-distribution = "normal"
-mean = 1.0
-std = 0.3333
-"""
+ARM = (Path(__file__).resolve().parent.parent / "examples" / "manipulator_2link.toml").read_text().replace(
+    "T = 10.0", "T = 0.02"
+) + (
+    "[sweep]\ntrajectories = 600\n"
+    "seed = 21  # draws m1 <= 0 five times: beyond mean - 3 std, which the check up front tries\n"
+    '[sweep.system.parameters.m1]\ndistribution = "normal"\nmean = 1.0\nstd = 0.3333\n'
+)
 
 
 def test_drawn_plant_parameters_are_checked_per_row_and_refused_rows_say_why(tmp_path: Path) -> None:

@@ -392,5 +392,9 @@ def test_the_manipulator_example_draws_payloads_the_controller_does_not_know() -
     problem = TuneProblem(read_experiment_file(path).config)
     payloads = problem.values[:, problem.study.columns.index("system.parameters.payload")]
     assert 0.0 <= payloads.min() < 0.2 and 1.8 < payloads.max() <= 2.0
-    arrays, valid = problem.study.arrays(problem.values, {"k_eta": [20.0, 30.0]})
-    assert valid.all() and arrays["prepare_params"].shape[0] == 1 and arrays["plant_params"].shape[0] == problem.n_scenarios
+    arrays, reasons = problem.study.arrays(problem.values, {"k_eta": [20.0, 30.0]})
+    assert (
+        all(reason is None for reason in reasons)
+        and arrays["prepare_params"].shape[0] == 1
+        and arrays["plant_params"].shape[0] == problem.n_scenarios
+    )

@@ -30,7 +30,7 @@ from fotsm.files.experiment_schema import (
     describe_validation_error,
     error_field,
 )
-from fotsm.files.overrides import Override, apply_overrides, related
+from fotsm.files.overrides import Override, apply_overrides, as_overrides, related
 from fotsm.simulation.experiment import Experiment
 from fotsm.simulation.loop_models import ActuatorModel, SensorModel
 from fotsm.systems.expression_system import ExpressionSystem
@@ -119,7 +119,8 @@ def overridden_config(document: Mapping[str, Any], overrides: tuple[Override, ..
 
 def read_experiment_file(path: str | Path, overrides: tuple[Override, ...] = ()) -> ExperimentFile:
     """Read and validate the experiment file at `path`, with `overrides` set (see
-    `fotsm.files.overrides`)."""
+    `fotsm.files.overrides`: `Override`s, `section.key=value` texts or a mapping)."""
+    overrides = as_overrides(overrides)
     source = Path(path_like("path", path))
     if source.suffix != ".toml":
         raise ConfigurationError(f"an experiment file must be a .toml file; got {str(path)!r}")

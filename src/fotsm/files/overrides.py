@@ -69,9 +69,14 @@ def as_overrides(overrides: Iterable[str] | Mapping[str, Any] | None) -> tuple[O
         return ()
     if isinstance(overrides, Mapping):
         return tuple(checked(str(path), value) for path, value in overrides.items())
-    if isinstance(overrides, str):
+    if isinstance(overrides, tuple) and all(isinstance(o, Override) for o in overrides):
+        return overrides
+    if isinstance(overrides, str) or not isinstance(overrides, Iterable):
         raise ConfigurationError(f"overrides must be a list of 'section.key=value' texts or a mapping; got {overrides!r}")
-    return tuple(parse_override(text) for text in overrides)
+    texts = list(overrides)
+    if not all(isinstance(text, str) for text in texts):
+        raise ConfigurationError(f"overrides must be a list of 'section.key=value' texts or a mapping; got {texts!r}")
+    return tuple(parse_override(text) for text in texts)
 
 
 def apply_overrides(document: Mapping[str, Any], overrides: Iterable[Override], keys: Iterable[str]) -> dict[str, Any]:

@@ -157,6 +157,11 @@ def swept_parameters(config: ExperimentConfig, plant: Any) -> list[SweptParamete
                 raise ConfigurationError(
                     f"sweep.{section}.{name}: [{section}] has no field {name!r}; its fields: {', '.join(given)}"
                 )
+            if (section, name) == ("sensor", "stream"):
+                raise ConfigurationError(
+                    "sweep.sensor.stream: a sweep's trajectory j draws the noise stream [sensor] stream + j already; "
+                    "give [sensor] stream, not a distribution"
+                )
             base = _numeric_base(section, name, _listed(given.get(name)))
             size = len(base) if isinstance(base, list) else 1 if base is not None else _widest(distribution)
             found.append(SweptParameter(f"{section}.{name}", base, size, distribution))
@@ -298,15 +303,16 @@ class Study:
         if isinstance(parameter.distribution, Grid) or parameter.size != 1 or not math.floor(low) + 1 < high:
             return
         whole = float(math.floor(low) + 1)
+        fraction = (whole + min(high, whole + 1.0)) / 2  # between two draws, not a whole number
         try:
-            self._refuse(section, name, whole + 0.5)
+            self._refuse(section, name, fraction)
         except ConfigurationError:
             try:
                 self._refuse(section, name, int(whole))
             except ConfigurationError:
                 return  # refused for another reason: the draws' own reasons will say
             raise ConfigurationError(
-                f"sweep.{parameter.path}: {name} takes whole numbers only ({name} = {whole + 0.5} is refused); a "
+                f"sweep.{parameter.path}: {name} takes whole numbers only ({name} = {fraction:g} is refused); a "
                 f"{parameter.distribution.distribution} distribution draws fractions: give a grid of whole numbers "
                 f'(distribution = "grid", values = [...])'
             ) from None

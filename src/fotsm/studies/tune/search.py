@@ -220,7 +220,8 @@ def run_trials(
             for at in range(position, min(boundary, total)):
                 study.sampler = make_sampler(tune, trial_seed(tune.seed, at))
                 trial = study.ask(space.distributions())
-                trial.set_user_attr(RUNNER, runner())
+                if not sole:  # on a shared storage, who runs it (see `stale_trials`)
+                    trial.set_user_attr(RUNNER, runner())
                 in_flight[trial.number] = trial
         if not in_flight:
             return ran  # the positions left are in flight elsewhere (a shared storage)
