@@ -23,6 +23,11 @@ class OutputError(FotsmError, OSError):
     """Results cannot be written: the output folder cannot be created or written to."""
 
 
+class TranspileError(ConfigurationError):
+    """A function cannot be translated to C: the message names the function, its file and line,
+    the construct and why (`fotsm.transpile`)."""
+
+
 class NotHurwitzError(ConfigurationError):
     """The manifold gains beta do not give a Hurwitz polynomial (Eq. 2)."""
 

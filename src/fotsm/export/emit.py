@@ -12,7 +12,7 @@ from fotsm import _io
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
 from fotsm.export.laws import law_code
-from fotsm.export.precision import precision_named
+from fotsm.transpile.precision import precision_named
 from fotsm.export.program import CFiles, assemble
 from fotsm.files.controller_file import load_controller
 from fotsm.files.experiment_file import load_experiment

@@ -14,7 +14,7 @@ import ast
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from fotsm.export.precision import Precision
+from fotsm.transpile.precision import Precision
 from fotsm.systems.expressions import CONSTANTS, OPERATORS, UNARY, Expression
 
 #: Functions of the expression language that are <math.h> functions of the same name.

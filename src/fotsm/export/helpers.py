@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from fotsm.export.precision import Precision
+from fotsm.transpile.precision import Precision
 
 #: name: (the helpers it calls, its template)
 HELPERS: dict[str, tuple[tuple[str, ...], str]] = {

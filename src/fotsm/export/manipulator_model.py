@@ -7,7 +7,7 @@ smoothing velocity and payload schedule.
 from __future__ import annotations
 
 from fotsm.export.laws.shared import const_array
-from fotsm.export.precision import Precision
+from fotsm.transpile.precision import Precision
 from fotsm.systems.manipulator import PlanarManipulator
 
 LINK_VALUES = ("mass", "length", "com", "inertia", "rotor", "viscous", "coulomb")

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from fotsm.errors import ConfigurationError
 from fotsm.export.expressions import CExpression, c_expression
-from fotsm.export.precision import Precision
+from fotsm.transpile.precision import Precision
 from fotsm.kernels.functions import ScalarFunction
 from fotsm.systems import mismatched, paper
 from fotsm.systems.expressions import parse_expression

@@ -18,7 +18,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from fotsm.export.helpers import helper_source
-from fotsm.export.precision import Precision
+from fotsm.transpile.precision import Precision
 from fotsm.kernels.status import Status
 
 STATUSES = (

@@ -19,7 +19,7 @@ from fotsm.controllers.paper.model_based import ModelBasedController
 from fotsm.controllers.paper.model_free import ModelFreeController
 from fotsm.errors import ConfigurationError
 from fotsm.export.laws import baselines, joint, paper
-from fotsm.export.precision import Precision
+from fotsm.transpile.precision import Precision
 from fotsm.export.program import LawCode
 
 Family = Callable[[SampledController, Precision, str, bool], LawCode]

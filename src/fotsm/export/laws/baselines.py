@@ -28,7 +28,7 @@ from fotsm.export.laws.shared import (
     state_values,
 )
 from fotsm.export.models import MODEL_INPUT, model_code
-from fotsm.export.precision import Precision
+from fotsm.transpile.precision import Precision
 from fotsm.export.program import LawCode
 
 KNOWN_MODEL_STEP = (

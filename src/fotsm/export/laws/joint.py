@@ -26,7 +26,7 @@ from fotsm.export.laws.paper import (
 )
 from fotsm.export.laws.shared import config_of, require_state_names, state_values
 from fotsm.export.manipulator_model import manipulator_model_code
-from fotsm.export.precision import Precision
+from fotsm.transpile.precision import Precision
 from fotsm.export.program import LawCode
 from fotsm.signals import CONSTANT, EXPONENTIAL, MOVE, QUINTIC, SINUSOID
 

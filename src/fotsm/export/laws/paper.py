@@ -43,7 +43,7 @@ from fotsm.export.laws.shared import (
     state_values,
 )
 from fotsm.export.models import MODEL_INPUT, model_code
-from fotsm.export.precision import Precision
+from fotsm.transpile.precision import Precision
 from fotsm.export.program import LawCode
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork

@@ -23,7 +23,7 @@ from fotsm.controllers.derivative import (
     LevantDifferentiator,
 )
 from fotsm.errors import ConfigurationError
-from fotsm.export.precision import Precision
+from fotsm.transpile.precision import Precision
 
 DERIVATIVE_TYPES = """
 /* The estimator of x_n' (fotsm.controllers.derivative): a backward difference, optionally
