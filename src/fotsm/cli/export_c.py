@@ -64,7 +64,7 @@ def export_c_command(
     written = export_c(controller, name, out or Path("results/c") / name, precision, frozen)
     report: dict[str, object] = {
         "folder": str(written.folder),
-        "files": [str(p) for p in (written.header, written.source, written.readme)],
+        "files": [str(p) for p in (written.header, written.source, written.tables, written.readme)],
     }
     if verify:
         verification = verify_export(controller, written.files, experiment, frozen)

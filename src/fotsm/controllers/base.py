@@ -35,7 +35,8 @@ class LawParts:
 
     `prepare` is None when the law reads the measured state as it is (z = x). `state_names`
     names the entries of the state (`state0`, `state1`, ... when not given), for
-    python-control systems and controller files.
+    python-control systems and controller files; `param_names` those of `params` (`param0`,
+    ... when not given: see `Layout.names`), for C export's tables of tunable gains.
     """
 
     law: Callable[..., int]
@@ -48,6 +49,7 @@ class LawParts:
     prepare_params: np.ndarray
     z_size: int
     state_names: tuple[str, ...] = ()
+    param_names: tuple[str, ...] = ()
 
 
 class Evaluation(NamedTuple):
@@ -107,6 +109,8 @@ class SampledController:
             raise ConfigurationError(
                 f"state_names must name the {parts.initial_state.size} state entries; got {len(parts.state_names)}"
             )
+        if parts.param_names and len(parts.param_names) != parts.params.size:
+            raise ConfigurationError(f"param_names must name the {parts.params.size} parameters; got {len(parts.param_names)}")
         self._config = dict(config)
         self._state = parts.initial_state.copy()
         self._work = np.zeros(parts.work_size)

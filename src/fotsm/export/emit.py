@@ -11,9 +11,8 @@ from pathlib import Path
 from fotsm import _io
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
-from fotsm.export.laws import law_code
+from fotsm.export.files import CFiles, controller_files
 from fotsm.transpile.precision import precision_named
-from fotsm.export.program import CFiles, assemble
 from fotsm.files.controller_file import load_controller
 from fotsm.files.experiment_file import load_experiment
 from fotsm.simulation.experiment import Experiment
@@ -70,6 +69,7 @@ class CExport:
     source: Path
     readme: Path
     files: CFiles
+    tables: Path
 
 
 def check_name(name: str) -> str:
@@ -90,27 +90,20 @@ def check_name(name: str) -> str:
 
 def c_files(controller: SampledController, name: str, precision: str = "double", frozen: bool = False) -> CFiles:
     """The C files of `controller` (in its current state), without writing them."""
-    prefix = check_name(name)
-    arithmetic = precision_named(precision)
-    law = law_code(controller, arithmetic, prefix, frozen)
-    weights = "frozen at their exported values" if frozen else "adapting on the target as in Python"
-    notes = (
-        f" * Precision: {arithmetic.name} ({arithmetic.ctype}). Network weights, where the law has any: {weights}.\n"
-        f" * State at export: {', '.join(law.state_names) or 'none'}.\n"
-    )
-    return assemble(prefix, law, arithmetic, notes)
+    return controller_files(controller, check_name(name), precision_named(precision), frozen)
 
 
 def export_c(
     controller: SampledController, name: str, folder: str | Path, precision: str = "double", frozen: bool = False
 ) -> CExport:
-    """Write NAME.h, NAME.c and README.md of `controller` into `folder` (created if need be)."""
+    """Write NAME.h, NAME.c, NAME_tables.c and README.md of `controller` into `folder`
+    (created if need be)."""
     files = c_files(controller, name, precision, frozen)
     target = _io.check_writable_folder(folder, "the output folder")
-    paths = (target / f"{name}.h", target / f"{name}.c", target / "README.md")
-    for path, text in zip(paths, (files.header, files.source, readme(files, frozen)), strict=True):
+    paths = (target / f"{name}.h", target / f"{name}.c", target / "README.md", target / f"{name}_tables.c")
+    for path, text in zip(paths, (files.header, files.source, readme(files, frozen), files.tables), strict=True):
         _io.write_text(path, text)
-    return CExport(target, *paths, files)
+    return CExport(target, paths[0], paths[1], paths[2], files, paths[3])
 
 
 def load_source(path: str | Path) -> tuple[SampledController, Experiment | None]:

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from fotsm.errors import ConfigurationError
-from fotsm.export.program import CFiles
+from fotsm.export.files import CFiles
 
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-pedantic", "-Wconversion", "-Werror")
 #: Floating-point contraction (fused multiply-add) off, as numba compiles fotsm's kernels.

@@ -26,7 +26,7 @@ import numpy as np
 from fotsm.controllers.base import SampledController
 from fotsm.controllers.joint.tracking import TrackingController
 from fotsm.errors import FotsmError, SimulationError
-from fotsm.export.program import CFiles
+from fotsm.export.files import CFiles, frozen_twin
 from fotsm.export.toolchains import build_shared
 from fotsm.kernels.status import Status
 from fotsm.metrics.convergence import convergence_time, residual_band
@@ -154,16 +154,6 @@ def compare(
         worst = max(worst, float(np.max(np.abs(ours - theirs) / scale)))
         flips += int(np.any(np.sign(c.log[s_slots]) != np.sign(sample.log[s_slots])))
     return Agreement(c.files.precision.name, total, identical, worst, flips, mismatches, failed)
-
-
-def frozen_twin(controller: SampledController) -> SampledController:
-    """The controller with weights that cannot move (gamma = `FROZEN_GAMMA`: a step of
-    Ts s phi / gamma is lost in the rounding of any weight that is not exactly 0), the Python
-    reference of code exported with frozen weights."""
-    return controller.replace(gamma=FROZEN_GAMMA)
-
-
-FROZEN_GAMMA = 1e300
 
 
 def engine_run(experiment: Experiment) -> SimulationResult:
@@ -303,7 +293,7 @@ def verify_export(
 ) -> Verification:
     """Compile `files` on the host and check them against `controller` (see the module doc);
     the experiment, when given, supplies the measurements and the closed loop."""
-    reference = frozen_twin(controller) if frozen and files.law.weights else controller
+    reference = frozen_twin(controller) if frozen else controller
     state = controller.state
     trajectory = (
         None if experiment is None else compare(reference, load_c_controller(files), trajectory_samples(experiment), state)

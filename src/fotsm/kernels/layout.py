@@ -35,10 +35,12 @@ Size = int | str | Callable[[Mapping[str, float]], "int | None"] | None
 
 @dataclass(frozen=True)
 class Block:
-    """A named run of entries after the header; `size` as described by `Size`."""
+    """A named run of entries after the header; `size` as described by `Size`; `layout` the
+    block's own layout, when its entries have names of their own (see `Layout.names`)."""
 
     name: str
     size: Size = None
+    layout: Layout | None = None
 
     def length(self, header: Mapping[str, float]) -> int | None:
         """The block's number of entries for these header values (None: to the end)."""
@@ -130,6 +132,18 @@ class Layout:
             values[block.name] = vector[at:stop]
             at = stop
         return values
+
+    def names(self, vector: np.ndarray) -> tuple[str, ...]:
+        """A name for every entry of `vector`: the header's fields, then each block's entries,
+        `name1`, `name2`, ... (or the names of the block's own layout), for tables of the
+        entries (C export's header)."""
+        names = list(self.fields)
+        for block, values in zip(self.blocks, list(self.unpack(vector).values())[self.size :], strict=True):
+            if block.layout is not None and values.size:
+                names += block.layout.names(values)
+            else:
+                names += [f"{block.name}{i}" for i in range(1, values.size + 1)]
+        return tuple(names)
 
     def view(self, vector: np.ndarray, name: str) -> Any:
         """The field (a float) or block (a view of `vector`) `name`."""

@@ -172,7 +172,12 @@ class Program:
     """See the module."""
 
     def __init__(
-        self, precision: Precision, prefix: str, real_name: str | None = None, predefined: dict[tuple[str, Number], str] | None = None
+        self,
+        precision: Precision,
+        prefix: str,
+        real_name: str | None = None,
+        predefined: dict[tuple[str, Number], str] | None = None,
+        reserved: Sequence[str] = (),
     ) -> None:
         self.precision = precision
         self.prefix = prefix
@@ -187,6 +192,7 @@ class Program:
         self.constant_names: dict[tuple[object, ...], str] = {}
         self.roots_data: list[Root] = []
         self._names: dict[int, str] = {}
+        self._reserved = set(reserved)
         self._built = False
 
     # --- asking --------------------------------------------------------------------------
@@ -448,7 +454,7 @@ class Program:
         by_kernel: dict[str, list[Specialisation]] = {}
         for spec in unique:
             by_kernel.setdefault(spec.source.name, []).append(spec)
-        taken: set[str] = set()
+        taken: set[str] = set(self._reserved)
         for root in self.roots:
             if root.name and root.spec is not None:
                 self._names[id(root.spec)] = root.name

@@ -155,4 +155,5 @@ class FengFOTSMController(KnownModelController):
                 derivative=derivative,
                 initial_un=initial_un,
             ),
+            layout=PARAMS,
         )

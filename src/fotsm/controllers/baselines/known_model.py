@@ -113,11 +113,13 @@ class KnownModelController(GivenModel, SampledController):
         Ts: float,
         n_states: int,
         config: dict[str, Any],
+        layout: Layout | None = None,
     ) -> None:
         prepare = self._take_model(f, b)
+        packed = np.ascontiguousarray(params, dtype=np.float64)
         parts = LawParts(
             law=law,
-            params=np.ascontiguousarray(params, dtype=np.float64),
+            params=packed,
             initial_state=np.ascontiguousarray(initial_state, dtype=np.float64),
             work_size=0,
             log_names=log_names,
@@ -125,6 +127,7 @@ class KnownModelController(GivenModel, SampledController):
             prepare=prepare,
             prepare_params=np.zeros(0),
             z_size=n_states + 2,
+            param_names=() if layout is None else layout.names(packed),
         )
         super().__init__(Ts=Ts, n_states=n_states, parts=parts, config=config)
 
@@ -160,4 +163,5 @@ class LinearSurfaceController(KnownModelController):
             Ts=Ts,
             n_states=self.c.size + 1,
             config=config,
+            layout=layout,
         )

@@ -80,4 +80,5 @@ class NonsingularTSMController(KnownModelController):
             Ts=Ts,
             n_states=2,
             config=dict(beta=beta, p=p, q=q, K=K, f=f, b=b, Ts=Ts),
+            layout=PARAMS,
         )

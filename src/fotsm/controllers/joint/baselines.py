@@ -111,6 +111,7 @@ class _ModelBaseline(TrackingController):
             prepare=track_with_model,
             prepare_params=prepare_params,
             z_size=model_z_size(m),
+            param_names=layout.names(params),
         )
         self.model = model
         self._set_tracking(reference, 2)

@@ -147,6 +147,13 @@ def multi_joint_model_based_law(t, z, params, state, work, u, log):  # type: ign
     return OK
 
 
+def joint_param_names(params: np.ndarray, joints: Sequence[LawParts]) -> tuple[str, ...]:
+    """The names of the stacked parameters: the header and tables, then `joint<i>.<name>`."""
+    header = params.size - sum(p.params.size for p in joints)
+    own = JOINTS.names(params)[:header]
+    return (*own, *(f"joint{i}.{name}" for i, p in enumerate(joints, start=1) for name in (p.param_names or (f"param{k}" for k in range(p.params.size)))))
+
+
 def stack_joint_laws(joints: Sequence[LawParts], order: int, leading_work: int) -> tuple[np.ndarray, np.ndarray, int]:
     """The stacked law parameters, initial state and work size of per-joint law parts: a
     header, the tables of each joint's block offsets, then the blocks in joint order."""
@@ -238,6 +245,7 @@ class MultiJointFOTSM(TrackingController):
             prepare_params=prepare_params,
             z_size=z_size,
             state_names=joint_state_names(parts),
+            param_names=joint_param_names(params, parts),
         )
         self._set_tracking(reference, order)
         super().__init__(Ts=Ts, n_states=m * order, parts=stacked, config=config)

@@ -66,6 +66,8 @@ P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER = PARAMS.offsets(
 OPTIONS = Layout("width", "sat_mode", "sat_rate", "u_min", "u_max", blocks=(Block("levant_stages"),))
 O_WIDTH, O_SAT_MODE, O_SAT_RATE, O_U_MIN, O_U_MAX = OPTIONS.offsets("width", "sat_mode", "sat_rate", "u_min", "u_max")
 O_STAGES = OPTIONS.size
+#: The parameters' layout with the options' entries named by `OPTIONS` (for `Layout.names`).
+NAMED_PARAMS = Layout(*PARAMS.fields, blocks=(*PARAMS.blocks[:-1], Block("options", layout=OPTIONS)))
 P_ESTIMATOR = PARAMS.offset(ESTIMATOR.fields[0])
 HEADER = PARAMS.size
 #: The law's state: the derivative estimator's memory, the integrator (u2 of Eq. 8) or filter
@@ -230,6 +232,7 @@ def adaptive_law_parts(
         prepare=prepare,  # type: ignore[arg-type]
         prepare_params=np.zeros(0) if prepare_params is None else prepare_params,
         z_size=n + extra_inputs,
+        param_names=NAMED_PARAMS.names(params),
         state_names=(
             *MEMORY_NAMES,
             integral_name,
