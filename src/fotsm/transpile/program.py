@@ -118,7 +118,7 @@ class Argument:
     value: Number | None = None
     shape: tuple[int | None, ...] | None = None
     contents: np.ndarray | None = field(default=None, compare=False)
-    bakeable: bool = True
+    bakeable: bool | frozenset[int] = True
     function: object = None
     items: tuple[Argument, ...] | None = None
     name: str = ""
@@ -130,10 +130,14 @@ def scalar(kind: Kind = Kind.REAL, value: Number | None = None) -> Argument:
 
 
 def array(
-    shape: int | tuple[int | None, ...] | None = None, contents: np.ndarray | None = None, bakeable: bool = True, name: str = ""
+    shape: int | tuple[int | None, ...] | None = None,
+    contents: np.ndarray | None = None,
+    bakeable: bool | frozenset[int] = True,
+    name: str = "",
 ) -> Argument:
     """A float64 array argument: one dimension of `shape` elements (None: a run-time size), or
-    the tuple of its extents; `contents` known (the export's packed vectors)."""
+    the tuple of its extents; `contents` known (the export's packed vectors), of which the
+    entries `bakeable` (all, none, or a set of indices) may be fixed in the C."""
     if shape is None or isinstance(shape, int):
         extents: tuple[int | None, ...] = (shape,)
     else:
@@ -240,9 +244,12 @@ class Program:
             return ScalarValue(kind, operand.code, operand.const)
         return ScalarValue(kind, Var(name))
 
-    def _root_data(self, name: str, values: np.ndarray, bakeable: bool) -> Root:
+    def _root_data(self, name: str, values: np.ndarray, bakeable: bool | frozenset[int]) -> Root:
         for root in self.roots_data:
-            if root.name == name and root.values.shape == np.shape(values) and np.array_equal(root.values.view(np.uint64), np.ascontiguousarray(values, dtype=np.float64).view(np.uint64)):
+            same = root.values.shape == np.shape(values) and np.array_equal(
+                root.values.view(np.uint64), np.ascontiguousarray(values, dtype=np.float64).view(np.uint64)
+            )
+            if root.name == name and same and root.bakeable == bakeable:
                 return root
         root = Root(name, values, bakeable)
         self.roots_data.append(root)
@@ -297,7 +304,7 @@ class Program:
         spec.done = True
 
     def bake(self, known: Known) -> bool:
-        if not all(root.bakeable for root, _ in known.entries):
+        if not all(root.may_bake(index) for root, index in known.entries):
             return False
         self.pending |= known.entries
         return True

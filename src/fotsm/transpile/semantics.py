@@ -155,6 +155,10 @@ class Rule:
     probe: str
     operands: tuple[Kind, ...]
     needs: tuple[str, ...] = ()
+    #: whether the rule decides the bits of a NaN result (it selects a NaN operand or sets its
+    #: sign); elsewhere a NaN's sign and payload are unspecified (IEEE 754: numba's LLVM and the
+    #: C compiler may commute operands or write x * -c as -(x * c)) and only NaN-ness is pinned
+    nan_bits: bool = False
 
 
 R, I, U = Kind.REAL, Kind.INT, Kind.UINT64
@@ -179,6 +183,7 @@ RULES: dict[str, Rule] = {
 """,
             "np.sign(a)",
             (R,),
+            nan_bits=True,
         ),
         Rule(
             "sign_int",
@@ -206,6 +211,7 @@ RULES: dict[str, Rule] = {
 """,
             "min(a, b)",
             (R, R),
+            nan_bits=True,
         ),
         Rule(
             "max",
@@ -217,12 +223,13 @@ RULES: dict[str, Rule] = {
 """,
             "max(a, b)",
             (R, R),
+            nan_bits=True,
         ),
         Rule(
             "min_int",
             "min and max of integers: the same selects, on the arguments' unified type",
             "",
-            "max(a, b) - min(a, b)",
+            "(max(a, b), min(a, b))",
             (I, I),
             ("min", "max"),
         ),
@@ -239,8 +246,9 @@ RULES: dict[str, Rule] = {
             "abs",
             "abs(v) and np.abs(v) of a float: fabs (the sign bit cleared, NaN too)",
             "",
-            "abs(a) + np.abs(a)",
+            "(abs(a), np.abs(a))",
             (R,),
+            nan_bits=True,
         ),
         Rule(
             "abs_int",
@@ -324,7 +332,7 @@ RULES: dict[str, Rule] = {
             "power_zero",
             "v ** 0.0 (or -0.0), the exponent a constant: 1.0, whatever v (LLVM folds pow)",
             "",
-            "a ** 0.0 + a ** -0.0",
+            "(a ** 0.0, a ** -0.0)",
             (R,),
         ),
         Rule("power_one", "v ** 1.0: v itself (LLVM folds pow)", "", "a ** 1.0", (R,)),
@@ -344,20 +352,22 @@ RULES: dict[str, Rule] = {
 """,
             "a ** 0.5",
             (R,),
+            nan_bits=True,
         ),
         Rule(
             "power_other_constant",
             "v ** c for any other constant c (3.0, 1.5, -0.5, 0.25, ...): pow, not folded",
             "",
-            "a ** 3.0 + a ** -0.5 + a ** 1.5",
+            "(a ** 3.0, a ** -0.5, a ** 1.5, a ** 4.0)",
             (R,),
         ),
         Rule(
             "power_of_two_base",
             "2**k ** v and 2**-k ** v, the base a constant power of two (1 <= k <= 62): "
-            "exp2(v * k) (LLVM's replacePowWithExp), exp2(v) for 2.0 and exp2(-v) for 0.5",
+            "exp2(v * k) and exp2(-v * k) (LLVM's replacePowWithExp); exp2(v) for 2.0, exp2(-v) for 0.5; "
+            "other constant bases (3.0, 2**63) call pow",
             "",
-            "2.0 ** a + 0.5 ** a + 8.0 ** a + 0.125 ** a",
+            "(2.0 ** a, 0.5 ** a, 8.0 ** a, 0.125 ** a, (2.0**62) ** a, (2.0**63) ** a, 3.0 ** a)",
             (R,),
         ),
         Rule(
@@ -365,7 +375,7 @@ RULES: dict[str, Rule] = {
             "a constant argument of an inlined kernel reaches the callee's pow, which LLVM then folds "
             "(numba inlines every @kernel): the callee is specialised on it",
             "",
-            "sig_power(a, 0.5) + sig_power(a, 2.0) + sig_power(a, 0.7)",
+            "(sig_power(a, 0.5), sig_power(a, 2.0), sig_power(a, 0.7))",
             (R,),
         ),
         Rule(
@@ -473,7 +483,7 @@ RULES: dict[str, Rule] = {
     return a / b;
 }
 """,
-            "a // b + a % b",
+            "(a // b, a % b)",
             (U, U),
         ),
         Rule(
@@ -497,23 +507,41 @@ RULES: dict[str, Rule] = {
             "math.floor(v) and math.ceil(v) return integers (floor, then truncation), np.floor and "
             "np.ceil floats; math.trunc an integer, np.trunc a float",
             "",
-            "float(math.floor(a)) + np.floor(a) + float(math.ceil(a)) + np.ceil(a) + np.trunc(a)",
+            "(math.floor(a), np.floor(a), math.ceil(a), np.ceil(a), math.trunc(a), np.trunc(a))",
             (R,),
         ),
         Rule(
             "finite",
             "np.isfinite, np.isnan, np.isinf (and math's): C's macros; of an integer: True, False, False",
             "",
-            "np.isfinite(a) + 2 * np.isnan(a) + 4 * np.isinf(a)",
+            "(np.isfinite(a), np.isnan(a), np.isinf(a), math.isfinite(a), math.isnan(a), math.isinf(a))",
             (R,),
         ),
-        Rule("copysign", "math.copysign(a, b): copysign, the NaN's sign too", "", "math.copysign(a, b)", (R, R)),
+        Rule("copysign", "math.copysign(a, b): copysign, the NaN's sign too", "", "math.copysign(a, b)", (R, R), nan_bits=True),
+        Rule(
+            "log",
+            "np.log and math.log: numba links libm through its helper library, whose log of a negative "
+            "number or of -inf is a NaN with the sign bit clear (glibc's has it set); other libm "
+            "functions are glibc's, bit for bit (measured on every rule's edge inputs)",
+            """static $real $name($real v)
+{
+    if (v < $zero) {
+        return NAN;
+    }
+    return log$f(v);
+}
+""",
+            "np.log(a)",
+            (R,),
+            nan_bits=True,
+        ),
         Rule(
             "constants",
             "np.nan, np.inf, np.pi, np.e and math's: NAN, INFINITY and the constants' shortest round-trip literals",
             "",
-            "np.pi * a + np.e if a > 0.0 else (np.inf if a < 0.0 else np.nan)",
+            "(np.pi, np.e, np.inf, -np.inf, np.nan, math.pi, math.tau, math.inf, math.nan, a)",
             (R,),
+            nan_bits=True,
         ),
         Rule(
             "unsigned_wrap",
@@ -525,7 +553,8 @@ RULES: dict[str, Rule] = {
         ),
         Rule(
             "mixed_signedness",
-            "an operation of int64 and uint64 is int64 (signed wins): the comparison -1 < 2**63 is True",
+            "arithmetic of int64 and uint64 is int64 (signed wins), but their comparison is in float64 "
+            "(numpy's promotion): -1 < 2**64 - 1 is True, 2**62 + 1 < 2**62 + 2 is False",
             "",
             "(a + b) * (a < b)",
             (I, U),
@@ -554,11 +583,13 @@ RULES: dict[str, Rule] = {
 
 @dataclass(frozen=True)
 class MathFunction:
-    """A numpy or math function numba compiles to the libm function `c` (of the floating type)."""
+    """A numpy or math function numba compiles to the libm function `c` (of the floating type),
+    or to the helper of the rule `rule`."""
 
     c: str
     arity: int
     evaluate: Callable[..., float]
+    rule: str = ""
 
 
 #: numpy and math functions of floats that numba compiles to libm: name -> (C name, arity).
@@ -589,8 +620,16 @@ _MATH_NAMES: dict[str, tuple[str, int]] = {
 #: The numpy function that evaluates each libm function on known values (the same libm).
 _EVALUATORS = {"asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2}
 #: id(function object) -> MathFunction, for numpy's and math's.
+
+
+def _log(v: np.float64) -> float:
+    """numba's log (rule log): NaN, sign clear, for v < 0."""
+    return math.nan if v < 0 else float(np.log(v))
+
+
+_EVALUATORS["log"] = _log
 MATH_FUNCTIONS: dict[int, MathFunction] = {
-    id(getattr(module, name)): MathFunction(c, arity, _EVALUATORS.get(c, getattr(np, c, None)) or getattr(np, name))
+    id(getattr(module, name)): MathFunction(c, arity, _EVALUATORS.get(c, getattr(np, c, None)) or getattr(np, name), "log" if c == "log" else "")
     for name, (c, arity) in _MATH_NAMES.items()
     for module in (np, math)
     if hasattr(module, name)
@@ -736,8 +775,9 @@ def unary(op: str, a: Operand) -> Operand:
 
 
 def compare(op: str, a: Operand, b: Operand) -> Operand:
-    """`a op b` of two numbers, in their common type (`arithmetic`)."""
-    kind = Kind.BOOL if a.kind == b.kind == Kind.BOOL else arithmetic(a.kind, b.kind)
+    """`a op b` of two numbers, in their unified type (`unify`: int64 with uint64 compares as
+    float64, as numba does)."""
+    kind = Kind.BOOL if a.kind == b.kind == Kind.BOOL else widened(unify(a.kind, b.kind)) if Kind.REAL not in (a.kind, b.kind) else Kind.REAL
     left, right = convert(a, kind), convert(b, kind)
     const = None
     if left.const is not None and right.const is not None:
@@ -817,8 +857,10 @@ def power(base: Operand, exponent: Operand, literals: Literals) -> Operand:
                 argument: Expr = w.code
             elif steps == -1:
                 argument = Un("-", w.code)
-            else:
+            elif steps > 0:
                 argument = Bin("*", w.code, literals.of(float(steps), Kind.REAL).code)
+            else:
+                argument = Bin("*", Un("-", w.code), literals.of(float(-steps), Kind.REAL).code)
             return Operand(Kind.REAL, Libm("exp2", (argument,)), const)
     return Operand(Kind.REAL, Libm("pow", (v.code, w.code)), const)
 
@@ -854,6 +896,7 @@ def _folded_power(v: np.float64, w: np.float64) -> float:
     return float(np.power(v, w))
 
 
+
 def _python_int_power(v: np.float64, n: np.float64) -> float:
     result = np.float64(1.0)
     e = abs(int(n))
@@ -887,7 +930,9 @@ def call_math(function: MathFunction, args: list[Operand]) -> Operand:
     if len(args) != function.arity:
         raise Unsupported(f"{function.c} with {len(args)} arguments", f"it takes {function.arity}")
     values = [convert(a, Kind.REAL) for a in args]
-    return Operand(Kind.REAL, Libm(function.c, tuple(v.code for v in values)), evaluate_math(function, [v.const for v in values]))
+    codes = tuple(v.code for v in values)
+    call: Expr = Helper(function.rule, Kind.REAL, codes) if function.rule else Libm(function.c, codes)
+    return Operand(Kind.REAL, call, evaluate_math(function, [v.const for v in values]))
 
 
 def minmax(name: str, args: list[Operand]) -> Operand:
@@ -940,7 +985,7 @@ def classify(name: str, a: Operand) -> Operand:
     const = None
     if a.const is not None:
         const = {"isfinite": math.isfinite, "isnan": math.isnan, "isinf": math.isinf}[name](float(a.const))
-    return Operand(Kind.BOOL, Macro(name, (a.code,)), const)
+    return Operand(Kind.BOOL, Bin("!=", Macro(name, (a.code,)), Lit("0")), const)  # glibc's isinf(-inf) is -1
 
 
 def rounding(name: str, a: Operand, to_integer: bool) -> Operand:

@@ -27,12 +27,16 @@ from fotsm.transpile.semantics import Number, Operand
 
 class Root:
     """A vector whose contents the generator knows (an argument of a root function), named in
-    comments and in the list of baked entries; `bakeable`: entries may be fixed in the C."""
+    the list of baked entries; `bakeable`: whether its entries may be fixed in the C (True,
+    False, or the set of the entries that may be: a sweep keeps the entries it varies out)."""
 
-    def __init__(self, name: str, values: np.ndarray, bakeable: bool = True) -> None:
+    def __init__(self, name: str, values: np.ndarray, bakeable: bool | frozenset[int] = True) -> None:
         self.name = name
         self.values = np.ascontiguousarray(values, dtype=np.float64)
         self.bakeable = bakeable
+
+    def may_bake(self, index: int) -> bool:
+        return self.bakeable if isinstance(self.bakeable, bool) else index in self.bakeable
 
     def __repr__(self) -> str:
         return f"Root({self.name!r}, size={self.values.size})"
