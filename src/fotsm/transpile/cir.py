@@ -225,6 +225,19 @@ class Decl(Stmt):
 
 
 @dataclass(eq=False)
+class ArrayDecl(Stmt):
+    """`T name[n] = {items};`: a local array (the items of a tuple a loop runs over)."""
+
+    name: str
+    kind: Kind
+    items: tuple[Expr, ...]
+    comment: str = ""
+
+    def exprs(self) -> tuple[Expr, ...]:
+        return self.items
+
+
+@dataclass(eq=False)
 class Assign(Stmt):
     target: Expr
     value: Expr
@@ -469,6 +482,9 @@ class Printer:
             qualifier = "const " if statement.const else ""
             init = "" if statement.init is None else f" = {self.expr(statement.init)}"
             return [f"{pad}{qualifier}{self.ctype(statement.ctype, statement.name)}{init};{note}"]
+        if isinstance(statement, ArrayDecl):
+            items = ", ".join(self.expr(item) for item in statement.items)
+            return [f"{pad}const {self.names.type_name(statement.kind)} {statement.name}[{len(statement.items)}] = {{{items}}};{note}"]
         if isinstance(statement, Assign):
             return [f"{pad}{self.expr(statement.target)} {statement.op} {self.expr(statement.value)};{note}"]
         if isinstance(statement, Do):

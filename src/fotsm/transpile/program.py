@@ -63,7 +63,8 @@ from fotsm.transpile.kinds import C_TYPES, NUMPY_KINDS, Kind, kind_of_value
 from fotsm.transpile.precision import Precision
 from fotsm.transpile.semantics import CONSTANTS, MATH_FUNCTIONS, HELPER_NEEDS, HELPER_RULES, Literals, Number, helper_template
 from fotsm.transpile.source import KernelSource, comment_text, kernel_source, short_path
-from fotsm.transpile.translate import ArrayDecl, Plan, Refuse, Specialisation, Translator
+from fotsm.transpile.cir import ArrayDecl
+from fotsm.transpile.translate import Plan, Refuse, Specialisation, Translator
 from fotsm.transpile.values import (
     ArrayValue,
     BuiltinValue,

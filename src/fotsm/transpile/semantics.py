@@ -501,6 +501,21 @@ RULES: dict[str, Rule] = {
             "int(a)",
             (R,),
         ),
+        Rule(
+            "wrap_index",
+            "a[i] with a signed i not known to be >= 0 (numba wraps it around, as Python: a[-1] is "
+            "the last element): i + n for i < 0; the C checks it too, except where the index is "
+            ">= 0 for certain (constants, sizes, loop counters counting up from 0, sums, products "
+            "and quotients of those); a slice's bounds alike. Out-of-range indices are not "
+            "checked (numba does not check them either) and slices are not clipped",
+            """static $type $name($type i, $type n)
+{
+    return i < 0 ? i + n : i;
+}
+""",
+            "TUPLE[a]",
+            (I,),
+        ),
         Rule("float_of_int", "float(n): the integer converted to float64 (rounded to nearest)", "", "float(a)", (I,)),
         Rule(
             "floor_ceil",

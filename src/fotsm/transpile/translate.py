@@ -25,6 +25,8 @@ from fotsm.errors import TranspileError
 from fotsm.transpile import semantics
 from fotsm.transpile.cir import (
     AddressOf,
+    ArrayDecl,
+    Helper,
     Assign,
     Bin,
     Call,
@@ -161,14 +163,17 @@ class Plan:
     returns_value: bool = False
     returns_nothing: bool = False
     return_names: tuple[str, ...] = ()
+    #: whether every value assigned to a variable is >= 0 for certain (`ScalarValue.nonneg`)
+    nonneg: dict[str, bool] = field(default_factory=dict)
 
     def same(self, other: Plan) -> bool:
-        return (self.kinds, self.arrays, self.returns, self.returns_value, self.returns_nothing) == (
+        return (self.kinds, self.arrays, self.returns, self.returns_value, self.returns_nothing, self.nonneg) == (
             other.kinds,
             other.arrays,
             other.returns,
             other.returns_value,
             other.returns_nothing,
+            other.nonneg,
         )
 
 
@@ -316,19 +321,6 @@ class Names:
         return candidate
 
 
-@dataclass(eq=False)
-class ArrayDecl(Stmt):
-    """`T name[n] = {items};`: the items of a tuple that a loop runs over."""
-
-    name: str
-    kind: Kind
-    items: tuple[Expr, ...]
-    comment: str = ""
-
-    def exprs(self) -> tuple[Expr, ...]:
-        return self.items
-
-
 class Claimed:
     """A call's result written straight into its target variable (no temporary to copy)."""
 
@@ -406,7 +398,7 @@ class Translator:
             known = value.known if once and kind == value.kind else None
             if known is not None and (baked := self.program.baked_value(known)) is not None:
                 return Local(ScalarValue(kind, Var(cname), baked), cname)
-            return Local(ScalarValue(kind, Var(cname), None, known), cname)
+            return Local(ScalarValue(kind, Var(cname), None, known, once and value.non_negative), cname)
         if isinstance(value, ArrayValue):
             cname = self.names.fresh(name)
             node = self.spec.param_nodes.get(path) or self.program.node(f"{self.source.name}.{name}")
@@ -594,6 +586,7 @@ class Translator:
         if local is not None and not isinstance(local.value, ScalarValue):
             raise self.refuse(node, f"assigning a number to {name}, which holds {describe(local.value)}", "a name keeps one type")
         self.learned.kinds[name] = semantics.unify(self.learned.kinds.get(name, value.kind), value.kind)
+        self.learned.nonneg[name] = self.learned.nonneg.get(name, True) and value.non_negative
         kind = self.plan.kinds.get(name, self.learned.kinds[name])
         converted = semantics.convert(value.operand, kind)
         if local is None:
@@ -601,7 +594,8 @@ class Translator:
             cname = self.names.fresh(name)
             self.declared[cname] = Scalar(kind)
             known = value.known if once and kind == value.kind else None
-            self.scope[name] = Local(ScalarValue(kind, Var(cname), converted.const if once else None, known), cname)
+            nonneg = value.non_negative if once else self.plan.nonneg.get(name, True)
+            self.scope[name] = Local(ScalarValue(kind, Var(cname), converted.const if once else None, known, nonneg), cname)
         else:
             cname = local.cname  # type: ignore[assignment]
         self.emit(Assign(Var(cname), converted.code))
@@ -844,18 +838,18 @@ class Translator:
         where, value = self.source.lookup(name.id)
         return bool(where) and value is getattr(builtins, builtin)
 
-    def loop_counter(self, node: ast.For, kind: Kind) -> tuple[str, list[Stmt]]:
+    def loop_counter(self, node: ast.For, kind: Kind, nonneg: bool = False) -> tuple[str, list[Stmt]]:
         """(the C counter, the statements that copy it into the Python name at each iteration):
         a name used only as this loop's counter is the C loop's own; any other (read after the
         loop, or assigned in its body) gets a counter of its own, as Python's loops do."""
         name = node.target.id  # type: ignore[attr-defined]
         if name in self.facts.loop_only:
             counter = self.names.fresh(name)
-            self.scope[name] = Local(ScalarValue(kind, Var(counter)), counter)
+            self.scope[name] = Local(ScalarValue(kind, Var(counter), nonneg=nonneg), counter)
             return counter, []
         counter = self.names.fresh(f"{name}_counter")
         with self.nested() as copy:
-            self.bind_scalar(name, ScalarValue(kind, Var(counter)), node)
+            self.bind_scalar(name, ScalarValue(kind, Var(counter), nonneg=nonneg), node)
         return counter, copy
 
     def for_range(self, node: ast.For, call: ast.Call, comment: str) -> None:
@@ -879,7 +873,9 @@ class Translator:
         stop_code = last.code if fixed is None or is_named(last.code) else literals.of(fixed, kind).code
         if fixed is None:
             stop_code = self.invariant(stop_code, node, "stop", kind)
-        counter, copy = self.loop_counter(node, kind)
+        counting_up = step > 0 and start.non_negative
+        counting_down = step < 0 and fixed is not None and fixed >= -1
+        counter, copy = self.loop_counter(node, kind, counting_up or counting_down)
         step_statement: Stmt
         if step == 1:
             step_statement = Do(Un("++", Var(counter)))
@@ -911,7 +907,7 @@ class Translator:
         index = self.names.fresh(f"{name}_index")
         element: Value
         if array.ndim == 1:
-            element = ScalarValue(array.kind, Index(array.data, Var(index)))
+            element = ScalarValue(array.kind, Index(array.data, Var(index)))  # the index counts from 0 up
         else:
             cols = array.shape[1]
             element = array.view(Bin("+", array.data, Bin("*", Var(index), cols.code)), (cols,), None)
@@ -973,7 +969,9 @@ class Translator:
             left, right = self.scalar(node.left), self.scalar(node.right)
             result = semantics.binary(op, left.operand, right.operand, self.program.literals)
             known = refolded(left, right, result, lambda a, b: semantics.binary(op, a, b, self.program.literals))
-            return ScalarValue(result.kind, result.code, result.const, known)
+            both = left.non_negative and right.non_negative
+            nonneg = (op in ("+", "*", "//", "%", ">>", "|", "^") and both) or (op == "&" and (left.non_negative or right.non_negative))
+            return ScalarValue(result.kind, result.code, result.const, known, nonneg and result.kind != Kind.REAL)
         if isinstance(node, ast.UnaryOp):
             operand = self.scalar(node.operand)
             op = UNARY[type(node.op)]
@@ -1093,9 +1091,9 @@ class Translator:
         if isinstance(base, ArrayValue):
             if node.attr == "size":
                 extent = base.size
-                return ScalarValue(Kind.INT, extent.code, extent.static)
+                return ScalarValue(Kind.INT, extent.code, extent.static, nonneg=True)
             if node.attr == "shape":
-                return TupleValue(tuple(ScalarValue(Kind.INT, e.code, e.static) for e in base.shape))
+                return TupleValue(tuple(ScalarValue(Kind.INT, e.code, e.static, nonneg=True) for e in base.shape))
             if node.attr == "ndim":
                 return ScalarValue(Kind.INT, Lit(str(base.ndim)), base.ndim)
             raise self.refuse(node, f"the array attribute .{node.attr}", "kernels read .size, .shape and .ndim of arrays (methods allocate)")
@@ -1128,7 +1126,11 @@ class Translator:
         return self.element_value(base, node)
 
     def index(self, node: ast.expr, where: ast.AST) -> ScalarValue:
-        value = self.scalar(node)
+        value = self.expr(node)
+        if isinstance(value, ArrayValue):
+            raise self.refuse(where, "fancy indexing (an array of indices)", "it allocates a new array: loop over the indices")
+        if not isinstance(value, ScalarValue):
+            raise self.refuse(where, f"an index that is {describe(value)}", "indices are integers")
         self.check_index(value, where)
         return value
 
@@ -1137,13 +1139,19 @@ class Translator:
             raise self.refuse(node, f"an index of type {index.kind.value}", "indices are integers (int() of a float truncates)")
 
     def wrapped(self, index: ScalarValue, extent: Extent) -> ScalarValue:
-        """A constant negative index counted from the end, as in Python."""
+        """An index as numba takes it: a negative one counted from the end, as in Python (rule
+        wrap_index), checked at run time unless the index is >= 0 for certain."""
         if index.const is not None and int(index.const) < 0:
             if extent.static is not None:
                 at = extent.static + int(index.const)
-                return ScalarValue(Kind.INT, Lit(str(at)), at)
+                return ScalarValue(Kind.INT, Lit(str(at)), at, nonneg=at >= 0)
             return ScalarValue(Kind.INT, Bin("+", extent.code, index.code))
-        return index
+        if index.non_negative:
+            return index
+        kind = semantics.widened(index.kind)
+        size = semantics.convert(Operand(Kind.INT, extent.code, extent.static), kind)
+        code = Helper("wrap_index", kind, (semantics.convert(index.operand, kind).code, size.code))
+        return ScalarValue(kind, code, index.const)
 
     def element(self, node: ast.Subscript) -> tuple[ArrayValue, Expr, int | None]:
         """(the array, the C index, the static index) of `a[i]` or `m[i, j]`."""
@@ -1343,12 +1351,14 @@ class Translator:
             once = self.facts.once(name)
             cname = self.names.fresh(name)
             self.learned.kinds[name] = leaf.kind
+            self.learned.nonneg[name] = False
             self.declared[cname] = Scalar(leaf.kind)
             self.scope[name] = Local(ScalarValue(leaf.kind, Var(cname), leaf.const if once else None, leaf.known if once else None), cname)
             return cname
         value = local.value
         if isinstance(value, ScalarValue) and local.cname and value.kind == leaf.kind and self.plan.kinds.get(name, value.kind) == leaf.kind:
             self.learned.kinds[name] = semantics.unify(self.learned.kinds.get(name, leaf.kind), leaf.kind)
+            self.learned.nonneg[name] = False
             return local.cname
         return None
 
@@ -1360,7 +1370,7 @@ class Translator:
             value = self.expr(node.args[0])
             if isinstance(value, ArrayValue):
                 extent = value.shape[0]
-                return ScalarValue(Kind.INT, extent.code, extent.static)
+                return ScalarValue(Kind.INT, extent.code, extent.static, nonneg=True)
             if isinstance(value, TupleValue | ConstArrayValue):
                 size = len(value.items) if isinstance(value, TupleValue) else len(value.values)
                 return ScalarValue(Kind.INT, Lit(str(size)), size)
@@ -1379,7 +1389,8 @@ class Translator:
                 folded = None
             if folded is not None:
                 known = Known(folded, frozenset().union(*(entries_of(a) for a in args)))
-        return ScalarValue(result.kind, result.code, result.const, known)
+        nonneg = (name == "abs") or (name == "max" and any(a.non_negative for a in args)) or (name == "min" and all(a.non_negative for a in args))
+        return ScalarValue(result.kind, result.code, result.const, known, nonneg and result.kind != Kind.REAL)
 
 
 def apply_builtin(function: BuiltinValue, operands: list[Operand], literals: Literals) -> Operand:

@@ -60,10 +60,20 @@ class ScalarValue:
     code: Expr
     const: Number | None = None
     known: Known | None = None
+    #: known to be >= 0 (a size, a loop counter counting from 0 up, a sum of such): an index
+    #: numba would not wrap around
+    nonneg: bool = False
 
     @property
     def operand(self) -> Operand:
         return Operand(self.kind, self.code, self.const)
+
+    @property
+    def non_negative(self) -> bool:
+        """Whether the value is >= 0 for certain (unsigned, a bool, a constant, or `nonneg`)."""
+        if self.kind in (Kind.UINT32, Kind.UINT64, Kind.BOOL) or self.nonneg:
+            return True
+        return self.const is not None and not isinstance(self.const, float) and self.const >= 0
 
 
 @dataclass(frozen=True)
@@ -166,7 +176,7 @@ def signature(value: Value) -> tuple[object, ...]:
     known value (a scalar), its shape and known contents (an array), its identity (a function)."""
     if isinstance(value, ScalarValue):
         known = None if value.known is None else (value.known.value, tuple(sorted((id(r), i) for r, i in value.known.entries)))
-        return ("s", value.kind, _exact(value.const), known)
+        return ("s", value.kind, _exact(value.const), known, value.non_negative)
     if isinstance(value, ArrayValue):
         contents = None if value.contents is None else (id(value.contents.root), value.contents.offset)
         return ("a", value.ndim, value.kind, tuple(e.static for e in value.shape), contents)
