@@ -163,6 +163,14 @@ class Plant:
         """The named entries of `params` (`NamedParameters`): none unless a subclass names them."""
         return {}
 
+    @property
+    def rhs_kernel(self) -> tuple[Callable[..., None], int]:
+        """(kernel, scratch size): the right-hand side for generated code (`fotsm.transpile`),
+        which allocates nothing: `rhs` itself (size 0), or for a plant whose rhs needs scratch
+        of its own, a kernel `(t, x, u, params, dx, scratch)` whose scratch of that size the
+        caller provides, computing the same bits as `rhs`."""
+        return self.rhs, 0
+
     def with_parameters(self, values: Mapping[str, float]) -> Any:
         """The plant with these named parameters (`NamedParameters`); a plant without names
         takes none."""

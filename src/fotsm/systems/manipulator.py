@@ -44,6 +44,7 @@ from fotsm.systems.manipulator_kernels import (
     PARAMS,
     bias_torques,
     coriolis_gravity_torques,
+    manipulator_dynamics,
     manipulator_rhs,
     mass_matrix,
     payload_mass,
@@ -212,6 +213,11 @@ class PlanarManipulator(Plant):
     def parameter_columns(self) -> Mapping[str, tuple[int, ...]]:
         """The entries of params a sweep varies by name (`named_parameters`, else the plain names)."""
         return self._columns
+
+    @property
+    def rhs_kernel(self) -> tuple[Any, int]:
+        """`manipulator_dynamics` with its n*n scratch from the caller (`rhs` allocates it)."""
+        return manipulator_dynamics, self.n_joints * self.n_joints
 
     def with_parameters(self, values: Mapping[str, float]) -> PlanarManipulator:
         """The arm with these named parameters (`parameter_columns`), each setting its plain
