@@ -20,10 +20,10 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm.catalog.controllers import build_controller
-from fotsm.errors import ConfigurationError, ControllerFileError
+from fotsm.catalog.controllers import KINDS, build_controller
+from fotsm.catalog.plants import builtin_plant
+from fotsm.errors import ControllerFileError, PerformanceWarning, TranspileError
 from fotsm.export import c_files, export_c, load_source
-from fotsm.export.laws import SUPPORTED_KINDS
 from fotsm.export.toolchains import (
     ToolchainMissing,
     build_cortex_m4,
@@ -45,6 +45,7 @@ from fotsm.export.verify import (
 from fotsm.kernels.status import Status
 from fotsm.studies.compare.design import comparison_plant, matched_design
 from helpers import CASE2_FILE, assert_identical, fotsm_cli
+from kinds import KIND_EXAMPLES
 
 pytest.importorskip("cffi")
 try:
@@ -219,28 +220,24 @@ def test_the_emulated_arm_run_agrees_with_the_host_single_precision_run(tmp_path
         assert np.array_equal(arm, host)  # the same IEEE single arithmetic and libm results, bit for bit
 
 
-def test_every_kind_of_the_issue_is_supported() -> None:
-    required = {
-        "model-based",
-        "model-free",
-        "feng-2014",
-        "linear-smc",
-        "linear-smc-sat",
-        "ntsm",
-        "super-twisting",
-        "model-based-linear",
-        "model-free-linear",
-        "decentralised-model-free",
-        "multi-joint-model-based",
-    }
-    assert required <= set(SUPPORTED_KINDS)
+@pytest.mark.parametrize("kind", sorted(KINDS))
+def test_every_kind_of_the_catalog_exports_and_is_bit_identical(kind: str) -> None:
+    plant_name, params = KIND_EXAMPLES[kind]
+    plant = builtin_plant(plant_name)
+    controller = build_controller(kind, plant, 1e-3, **params)
+    files = c_files(controller, "kind")
+    run = fotsm.Experiment(plant, controller, np.full(plant.n_states, 0.3), 0.5)
+    along = compare(controller, load_c_controller(files), trajectory_samples(run))
+    assert along.samples >= 499 and along.failed_samples == 0
+    assert_identical(along)
+    assert_identical(compare(controller, load_c_controller(files), random_excursions(plant.n_states, 1.0)))
 
 
-def test_export_writes_the_three_files_and_the_cli_verifies(
+def test_export_writes_the_four_files_and_the_cli_verifies(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     written = export_c(fotsm.paper_case(2).controller, "case2", tmp_path / "out")
-    assert {p.name for p in (tmp_path / "out").iterdir()} == {"case2.h", "case2.c", "README.md"}
+    assert {p.name for p in (tmp_path / "out").iterdir()} == {"case2.h", "case2.c", "case2_tables.c", "README.md"}
     assert "case2_step" in written.readme.read_text()
     code, out, err = fotsm_cli(
         capsys,
@@ -275,11 +272,6 @@ def test_bad_input_gets_one_line_and_exit_2(
     broken = tmp_path / "broken.json"
     broken.write_text('{"format": "fotsm controller", "vers')
     assert "not a complete controller file" in one_line_error(capsys, monkeypatch, str(broken), "--out", str(tmp_path))
-    saved = tmp_path / "pd.json"
-    arm = fotsm.feng_two_link_arm()
-    fotsm.save_controller(build_controller("computed-torque-pd", arm, 1e-3, reference="feng-2002", kp=100.0, kd=20.0), saved)
-    message = one_line_error(capsys, monkeypatch, str(saved), "--out", str(tmp_path))
-    assert "model-free" in message and "ComputedTorquePD" in message
     blocked = tmp_path / "file"
     blocked.write_text("")
     assert "cannot write there" in one_line_error(capsys, monkeypatch, "examples/paper_case2.toml", "--out", str(blocked / "sub"))
@@ -288,14 +280,29 @@ def test_bad_input_gets_one_line_and_exit_2(
     )
 
 
-def test_a_python_function_as_model_is_refused_in_one_line() -> None:
-    controller = fotsm.ModelBasedController(
-        fotsm.FOTSMManifold([10, 7], 0.5625), f=lambda t, x: x[1] ** 3, k_eta=3, gamma=50, Ts=1e-4
-    )
-    with pytest.raises(
-        ConfigurationError, match=r"^the model's f is the Python function .*a number, an experiment-file expression"
-    ) as refused:
-        c_files(controller, "callable")
+def friction(t, x):  # type: ignore[no-untyped-def]
+    """A model function of the user's, which numba compiles: exported from its source."""
+    if x[1] > 0.0:
+        return 0.3 * x[1] + np.tanh(x[0])
+    return 0.5 * x[1] - x[0] ** 3
+
+
+def uncompilable(t, x):  # type: ignore[no-untyped-def]
+    table = {"a": 1.0}  # numba cannot compile a dict of strings here: the Python engine runs it
+    return table["a"] * x[1]
+
+
+def test_a_users_model_function_exports_when_numba_compiles_it_and_is_refused_in_one_line_otherwise() -> None:
+    manifold = fotsm.FOTSMManifold([10, 7], 0.5625)
+    controller = fotsm.ModelBasedController(manifold, f=friction, b=2.0, k_eta=3, gamma=50, Ts=1e-4)
+    assert_identical(compare(controller, load_c_controller(c_files(controller, "users")), random_excursions(2, 1.0)))
+    lambda_model = fotsm.ModelBasedController(manifold, f=lambda t, x: x[1] ** 3, k_eta=3, gamma=50, Ts=1e-4)
+    with pytest.raises(TranspileError, match=r"^cannot transpile the lambda at test_c_export\.py:\d+: .*write it as a def$"):
+        c_files(lambda_model, "lambda")
+    with pytest.warns(PerformanceWarning):
+        python_model = fotsm.ModelBasedController(manifold, f=uncompilable, k_eta=3, gamma=50, Ts=1e-4)
+    with pytest.raises(TranspileError, match=r"calling the Python function uncompilable: it is not compiled by numba") as refused:
+        c_files(python_model, "python")
     assert "\n" not in str(refused.value)
 
 

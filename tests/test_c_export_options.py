@@ -26,7 +26,6 @@ import pytest
 import fotsm
 from fotsm.catalog.controllers import build_controller
 from fotsm.controllers.paper.linear_case import with_linear_manifold
-from fotsm.errors import ConfigurationError
 from fotsm.export import c_files, toolchains
 from fotsm.export.verify import closed_loop, compare, load_c_controller, random_excursions, trajectory_samples
 from fotsm.kernels.status import Status
@@ -199,7 +198,8 @@ def test_the_option_states_are_in_the_c_state_and_move() -> None:
     experiment = experiment_of("model-free", "levant+regularised+back-calculation")
     files = c_files(experiment.controller, "named")
     names = experiment.controller.state_names
-    assert names[-3:] == ("levant_z0", "levant_z1", "levant_z2") and "levant_z[3]" in files.header
+    assert names[-3:] == ("levant_z0", "levant_z1", "levant_z2")
+    assert f"NAMED_S_LEVANT_Z = {len(names) - 3}," in files.header and "NAMED_S_LEVANT_Z_SIZE = 3," in files.header
     lockstep(experiment)
     moved = experiment.controller.state[-3:]
     assert np.all(moved != 0.0)
@@ -233,12 +233,11 @@ def test_single_precision_keeps_u_and_the_closed_loop_near_python(kind: str, opt
     assert loop.max_state_difference <= SINGLE_LOOP_TOLERANCE, loop
 
 
-def test_a_mix_of_estimators_over_the_joints_is_refused_in_one_line() -> None:
-    run = fotsm.manipulator_experiment("decentralised-model-free")
-    mixed = run.controller.replace(derivative=[LEVANT, fotsm.BackwardDifference()])
-    with pytest.raises(ConfigurationError, match=r"^C export needs the same derivative estimator order") as refused:
-        c_files(mixed, "mixed")
-    assert "\n" not in str(refused.value) and "Levant order 2" in str(refused.value)
+def test_joints_with_different_estimators_export_bit_identical() -> None:
+    experiment = arm_loop("decentralised-model-free")(Options())
+    mixed = experiment.replace(controller=experiment.controller.replace(derivative=[LEVANT, FILTERED]))
+    run = lockstep(mixed)
+    assert run.identical == SAMPLES, run
 
 
 REAL_LOOP_FILE = CASE2_FILE.replace(

@@ -19,6 +19,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "fotsm"
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "_validation", "_io", "_version"),
     ("kernels",),
+    ("transpile",),
     ("manifold", "networks", "signals"),
     ("systems",),
     ("controllers",),

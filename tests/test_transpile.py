@@ -47,7 +47,7 @@ def branches(x):  # type: ignore[no-untyped-def]
     """if/elif/else and early returns."""
     if x > 1.0:
         return 1.0
-    elif x < -1.0:  # noqa: RET505
+    elif x < -1.0:
         y = -1.0
     else:
         y = x * x
@@ -85,7 +85,7 @@ def loop_variable_after_the_loop(n):  # type: ignore[no-untyped-def]
         last = i
     for j in range(n):
         j += 10  # assigning it does not change the iteration  # noqa: PLW2901
-    return last + i + j  # noqa: B023
+    return last + i + j
 
 
 @jitted
@@ -215,7 +215,12 @@ def check(kernel: object, arguments: list[object], samples: list[tuple[object, .
         with np.errstate(all="ignore"):
             expected = kernel(*copies_numba)  # type: ignore[operator]
         got = compiled(*copies_c)
-        assert same_bits(np.asarray(got, dtype=np.float64), np.asarray(expected, dtype=np.float64)), (sample, expected, got, compiled.source)
+        assert same_bits(np.asarray(got, dtype=np.float64), np.asarray(expected, dtype=np.float64)), (
+            sample,
+            expected,
+            got,
+            compiled.source,
+        )
         for a, b in zip(copies_numba, copies_c, strict=True):
             if isinstance(a, np.ndarray):
                 assert same_bits(a, b), (sample, compiled.source)
@@ -223,7 +228,11 @@ def check(kernel: object, arguments: list[object], samples: list[tuple[object, .
 
 
 def test_scalar_arithmetic_comparisons_and_conditionals() -> None:
-    check(arithmetic, [scalar(), scalar(), scalar(Kind.INT)], [(a, b, n) for a in EDGES for b in (0.5, -3.0, 2.0) for n in (0, 5, -7)])
+    check(
+        arithmetic,
+        [scalar(), scalar(), scalar(Kind.INT)],
+        [(a, b, n) for a in EDGES for b in (0.5, -3.0, 2.0) for n in (0, 5, -7)],
+    )
 
 
 def test_if_elif_else_and_early_returns() -> None:
@@ -233,7 +242,9 @@ def test_if_elif_else_and_early_returns() -> None:
 @pytest.mark.parametrize("static", [True, False])
 def test_loops_of_every_kind(static: bool) -> None:
     v = np.array([0.5, 1.5, 6.0, -1.0])
-    check(loops, [array(4 if static else None), scalar(Kind.INT), scalar(Kind.INT)], [(v, s, e) for s in (0, 2) for e in (0, 5, 9)])
+    check(
+        loops, [array(4 if static else None), scalar(Kind.INT), scalar(Kind.INT)], [(v, s, e) for s in (0, 2) for e in (0, 5, 9)]
+    )
 
 
 def test_the_loop_variable_after_the_loop_is_pythons() -> None:
@@ -268,14 +279,20 @@ def test_unsigned_integers_wrap_as_numbas() -> None:
 
 
 def test_function_arguments_are_bound_at_generation() -> None:
-    compiled = check(apply, [function(SCALED), scalar(), scalar(Kind.BOOL)], [(SCALED, x, t) for x in EDGES[:6] for t in (True, False)])
+    compiled = check(
+        apply, [function(SCALED), scalar(), scalar(Kind.BOOL)], [(SCALED, x, t) for x in EDGES[:6] for t in (True, False)]
+    )
     assert "t_scaled(x)" in compiled.source and "(*" not in compiled.source  # a direct call, no pointer
 
 
 def test_defaults_keywords_and_tuple_arguments() -> None:
     check(keywords, [scalar()], [(x,) for x in EDGES])
     values = np.array([2.0, 3.0])
-    check(tuple_argument, [group(array(2), scalar(), function(branches)), scalar()], [((values, w, branches), x) for w in (0.5, -4.0) for x in (0.1, 3.0)])
+    check(
+        tuple_argument,
+        [group(array(2), scalar(), function(branches)), scalar()],
+        [((values, w, branches), x) for w in (0.5, -4.0) for x in (0.1, 3.0)],
+    )
 
 
 def test_loops_over_tuples_and_matrix_rows() -> None:
@@ -284,7 +301,11 @@ def test_loops_over_tuples_and_matrix_rows() -> None:
 
 
 def test_single_precision_compiles_without_double_promotion() -> None:
-    for kernel, arguments in ((arithmetic, [scalar(), scalar(), scalar(Kind.INT)]), (constants, [scalar(), scalar(Kind.INT)]), (views, [array(5), array((3, 4))])):
+    for kernel, arguments in (
+        (arithmetic, [scalar(), scalar(), scalar(Kind.INT)]),
+        (constants, [scalar(), scalar(Kind.INT)]),
+        (views, [array(5), array((3, 4))]),
+    ):
         source = Compiled(kernel, arguments, SINGLE).source  # compiled with -Wdouble-promotion -Werror
         assert "float" in source and "exp(" not in source.replace("expf(", "")
 
@@ -293,8 +314,8 @@ def test_the_c_is_readable() -> None:
     source = Compiled(constants, [scalar(), scalar(Kind.INT)]).source
     assert "/* constants: Module constants, a module-level tuple indexed at run time, numpy and math functions." in source
     assert re.search(r"test_transpile\.py:\d+", source)  # where the kernel is
-    from fotsm.controllers.paper.model_free import model_free_law
     import fotsm
+    from fotsm.controllers.paper.model_free import model_free_law
 
     parts = fotsm.paper_case(2).controller.law_parts()
     law = Compiled(model_free_law, [scalar(), array(2), array(parts.params.size), array(9), array(8), array(1), array(3)]).source
@@ -393,14 +414,18 @@ REFUSALS = [
 
 
 @pytest.mark.parametrize(("kernel", "arguments", "construct", "why"), REFUSALS, ids=[r[0].py_func.__name__ for r in REFUSALS])  # type: ignore[attr-defined]
-def test_what_is_outside_the_subset_is_refused_in_one_line(kernel: object, arguments: list[object], construct: str, why: str) -> None:
+def test_what_is_outside_the_subset_is_refused_in_one_line(
+    kernel: object, arguments: list[object], construct: str, why: str
+) -> None:
     program = Program(DOUBLE, "t")
     program.root(kernel, arguments)  # type: ignore[arg-type]
     with pytest.raises(TranspileError) as refused:
         program.build()
     message = str(refused.value)
     name = kernel.py_func.__name__  # type: ignore[attr-defined]
-    assert "\n" not in message and f"cannot transpile tests.test_transpile.{name}" in message or f"test_transpile.{name}" in message, message
+    assert (
+        "\n" not in message and f"cannot transpile tests.test_transpile.{name}" in message
+    ) or f"test_transpile.{name}" in message, message
     assert re.search(r"test_transpile\.py:\d+", message), message
     assert construct in message and why in message, message
 

@@ -17,8 +17,8 @@ from fotsm.catalog.controllers import build_controller
 from fotsm.catalog.plants import BUILTIN_PLANTS, builtin_plant
 from fotsm.kernels.rk4 import rk4_sample
 from fotsm.metrics import online
-from fotsm.systems.paper import cubic_velocity
 from fotsm.simulation.loop_models import ACTUATOR_STATE_BLOCKS, ActuatorModel, SensorModel, actuate, measure
+from fotsm.systems.paper import cubic_velocity
 from fotsm.transpile import Argument, array, function, scalar
 from fotsm.transpile.kinds import Kind
 from kinds import KIND_EXAMPLES
@@ -57,9 +57,15 @@ def lockstep(controller: fotsm.SampledController, baked: bool, samples: int = 60
     if parts.prepare is not None:
         size = parts.prepare_params.size
         prepare = Compiled(
-            parts.prepare, [scalar(), array(n), array(size if baked else None, parts.prepare_params if baked else None), array(parts.z_size)]
+            parts.prepare,
+            [scalar(), array(n), array(size if baked else None, parts.prepare_params if baked else None), array(parts.z_size)],
         )
-    numba_arrays = [parts.initial_state.copy(), np.zeros(parts.work_size), np.zeros(parts.n_inputs), np.zeros(len(parts.log_names))]
+    numba_arrays = [
+        parts.initial_state.copy(),
+        np.zeros(parts.work_size),
+        np.zeros(parts.n_inputs),
+        np.zeros(len(parts.log_names)),
+    ]
     c_arrays = [a.copy() for a in numba_arrays]
     z_numba, z_c = np.zeros(parts.z_size), np.zeros(parts.z_size)
     for k in range(samples):
@@ -88,7 +94,12 @@ def test_every_kinds_law_and_prepare_are_numba_bit_for_bit(kind: str, baked: boo
     lockstep(build_controller(kind, builtin_plant(plant_name), 1e-3, **params), baked)
 
 
-OPTIONS = [(kind, name) for kind, (_, options) in LOOPS.items() for name in options if kind in ("model-free", "model-based", "multi-joint-model-based")]
+OPTIONS = [
+    (kind, name)
+    for kind, (_, options) in LOOPS.items()
+    for name in options
+    if kind in ("model-free", "model-based", "multi-joint-model-based")
+]
 
 
 @pytest.mark.parametrize(("kind", "options"), OPTIONS)
@@ -97,7 +108,13 @@ def test_the_real_loop_options_are_numba_bit_for_bit(kind: str, options: str) ->
 
 
 def plants() -> list[tuple[str, fotsm.Plant]]:
-    expression = fotsm.ExpressionSystem(3, f="a*sin(x1)*x3 - x2*abs(x2) + sig(x1, 0.7) + x3**2 + exp(-x1**2)", d="0.2*cos(3*t)", b="2 + cos(x1)", parameters={"a": 1.5})
+    expression = fotsm.ExpressionSystem(
+        3,
+        f="a*sin(x1)*x3 - x2*abs(x2) + sig(x1, 0.7) + x3**2 + exp(-x1**2)",
+        d="0.2*cos(3*t)",
+        b="2 + cos(x1)",
+        parameters={"a": 1.5},
+    )
     user = fotsm.ChainSystem(2, f=cubic_velocity, d=0.1, b=2.0)
     return [*((name, BUILTIN_PLANTS[name]()) for name in BUILTIN_PLANTS), ("expression", expression), ("chain", user)]
 
@@ -111,7 +128,19 @@ def test_every_plants_rhs_and_sample_integrator_are_numba_bit_for_bit(name: str,
     stages = np.zeros((5, n))
     integrator = None
     if not scratch:
-        integrator = Compiled(rk4_sample, [function(plant.rhs), scalar(), array(n), array(m), array(plant.params.size), scalar(), scalar(Kind.INT), array((5, n))])
+        integrator = Compiled(
+            rk4_sample,
+            [
+                function(plant.rhs),
+                scalar(),
+                array(n),
+                array(m),
+                array(plant.params.size),
+                scalar(),
+                scalar(Kind.INT),
+                array((5, n)),
+            ],
+        )
     for k in range(40):
         x = RANDOM.normal(0.0, 1.0, n)
         u = RANDOM.normal(0.0, 2.0, m)
@@ -135,7 +164,18 @@ def test_the_block_integrator_sharing_a_disturbance_is_numba_bit_for_bit() -> No
     P = plant.params[None, :].copy()
     table = np.zeros(plant.params.size + 6 * 2 + 1)
     running = np.array([1.0, 0.0, 1.0])
-    arguments = [scalar(), array((rows, 2)), array((rows, 1)), array((1, 2)), scalar(Kind.INT), scalar(), scalar(Kind.INT), array((5, 2)), array(table.size), array(rows)]
+    arguments = [
+        scalar(),
+        array((rows, 2)),
+        array((rows, 1)),
+        array((1, 2)),
+        scalar(Kind.INT),
+        scalar(),
+        scalar(Kind.INT),
+        array((5, 2)),
+        array(table.size),
+        array(rows),
+    ]
     c = Compiled(shared, arguments)
     X_c = X.copy()
     shared(0.1, X, U, P, 0, 1e-3, 2, np.zeros((5, 2)), table.copy(), running)
@@ -147,10 +187,22 @@ def test_the_loop_models_are_numba_bit_for_bit() -> None:
     n, m, samples = 3, 2, 400
     sensor = SensorModel(noise_std=(1e-2, 2e-3, 0.0), resolution=(1e-3, 0.0, 1e-2), delay=2, seed=2**40 + 17)
     uniform = SensorModel(noise_half_width=0.05, seed=3)
-    actuator = ActuatorModel(u_max=(1.0, 2.0), u_min=(-1.5, -0.5), rate_limit=30.0, resolution=1e-3, time_constant=(0.02, 0.0), computation_delay=True)
+    actuator = ActuatorModel(
+        u_max=(1.0, 2.0), u_min=(-1.5, -0.5), rate_limit=30.0, resolution=1e-3, time_constant=(0.02, 0.0), computation_delay=True
+    )
     for model in (sensor, uniform):
         params = model.packed(n)
-        c = Compiled(measure, [scalar(Kind.INT), scalar(Kind.INT), array(n), array(params.size, params), array(max(model.buffer_size(n), 1)), array(n)])
+        c = Compiled(
+            measure,
+            [
+                scalar(Kind.INT),
+                scalar(Kind.INT),
+                array(n),
+                array(params.size, params),
+                array(max(model.buffer_size(n), 1)),
+                array(n),
+            ],
+        )
         buffers = [np.zeros(max(model.buffer_size(n), 1)) for _ in range(2)]
         y_numba, y_c = np.zeros(n), np.zeros(n)
         for k in range(samples):

@@ -53,7 +53,27 @@ REALS = [
     *RANDOM.normal(0.0, 10.0, 24),
     *(RANDOM.normal(0.0, 1.0, 8) * 10.0 ** RANDOM.integers(-300, 300, 8)),
 ]
-INTS = [0, 1, -1, 2, -2, 3, -3, 7, -7, 63, 64, -64, 65537, 2**31, -(2**31), 2**62, 2**63 - 1, -(2**63), *RANDOM.integers(-1000, 1000, 12)]
+INTS = [
+    0,
+    1,
+    -1,
+    2,
+    -2,
+    3,
+    -3,
+    7,
+    -7,
+    63,
+    64,
+    -64,
+    65537,
+    2**31,
+    -(2**31),
+    2**62,
+    2**63 - 1,
+    -(2**63),
+    *RANDOM.integers(-1000, 1000, 12),
+]
 UINTS = [0, 1, 2, 3, 7, 2**31, 2**32 - 1, 2**32, 2**63, 2**64 - 1, *RANDOM.integers(0, 2**63, 10, dtype=np.uint64)]
 INPUTS = {Kind.REAL: REALS, Kind.INT: INTS, Kind.UINT64: UINTS}
 #: Inputs outside a rule's domain, where numba's result is LLVM's poison or a Python exception
@@ -162,4 +182,6 @@ def test_a_folded_constant_reaches_a_callee_only_where_llvm_would_fold() -> None
 def test_the_docs_list_every_rule() -> None:
     page = (Path(__file__).resolve().parents[1] / "docs" / "c-export.md").read_text()
     listed = set(re.findall(r"^\| `([a-z_]+)` \|", page, flags=re.MULTILINE))
-    assert listed == set(RULES), f"docs/c-export.md's rule table lacks {sorted(set(RULES) - listed)}, has extra {sorted(listed - set(RULES))}"
+    assert listed == set(RULES), (
+        f"docs/c-export.md's rule table lacks {sorted(set(RULES) - listed)}, has extra {sorted(listed - set(RULES))}"
+    )

@@ -33,7 +33,9 @@ def c_type(kind: Kind, real: str = "double") -> str:
 class Compiled:
     """The C of `kernel` for `arguments` (one root), compiled as a shared library."""
 
-    def __init__(self, kernel: object, arguments: Sequence[Argument], precision: Precision = DOUBLE, flags: Sequence[str] = ()) -> None:
+    def __init__(
+        self, kernel: object, arguments: Sequence[Argument], precision: Precision = DOUBLE, flags: Sequence[str] = ()
+    ) -> None:
         import cffi  # type: ignore[import-untyped]
 
         self.arguments = list(arguments)
@@ -45,12 +47,18 @@ class Compiled:
         assert spec is not None
         self.spec = spec
         real = precision.ctype
-        params = [self._declare(p.ctype, p.name, real) for p in spec.params] + [self._declare(o.ctype, o.name, real) for o in spec.outputs]
+        params = [self._declare(p.ctype, p.name, real) for p in spec.params] + [
+            self._declare(o.ctype, o.name, real) for o in spec.outputs
+        ]
         result = "void" if spec.return_kind is None else c_type(spec.return_kind, real)
         signature = f"{result} t_entry({', '.join(params) or 'void'})"
         call = f"t_root({', '.join([p.name for p in spec.params] + [o.name for o in spec.outputs])})"
         body = f"return {call};" if spec.return_kind is not None else f"{call};"
-        self.source = "#include <math.h>\n#include <stddef.h>\n#include <stdint.h>\n" + text + f"\n{signature};\n{signature}\n{{\n    {body}\n}}\n"
+        self.source = (
+            "#include <math.h>\n#include <stddef.h>\n#include <stdint.h>\n"
+            + text
+            + f"\n{signature};\n{signature}\n{{\n    {body}\n}}\n"
+        )
         digest = hashlib.sha256(self.source.encode()).hexdigest()[:16]
         c_file = FOLDER / f"t_{digest}.c"
         library = FOLDER / f"libt_{digest}.so"
@@ -58,7 +66,19 @@ class Compiled:
             c_file.write_text(self.source)
             warnings = [*WARNINGS, "-Wdouble-promotion"] if precision.name == "single" else list(WARNINGS)
             built = subprocess.run(
-                [host_compiler(), *warnings, *STRICT_FLOATS, "-O2", "-fPIC", "-shared", *flags, str(c_file), "-o", str(library), "-lm"],
+                [
+                    host_compiler(),
+                    *warnings,
+                    *STRICT_FLOATS,
+                    "-O2",
+                    "-fPIC",
+                    "-shared",
+                    *flags,
+                    str(c_file),
+                    "-o",
+                    str(library),
+                    "-lm",
+                ],
                 capture_output=True,
                 text=True,
                 check=False,
@@ -107,7 +127,7 @@ class Compiled:
             else:
                 cell = self.ffi.new("double **")
             outs.append(cell)
-        result = getattr(self.lib, "t_entry")(*args, *outs)
+        result = self.lib.t_entry(*args, *outs)
         if self.spec.returns is None:
             return None
         if isinstance(self.spec.returns, ScalarReturn):

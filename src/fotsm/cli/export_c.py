@@ -13,9 +13,9 @@ from fotsm.cli.options import JsonFlag
 from fotsm.cli.progress import say, show
 from fotsm.errors import ConfigurationError
 from fotsm.export import export_c, load_source
-from fotsm.transpile.precision import PRECISIONS
 from fotsm.export.toolchains import ToolchainMissing, build_cortex_m4
 from fotsm.export.verify import verify_export
+from fotsm.transpile.precision import PRECISIONS
 
 
 @app.command("export-c")

@@ -13,6 +13,7 @@ it (its model f and b, a reference), which its `prepare(t, x, params, z)` functi
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
@@ -226,6 +227,19 @@ class SampledController:
                 f"allowed: {', '.join(sorted(self._config))}"
             )
         return type(self)(**{**self._config, **changes})
+
+    def with_law_params(self, params: Any) -> SampledController:
+        """A copy that runs the same law on other packed parameters (of the same size), in this
+        controller's state: for variants its design parameters do not express (C export's
+        `--frozen`: the weights' adaptation rate 0)."""
+        twin = copy.copy(self)
+        twin._parts = dataclasses.replace(self._parts, params=vector("params", params, self._parts.params.size).copy())
+        twin._state = self._state.copy()
+        twin._work = np.zeros_like(self._work)
+        twin._z = np.zeros_like(self._z)
+        twin._u = self._u.copy()
+        twin._log = self._log.copy()
+        return twin
 
     def with_sample_period(self, Ts: float) -> SampledController:
         """The same design at another sample period."""

@@ -12,10 +12,10 @@ from fotsm import _io
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
 from fotsm.export.files import CFiles, controller_files
-from fotsm.transpile.precision import precision_named
 from fotsm.files.controller_file import load_controller
 from fotsm.files.experiment_file import load_experiment
 from fotsm.simulation.experiment import Experiment
+from fotsm.transpile.precision import precision_named
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 #: C99's keywords and the names of <math.h>, <stdint.h>, <stddef.h> a prefix could clash with.

@@ -25,8 +25,6 @@ its design uses; `NAME_step_with` reads every other entry (gains, rates, limits)
 
 from __future__ import annotations
 
-import copy
-import dataclasses
 import re
 from dataclasses import dataclass
 
@@ -37,7 +35,7 @@ from fotsm.errors import ConfigurationError
 from fotsm.kernels.status import Status
 from fotsm.transpile import Program, RootFunction, array, scalar
 from fotsm.transpile.precision import Precision
-from fotsm.transpile.semantics import Literals
+from fotsm.transpile.semantics import Literals, Number
 from fotsm.transpile.source import comment_text, kernel_source
 
 #: The statuses a law returns, in the header (fotsm's own codes).
@@ -104,10 +102,7 @@ def frozen_twin(controller: SampledController) -> SampledController:
     parts = controller.law_parts()
     params = parts.params.copy()
     params[list(adaptation_entries(controller))] = 0.0
-    twin = copy.copy(controller)
-    twin._parts = dataclasses.replace(parts, params=params)  # type: ignore[attr-defined]
-    twin._state = controller.state  # type: ignore[attr-defined]
-    return twin
+    return controller.with_law_params(params)
 
 
 def controller_files(controller: SampledController, name: str, precision: Precision, frozen: bool) -> CFiles:
@@ -117,14 +112,19 @@ def controller_files(controller: SampledController, name: str, precision: Precis
     source_controller = frozen_twin(controller) if frozen else controller
     parts = source_controller.law_parts()
     upper = name.upper()
-    predefined = {(key, int(value)): f"{upper}_{key}" for key, value, _ in STATUSES}
+    predefined: dict[tuple[str, Number], str] = {(key, int(value)): f"{upper}_{key}" for key, value, _ in STATUSES}
     program = Program(precision, name, f"{name}_real", predefined, reserved=tuple(f"{name}_{n}" for n in API_NAMES))
     n, m = controller.n_states, parts.n_inputs
     prepare = None
     if parts.prepare is not None:
         prepare = program.root(
             parts.prepare,
-            [scalar(), array(n), array(parts.prepare_params.size, parts.prepare_params, name="prepare_params"), array(parts.z_size)],
+            [
+                scalar(),
+                array(n),
+                array(parts.prepare_params.size, parts.prepare_params, name="prepare_params"),
+                array(parts.z_size),
+            ],
         )
     law = program.root(
         parts.law,
@@ -162,11 +162,8 @@ def controller_files(controller: SampledController, name: str, precision: Precis
 
 
 def _require_const(root: RootFunction, index: int, what: str) -> None:
-    for path, _ in root.parameters():
-        param = next(p for p in root.spec.params if p.path == path)  # type: ignore[union-attr]
-        node = getattr(param.ctype, "node", None)
-        if path[0] == index and node is not None and node.writable:
-            raise ConfigurationError(f"the law {kernel_source(root.target).qualname} writes {what}: C export keeps them const")
+    if root.writes(index):
+        raise ConfigurationError(f"the law {kernel_source(root.target).qualname} writes {what}: C export keeps them const")
 
 
 def _first_line(text: str | None) -> str:
@@ -245,7 +242,8 @@ class _Layout:
             if size > 1:
                 state.append(f"    {P}_S_{c_identifier(base)}_SIZE = {size},")
         state_storage, log_storage = max(sizes["N_STATE"], 1), max(sizes["N_LOGS"], 1)
-        return f"""typedef {self.precision.ctype} {p}_real;
+        return (
+            f"""typedef {self.precision.ctype} {p}_real;
 
 enum {{
 {statuses}
@@ -259,16 +257,18 @@ enum {{
 enum {{
 {chr(10).join(params)}
 }};
-""" + (
-            f"""
+"""
+            + (
+                f"""
 /* The entries of the controller's state vector (state.values), by name. */
 enum {{
 {chr(10).join(state)}
 }};
 """
-            if state
-            else ""
-        ) + f"""
+                if state
+                else ""
+            )
+            + f"""
 /* One named entry (a field, or a block of `size` values) of the parameters or of the state:
  * its offset, and for a parameter whether {p}_step_with reads it (1: tunable) or it is fixed in
  * the code at export (0). The tables are in {p}_tables.c: compile it where they are needed. */
@@ -294,6 +294,7 @@ void {p}_reset({p}_state *state);
 int {p}_step({p}_state *state, {p}_real t, const {p}_real *x, {p}_real *u);
 int {p}_step_with(const {p}_real *params, {p}_state *state, {p}_real t, const {p}_real *x, {p}_real *u);
 """
+        )
 
     def header(self, declarations: str, program: Program) -> str:
         p, P, law = self.name, self.upper, self.law
@@ -329,7 +330,7 @@ int {p}_step_with(const {p}_real *params, {p}_state *state, {p}_real t, const {p
 """
 
     def source(self, functions: str, program: Program, law: RootFunction, prepare: RootFunction | None, state: np.ndarray) -> str:
-        p, P = self.name, self.upper
+        p = self.name
         parts = self.parts
         literal = Literals(self.precision.literal).real
         real = f"{p}_real"
@@ -388,10 +389,13 @@ int {p}_step({p}_state *state, {real} t, const {real} *x, {real} *u)
         fixed = set(self.law.fixed)
 
         def rows(entries: list[tuple[str, int, int]], parameters: bool) -> str:
-            return ",\n".join(
-                f'    {{"{name}", {offset}, {size}, {int(not parameters or not all(offset + k in fixed for k in range(size)))}}}'
-                for name, offset, size in entries
-            ) or '    {"", 0, 0, 0}'
+            return (
+                ",\n".join(
+                    f'    {{"{name}", {offset}, {size}, {int(not parameters or not all(offset + k in fixed for k in range(size)))}}}'
+                    for name, offset, size in entries
+                )
+                or '    {"", 0, 0, 0}'
+            )
 
         params, state = named_offsets(self.law.param_names), named_offsets(self.law.state_names)
         return f"""/* The named entries of {p}'s parameters and state (see {p}.h), for wrappers that expose them
@@ -415,8 +419,7 @@ const {p}_entry {p}_state_table[{p.upper()}_N_STATE_ENTRIES] = {{
         lines.append(f"    {p}_state next = *state;")
         law_args = {0: "t", 1: "x", 2: "params", 3: "next.values", 4: "work", 5: "out", 6: "next.log"}
         used = {path[0] for path, _ in law.parameters()}
-        z_writable = any(path[0] == 1 and getattr(param.ctype, "node", None) is not None and param.ctype.node.writable for path, _ in law.parameters() for param in law.spec.params if param.path == path)  # type: ignore[union-attr]
-        if prepare is not None or z_writable:
+        if prepare is not None or law.writes(1):
             size = parts.z_size if prepare is not None else self.law.n_states  # type: ignore[attr-defined]
             lines.append(f"    {real} z[{max(size, 1)}] = {{0}};")
             law_args[1] = "z"

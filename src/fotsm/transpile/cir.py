@@ -484,7 +484,9 @@ class Printer:
             return [f"{pad}{qualifier}{self.ctype(statement.ctype, statement.name)}{init};{note}"]
         if isinstance(statement, ArrayDecl):
             items = ", ".join(self.expr(item) for item in statement.items)
-            return [f"{pad}const {self.names.type_name(statement.kind)} {statement.name}[{len(statement.items)}] = {{{items}}};{note}"]
+            return [
+                f"{pad}const {self.names.type_name(statement.kind)} {statement.name}[{len(statement.items)}] = {{{items}}};{note}"
+            ]
         if isinstance(statement, Assign):
             return [f"{pad}{self.expr(statement.target)} {statement.op} {self.expr(statement.value)};{note}"]
         if isinstance(statement, Do):

@@ -83,7 +83,7 @@ def kind_of_value(value: object) -> Kind | None:
     if isinstance(value, bool | np.bool_):
         return Kind.BOOL
     if isinstance(value, np.generic):
-        return NUMPY_KINDS.get(type(value))  # type: ignore[call-overload]
+        return NUMPY_KINDS.get(type(value))
     if isinstance(value, int):
         return Kind.INT if -(2**63) <= value < 2**63 else (Kind.UINT64 if 0 <= value < 2**64 else None)
     if isinstance(value, float):

@@ -1,45 +1,18 @@
-"""The arithmetic of the emitted C: double, or single (float arithmetic and float functions).
-
-C code is written from templates in which `$real` is the floating type, `${p}` the prefix of
-every exported name, `$sin`, `$exp`, ... the math functions of that type (`sinf`, `expf`, ...
-in single precision) and `$one`, `$zero`, `$half` the constants; numbers of the design are
-written by `Precision.literal` (a `f` suffix in single precision), so that single-precision
-code does no double arithmetic and compiles cleanly under `-Wdouble-promotion`.
-"""
+"""The floating type of the generated C: double, or single (float arithmetic, the float libm
+functions `expf`, `powf`, ..., and `f` literals, so that single-precision code does no double
+arithmetic and compiles cleanly under `-Wdouble-promotion`)."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
 from dataclasses import dataclass
-from string import Template
 
 from fotsm.errors import ConfigurationError
-
-#: The <math.h> functions the templates and the expression printer call.
-MATH_FUNCTIONS = (
-    "sin",
-    "cos",
-    "tan",
-    "asin",
-    "acos",
-    "atan",
-    "atan2",
-    "sinh",
-    "cosh",
-    "tanh",
-    "exp",
-    "log",
-    "log10",
-    "sqrt",
-    "fabs",
-    "pow",
-)
 
 
 @dataclass(frozen=True)
 class Precision:
-    """One C floating type: its name, its literal suffix and its math functions' suffix."""
+    """One C floating type: its name, its C type and its libm and literal suffix."""
 
     name: str
     ctype: str
@@ -50,35 +23,11 @@ class Precision:
         round-tripping form), with the suffix of the type."""
         number = float(value)
         if not math.isfinite(number):
-            raise ConfigurationError(f"a C constant must be finite; got {number}")
+            raise ConfigurationError(f"a C literal must be finite; got {number}")
         text = repr(number)
         if "e" not in text and "." not in text:
             text += ".0"
         return text + self.suffix
-
-    def literals(self, values: Iterable[float]) -> str:
-        """Comma-separated literals, for an initialiser list."""
-        return ", ".join(self.literal(v) for v in values)
-
-    def function(self, name: str) -> str:
-        """The <math.h> function `name` of this type (sinf for sin in single precision)."""
-        if name not in MATH_FUNCTIONS:
-            raise AssertionError(f"not a math function of the templates: {name}")
-        return name + self.suffix
-
-    def render(self, template: str, prefix: str, **values: str) -> str:
-        """`template` with the type, the prefix, the math functions and `values` filled in."""
-        mapping = {name: self.function(name) for name in MATH_FUNCTIONS}
-        mapping.update(
-            real=f"{prefix}_real",
-            p=prefix,
-            ctype=self.ctype,
-            one=self.literal(1.0),
-            zero=self.literal(0.0),
-            half=self.literal(0.5),
-            **values,
-        )
-        return Template(template).substitute(mapping)
 
 
 DOUBLE = Precision("double", "double", "")

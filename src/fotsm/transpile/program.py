@@ -27,7 +27,7 @@ from __future__ import annotations
 import ast
 import math
 import types as python_types
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from string import Template
 
@@ -37,6 +37,7 @@ from numba.extending import is_jitted
 from fotsm.errors import TranspileError
 from fotsm.transpile import semantics
 from fotsm.transpile.cir import (
+    ArrayDecl,
     Assign,
     Call,
     Const,
@@ -61,9 +62,8 @@ from fotsm.transpile.cir import (
 )
 from fotsm.transpile.kinds import C_TYPES, NUMPY_KINDS, Kind, kind_of_value
 from fotsm.transpile.precision import Precision
-from fotsm.transpile.semantics import CONSTANTS, MATH_FUNCTIONS, HELPER_NEEDS, HELPER_RULES, Literals, Number, helper_template
+from fotsm.transpile.semantics import CONSTANTS, HELPER_NEEDS, HELPER_RULES, MATH_FUNCTIONS, Literals, Number, helper_template
 from fotsm.transpile.source import KernelSource, comment_text, kernel_source, short_path
-from fotsm.transpile.cir import ArrayDecl
 from fotsm.transpile.translate import Plan, Refuse, Specialisation, Translator
 from fotsm.transpile.values import (
     ArrayValue,
@@ -105,8 +105,43 @@ FUNCTIONS: dict[int, str] = {
     id(np.power): "power",
 }
 #: Functions refused by name, with why.
-ALLOCATING = {"empty", "zeros", "ones", "full", "empty_like", "zeros_like", "ones_like", "full_like", "copy", "array", "asarray", "arange", "linspace", "concatenate", "stack"}
-REDUCING = {"sum", "prod", "dot", "max", "min", "mean", "amax", "amin", "maximum", "minimum", "argmax", "argmin", "cumsum", "sort", "clip", "where", "all", "any"}
+ALLOCATING = {
+    "empty",
+    "zeros",
+    "ones",
+    "full",
+    "empty_like",
+    "zeros_like",
+    "ones_like",
+    "full_like",
+    "copy",
+    "array",
+    "asarray",
+    "arange",
+    "linspace",
+    "concatenate",
+    "stack",
+}
+REDUCING = {
+    "sum",
+    "prod",
+    "dot",
+    "max",
+    "min",
+    "mean",
+    "amax",
+    "amin",
+    "maximum",
+    "minimum",
+    "argmax",
+    "argmin",
+    "cumsum",
+    "sort",
+    "clip",
+    "where",
+    "all",
+    "any",
+}
 
 
 @dataclass(frozen=True)
@@ -172,6 +207,14 @@ class RootFunction:
         assert self.spec is not None
         return [(param.path, param.name) for param in self.spec.params]
 
+    def writes(self, index: int) -> bool:
+        """Whether the function writes through its array argument `index`."""
+        assert self.spec is not None
+        return any(
+            param.path[0] == index and isinstance(param.ctype, Pointer) and param.ctype.node.writable
+            for param in self.spec.params
+        )
+
 
 class Program:
     """See the module."""
@@ -181,7 +224,7 @@ class Program:
         precision: Precision,
         prefix: str,
         real_name: str | None = None,
-        predefined: dict[tuple[str, Number], str] | None = None,
+        predefined: Mapping[tuple[str, Number], str] | None = None,
         reserved: Sequence[str] = (),
     ) -> None:
         self.precision = precision
@@ -260,9 +303,12 @@ class Program:
 
     def call(self, target: object, arguments: list[Value], refuse: Refuse) -> Specialisation:
         """The specialisation of `target` for `arguments`, translated if new."""
-        if not (is_jitted(target) or hasattr(target, "py_func")):
+        if not (is_jitted(target) or hasattr(target, "py_func")):  # type: ignore[arg-type]
             name = getattr(target, "__qualname__", repr(target))
-            raise refuse(f"calling the Python function {name}", "it is not compiled by numba: C export translates what numba runs (make it a kernel)")
+            raise refuse(
+                f"calling the Python function {name}",
+                "it is not compiled by numba: C export translates what numba runs (make it a kernel)",
+            )
         source = kernel_source(target)
         key = (id(source.function), tuple(signature(a) for a in arguments))
         spec = self.memo.get(key)
@@ -343,18 +389,18 @@ class Program:
                 return ModuleValue(obj)
             raise refuse(f"the module {obj.__name__}", "kernels use numpy and math (import the kernels they call by name)")
         if isinstance(obj, type) and obj in NUMPY_KINDS:
-            return BuiltinValue(f"kind:{NUMPY_KINDS[obj].value}")  # type: ignore[index]
+            return BuiltinValue(f"kind:{NUMPY_KINDS[obj].value}")
         if callable(obj) and id(obj) in MATH_FUNCTIONS:
             return BuiltinValue(f"math:{MATH_FUNCTIONS[id(obj)].c}", MATH_FUNCTIONS[id(obj)])
         if callable(obj) and id(obj) in FUNCTIONS:
             return BuiltinValue(FUNCTIONS[id(obj)])
         try:
-            builtin = BUILTINS.get(obj)  # type: ignore[call-overload]
+            builtin = BUILTINS.get(obj)
         except TypeError:
             builtin = None
         if builtin is not None:
             return BuiltinValue(builtin)
-        short = name.split(".")[-1]
+        short = name.rsplit(".", maxsplit=1)[-1]
         if getattr(obj, "__module__", None) in ("numpy", "builtins") or isinstance(obj, np.ufunc):
             if short in ALLOCATING:
                 raise refuse(f"{name}", "it allocates an array: take the array from the caller")
@@ -365,15 +411,18 @@ class Program:
             if short in ("range", "enumerate", "zip", "reversed"):
                 raise refuse(short, "it is a loop's iterable only: for i in range(...)")
             raise refuse(name, "not in the subset (the numpy and math functions of fotsm.transpile.semantics are)")
-        if is_jitted(obj) or hasattr(obj, "py_func") or isinstance(obj, python_types.FunctionType):
+        if is_jitted(obj) or hasattr(obj, "py_func") or isinstance(obj, python_types.FunctionType):  # type: ignore[arg-type]
             return FunctionValue(obj)
         if isinstance(obj, np.ndarray):
             raise refuse(f"the global array {name}", "kernels take arrays as arguments (or read tuples of numbers)")
-        raise refuse(f"the global {name} ({type(obj).__name__})", "kernels read numbers, tuples of numbers, kernels and numpy/math functions")
+        raise refuse(
+            f"the global {name} ({type(obj).__name__})",
+            "kernels read numbers, tuples of numbers, kernels and numpy/math functions",
+        )
 
     def _number(self, name: str, value: Number, kind: Kind, module: str) -> ScalarValue:
         if "." in name:  # np.pi, math.inf: a literal
-            attribute = name.split(".")[-1]
+            attribute = name.rsplit(".", maxsplit=1)[-1]
             if attribute in CONSTANTS:
                 operand = self.literals.of(float(value), Kind.REAL)
                 return ScalarValue(Kind.REAL, operand.code, operand.const)
@@ -385,7 +434,9 @@ class Program:
 
     def constant(self, name: str, value: Number | tuple[Number, ...], kind: Kind, module: str) -> str:
         """The C name of the module-level constant `name` of `module` with this value."""
-        exact = tuple(np.float64(v).tobytes() if isinstance(v, float) else v for v in (value if isinstance(value, tuple) else (value,)))
+        exact = tuple(
+            np.float64(v).tobytes() if isinstance(v, float) else v for v in (value if isinstance(value, tuple) else (value,))
+        )
         key = (name, kind, exact, isinstance(value, tuple))
         if key in self.constant_names:
             return self.constant_names[key]
@@ -508,7 +559,16 @@ class Program:
             notes.append("specialised: " + ", ".join(spec.specialised))
         lines.append(" * " + comment_text("; ".join(notes)) + " */")
         body = printer.statements(spec.body, 1)
-        return "\n" + "\n".join(lines) + "\n" + self._signature(spec, printer, self._names[id(spec)]) + "\n{\n" + "\n".join(body) + ("\n" if body else "") + "}\n"
+        return (
+            "\n"
+            + "\n".join(lines)
+            + "\n"
+            + self._signature(spec, printer, self._names[id(spec)])
+            + "\n{\n"
+            + "\n".join(body)
+            + ("\n" if body else "")
+            + "}\n"
+        )
 
     def _used(self, specs: list[Specialisation]) -> tuple[list[str], list[tuple[str, Kind | None]]]:
         constants: list[str] = []
@@ -536,16 +596,21 @@ class Program:
             value, kind, module = self.constants[name]
             if isinstance(value, tuple):
                 type_name = self._type_name(kind)
-                items = ", ".join(self.literals.of(v, kind).code.text for v in value)  # type: ignore[attr-defined]
+                items = ", ".join(self._literal(v, kind) for v in value)
                 others.append(f"static const {type_name} {name}[{len(value)}] = {{{items}}}; /* {module} */")
             elif kind in (Kind.INT, Kind.BOOL) and abs(int(value)) < 2**31:
                 enums.append(f"    {name} = {int(value)}, /* {module} */")
             else:
-                others.append(f"static const {self._type_name(kind)} {name} = {self.literals.of(value, kind).code.text}; /* {module} */")  # type: ignore[attr-defined]
+                others.append(f"static const {self._type_name(kind)} {name} = {self._literal(value, kind)}; /* {module} */")
         text = "\n/* The kernels' module-level constants (layout offsets, flags, coefficients). */\n"
         if enums:
             text += "enum {\n" + "\n".join(enums) + "\n};\n"
         return text + "".join(line + "\n" for line in others)
+
+    def _literal(self, value: Number, kind: Kind) -> str:
+        code = self.literals.of(value, kind).code
+        assert isinstance(code, Lit)
+        return code.text
 
     def _helpers_text(self, helpers: list[tuple[str, Kind | None]]) -> str:
         order = list(semantics.RULES) + list(semantics.WRAPPERS)
@@ -721,9 +786,10 @@ def place_declarations(body: list[Stmt], declared: dict[str, CType], literals: L
         first_chain, first = found[0]
         ctype = declared[name]
         if first_chain == common and isinstance(first, Assign) and first.op == "=" and first.target == Var(name):
-            if not any(isinstance(e, Var) and e.name == name for e in walk_expr(first.value)):
+            value = first.value
+            if not any(isinstance(e, Var) and e.name == name for e in walk_expr(value)):
                 block = blocks[common[-1]]
-                block[block.index(first)] = Decl(name, ctype, first.value, first.comment)
+                block[block.index(first)] = Decl(name, ctype, value, first.comment)
                 continue
         while len(common) > 1 and isinstance(owners[common[-1]], For | While):
             common = common[:-1]
@@ -767,18 +833,24 @@ def _drop(statements: list[Stmt], read: set[str]) -> bool:
         for block in statement.blocks():
             changed |= _drop(block, read)
         if isinstance(statement, Decl) and statement.name not in read:
-            statements[i : i + 1] = [Do(statement.init, statement.comment)] if statement.init is not None and _writes(statement.init) else []
+            statements[i : i + 1] = (
+                [Do(statement.init, statement.comment)] if statement.init is not None and _writes(statement.init) else []
+            )
             changed = True
         elif isinstance(statement, ArrayDecl) and statement.name not in read:
             del statements[i]
             changed = True
-        elif isinstance(statement, Assign) and statement.op == "=" and isinstance(statement.target, Var) and statement.target.name not in read:
+        elif (
+            isinstance(statement, Assign)
+            and statement.op == "="
+            and isinstance(statement.target, Var)
+            and statement.target.name not in read
+        ):
             statements[i : i + 1] = [Do(statement.value, statement.comment)] if _writes(statement.value) else []
             changed = True
-        elif isinstance(statement, Do) and not _writes(statement.expr):
-            del statements[i]
-            changed = True
-        elif isinstance(statement, If) and not statement.body and not statement.orelse and not _writes(statement.test):
+        elif (isinstance(statement, Do) and not _writes(statement.expr)) or (
+            isinstance(statement, If) and not statement.body and not statement.orelse and not _writes(statement.test)
+        ):
             del statements[i]
             changed = True
     return changed
@@ -787,7 +859,9 @@ def _drop(statements: list[Stmt], read: set[str]) -> bool:
 def _writes(expr: Expr) -> bool:
     from fotsm.transpile.cir import AddressOf
 
-    return any((isinstance(e, Call) and getattr(e.function, "writes", False)) or isinstance(e, AddressOf) for e in walk_expr(expr))
+    return any(
+        (isinstance(e, Call) and getattr(e.function, "writes", False)) or isinstance(e, AddressOf) for e in walk_expr(expr)
+    )
 
 
 _ = (ast, Callable, Scalar, Assign)

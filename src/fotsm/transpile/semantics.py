@@ -161,7 +161,7 @@ class Rule:
     nan_bits: bool = False
 
 
-R, I, U = Kind.REAL, Kind.INT, Kind.UINT64
+R, N, U = Kind.REAL, Kind.INT, Kind.UINT64
 
 RULES: dict[str, Rule] = {
     rule.name: rule
@@ -197,7 +197,7 @@ RULES: dict[str, Rule] = {
 }
 """,
             "np.sign(a)",
-            (I,),
+            (N,),
         ),
         Rule(
             "min",
@@ -230,16 +230,15 @@ RULES: dict[str, Rule] = {
             "min and max of integers: the same selects, on the arguments' unified type",
             "",
             "(max(a, b), min(a, b))",
-            (I, I),
+            (N, N),
             ("min", "max"),
         ),
         Rule(
             "unify_mixed",
-            "min/max (and any unification) of int64 and uint64 is float64, numpy's promotion, while "
-            "their arithmetic is int64",
+            "min/max (and any unification) of int64 and uint64 is float64, numpy's promotion, while their arithmetic is int64",
             "",
             "max(a, b)",
-            (I, U),
+            (N, U),
             ("max",),
         ),
         Rule(
@@ -259,7 +258,7 @@ RULES: dict[str, Rule] = {
 }
 """,
             "abs(a)",
-            (I,),
+            (N,),
         ),
         Rule(
             "power_int_exponent",
@@ -284,7 +283,7 @@ RULES: dict[str, Rule] = {
 }
 """,
             "a ** b",
-            (R, I),
+            (R, N),
         ),
         Rule(
             "power_int",
@@ -318,7 +317,7 @@ RULES: dict[str, Rule] = {
 }
 """,
             "a ** b",
-            (I, I),
+            (N, N),
         ),
         Rule(
             "power",
@@ -449,7 +448,7 @@ RULES: dict[str, Rule] = {
 }
 """,
             "a // b",
-            (I, I),
+            (N, N),
         ),
         Rule(
             "modulo_int",
@@ -468,7 +467,7 @@ RULES: dict[str, Rule] = {
 }
 """,
             "a % b",
-            (I, I),
+            (N, N),
         ),
         Rule(
             "divide_unsigned",
@@ -491,7 +490,7 @@ RULES: dict[str, Rule] = {
             "a / b of integers: both converted to float64, then divided (b = 0 gives inf or NaN)",
             "",
             "a / b",
-            (I, I),
+            (N, N),
         ),
         Rule(
             "int_of_float",
@@ -514,9 +513,9 @@ RULES: dict[str, Rule] = {
 }
 """,
             "TUPLE[a]",
-            (I,),
+            (N,),
         ),
-        Rule("float_of_int", "float(n): the integer converted to float64 (rounded to nearest)", "", "float(a)", (I,)),
+        Rule("float_of_int", "float(n): the integer converted to float64 (rounded to nearest)", "", "float(a)", (N,)),
         Rule(
             "floor_ceil",
             "math.floor(v) and math.ceil(v) return integers (floor, then truncation), np.floor and "
@@ -572,7 +571,7 @@ RULES: dict[str, Rule] = {
             "(numpy's promotion): -1 < 2**64 - 1 is True, 2**62 + 1 < 2**62 + 2 is False",
             "",
             "(a + b) * (a < b)",
-            (I, U),
+            (N, U),
         ),
         Rule(
             "bool_arithmetic",
@@ -603,7 +602,7 @@ class MathFunction:
 
     c: str
     arity: int
-    evaluate: Callable[..., float]
+    evaluate: Callable[..., object]
     rule: str = ""
 
 
@@ -633,7 +632,7 @@ _MATH_NAMES: dict[str, tuple[str, int]] = {
     "fabs": ("fabs", 1),
 }
 #: The numpy function that evaluates each libm function on known values (the same libm).
-_EVALUATORS = {"asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2}
+_EVALUATORS: dict[str, Callable[..., object]] = {"asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2}
 #: id(function object) -> MathFunction, for numpy's and math's.
 
 
@@ -644,7 +643,9 @@ def _log(v: np.float64) -> float:
 
 _EVALUATORS["log"] = _log
 MATH_FUNCTIONS: dict[int, MathFunction] = {
-    id(getattr(module, name)): MathFunction(c, arity, _EVALUATORS.get(c, getattr(np, c, None)) or getattr(np, name), "log" if c == "log" else "")
+    id(getattr(module, name)): MathFunction(
+        c, arity, _EVALUATORS.get(c, getattr(np, c, None)) or getattr(np, name), "log" if c == "log" else ""
+    )
     for name, (c, arity) in _MATH_NAMES.items()
     for module in (np, math)
     if hasattr(module, name)
@@ -715,8 +716,8 @@ def binary(op: str, a: Operand, b: Operand, literals: Literals) -> Operand:
             raise Unsupported(f"the operator {op}", "shifts take integers")
         kind = widened(a.kind)
         left = convert(a, kind)
-        const = None if a.const is None or b.const is None else wrap(SHIFTS[op](int(left.const), int(b.const)), kind)  # type: ignore[arg-type]
-        return Operand(kind, Bin(op, left.code, b.code), const)
+        shifted = None if left.const is None or b.const is None else wrap(SHIFTS[op](int(left.const), int(b.const)), kind)
+        return Operand(kind, Bin(op, left.code, b.code), shifted)
     kind = arithmetic(a.kind, b.kind)
     left, right = convert(a, kind), convert(b, kind)
     if op in ("//", "%"):
@@ -772,7 +773,9 @@ def unary(op: str, a: Operand) -> Operand:
         return Operand(Kind.BOOL, Un("!", value.code), None if value.const is None else not value.const)
     if op == "~":
         if not a.kind.integer:
-            raise Unsupported("~ of a bool or a float", "numba's ~ of a bool is `not`, of a float undefined: write `not` or use integers")
+            raise Unsupported(
+                "~ of a bool or a float", "numba's ~ of a bool is `not`, of a float undefined: write `not` or use integers"
+            )
         kind = widened(a.kind)
         value = convert(a, kind)
         return Operand(kind, Un("~", value.code), None if value.const is None else wrap(~int(value.const), kind))
@@ -792,7 +795,13 @@ def unary(op: str, a: Operand) -> Operand:
 def compare(op: str, a: Operand, b: Operand) -> Operand:
     """`a op b` of two numbers, in their unified type (`unify`: int64 with uint64 compares as
     float64, as numba does)."""
-    kind = Kind.BOOL if a.kind == b.kind == Kind.BOOL else widened(unify(a.kind, b.kind)) if Kind.REAL not in (a.kind, b.kind) else Kind.REAL
+    kind = (
+        Kind.BOOL
+        if a.kind == b.kind == Kind.BOOL
+        else widened(unify(a.kind, b.kind))
+        if Kind.REAL not in (a.kind, b.kind)
+        else Kind.REAL
+    )
     left, right = convert(a, kind), convert(b, kind)
     const = None
     if left.const is not None and right.const is not None:
@@ -815,11 +824,10 @@ def logical(op: str, values: list[Operand]) -> Operand:
             const = False
         elif all(c is True for c in consts):
             const = True
-    else:
-        if any(c is True for c in consts):
-            const = True
-        elif all(c is False for c in consts):
-            const = False
+    elif any(c is True for c in consts):
+        const = True
+    elif all(c is False for c in consts):
+        const = False
     return Operand(Kind.BOOL, code, const)
 
 
@@ -839,7 +847,7 @@ FOLDED_EXPONENTS = {0.0: "power_zero", 1.0: "power_one", 2.0: "power_two", -1.0:
 
 def power(base: Operand, exponent: Operand, literals: Literals) -> Operand:
     """`base ** exponent` (the rules power*)."""
-    if exponent.kind == Kind.BOOL or base.kind == Kind.BOOL:
+    if Kind.BOOL in (exponent.kind, base.kind):
         raise Unsupported("** of a bool", "give numbers")
     if exponent.kind.integer:
         if base.kind == Kind.REAL:
@@ -861,7 +869,9 @@ def power(base: Operand, exponent: Operand, literals: Literals) -> Operand:
         if rule == "power_one":
             return Operand(Kind.REAL, v.code, const)
         if rule == "power_two":
-            return Operand(Kind.REAL, Bin("*", v.code, v.code) if _simple(v.code) else Helper("square", Kind.REAL, (v.code,)), const)
+            return Operand(
+                Kind.REAL, Bin("*", v.code, v.code) if _simple(v.code) else Helper("square", Kind.REAL, (v.code,)), const
+            )
         if rule == "power_minus_one":
             return Operand(Kind.REAL, Bin("/", literals.of(1.0, Kind.REAL).code, v.code), const)
         return Operand(Kind.REAL, Helper("power_half", Kind.REAL, (v.code,)), const)
@@ -884,7 +894,9 @@ def _simple(code: Expr) -> bool:
     """Whether an expression can be written twice (a name, a literal, an element)."""
     from fotsm.transpile.cir import Const, Index, Var
 
-    return isinstance(code, Var | Lit | Const) or (isinstance(code, Index) and isinstance(code.base, Var) and isinstance(code.index, Var | Lit | Const))
+    return isinstance(code, Var | Lit | Const) or (
+        isinstance(code, Index) and isinstance(code.base, Var) and isinstance(code.index, Var | Lit | Const)
+    )
 
 
 def _power_of_two(base: float) -> int | None:
@@ -909,7 +921,6 @@ def _folded_power(v: np.float64, w: np.float64) -> float:
     if steps is not None:
         return float(np.exp2(w * steps))
     return float(np.power(v, w))
-
 
 
 def _python_int_power(v: np.float64, n: np.float64) -> float:
@@ -973,7 +984,9 @@ def absolute(a: Operand) -> Operand:
     value = convert(a, kind)
     if kind == Kind.UINT64:
         return value
-    return Operand(kind, Helper("abs_int", kind, (value.code,)), None if value.const is None else wrap(abs(int(value.const)), kind))
+    return Operand(
+        kind, Helper("abs_int", kind, (value.code,)), None if value.const is None else wrap(abs(int(value.const)), kind)
+    )
 
 
 def sign(a: Operand) -> Operand:
@@ -1006,7 +1019,7 @@ def classify(name: str, a: Operand) -> Operand:
 def rounding(name: str, a: Operand, to_integer: bool) -> Operand:
     """math.floor/ceil/trunc (integers) and np.floor/ceil/trunc (floats) (rule floor_ceil)."""
     value = convert(a, Kind.REAL)
-    functions = {"floor": math.floor, "ceil": math.ceil, "trunc": math.trunc}
+    functions: dict[str, Callable[[float], int]] = {"floor": math.floor, "ceil": math.ceil, "trunc": math.trunc}
     const = None if value.const is None or not math.isfinite(float(value.const)) else float(functions[name](float(value.const)))
     rounded = Operand(Kind.REAL, Libm(name, (value.code,)), const)
     return convert(rounded, Kind.INT) if to_integer else rounded

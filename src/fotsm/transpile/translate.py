@@ -26,7 +26,6 @@ from fotsm.transpile import semantics
 from fotsm.transpile.cir import (
     AddressOf,
     ArrayDecl,
-    Helper,
     Assign,
     Bin,
     Call,
@@ -38,6 +37,7 @@ from fotsm.transpile.cir import (
     Do,
     Expr,
     For,
+    Helper,
     If,
     Index,
     Jump,
@@ -61,7 +61,7 @@ from fotsm.transpile.values import (
     ArrayValue,
     BuiltinValue,
     ConstArrayValue,
-    Contents,
+    Entry,
     Extent,
     FunctionValue,
     Known,
@@ -74,15 +74,150 @@ from fotsm.transpile.values import (
 
 #: C99's keywords, and the names of <math.h>, <stdint.h> and <stddef.h> a variable must not take.
 RESERVED = frozenset(
-    """auto break case char const continue default do double else enum extern float for goto if inline int long
-    register restrict return short signed sizeof static struct switch typedef union unsigned void volatile while
-    _Bool _Complex _Imaginary acos acosh asin asinh atan atan2 atanh cbrt ceil copysign cos cosh erf erfc exp exp2 expm1
-    fabs fdim floor fma fmax fmin fmod frexp hypot ilogb ldexp lgamma llrint llround log log10 log1p log2 logb lrint
-    lround modf nan nearbyint nextafter nexttoward pow remainder remquo rint round scalbln scalbn sin sinh sqrt tan tanh
-    tgamma trunc j0 j1 jn y0 y1 yn gamma isfinite isnan isinf isnormal signbit fpclassify isgreater isless NAN INFINITY
-    HUGE_VAL HUGE_VALF FP_NAN FP_INFINITE FP_ZERO FP_NORMAL FP_SUBNORMAL M_PI M_E NULL ptrdiff_t size_t offsetof
-    int8_t int16_t int32_t int64_t uint8_t uint16_t uint32_t uint64_t intptr_t uintptr_t wchar_t errno math
-    INT64_MIN INT64_MAX UINT64_MAX PTRDIFF_MIN PTRDIFF_MAX""".split()
+    [
+        "auto",
+        "break",
+        "case",
+        "char",
+        "const",
+        "continue",
+        "default",
+        "do",
+        "double",
+        "else",
+        "enum",
+        "extern",
+        "float",
+        "for",
+        "goto",
+        "if",
+        "inline",
+        "int",
+        "long",
+        "register",
+        "restrict",
+        "return",
+        "short",
+        "signed",
+        "sizeof",
+        "static",
+        "struct",
+        "switch",
+        "typedef",
+        "union",
+        "unsigned",
+        "void",
+        "volatile",
+        "while",
+        "_Bool",
+        "_Complex",
+        "_Imaginary",
+        "acos",
+        "acosh",
+        "asin",
+        "asinh",
+        "atan",
+        "atan2",
+        "atanh",
+        "cbrt",
+        "ceil",
+        "copysign",
+        "cos",
+        "cosh",
+        "erf",
+        "erfc",
+        "exp",
+        "exp2",
+        "expm1",
+        "fabs",
+        "fdim",
+        "floor",
+        "fma",
+        "fmax",
+        "fmin",
+        "fmod",
+        "frexp",
+        "hypot",
+        "ilogb",
+        "ldexp",
+        "lgamma",
+        "llrint",
+        "llround",
+        "log",
+        "log10",
+        "log1p",
+        "log2",
+        "logb",
+        "lrint",
+        "lround",
+        "modf",
+        "nan",
+        "nearbyint",
+        "nextafter",
+        "nexttoward",
+        "pow",
+        "remainder",
+        "remquo",
+        "rint",
+        "round",
+        "scalbln",
+        "scalbn",
+        "sin",
+        "sinh",
+        "sqrt",
+        "tan",
+        "tanh",
+        "tgamma",
+        "trunc",
+        "j0",
+        "j1",
+        "jn",
+        "y0",
+        "y1",
+        "yn",
+        "gamma",
+        "isfinite",
+        "isnan",
+        "isinf",
+        "isnormal",
+        "signbit",
+        "fpclassify",
+        "isgreater",
+        "isless",
+        "NAN",
+        "INFINITY",
+        "HUGE_VAL",
+        "HUGE_VALF",
+        "FP_NAN",
+        "FP_INFINITE",
+        "FP_ZERO",
+        "FP_NORMAL",
+        "FP_SUBNORMAL",
+        "M_PI",
+        "M_E",
+        "NULL",
+        "ptrdiff_t",
+        "size_t",
+        "offsetof",
+        "int8_t",
+        "int16_t",
+        "int32_t",
+        "int64_t",
+        "uint8_t",
+        "uint16_t",
+        "uint32_t",
+        "uint64_t",
+        "intptr_t",
+        "uintptr_t",
+        "wchar_t",
+        "errno",
+        "math",
+        "INT64_MIN",
+        "INT64_MAX",
+        "UINT64_MAX",
+        "PTRDIFF_MIN",
+        "PTRDIFF_MAX",
+    ]
 )
 
 Refuse = Callable[[str, str], TranspileError]
@@ -221,7 +356,7 @@ def leaves_of(shape: ReturnShape, at: tuple[int, ...] = ()) -> list[tuple[tuple[
 
 def component(arguments: Sequence[Value], path: tuple[object, ...]) -> Value:
     """The argument value at `path` (through tuples)."""
-    value: Value = arguments[path[0]]  # type: ignore[index]
+    value: Value = arguments[int(path[0])]  # type: ignore[call-overload]
     for part in path[1:]:
         if isinstance(part, int) and isinstance(value, TupleValue):
             value = value.items[part]
@@ -240,7 +375,7 @@ def argument_code(arguments: Sequence[Value], path: tuple[object, ...]) -> Expr:
     if part == "data":
         return value.data
     assert isinstance(part, tuple)
-    return value.shape[part[1]].code  # type: ignore[misc]
+    return value.shape[part[1]].code
 
 
 class SourceFacts:
@@ -255,6 +390,7 @@ class SourceFacts:
         outside_reads: set[str] = set()
 
         def visit(node: ast.AST, loops: tuple[str, ...]) -> None:
+            child: ast.AST
             if isinstance(node, ast.For):
                 visit(node.iter, loops)
                 targets = [t.id for t in ast.walk(node.target) if isinstance(t, ast.Name)]
@@ -321,6 +457,15 @@ class Names:
         return candidate
 
 
+@dataclass
+class Received:
+    """The variables that receive an array a call returns: its data pointer and run-time extents."""
+
+    data: str
+    node: PointerNode
+    extents: dict[int, str]
+
+
 class Claimed:
     """A call's result written straight into its target variable (no temporary to copy)."""
 
@@ -376,12 +521,21 @@ class Translator:
         for index, (name, value) in enumerate(zip(names, self.spec.arguments, strict=True)):
             self.scope[name] = self.parameter(name, value, (index,))
         body = tree.body
-        if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str):
+        if (
+            body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(body[0].value, ast.Constant)
+            and isinstance(body[0].value.value, str)
+        ):
             self.last_line = self.source.offset + (body[0].end_lineno or body[0].lineno) - 1
             body = body[1:]
         self.block(body)
         if self.learned.returns_value and not self.terminated:
-            raise self.refuse(tree, "a function that can reach its end without returning a value", "numba would make its result optional; return on every path")
+            raise self.refuse(
+                tree,
+                "a function that can reach its end without returning a value",
+                "numba would make its result optional; return on every path",
+            )
         return self.preamble + self.out
 
     def parameter(self, name: str, value: Value, path: tuple[object, ...]) -> Local:
@@ -413,7 +567,9 @@ class Translator:
                     size = self.names.fresh(f"{cname}_{suffixes[d]}")
                     self.params.append(CParam((*path, ("extent", d)), size, Scalar(Kind.INT)))
                     shape.append(Extent(Var(size)))
-            return Local(ArrayValue(value.ndim, Var(cname), tuple(shape), node, value.contents, value.kind, (node, 0)), cname, (), node)
+            return Local(
+                ArrayValue(value.ndim, Var(cname), tuple(shape), node, value.contents, value.kind, (node, 0)), cname, (), node
+            )
         if isinstance(value, TupleValue):
             items = tuple(self.parameter(f"{name}_{i}", item, (*path, i)).value for i, item in enumerate(value.items))
             return Local(TupleValue(items))
@@ -454,7 +610,11 @@ class Translator:
         """The comments at the end of the lines of a simple statement (or a compound one's header)."""
         first = self.source.line(node)
         end = self.source.offset + (last if last is not None else (node.end_lineno or node.lineno)) - 1
-        texts = [self.source.comments[n] for n in range(first, end + 1) if n in self.source.comments and n not in self.source.comment_lines]
+        texts = [
+            self.source.comments[n]
+            for n in range(first, end + 1)
+            if n in self.source.comments and n not in self.source.comment_lines
+        ]
         self.last_line = max(self.last_line, end)
         return comment_text("; ".join(texts))
 
@@ -496,7 +656,11 @@ class Translator:
         elif isinstance(node, ast.Expr):
             if isinstance(node.value, ast.Constant) and isinstance(node.value.value, str):
                 return
-            value = self.call(node.value, outermost=True, statement=True) if isinstance(node.value, ast.Call) else self.expr(node.value)
+            value = (
+                self.call(node.value, outermost=True, statement=True)
+                if isinstance(node.value, ast.Call)
+                else self.expr(node.value)
+            )
             if isinstance(value, ScalarValue) and has_effect(value.code):
                 self.emit(Do(value.code))
         elif isinstance(node, ast.Return):
@@ -519,7 +683,11 @@ class Translator:
             if any(isinstance(e, ast.Starred) for e in target.elts):
                 raise self.refuse(target, "a starred assignment", "unpack every element by name")
             if not isinstance(value, TupleValue) or len(value.items) != len(target.elts):
-                raise self.refuse(target, f"unpacking {len(target.elts)} names from {describe(value)}", "the value must be a tuple of as many items")
+                raise self.refuse(
+                    target,
+                    f"unpacking {len(target.elts)} names from {describe(value)}",
+                    "the value must be a tuple of as many items",
+                )
             items = self.detached(target.elts, value.items)
             for element, item in zip(target.elts, items, strict=True):
                 self.assign(element, item, node)
@@ -533,11 +701,15 @@ class Translator:
         item (`a, b = b, a`): Python evaluates the whole right side before assigning."""
         written = {self.scope[t.id].cname for t in targets if isinstance(t, ast.Name) and t.id in self.scope}
         stores_elements = any(isinstance(t, ast.Subscript) for t in targets)
+
         def reads_target(item: Value) -> bool:
             if not isinstance(item, ScalarValue):
                 return False
             codes = list(walk_expr(item.code))
-            return any(isinstance(e, Var) and e.name in written for e in codes) or (stores_elements and any(isinstance(e, Index) for e in codes))
+            return any(isinstance(e, Var) and e.name in written for e in codes) or (
+                stores_elements and any(isinstance(e, Index) for e in codes)
+            )
+
         if not any(reads_target(item) for item in items):
             return items
         detached: list[Value] = []
@@ -607,7 +779,9 @@ class Translator:
             raise self.refuse(node, f"assigning an array to {name}, which holds {describe(local.value)}", "a name keeps one type")
         previous = self.learned.arrays.get(name)
         if previous is not None and previous != (value.ndim, value.kind):
-            raise self.refuse(node, f"assigning arrays of {previous[0]} and {value.ndim} dimensions to {name}", "a name keeps one type")
+            raise self.refuse(
+                node, f"assigning arrays of {previous[0]} and {value.ndim} dimensions to {name}", "a name keeps one type"
+            )
         self.learned.arrays[name] = (value.ndim, value.kind)
         if local is None:
             once = self.facts.once(name)
@@ -628,19 +802,28 @@ class Translator:
                     shape.append(Extent(Var(size)))
             contents = value.contents if once else None
             origin = value.origin if once else None
-            local = Local(ArrayValue(value.ndim, Var(cname), tuple(shape), pointer, contents, value.kind, origin), cname, tuple(sizes), pointer)
+            local = Local(
+                ArrayValue(value.ndim, Var(cname), tuple(shape), pointer, contents, value.kind, origin),
+                cname,
+                tuple(sizes),
+                pointer,
+            )
             self.scope[name] = local
         assert local.node is not None and local.cname is not None
         self.program.edge(local.node, value.node)
         self.emit(Assign(Var(local.cname), value.data))
-        for size, extent in zip(local.sizes, value.shape, strict=True):
-            if size is not None:
-                self.emit(Assign(Var(size), extent.code))
+        for size_name, extent in zip(local.sizes, value.shape, strict=True):
+            if size_name is not None:
+                self.emit(Assign(Var(size_name), extent.code))
 
     def store(self, target: ast.Subscript, value: Value) -> None:
         array, index, _ = self.element(target)
         if not isinstance(value, ScalarValue):
-            raise self.refuse(target, f"storing {describe(value)} in an array element", "an element holds a number (no slice assignment: write an element loop)")
+            raise self.refuse(
+                target,
+                f"storing {describe(value)} in an array element",
+                "an element holds a number (no slice assignment: write an element loop)",
+            )
         self.write(array)
         self.emit(Assign(Index(array.data, index), semantics.convert(value.operand, array.kind).code))
 
@@ -656,7 +839,9 @@ class Translator:
             name = node.target.id
             current = self.name_value(name, node.target)
             if not isinstance(current, ScalarValue):
-                raise self.refuse(node, f"{op}= on {describe(current)}", "augmented assignment takes numbers (array expressions allocate)")
+                raise self.refuse(
+                    node, f"{op}= on {describe(current)}", "augmented assignment takes numbers (array expressions allocate)"
+                )
             right = self.scalar(node.value)
             with self.located(node):
                 result = semantics.binary(op, current.operand, right.operand, self.program.literals)
@@ -704,7 +889,11 @@ class Translator:
         shape = self.shape_of(value, node)
         if not self.learned.returns_value and isinstance(node.value, ast.Tuple):
             self.learned.return_names = tuple(e.id if isinstance(e, ast.Name) else "" for e in node.value.elts)
-        self.learned.returns = shape if self.learned.returns is None else unify_shapes(self.learned.returns, shape, lambda c, w: self.refuse(node, c, w))
+        self.learned.returns = (
+            shape
+            if self.learned.returns is None
+            else unify_shapes(self.learned.returns, shape, lambda c, w: self.refuse(node, c, w))
+        )
         self.learned.returns_value = True
         planned = self.plan.returns or shape
         if isinstance(planned, ScalarReturn):
@@ -814,7 +1003,9 @@ class Translator:
         if node.orelse:
             raise self.refuse(node, "for ... else", "write the else part after the loop, with a flag")
         if not isinstance(node.target, ast.Name):
-            raise self.refuse(node.target, "a for loop over several names", "loop over range(), an array or a tuple, with one name")
+            raise self.refuse(
+                node.target, "a for loop over several names", "loop over range(), an array or a tuple, with one name"
+            )
         comment = self.trailing(node, node.body[0].lineno - 1)
         iterable = node.iter
         if isinstance(iterable, ast.Call) and isinstance(iterable.func, ast.Name):
@@ -893,10 +1084,14 @@ class Translator:
         """`code` if the loop's body cannot change it, else a constant holding it (Python
         evaluates the bounds of a loop once)."""
         stored = {n.id for s in node.body for n in ast.walk(s) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
-        stored |= {s.target.id for s in node.body for s in ast.walk(s) if isinstance(s, ast.AugAssign) and isinstance(s.target, ast.Name)}  # type: ignore[attr-defined]
+        stored |= {
+            a.target.id for s in node.body for a in ast.walk(s) if isinstance(a, ast.AugAssign) and isinstance(a.target, ast.Name)
+        }
         changed = {self.scope[n].cname for n in stored if n in self.scope}
         codes = list(walk_expr(code))
-        if not any(isinstance(e, Var) and e.name in changed for e in codes) and not any(isinstance(e, Index | Call) for e in codes):
+        if not any(isinstance(e, Var) and e.name in changed for e in codes) and not any(
+            isinstance(e, Index | Call) for e in codes
+        ):
             return code
         name = self.names.fresh(f"{node.target.id}_{role}")  # type: ignore[attr-defined]
         self.emit(Decl(name, Scalar(kind), code, const=True))
@@ -929,7 +1124,11 @@ class Translator:
     def for_items(self, node: ast.For, value: TupleValue, comment: str) -> None:
         items = value.items
         if not items or not all(isinstance(item, ScalarValue) for item in items):
-            raise self.refuse(node.iter, "a loop over a tuple that is not of numbers", "numba needs literal_unroll for that: write the items out")
+            raise self.refuse(
+                node.iter,
+                "a loop over a tuple that is not of numbers",
+                "numba needs literal_unroll for that: write the items out",
+            )
         kind = items[0].kind  # type: ignore[union-attr]
         for item in items[1:]:
             kind = semantics.unify(kind, item.kind)  # type: ignore[union-attr]
@@ -940,14 +1139,27 @@ class Translator:
         with self.nested() as body:
             self.element_variable(name, ScalarValue(kind, Index(Var(holder), Var(index))), node, body)
             self.block(node.body)
-        self.emit(For(index, Kind.INT, Lit("0"), Bin("<", Var(index), Lit(str(len(items)))), Do(Un("++", Var(index))), body, True, comment))
+        self.emit(
+            For(
+                index,
+                Kind.INT,
+                Lit("0"),
+                Bin("<", Var(index), Lit(str(len(items)))),
+                Do(Un("++", Var(index))),
+                body,
+                True,
+                comment,
+            )
+        )
 
     # --- expressions ----------------------------------------------------------------------
 
     def scalar(self, node: ast.expr) -> ScalarValue:
         value = self.expr(node)
         if not isinstance(value, ScalarValue):
-            raise self.refuse(node, f"{describe(value)} where a number is needed", "array expressions allocate: write an element loop")
+            raise self.refuse(
+                node, f"{describe(value)} where a number is needed", "array expressions allocate: write an element loop"
+            )
         return value
 
     def expr(self, node: ast.expr) -> Value:
@@ -968,9 +1180,12 @@ class Translator:
                 raise self.refuse(node, f"the operator {type(node.op).__name__}", "not in the subset")
             left, right = self.scalar(node.left), self.scalar(node.right)
             result = semantics.binary(op, left.operand, right.operand, self.program.literals)
-            known = refolded(left, right, result, lambda a, b: semantics.binary(op, a, b, self.program.literals))
+            operator_ = op
+            known = refolded(left, right, result, lambda a, b: semantics.binary(operator_, a, b, self.program.literals))
             both = left.non_negative and right.non_negative
-            nonneg = (op in ("+", "*", "//", "%", ">>", "|", "^") and both) or (op == "&" and (left.non_negative or right.non_negative))
+            nonneg = (op in ("+", "*", "//", "%", ">>", "|", "^") and both) or (
+                op == "&" and (left.non_negative or right.non_negative)
+            )
             return ScalarValue(result.kind, result.code, result.const, known, nonneg and result.kind != Kind.REAL)
         if isinstance(node, ast.UnaryOp):
             operand = self.scalar(node.operand)
@@ -994,7 +1209,8 @@ class Translator:
             result = semantics.select(test.operand, then.operand, other.operand)
             return ScalarValue(result.kind, result.code, result.const)
         if isinstance(node, ast.Call):
-            return self.call(node)
+            called = self.call(node)
+            return called.value if isinstance(called, Claimed) else called
         if isinstance(node, ast.Subscript):
             return self.subscript(node)
         if isinstance(node, ast.Attribute):
@@ -1009,7 +1225,9 @@ class Translator:
             return NoneValue()
         kind = kind_of_value(value)
         if kind is None:
-            raise self.refuse(node, f"the constant {value!r}", "kernels compute with numbers (no strings, bytes or complex numbers)")
+            raise self.refuse(
+                node, f"the constant {value!r}", "kernels compute with numbers (no strings, bytes or complex numbers)"
+            )
         operand = self.program.literals.of(value, kind)  # type: ignore[arg-type]
         return ScalarValue(operand.kind, operand.code, operand.const)
 
@@ -1023,7 +1241,9 @@ class Translator:
                     return ScalarValue(value.kind, value.code, baked)
             return value
         if name in self.facts.stores:
-            raise self.refuse(node, f"the name {name}, read before it is assigned", "assign it first (Python would raise UnboundLocalError)")
+            raise self.refuse(
+                node, f"the name {name}, read before it is assigned", "assign it first (Python would raise UnboundLocalError)"
+            )
         where, obj = self.source.lookup(name)
         if not where:
             raise self.refuse(node, f"the unknown name {name}", "it is not a local, a closure cell, a global or a builtin")
@@ -1046,7 +1266,14 @@ class Translator:
             if i > 0 and has_call(left.code):
                 raise self.refuse(node, "a chained comparison whose middle term calls a function", "assign it to a name first")
             result = semantics.compare(op, left.operand, right.operand)
-            parts.append(ScalarValue(Kind.BOOL, result.code, result.const, refolded(left, right, result, lambda a, b: semantics.compare(op, a, b))))
+            parts.append(
+                ScalarValue(
+                    Kind.BOOL,
+                    result.code,
+                    result.const,
+                    refolded(left, right, result, comparer(op)),
+                )
+            )
         if len(parts) == 1:
             return parts[0]
         return self.combined("and", parts)
@@ -1056,7 +1283,7 @@ class Translator:
         result = semantics.logical(op, [v.operand for v in values])
         if all(v.const is not None or v.known is not None for v in values) and result.const is None:
             folded = semantics.logical(op, [Operand(v.kind, v.code, value_of(v)) for v in values]).const
-            entries = frozenset().union(*(entries_of(v) for v in values))
+            entries: frozenset[Entry] = frozenset[Entry]().union(*(entries_of(v) for v in values))
             return ScalarValue(Kind.BOOL, result.code, None, None if folded is None else Known(folded, entries))
         return ScalarValue(Kind.BOOL, result.code, result.const)
 
@@ -1087,7 +1314,12 @@ class Translator:
         if isinstance(base, ModuleValue):
             if not hasattr(base.module, node.attr):
                 raise self.refuse(node, f"{base.module.__name__}.{node.attr}", "the module has no such attribute")
-            return self.program.global_value(f"{base.module.__name__}.{node.attr}", getattr(base.module, node.attr), self.source, lambda c, w: self.refuse(node, c, w))
+            return self.program.global_value(
+                f"{base.module.__name__}.{node.attr}",
+                getattr(base.module, node.attr),
+                self.source,
+                lambda c, w: self.refuse(node, c, w),
+            )
         if isinstance(base, ArrayValue):
             if node.attr == "size":
                 extent = base.size
@@ -1096,7 +1328,9 @@ class Translator:
                 return TupleValue(tuple(ScalarValue(Kind.INT, e.code, e.static, nonneg=True) for e in base.shape))
             if node.attr == "ndim":
                 return ScalarValue(Kind.INT, Lit(str(base.ndim)), base.ndim)
-            raise self.refuse(node, f"the array attribute .{node.attr}", "kernels read .size, .shape and .ndim of arrays (methods allocate)")
+            raise self.refuse(
+                node, f"the array attribute .{node.attr}", "kernels read .size, .shape and .ndim of arrays (methods allocate)"
+            )
         raise self.refuse(node, f"the attribute .{node.attr} of {describe(base)}", "kernels read numbers and arrays, not objects")
 
     def subscript(self, node: ast.Subscript) -> Value:
@@ -1106,7 +1340,11 @@ class Translator:
                 raise self.refuse(node, "a slice of a tuple", "index tuples with constants")
             at = self.static(self.scalar(node.slice))
             if at is None:
-                raise self.refuse(node, "a tuple indexed at run time", "index tuples with constants (or make it a module-level tuple of numbers)")
+                raise self.refuse(
+                    node,
+                    "a tuple indexed at run time",
+                    "index tuples with constants (or make it a module-level tuple of numbers)",
+                )
             return base.items[int(at)]
         if isinstance(base, ConstArrayValue):
             index = self.wrapped(self.index(node.slice, node), Extent.fixed(len(base.values)))
@@ -1167,7 +1405,11 @@ class Translator:
 
     def element_index(self, base: ArrayValue, node: ast.Subscript) -> tuple[Expr, int | None]:
         if base.ndim == 2:
-            if not isinstance(node.slice, ast.Tuple) or len(node.slice.elts) != 2 or any(isinstance(e, ast.Slice) for e in node.slice.elts):
+            if (
+                not isinstance(node.slice, ast.Tuple)
+                or len(node.slice.elts) != 2
+                or any(isinstance(e, ast.Slice) for e in node.slice.elts)
+            ):
                 raise self.refuse(node, "this index of a matrix", "index a matrix by [i, j] or take a row [i]")
             rows, cols = base.shape
             i = self.wrapped(self.index(node.slice.elts[0], node), rows)
@@ -1197,8 +1439,14 @@ class Translator:
         if part.step is not None and self.static(self.scalar(part.step)) != 1:
             raise self.refuse(node, "a slice with a step", "views have unit steps (a strided view is not a pointer)")
         extent = base.shape[0]
-        lower = self.wrapped(self.index(part.lower, node), extent) if part.lower is not None else ScalarValue(Kind.INT, Lit("0"), 0)
-        upper = self.wrapped(self.index(part.upper, node), extent) if part.upper is not None else ScalarValue(Kind.INT, extent.code, extent.static)
+        lower = (
+            self.wrapped(self.index(part.lower, node), extent) if part.lower is not None else ScalarValue(Kind.INT, Lit("0"), 0)
+        )
+        upper = (
+            self.wrapped(self.index(part.upper, node), extent)
+            if part.upper is not None
+            else ScalarValue(Kind.INT, extent.code, extent.static)
+        )
         lower = ScalarValue(Kind.INT, semantics.convert(lower.operand, Kind.INT).code, lower.const)
         upper = ScalarValue(Kind.INT, semantics.convert(upper.operand, Kind.INT).code, upper.const)
         static = None if lower.const is None or upper.const is None else max(int(upper.const) - int(lower.const), 0)
@@ -1208,7 +1456,9 @@ class Translator:
 
     # --- calls ----------------------------------------------------------------------------
 
-    def call(self, node: ast.expr, destination: ast.expr | None = None, outermost: bool = False, statement: bool = False) -> Value | Claimed:
+    def call(
+        self, node: ast.expr, destination: ast.expr | None = None, outermost: bool = False, statement: bool = False
+    ) -> Value | Claimed:
         if not isinstance(node, ast.Call):
             return self.expr(node)
         with self.located(node):
@@ -1220,7 +1470,9 @@ class Translator:
                 return self.builtin(function, node)
             if isinstance(function, FunctionValue):
                 return self.call_kernel(function, node, destination, outermost, statement, reads_before)
-            raise self.refuse(node, f"calling {describe(function)}", "call kernels, and the numpy and math functions of the subset")
+            raise self.refuse(
+                node, f"calling {describe(function)}", "call kernels, and the numpy and math functions of the subset"
+            )
 
     def arguments(self, function: FunctionValue, node: ast.Call) -> list[Value]:
         target = python_function(function.target)
@@ -1244,10 +1496,22 @@ class Translator:
                 if d < 0:
                     raise self.refuse(node, f"a call of {target.__qualname__} without {name}", "give every argument")
                 default = defaults[d]
-                values[i] = self.literal(default) if kind_of_value(default) is not None else self.program.global_value(name, default, self.source, lambda c, w: self.refuse(node, c, w))
+                values[i] = (
+                    self.literal(default)
+                    if kind_of_value(default) is not None
+                    else self.program.global_value(name, default, self.source, lambda c, w: self.refuse(node, c, w))
+                )
         return values  # type: ignore[return-value]
 
-    def call_kernel(self, function: FunctionValue, node: ast.Call, destination: ast.expr | None, outermost: bool, statement: bool, reads_before: bool) -> Value | Claimed:
+    def call_kernel(
+        self,
+        function: FunctionValue,
+        node: ast.Call,
+        destination: ast.expr | None,
+        outermost: bool,
+        statement: bool,
+        reads_before: bool,
+    ) -> Value | Claimed:
         arguments = self.arguments(function, node)
         callee = self.program.call(function.target, arguments, lambda c, w: self.refuse(node, c, w))
         folded = callee.folded()
@@ -1257,7 +1521,11 @@ class Translator:
         if callee.writes:
             self.writes = True
             if not outermost and (reads_before or self.lazy):
-                raise self.refuse(node, f"a call of {callee.source.name}, which writes arrays, inside a larger expression", "call it in a statement of its own (C does not keep Python's order of evaluation there)")
+                raise self.refuse(
+                    node,
+                    f"a call of {callee.source.name}, which writes arrays, inside a larger expression",
+                    "call it in a statement of its own (C does not keep Python's order of evaluation there)",
+                )
         self.reads_before = True
         c_args: list[Expr] = []
         for param in callee.params:
@@ -1279,10 +1547,16 @@ class Translator:
                 return ScalarValue(value.kind, Var(name), value.const, value.known)
             return value
         if self.lazy:
-            raise self.refuse(node, f"a call of {callee.source.name}, which returns a tuple, inside and/or, a conditional or a while condition", "call it before, in a statement")
+            raise self.refuse(
+                node,
+                f"a call of {callee.source.name}, which returns a tuple, inside and/or, a conditional or a while condition",
+                "call it before, in a statement",
+            )
         return self.call_with_outputs(callee, c_args, arguments, destination)
 
-    def call_with_outputs(self, callee: Specialisation, c_args: list[Expr], arguments: list[Value], destination: ast.expr | None) -> Value | Claimed:
+    def call_with_outputs(
+        self, callee: Specialisation, c_args: list[Expr], arguments: list[Value], destination: ast.expr | None
+    ) -> Value | Claimed:
         """A call whose results come back through out-parameters: its own variables (or the
         variables it is assigned to) receive them, in a statement before the current one."""
         shape = callee.returns
@@ -1292,20 +1566,20 @@ class Translator:
         values: dict[tuple[int, ...], Value] = {}
         claimed: set[tuple[int, ...]] = set()
         out_args: list[Expr] = []
-        arrays: dict[tuple[int, ...], dict[object, object]] = {}
+        arrays: dict[tuple[int, ...], Received] = {}
         for output in callee.outputs:
             leaf = leaves[output.leaf]
             target = targets.get(output.leaf)
             if output.part == "value":
                 assert isinstance(leaf, ScalarReturn)
                 cname = self.claim_scalar(target, leaf) if target else None
-                if cname is None:
+                if cname is None or target is None:
                     cname = self.names.fresh(f"{output.name.removesuffix('_out')}")
                     self.emit(Decl(cname, Scalar(leaf.kind)))
                     values[output.leaf] = ScalarValue(leaf.kind, Var(cname), leaf.const, leaf.known)
                 else:
                     claimed.add(output.leaf)
-                    values[output.leaf] = self.scope[target].value  # type: ignore[index]
+                    values[output.leaf] = self.scope[target].value
                 out_args.append(AddressOf(Var(cname)))
             elif output.part == "data":
                 assert isinstance(leaf, ArrayReturn) and isinstance(output.ctype, OutPointer)
@@ -1315,30 +1589,34 @@ class Translator:
                 self.program.edge(output.ctype.pointer.node, node)
                 self.emit(Decl(cname, Pointer(leaf.kind, node)))
                 out_args.append(AddressOf(Var(cname)))
-                arrays[output.leaf] = {"data": cname, "node": node}
+                arrays[output.leaf] = Received(cname, node, {})
             else:
                 assert isinstance(output.part, tuple)
-                cname = self.names.fresh(f"{arrays[output.leaf]['data']}_extent{output.part[1]}")
+                received = arrays[output.leaf]
+                cname = self.names.fresh(f"{received.data}_extent{output.part[1]}")
                 self.emit(Decl(cname, Scalar(Kind.INT)))
                 out_args.append(AddressOf(Var(cname)))
-                arrays[output.leaf][output.part] = cname
+                received.extents[output.part[1]] = cname
         self.emit(Do(Call(callee, tuple(c_args + out_args))))
-        for at, parts in arrays.items():
+        for at, received in arrays.items():
             leaf = leaves[at]
             assert isinstance(leaf, ArrayReturn)
-            shape_of = tuple(Extent.fixed(s) if s is not None else Extent(Var(parts[("extent", d)])) for d, s in enumerate(leaf.static))  # type: ignore[arg-type]
-            received = ArrayValue(leaf.ndim, Var(parts["data"]), shape_of, parts["node"], None, leaf.kind)  # type: ignore[arg-type]
+            shape_of = tuple(
+                Extent.fixed(size) if size is not None else Extent(Var(received.extents[d])) for d, size in enumerate(leaf.static)
+            )
+            value = ArrayValue(leaf.ndim, Var(received.data), shape_of, received.node, None, leaf.kind)
             if leaf.provenance is not None:
                 source = component(arguments, leaf.provenance[0])
                 if isinstance(source, ArrayValue):
-                    view = source.view(received.data, shape_of, leaf.provenance[1])
-                    received = ArrayValue(leaf.ndim, received.data, shape_of, parts["node"], view.contents, leaf.kind, view.origin)  # type: ignore[arg-type]
-            values[at] = received
+                    view = source.view(value.data, shape_of, leaf.provenance[1])
+                    value = ArrayValue(leaf.ndim, value.data, shape_of, received.node, view.contents, leaf.kind, view.origin)
+            values[at] = value
         result = rebuild_at(shape, values)
         if claimed and not isinstance(shape, TupleReturn):
             return Claimed(result)
         if claimed and isinstance(result, TupleValue):
-            return TupleValue(tuple(Claimed(item) if (i,) in claimed else item for i, item in enumerate(result.items)))  # type: ignore[arg-type]
+            items: list[object] = [Claimed(item) if (i,) in claimed else item for i, item in enumerate(result.items)]
+            return TupleValue(tuple(items))  # type: ignore[arg-type]
         return result
 
     def claim_scalar(self, name: str, leaf: ScalarReturn) -> str | None:
@@ -1353,10 +1631,17 @@ class Translator:
             self.learned.kinds[name] = leaf.kind
             self.learned.nonneg[name] = False
             self.declared[cname] = Scalar(leaf.kind)
-            self.scope[name] = Local(ScalarValue(leaf.kind, Var(cname), leaf.const if once else None, leaf.known if once else None), cname)
+            self.scope[name] = Local(
+                ScalarValue(leaf.kind, Var(cname), leaf.const if once else None, leaf.known if once else None), cname
+            )
             return cname
         value = local.value
-        if isinstance(value, ScalarValue) and local.cname and value.kind == leaf.kind and self.plan.kinds.get(name, value.kind) == leaf.kind:
+        if (
+            isinstance(value, ScalarValue)
+            and local.cname
+            and value.kind == leaf.kind
+            and self.plan.kinds.get(name, value.kind) == leaf.kind
+        ):
             self.learned.kinds[name] = semantics.unify(self.learned.kinds.get(name, leaf.kind), leaf.kind)
             self.learned.nonneg[name] = False
             return local.cname
@@ -1380,16 +1665,24 @@ class Translator:
         if name == "int" and result.const is None and args and args[0].known is not None:
             fixed = self.static(args[0])  # a size or a count read from known contents: bake it
             if fixed is not None:
-                result = Operand(result.kind, result.code, semantics.convert(Operand(args[0].kind, args[0].code, fixed), Kind.INT).const)
+                result = Operand(
+                    result.kind, result.code, semantics.convert(Operand(args[0].kind, args[0].code, fixed), Kind.INT).const
+                )
         known = None
         if result.const is None and args and all(value_of(a) is not None for a in args) and any(a.known for a in args):
             try:
-                folded = apply_builtin(function, [Operand(a.kind, a.code, value_of(a)) for a in args], self.program.literals).const
+                folded = apply_builtin(
+                    function, [Operand(a.kind, a.code, value_of(a)) for a in args], self.program.literals
+                ).const
             except (Unsupported, ValueError, OverflowError, TypeError):
                 folded = None
             if folded is not None:
-                known = Known(folded, frozenset().union(*(entries_of(a) for a in args)))
-        nonneg = (name == "abs") or (name == "max" and any(a.non_negative for a in args)) or (name == "min" and all(a.non_negative for a in args))
+                known = Known(folded, frozenset[Entry]().union(*(entries_of(a) for a in args)))
+        nonneg = (
+            (name == "abs")
+            or (name == "max" and any(a.non_negative for a in args))
+            or (name == "min" and all(a.non_negative for a in args))
+        )
         return ScalarValue(result.kind, result.code, result.const, known, nonneg and result.kind != Kind.REAL)
 
 
@@ -1431,7 +1724,9 @@ def only(operands: list[Operand], name: str) -> Operand:
     return operands[0]
 
 
-def refolded(a: ScalarValue, b: ScalarValue | None, result: Operand, operation: Callable[[Operand, Operand], Operand]) -> Known | None:
+def refolded(
+    a: ScalarValue, b: ScalarValue | None, result: Operand, operation: Callable[[Operand, Operand], Operand]
+) -> Known | None:
     """The known value of an operation on known (or constant) operands, else None."""
     values = [a] if b is None else [a, b]
     if result.const is not None or not all(value_of(v) is not None for v in values) or not any(v.known for v in values):
@@ -1441,7 +1736,12 @@ def refolded(a: ScalarValue, b: ScalarValue | None, result: Operand, operation: 
         folded = operation(operands[0], operands[1] if b is not None else operands[0]).const
     except (Unsupported, ZeroDivisionError, OverflowError, ValueError):
         return None
-    return None if folded is None else Known(folded, frozenset().union(*(entries_of(v) for v in values)))
+    return None if folded is None else Known(folded, frozenset[Entry]().union(*(entries_of(v) for v in values)))
+
+
+def comparer(op: str) -> Callable[[Operand, Operand], Operand]:
+    """The comparison `op` of two operands."""
+    return lambda a, b: semantics.compare(op, a, b)
 
 
 def value_of(value: ScalarValue) -> Number | None:
@@ -1450,8 +1750,8 @@ def value_of(value: ScalarValue) -> Number | None:
     return None if value.known is None else value.known.value
 
 
-def entries_of(value: ScalarValue) -> frozenset[object]:
-    return frozenset() if value.known is None else value.known.entries  # type: ignore[return-value]
+def entries_of(value: ScalarValue) -> frozenset[Entry]:
+    return frozenset() if value.known is None else value.known.entries
 
 
 def rebuild(shape: ReturnShape, values: Iterator[Value]) -> Value:
@@ -1470,7 +1770,11 @@ def destination_names(destination: ast.expr | None, shape: ReturnShape) -> dict[
     """leaf -> the plain name a call's result is assigned to (`a, b = f(...)`, `a = f(...)`)."""
     if isinstance(destination, ast.Name) and not isinstance(shape, TupleReturn):
         return {(): destination.id}
-    if isinstance(destination, ast.Tuple | ast.List) and isinstance(shape, TupleReturn) and len(destination.elts) == len(shape.items):
+    if (
+        isinstance(destination, ast.Tuple | ast.List)
+        and isinstance(shape, TupleReturn)
+        and len(destination.elts) == len(shape.items)
+    ):
         names = [e.id for e in destination.elts if isinstance(e, ast.Name)]
         return {
             (i,): e.id

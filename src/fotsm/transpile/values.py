@@ -115,7 +115,9 @@ class ArrayValue:
 
     def view(self, data: Expr, shape: tuple[Extent, ...], offset: int | None) -> ArrayValue:
         """A view of this array starting `offset` elements in (None: not static)."""
-        contents = None if self.contents is None or offset is None else Contents(self.contents.root, self.contents.offset + offset)
+        contents = (
+            None if self.contents is None or offset is None else Contents(self.contents.root, self.contents.offset + offset)
+        )
         origin = None if self.origin is None or offset is None else (self.origin[0], self.origin[1] + offset)
         return ArrayValue(len(shape), data, shape, self.node, contents, self.kind, origin)
 

@@ -151,7 +151,14 @@ def joint_param_names(params: np.ndarray, joints: Sequence[LawParts]) -> tuple[s
     """The names of the stacked parameters: the header and tables, then `joint<i>.<name>`."""
     header = params.size - sum(p.params.size for p in joints)
     own = JOINTS.names(params)[:header]
-    return (*own, *(f"joint{i}.{name}" for i, p in enumerate(joints, start=1) for name in (p.param_names or (f"param{k}" for k in range(p.params.size)))))
+    return (
+        *own,
+        *(
+            f"joint{i}.{name}"
+            for i, p in enumerate(joints, start=1)
+            for name in (p.param_names or (f"param{k}" for k in range(p.params.size)))
+        ),
+    )
 
 
 def stack_joint_laws(joints: Sequence[LawParts], order: int, leading_work: int) -> tuple[np.ndarray, np.ndarray, int]:
