@@ -220,7 +220,7 @@ def test_the_emulated_arm_run_agrees_with_the_host_single_precision_run(tmp_path
         assert np.array_equal(arm, host)  # the same IEEE single arithmetic and libm results, bit for bit
 
 
-@pytest.mark.parametrize("kind", sorted(KINDS))
+@pytest.mark.parametrize("kind", sorted(kind.name for kind in KINDS))
 def test_every_kind_of_the_catalog_exports_and_is_bit_identical(kind: str) -> None:
     plant_name, params = KIND_EXAMPLES[kind]
     plant = builtin_plant(plant_name)
@@ -298,7 +298,7 @@ def test_a_users_model_function_exports_when_numba_compiles_it_and_is_refused_in
     assert_identical(compare(controller, load_c_controller(c_files(controller, "users")), random_excursions(2, 1.0)))
     lambda_model = fotsm.ModelBasedController(manifold, f=lambda t, x: x[1] ** 3, k_eta=3, gamma=50, Ts=1e-4)
     with pytest.raises(TranspileError, match=r"^cannot transpile the lambda at test_c_export\.py:\d+: .*write it as a def$"):
-        c_files(lambda_model, "lambda")
+        c_files(lambda_model, "lam")
     with pytest.warns(PerformanceWarning):
         python_model = fotsm.ModelBasedController(manifold, f=uncompilable, k_eta=3, gamma=50, Ts=1e-4)
     with pytest.raises(TranspileError, match=r"calling the Python function uncompilable: it is not compiled by numba") as refused:
