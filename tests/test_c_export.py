@@ -22,7 +22,7 @@ import pytest
 import fotsm
 from fotsm.catalog.controllers import KINDS, build_controller
 from fotsm.catalog.plants import builtin_plant
-from fotsm.errors import ControllerFileError, PerformanceWarning, TranspileError
+from fotsm.errors import ConfigurationError, ControllerFileError, PerformanceWarning, TranspileError
 from fotsm.export import c_files, export_c, load_source
 from fotsm.export.toolchains import (
     ToolchainMissing,
@@ -288,8 +288,8 @@ def friction(t, x):  # type: ignore[no-untyped-def]
 
 
 def uncompilable(t, x):  # type: ignore[no-untyped-def]
-    table = {"a": 1.0}  # numba cannot compile a dict of strings here: the Python engine runs it
-    return table["a"] * x[1]
+    marker = object()  # numba cannot compile a Python object: the Python engine runs this function
+    return x[1] if marker else 0.0
 
 
 def test_a_users_model_function_exports_when_numba_compiles_it_and_is_refused_in_one_line_otherwise() -> None:
@@ -301,7 +301,7 @@ def test_a_users_model_function_exports_when_numba_compiles_it_and_is_refused_in
         c_files(lambda_model, "lam")
     with pytest.warns(PerformanceWarning):
         python_model = fotsm.ModelBasedController(manifold, f=uncompilable, k_eta=3, gamma=50, Ts=1e-4)
-    with pytest.raises(TranspileError, match=r"calling the Python function uncompilable: it is not compiled by numba") as refused:
+    with pytest.raises(ConfigurationError, match=r"prepare step runs on the Python engine: uncompilable is a Python function") as refused:
         c_files(python_model, "python")
     assert "\n" not in str(refused.value)
 

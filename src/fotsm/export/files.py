@@ -32,6 +32,7 @@ import numpy as np
 
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import is_compiled
 from fotsm.kernels.status import Status
 from fotsm.transpile import Program, RootFunction, array, scalar
 from fotsm.transpile.precision import Precision
@@ -111,6 +112,13 @@ def controller_files(controller: SampledController, name: str, precision: Precis
         raise ConfigurationError(f"C export takes fotsm's controllers (a SampledController); got {type(controller).__name__}")
     source_controller = frozen_twin(controller) if frozen else controller
     parts = source_controller.law_parts()
+    for role, step in (("law", parts.law), ("prepare step", parts.prepare)):
+        python = None if step is None else uncompiled(step)
+        if python is not None:
+            raise ConfigurationError(
+                f"the controller's {role} runs on the Python engine: {python} is a Python function numba cannot compile "
+                "(see the PerformanceWarning it gave); C export translates what numba compiles"
+            )
     upper = name.upper()
     predefined: dict[tuple[str, Number], str] = {(key, int(value)): f"{upper}_{key}" for key, value, _ in STATUSES}
     program = Program(precision, name, f"{name}_real", predefined, reserved=tuple(f"{name}_{n}" for n in API_NAMES))
@@ -159,6 +167,20 @@ def controller_files(controller: SampledController, name: str, precision: Precis
     header = layout.header(declarations, program)
     source = layout.source(functions, program, law, prepare, controller.state)
     return CFiles(name, header, source, declarations, exported, precision, layout.tables())
+
+
+def uncompiled(function: object) -> str | None:
+    """The name of the Python function (not compiled by numba) that `function` is or calls
+    through its closure, or None when it is compiled."""
+    if is_compiled(function):
+        return None
+    for cell in getattr(function, "__closure__", None) or ():
+        inner = cell.cell_contents
+        if callable(inner) and not isinstance(inner, type) and getattr(inner, "__code__", None) is not None:
+            found = uncompiled(inner)
+            if found is not None:
+                return found
+    return getattr(function, "__qualname__", repr(function))
 
 
 def _require_const(root: RootFunction, index: int, what: str) -> None:
