@@ -29,7 +29,9 @@ RUNS: dict[str, Callable[[], fotsm.Experiment]] = {
     "Case 4, model-free": lambda: fotsm.paper_case(4),
     "arm, decentralised model-free": lambda: fotsm.manipulator_experiment("decentralised-model-free"),
     "arm, multi-joint model-based": lambda: fotsm.manipulator_experiment("multi-joint-model-based"),
-    "arm, multi-joint model-based, model 30% light": lambda: fotsm.manipulator_experiment("multi-joint-model-based", model_scale=0.7),
+    "arm, multi-joint model-based, model 30% light": lambda: fotsm.manipulator_experiment(
+        "multi-joint-model-based", model_scale=0.7
+    ),
 }
 
 

@@ -301,7 +301,9 @@ def test_a_users_model_function_exports_when_numba_compiles_it_and_is_refused_in
         c_files(lambda_model, "lam")
     with pytest.warns(PerformanceWarning):
         python_model = fotsm.ModelBasedController(manifold, f=uncompilable, k_eta=3, gamma=50, Ts=1e-4)
-    with pytest.raises(ConfigurationError, match=r"prepare step runs on the Python engine: uncompilable is a Python function") as refused:
+    with pytest.raises(
+        ConfigurationError, match=r"prepare step runs on the Python engine: uncompilable is a Python function"
+    ) as refused:
         c_files(python_model, "python")
     assert "\n" not in str(refused.value)
 

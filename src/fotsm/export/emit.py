@@ -125,18 +125,23 @@ def readme(files: CFiles, frozen: bool) -> str:
     single = " -Wdouble-promotion" if precision.name == "single" else ""
     return f"""# {name}: {law.title}
 
-{law.equations}, exported by fotsm (`fotsm export-c`) in {precision.name} precision
-({precision.ctype}); network weights {"frozen" if frozen else "adapting on the target"}.
+{law.equations} Exported by fotsm (`fotsm export-c`) from the kernels of its law, in
+{precision.name} precision ({precision.ctype}); network weights {"frozen" if frozen else "adapting on the target"}.
 
 - `{name}.h`, `{name}.c`: C99, no heap, no global mutable state; includes only `<math.h>`,
-  `<stdint.h>`, `<stddef.h>`.
-- `{name}_state` is yours: `{name}_init(&state)` sets it to the state at export (learned
-  weights included), `{name}_reset(&state)` to the design's initial state.
+  `<stdint.h>`, `<stddef.h>`. `{name}_tables.c`: the named entries of the parameters and of
+  the state (`{name}_params_table`, `{name}_state_table`), for wrappers that expose them.
+- `{name}_state` is yours (`values`: the packed state vector, named by `{name.upper()}_S_...`;
+  `log`): `{name}_init(&state)` sets it to the state at export (learned weights included),
+  `{name}_reset(&state)` to the design's initial state.
 - `int {name}_step(&state, t, x, u)`: one sample at time t from the measured state x
   ({law.n_states} values), writing u ({law.n_inputs} value(s)). It returns `{name.upper()}_OK` (0),
   or `{name.upper()}_NONFINITE_INPUT` (1), `{name.upper()}_SINGULAR_INPUT_GAIN` (2),
   `{name.upper()}_NONFINITE_CONTROL` (3) and then leaves u and the state as they were: u is never NaN.
-- `state.log` holds {", ".join(law.log_names)} of the last good sample.
+- `state.log` holds {", ".join(law.log_names) or "nothing"} of the last good sample.
+- `int {name}_step_with(params, &state, t, x, u)`: the same with the parameters `params`
+  ({name.upper()}_N_PARAMS values laid out as `{name}_default_params`, named by `{name.upper()}_P_...`); the
+  entries marked fixed at export are fixed in the code, every other is read from `params`.
 
 Build (no warnings with these flags; keep floating-point contraction off, as fotsm's code has it,
 so that the results match Python's):

@@ -47,7 +47,22 @@ STATUSES = (
     ("NONFINITE_CONTROL", Status.NONFINITE_CONTROL, "the computed control is NaN or infinite"),
 )
 #: The names of the API (NAME_<suffix>) that no transpiled function may take.
-API_NAMES = ("real", "state", "entry", "init", "reset", "step", "step_with", "default_params", "params_table", "state_table")
+API_NAMES = (
+    "real",
+    "state",
+    "entry",
+    "init",
+    "reset",
+    "step",
+    "step_with",
+    "sample",
+    "default_params",
+    "params_table",
+    "state_table",
+    "exported",
+    "initial",
+    "prepare_params",
+)
 #: The name a parameter has in the tables when the law does not name it.
 UNNAMED = "param"
 #: The parameters zeroed by --frozen: the adaptation rate of the weights (Ts / gamma).
@@ -399,9 +414,14 @@ void {p}_reset({p}_state *state)
 }}
 
 {step}
+int {p}_step_with(const {real} *params, {p}_state *state, {real} t, const {real} *x, {real} *u)
+{{
+    return {p}_sample(params, state, t, x, u);
+}}
+
 int {p}_step({p}_state *state, {real} t, const {real} *x, {real} *u)
 {{
-    return {p}_step_with({p}_default_params, state, t, x, u);
+    return {p}_sample({p}_default_params, state, t, x, u);
 }}
 """
 
@@ -437,7 +457,12 @@ const {p}_entry {p}_state_table[{p.upper()}_N_STATE_ENTRIES] = {{
         p, P = self.name, self.upper
         real = f"{p}_real"
         parts = self.parts
-        lines = [f"int {p}_step_with(const {real} *params, {p}_state *state, {real} t, const {real} *x, {real} *u)", "{"]
+        lines = [
+            "/* One sample with the parameters `params` (a static function: in NAME_step, called with the",
+            " * const NAME_default_params, the compiler folds the parameters' values into the code). */",
+            f"static int {p}_sample(const {real} *params, {p}_state *state, {real} t, const {real} *x, {real} *u)",
+            "{",
+        ]
         lines.append(f"    {p}_state next = *state;")
         law_args = {0: "t", 1: "x", 2: "params", 3: "next.values", 4: "work", 5: "out", 6: "next.log"}
         used = {path[0] for path, _ in law.parameters()}

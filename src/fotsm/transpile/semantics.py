@@ -263,7 +263,7 @@ RULES: dict[str, Rule] = {
         Rule(
             "power_int_exponent",
             "v ** n, v a float and n an integer (a variable or a literal): square-and-multiply from 1 "
-            "(r *= v for each set bit, v *= v), then 1/r for n < 0; for |n| > 65536, pow(v, n); "
+            "(r *= v for each set bit, v *= v), then 1/r for n < 0; for abs(n) > 65536, pow(v, n); "
             "numba raises ZeroDivisionError for 0.0 ** -n where the C gives inf",
             """static $real $name($real v, int64_t n)
 {
@@ -339,7 +339,7 @@ RULES: dict[str, Rule] = {
         Rule("power_minus_one", "v ** -1.0: 1.0 / v (LLVM folds pow)", "", "a ** -1.0", (R,)),
         Rule(
             "power_half",
-            "v ** 0.5: |sqrt(v)|, and +inf for v = -inf (LLVM replaces pow by sqrt without "
+            "v ** 0.5: fabs(sqrt(v)), and +inf for v = -inf (LLVM replaces pow by sqrt without "
             "fast-math so: sqrt(-0) is -0 and pow(-0, 0.5) is +0; the NaN of a negative v loses its sign)",
             """static $real $name($real v)
 {
@@ -575,7 +575,7 @@ RULES: dict[str, Rule] = {
         ),
         Rule(
             "bool_arithmetic",
-            "bools in arithmetic are the integers 0 and 1; and/or/not of bools are C's && || !",
+            "bools in arithmetic are the integers 0 and 1; and, or and not of bools are C's logical operators (short-circuit)",
             "",
             "(a > 0.0) + (b > 0.0) * 2 - ((a > b) and not (a == b))",
             (R, R),
