@@ -18,7 +18,7 @@ import numpy as np
 
 from fotsm.export.toolchains import STRICT_FLOATS, WARNINGS, host_compiler
 from fotsm.transpile import Argument, Program
-from fotsm.transpile.cir import OutPointer, OutScalar, Pointer, Scalar
+from fotsm.transpile.cir import OutScalar, Printer, Scalar
 from fotsm.transpile.kinds import C_TYPES, Kind
 from fotsm.transpile.precision import DOUBLE, Precision
 from fotsm.transpile.translate import ArrayReturn, ScalarReturn, TupleReturn, leaves_of
@@ -91,14 +91,7 @@ class Compiled:
 
     @staticmethod
     def _declare(ctype: object, name: str, real: str) -> str:
-        if isinstance(ctype, Scalar):
-            return f"{c_type(ctype.kind, real)} {name}"
-        if isinstance(ctype, OutScalar):
-            return f"{c_type(ctype.kind, real)} *{name}"
-        if isinstance(ctype, Pointer):
-            return f"{'' if ctype.node.writable else 'const '}{c_type(ctype.kind, real)} *{name}"
-        assert isinstance(ctype, OutPointer)
-        return f"{'' if ctype.pointer.node.writable else 'const '}{c_type(ctype.pointer.kind, real)} **{name}"
+        return Printer(_Types(real)).ctype(ctype, name)  # type: ignore[arg-type]
 
     def __call__(self, *values: Any) -> Any:
         """Call the C with Python values (arrays are passed by pointer, and written in place)."""
@@ -134,6 +127,16 @@ class Compiled:
             return result
         leaves = [cell[0] for cell in outs]
         return _rebuild(self.spec.returns, iter(leaves))
+
+
+class _Types:
+    """The printer's type names for the entry point (the rest of `Names` is not needed there)."""
+
+    def __init__(self, real: str) -> None:
+        self.real = real
+
+    def type_name(self, kind: Kind) -> str:
+        return c_type(kind, self.real)
 
 
 def _rebuild(shape: object, leaves: Any) -> Any:

@@ -15,47 +15,12 @@ from fotsm.export.files import CFiles, controller_files
 from fotsm.files.controller_file import load_controller
 from fotsm.files.experiment_file import load_experiment
 from fotsm.simulation.experiment import Experiment
+from fotsm.transpile.cir import C_KEYWORDS
 from fotsm.transpile.precision import precision_named
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
-#: C99's keywords and the names of <math.h>, <stdint.h>, <stddef.h> a prefix could clash with.
-C_RESERVED = {
-    "auto",
-    "break",
-    "case",
-    "char",
-    "const",
-    "continue",
-    "default",
-    "do",
-    "double",
-    "else",
-    "enum",
-    "extern",
-    "float",
-    "for",
-    "goto",
-    "if",
-    "inline",
-    "int",
-    "long",
-    "register",
-    "restrict",
-    "return",
-    "short",
-    "signed",
-    "sizeof",
-    "static",
-    "struct",
-    "switch",
-    "typedef",
-    "union",
-    "unsigned",
-    "void",
-    "volatile",
-    "while",
-    "math",
-}
+#: What a prefix must not be: a C99 keyword, or `math` (whose functions a prefix would shadow).
+C_RESERVED = C_KEYWORDS | {"math"}
 #: The significant length of an external identifier that C99 guarantees, less the longest suffix.
 MAX_NAME = 31 - len("_reset")
 

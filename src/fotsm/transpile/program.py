@@ -27,7 +27,7 @@ from __future__ import annotations
 import ast
 import math
 import types as python_types
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from string import Template
 
@@ -58,6 +58,8 @@ from fotsm.transpile.cir import (
     Stmt,
     Var,
     While,
+    expressions,
+    walk,
     walk_expr,
 )
 from fotsm.transpile.kinds import C_TYPES, NUMPY_KINDS, Kind, kind_of_value
@@ -467,7 +469,7 @@ class Program:
             if id(spec) in seen:
                 return
             seen.add(id(spec))
-            for expr in _expressions(spec.body):
+            for expr in expressions(spec.body):
                 if isinstance(expr, Call):
                     visit(expr.function)  # type: ignore[arg-type]
             order.append(spec)
@@ -574,7 +576,7 @@ class Program:
         constants: list[str] = []
         helpers: list[tuple[str, Kind | None]] = []
         for spec in specs:
-            for expr in _expressions(spec.body):
+            for expr in expressions(spec.body):
                 if isinstance(expr, Const) and expr.name in self.constants and expr.name not in constants:
                     constants.append(expr.name)
                 if isinstance(expr, Helper) and (expr.rule, expr.kind) not in helpers:
@@ -700,19 +702,6 @@ def _suffix(specialised: list[str]) -> str:
     return "_".join(parts)[:40].rstrip("_")
 
 
-def _expressions(statements: Sequence[Stmt]) -> Iterable[Expr]:
-    for statement in _statements(statements):
-        for expr in statement.exprs():
-            yield from walk_expr(expr)
-
-
-def _statements(statements: Sequence[Stmt]) -> Iterable[Stmt]:
-    for statement in statements:
-        yield statement
-        for block in statement.blocks():
-            yield from _statements(block)
-
-
 def propagate(specs: list[Specialisation], roots: list[RootFunction]) -> None:
     """Make writable every pointer that a writable pointer implies (to the fixpoint)."""
     nodes: list[PointerNode] = []
@@ -735,7 +724,7 @@ def propagate(specs: list[Specialisation], roots: list[RootFunction]) -> None:
         for output in spec.outputs:
             if isinstance(output.ctype, OutPointer):
                 collect(output.ctype.pointer.node)
-        for statement in _statements(spec.body):
+        for statement in walk(spec.body):
             if isinstance(statement, Decl) and isinstance(statement.ctype, Pointer):
                 collect(statement.ctype.node)
     stack = [node for node in nodes if node.writable]
@@ -816,7 +805,7 @@ def remove_unused(body: list[Stmt]) -> tuple[list[Stmt], set[str]]:
 
 def _read_names(body: list[Stmt]) -> set[str]:
     read: set[str] = set()
-    for statement in _statements(body):
+    for statement in walk(body):
         for index, expr in enumerate(statement.exprs()):
             if isinstance(statement, Assign) and index == 0 and isinstance(expr, Var) and statement.op == "=":
                 continue
