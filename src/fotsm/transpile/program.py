@@ -237,6 +237,8 @@ class Program:
         self.roots: list[RootFunction] = []
         self.baked: set[tuple[Root, int]] = set()
         self.pending: set[tuple[Root, int]] = set()
+        #: every entry a static value was asked of, baked before or not (`Translator.unrolls`)
+        self.requests: set[tuple[Root, int]] = set()
         self.memo: dict[tuple[object, ...], Specialisation] = {}
         self.constants: dict[str, tuple[Number | tuple[Number, ...], Kind, str]] = {}
         self.constant_names: dict[tuple[object, ...], str] = {}
@@ -317,10 +319,16 @@ class Program:
         if spec is not None:
             if not spec.done:
                 raise refuse(f"a recursive call of {source.name}", "kernels do not recurse")
+            self.requests |= spec.requests
             return spec
         spec = Specialisation(source, arguments, key)
         self.memo[key] = spec
-        self._translate(spec)
+        outer, self.requests = self.requests, set()
+        try:
+            self._translate(spec)
+        finally:
+            spec.requests = frozenset(self.requests)
+            self.requests = outer | self.requests
         return spec
 
     def _translate(self, spec: Specialisation) -> None:
@@ -355,6 +363,7 @@ class Program:
     def bake(self, known: Known) -> bool:
         if not all(root.may_bake(index) for root, index in known.entries):
             return False
+        self.requests |= known.entries
         self.pending |= known.entries
         return True
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import ast
 import builtins
+import copy
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -78,6 +79,8 @@ from fotsm.transpile.values import (
 RESERVED = C_KEYWORDS | LIBRARY_NAMES
 
 Refuse = Callable[[str, str], TranspileError]
+#: The most iterations of a loop the translation unrolls (`Translator.unrolls`).
+UNROLLED = 8
 
 
 class ProgramLike(Protocol):
@@ -87,6 +90,8 @@ class ProgramLike(Protocol):
     prefix: str
 
     def call(self, target: object, arguments: list[Value], refuse: Refuse) -> Specialisation: ...
+
+    requests: set[Entry]
 
     def bake(self, known: Known) -> bool: ...
 
@@ -184,6 +189,8 @@ class Specialisation:
         self.param_nodes: dict[tuple[object, ...], PointerNode] = {}
         self.output_nodes: dict[tuple[int, ...], PointerNode] = {}
         self.specialised: list[str] = []  # "a = 0.5", "rhs = chain_rhs", for the comment
+        #: the entries of known vectors the function (and its callees) uses as static values
+        self.requests: frozenset[Entry] = frozenset()
         self.done = False
 
     @property
@@ -836,6 +843,8 @@ class Translator:
     def static(self, value: ScalarValue) -> Number | None:
         """The value of `value` if it is fixed: a constant, or a known value, baked into the C now."""
         if value.const is not None:
+            if value.known is not None:
+                self.program.requests |= value.known.entries  # baked before: still a static use
             return value.const
         if value.known is not None and self.program.bake(value.known):
             return value.known.value
@@ -923,6 +932,13 @@ class Translator:
             stop_code = self.invariant(stop_code, node, "stop", kind)
         counting_up = step > 0 and start.non_negative
         counting_down = step < 0 and fixed is not None and fixed >= -1
+        if fixed is not None and start.const is not None and stop.known is not None:
+            values = range(int(start.const), int(fixed), int(step))
+            introduced = self.introduced(node)
+            if 0 < len(values) <= UNROLLED and self.unrolls(node, kind, values[0], introduced):
+                for value in values:
+                    self.iteration(node, kind, value, introduced)
+                return
         counter, copy = self.loop_counter(node, kind, counting_up or counting_down)
         step_statement: Stmt
         if step == 1:
@@ -936,6 +952,75 @@ class Translator:
             self.block(node.body)
         test = Bin("<" if step > 0 else ">", Var(counter), stop_code)
         self.emit(For(counter, kind, first.code, test, step_statement, body, True, comment))
+
+    def iteration(self, node: ast.For, kind: Kind, value: int, introduced: set[str]) -> None:
+        """One iteration of an unrolled loop, the counter the constant `value`: the names the
+        body introduces are new in each iteration (what is known of one is not of the next)."""
+        name = node.target.id  # type: ignore[attr-defined]
+        for fresh in introduced:
+            self.scope.pop(fresh, None)
+        counter = ScalarValue(kind, self.program.literals.of(value, kind).code, value, nonneg=value >= 0)
+        if name in self.facts.loop_only:
+            self.scope[name] = Local(counter)
+        else:
+            self.bind_scalar(name, counter, node)
+        self.block(node.body)
+
+    def introduced(self, node: ast.For) -> set[str]:
+        """The names a loop's body assigns that were not bound before the loop."""
+        return {n.id for s in node.body for n in ast.walk(s) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)} - set(
+            self.scope
+        )
+
+    def unrolls(self, node: ast.For, kind: Kind, first: int, introduced: set[str]) -> bool:
+        """Whether to unroll a loop whose trip count comes from known parameters (a law's loop
+        over the joints): when its first iteration, the counter a constant, fixes entries of
+        known parameters that the loop with a run-time counter does not (each joint's own
+        structure: then each iteration's calls are specialised, as the joint's law)."""
+        if any(isinstance(n, ast.Break | ast.Continue) for s in node.body for n in ast.walk(s)):
+            return False
+
+        def trial(value: int | None) -> set[Entry]:
+            saved = (
+                dict(self.scope),
+                set(self.names.taken),
+                copy.deepcopy(self.learned),
+                dict(self.declared),
+                self.writes,
+                self.terminated,
+                list(self.outputs),
+                list(self.specialised),
+                self.last_line,
+            )
+            requested = set(self.program.requests)
+            self.program.requests = set()
+            try:
+                with self.nested():
+                    if value is None:
+                        counter = self.names.fresh("trial")
+                        name = node.target.id  # type: ignore[attr-defined]
+                        for n in introduced:
+                            self.scope.pop(n, None)
+                        self.scope[name] = Local(ScalarValue(kind, Var(counter), nonneg=True), counter)
+                        self.block(node.body)
+                    else:
+                        self.iteration(node, kind, value, introduced)
+                return set(self.program.requests)
+            finally:
+                self.program.requests |= requested
+                (
+                    self.scope,
+                    self.names.taken,
+                    self.learned,
+                    self.declared,
+                    self.writes,
+                    self.terminated,
+                    self.outputs,
+                    self.specialised,
+                    self.last_line,
+                ) = saved
+
+        return bool(trial(first) - trial(None))
 
     def invariant(self, code: Expr, node: ast.For, role: str, kind: Kind = Kind.INT) -> Expr:
         """`code` if the loop's body cannot change it, else a constant holding it (Python
@@ -1286,7 +1371,8 @@ class Translator:
             if known is not None:
                 baked = self.program.baked_value(known)
                 if baked is not None:  # fixed in the C: the program does not read it
-                    return ScalarValue(base.kind, self.program.literals.of(baked, base.kind).code, baked)
+                    self.program.requests |= known.entries
+                    return ScalarValue(base.kind, self.program.literals.of(baked, base.kind).code, baked, known)
                 return ScalarValue(base.kind, code, None, known)
         return ScalarValue(base.kind, code)
 
@@ -1519,12 +1605,12 @@ class Translator:
             raise self.refuse(node, f"len() of {describe(value)}", "len() of arrays and tuples")
         args = [self.scalar(a) for a in node.args]
         result = apply_builtin(function, [a.operand for a in args], self.program.literals)
-        if name == "int" and result.const is None and args and args[0].known is not None:
-            fixed = self.static(args[0])  # a size or a count read from known contents: bake it
-            if fixed is not None:
-                result = Operand(
-                    result.kind, result.code, semantics.convert(Operand(args[0].kind, args[0].code, fixed), Kind.INT).const
-                )
+        if name == "int" and args and args[0].known is not None:
+            # a size or a count read from known contents: baked (and so its entries are noted)
+            fixed = result.const if result.const is not None else self.static(args[0])
+            const = None if fixed is None else semantics.convert(Operand(args[0].kind, args[0].code, fixed), Kind.INT).const
+            if const is not None:
+                return ScalarValue(Kind.INT, result.code, const, Known(const, args[0].known.entries), int(const) >= 0)
         known = None
         if result.const is None and args and all(value_of(a) is not None for a in args) and any(a.known for a in args):
             try:
