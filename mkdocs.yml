@@ -25,7 +25,10 @@ nav:
       - Controller files and a real loop: controller-files.md
       - "Real loops: noise, delay, actuator limits": real-loops.md
       - Tuning: tuning.md
+      - Gymnasium environments: gym.md
       - C export: c-export.md
+      - "Processor in the loop: an emulated Cortex-M4F": pil.md
+      - "FMUs: Simulink, OpenModelica, HIL rigs": fmu.md
   - Explanation:
       - The paper's laws: paper-laws.md
       - What the paper claims, what was measured: claims.md
@@ -43,6 +46,7 @@ nav:
       - Metrics: reference/metrics.md
       - Files: reference/files.md
       - python-control: reference/interop.md
+      - Sweeps, tuning, Gymnasium: reference/studies.md
       - Errors: reference/errors.md
   - Contributing: contributing.md
   - Changelog: changelog.md

@@ -14,6 +14,7 @@ from fotsm.errors import ConfigurationError
 from fotsm.export.files import CFiles, controller_files
 from fotsm.files.controller_file import load_controller
 from fotsm.files.experiment_file import load_experiment
+from fotsm.files.overrides import Override
 from fotsm.simulation.experiment import Experiment
 from fotsm.transpile.cir import C_KEYWORDS
 from fotsm.transpile.precision import precision_named
@@ -71,12 +72,12 @@ def export_c(
     return CExport(target, paths[0], paths[1], paths[2], files, paths[3])
 
 
-def load_source(path: str | Path) -> tuple[SampledController, Experiment | None]:
+def load_source(path: str | Path, overrides: tuple[Override, ...] = ()) -> tuple[SampledController, Experiment | None]:
     """The controller of a controller file (.json, with its learned state) or of an
-    experiment file (.toml, with its experiment, for verification)."""
+    experiment file (.toml with `overrides` set, with its experiment, for verification)."""
     source = Path(path)
     if source.suffix == ".toml":
-        _, experiment = load_experiment(source)
+        _, experiment = load_experiment(source, overrides)
         controller = experiment.controller
         if not isinstance(controller, SampledController):
             raise ConfigurationError(f"{source}: C export takes fotsm's own controllers; got {type(controller).__name__}")

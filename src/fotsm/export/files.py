@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from string import Template
 
 import numpy as np
 
@@ -99,6 +100,11 @@ class CFiles:
     law: ExportedLaw
     precision: Precision
     tables: str = ""
+
+    def render(self, template: str, **values: str) -> str:
+        """A wrapper's C `template` (a `string.Template`) with the files' names filled in:
+        `${p}` the prefix (`${p}_step`), `${P}` its upper case (`${P}_N_STATES`), and `values`."""
+        return Template(template).substitute(p=self.name, P=self.name.upper(), **values)
 
 
 def param_names(controller: SampledController) -> tuple[str, ...]:
