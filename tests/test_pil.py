@@ -74,7 +74,10 @@ def test_the_cost_is_counted_per_step_and_the_sizes_are_those_of_the_cortex_m4_b
         assert cost.instructions.size == 500 and cost.instructions.min() > 100
         assert cost.controller == build_cortex_m4(files, tmp_path / f"{precision}-object")
         assert cost.image.text > cost.controller.text
-        assert cost.frames["ctrl_step"] > 0 and cost.stack.max() >= cost.frames["ctrl_step"]
+        # ctrl_step tail-calls the sample function (with the default parameters folded in):
+        # the deepest frame is that function's, and the stack measured holds at least it.
+        assert "ctrl_step" in cost.frames and max(cost.frames.values()) > 0
+        assert cost.stack.max() >= max(cost.frames.values())
         costs[precision] = cost
     # The Cortex-M4F has a single-precision FPU: double arithmetic runs in software.
     assert np.median(costs["double"].instructions) > 10 * np.median(costs["single"].instructions)
