@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from fotsm.files.experiment_file import ExperimentFile, located, read_experiment_file, where
+from fotsm.files.experiment_file import ExperimentFile, located, read_experiment_file, result_stem, where
 from fotsm.files.overrides import Override
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor, ThreadExecutor
 from fotsm.studies.sweep.fresh import remove as remove_stale
@@ -46,8 +46,8 @@ class PreparedSweep:
 
 
 def default_folder(path: str | Path) -> Path:
-    """results/<file name>-sweep."""
-    return Path("results") / f"{Path(path).stem}-sweep"
+    """results/<file name>-sweep (for a tune's tuned.toml: results/<tune>-tuned-sweep, `result_stem`)."""
+    return Path("results") / f"{result_stem(path)}-sweep"
 
 
 def prepare_sweep(
