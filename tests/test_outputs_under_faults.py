@@ -104,10 +104,11 @@ def test_a_verification_that_compared_nothing_fails(tmp_path: Path, capsys, monk
     source = write(tmp_path, B_ZERO)
     code, out, err = fotsm_cli(capsys, monkeypatch, "export-c", str(source), "--out", str(tmp_path / "c"), "--verify")
     assert code == 1, err
-    assert "verification FAILED: it checked nothing" in out
+    assert "verification FAILED:" in out and "excursions: checked nothing: of " in out
     code, out, _ = fotsm_cli(capsys, monkeypatch, "export-c", str(source), "--out", str(tmp_path / "c"), "--verify", "--json")
     report = json.loads(out)["verification"]
-    assert code == 1 and report["checked_nothing"] and not report["passed"] and report["excursions"]["compared"] == 0
+    assert code == 1 and not report["passed"] and report["excursions"]["checked"] == 0
+    assert any(failure.startswith("trajectory: checked nothing") for failure in report["failures"])
 
 
 def test_a_verification_too_large_to_hold_writes_no_file(tmp_path: Path, capsys, monkeypatch) -> None:

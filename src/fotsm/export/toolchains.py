@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from fotsm.errors import ConfigurationError
-from fotsm.export.program import CFiles
+from fotsm.export.files import CFiles
 
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-pedantic", "-Wconversion", "-Werror")
 #: Floating-point contraction (fused multiply-add) off, as numba compiles fotsm's kernels.
@@ -24,6 +24,8 @@ CORTEX_M4 = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=har
 PACKAGES = {
     "arm-none-eabi-gcc": "gcc-arm-none-eabi and libnewlib-arm-none-eabi",
     "arm-none-eabi-size": "binutils-arm-none-eabi (with gcc-arm-none-eabi)",
+    "arm-none-eabi-nm": "binutils-arm-none-eabi (with gcc-arm-none-eabi)",
+    "qemu-system-arm": "qemu-system-arm",
     "arm-linux-gnueabihf-gcc": "gcc-arm-linux-gnueabihf",
     "qemu-arm": "qemu-user",
 }

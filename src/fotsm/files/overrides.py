@@ -63,8 +63,8 @@ def checked(path: str, value: Any, spelled: str = "") -> Override:
     return Override(path, value, spelled)
 
 
-def as_overrides(overrides: Iterable[str] | Mapping[str, Any] | None) -> tuple[Override, ...]:
-    """Overrides from command-line texts (`path=value`) or from a mapping {path: value}."""
+def as_overrides(overrides: tuple[Override, ...] | Iterable[str] | Mapping[str, Any] | None) -> tuple[Override, ...]:
+    """Overrides as they are (`Override`s), from command-line texts (`path=value`) or from a mapping {path: value}."""
     if overrides is None:
         return ()
     if isinstance(overrides, Mapping):
@@ -73,9 +73,10 @@ def as_overrides(overrides: Iterable[str] | Mapping[str, Any] | None) -> tuple[O
         return overrides
     if isinstance(overrides, str) or not isinstance(overrides, Iterable):
         raise ConfigurationError(f"overrides must be a list of 'section.key=value' texts or a mapping; got {overrides!r}")
-    texts = list(overrides)
-    if not all(isinstance(text, str) for text in texts):
-        raise ConfigurationError(f"overrides must be a list of 'section.key=value' texts or a mapping; got {texts!r}")
+    given: list[object] = list(overrides)
+    texts = [text for text in given if isinstance(text, str)]
+    if len(texts) != len(given):
+        raise ConfigurationError(f"overrides must be a list of 'section.key=value' texts or a mapping; got {given!r}")
     return tuple(parse_override(text) for text in texts)
 
 
