@@ -17,6 +17,10 @@ import pytest
 
 import fotsm
 from fotsm.catalog.references import reference_from_spec
+from fotsm.studies.sweep.result import sweep
+from fotsm.studies.tune.result import tune
+from test_sweeps import SWEEP
+from test_tune import TUNE
 
 BAD: dict[str, Any] = {
     "text": "ab",
@@ -165,3 +169,27 @@ def test_a_plants_own_part_is_a_model_a_controller_takes() -> None:
     given = fotsm.ModelBasedController(manifold, f=lambda t, x: x[1] ** 3, k_eta=3, gamma=50, Ts=1e-3)
     x = np.array([0.5, -0.2])
     assert law.evaluate(0.1, x, law.state).u == given.evaluate(0.1, x, given.state).u
+
+
+@pytest.mark.parametrize(
+    ("call", "arguments", "message"),
+    [
+        ("sweep", {"workers": float("nan")}, r"--workers must be an integer >= 0; got nan"),
+        ("sweep", {"workers": 10**30}, r"--workers must be an integer in 0..1,024"),
+        ("sweep", {"scheduler": object()}, r"--scheduler must be an address such as tcp://host:8786"),
+        ("sweep", {"out": object()}, r"out must be a file path"),
+        ("tune", {"trials": float("nan")}, r"--trials must be an integer >= 1; got nan"),
+        ("tune", {"trials": 10**30}, r"--trials must be an integer in 1..1,000,000"),
+        ("tune", {"storage": object()}, r"--storage must be an optuna storage URL"),
+        ("tune", {"out": [[1.0]]}, r"out must be a file path"),
+    ],
+)
+def test_the_study_apis_refuse_bad_run_options_before_any_work(
+    tmp_path: Path, call: str, arguments: dict[str, Any], message: str
+) -> None:
+    source = tmp_path / f"{call}.toml"
+    source.write_text(SWEEP if call == "sweep" else TUNE)
+    run = sweep if call == "sweep" else tune
+    with pytest.raises(fotsm.FotsmError, match=message):
+        run(source, **{"out": tmp_path / "out", "progress": False, **arguments})
+    assert list(tmp_path.iterdir()) == [source]  # nothing written

@@ -58,6 +58,8 @@ from fotsm.simulation.experiment import sample_count
 
 #: The most trajectories a sweep runs, its grid points included (and a tune's validation sweep).
 MAX_TRAJECTORIES = 100_000_000
+#: The most trials of a tune.
+MAX_TRIALS = 1_000_000
 DISTRIBUTIONS = ("uniform", "normal", "grid")
 Objective = Literal["t_conv", "chattering", "energy", "max_abs_u"]
 
@@ -321,7 +323,7 @@ class TuneTable(Table):
     statistic: Literal["mean", "median", "p90", "max"] = "mean"
     constraints: TuneConstraints = TuneConstraints()
     sampler: Literal["tpe", "cmaes", "nsga2", "random"] | None = None
-    trials: int = Field(100, ge=1, le=1_000_000)
+    trials: int = Field(100, ge=1, le=MAX_TRIALS)
     seed: int = Field(0, ge=0)
     batch: int | None = Field(None, ge=1, le=10_000)
     validation_scenarios: int | None = Field(None, ge=1, le=MAX_TRAJECTORIES)

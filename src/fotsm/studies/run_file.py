@@ -24,7 +24,7 @@ import numpy as np
 
 from fotsm import _io
 from fotsm._io import finite_or_none, finite_record
-from fotsm._validation import one_of
+from fotsm._validation import one_of, path_like
 from fotsm.errors import SimulationError
 from fotsm.files.experiment_file import load_experiment, result_stem
 from fotsm.files.overrides import Override
@@ -111,7 +111,7 @@ def run_experiment_file(
         stopped = None
     except SimulationError as error:
         result, stopped = error.result, str(error)  # type: ignore[attr-defined]
-    folder = default_folder(path) if out_dir is None else Path(out_dir)
+    folder = default_folder(path) if out_dir is None else Path(path_like("out", out_dir))
     tolerances = tuple(config.metrics.tolerances)
     if result.reference is not None:
         measured = angle_error_result(result, result.reference)

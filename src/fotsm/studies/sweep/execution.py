@@ -26,12 +26,23 @@ from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from types import TracebackType
 from typing import Any, TypeVar
 
+from fotsm._validation import positive_int
 from fotsm.errors import ConfigurationError
 from fotsm.files.experiment_schema import ExperimentConfig
 from fotsm.studies.sweep.study import ChunkResult, Study, run_chunk
 
 CONNECT_TIMEOUT = "5s"
 SCHEMES = ("tcp", "tls", "ws", "wss")
+#: The most workers (threads or processes) a run starts on this machine.
+MAX_WORKERS = 1024
+
+
+def worker_count(workers: object) -> int | None:
+    """`workers` (None: all cores; 0: this process) if it is a count a run can start, or an
+    error naming `--workers`."""
+    return None if workers is None else positive_int("--workers", workers, minimum=0, maximum=MAX_WORKERS)
+
+
 #: Tasks in flight per worker: one running, one ready to start when it ends.
 IN_FLIGHT = 2
 _thread = threading.local()
@@ -43,6 +54,8 @@ def scheduler_address(address: str) -> str:
     """`address` if it is a scheduler address Dask can connect to (scheme://host:port)."""
     from distributed.comm.addressing import parse_address, parse_host_port
 
+    if not isinstance(address, str):
+        raise ConfigurationError(f"--scheduler must be an address such as tcp://host:8786; got {address!r}")
     try:
         scheme, location = parse_address(address)
         if scheme not in SCHEMES:
@@ -90,7 +103,7 @@ class ThreadExecutor:
     """Runs the chunks on `threads` threads of this process, yielding results as they finish."""
 
     def __init__(self, threads: int | None = None) -> None:
-        self.threads = threads or os.cpu_count() or 1
+        self.threads = worker_count(threads) or os.cpu_count() or 1
         self.pool: ThreadPoolExecutor | None = None
 
     @property
@@ -142,7 +155,7 @@ class DaskExecutor:
     def __init__(self, scheduler: str | None = None, workers: int | None = None) -> None:
         if scheduler is not None and workers is not None:
             raise ConfigurationError("give --scheduler (an existing cluster) or --workers (a local one), not both")
-        if workers is not None and workers < 1:
+        if worker_count(workers) == 0:
             raise ConfigurationError(f"--workers must be >= 1 for Dask (0 runs in this process); got {workers}")
         self.scheduler = None if scheduler is None else scheduler_address(scheduler)
         self.workers = workers or os.cpu_count() or 1

@@ -15,10 +15,11 @@ from pathlib import Path
 from typing import Any
 
 from fotsm import _io
+from fotsm._validation import path_like
 from fotsm.errors import RepairWarning
 from fotsm.files.experiment_file import ExperimentFile, located, read_experiment_file, result_stem, where
 from fotsm.files.overrides import Override
-from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor, ThreadExecutor
+from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor, ThreadExecutor, worker_count
 from fotsm.studies.sweep.fresh import remove as remove_stale
 from fotsm.studies.sweep.fresh import sweep_files as fresh_files
 from fotsm.studies.sweep.store import CHUNKS, MANIFEST, ResultStore
@@ -71,7 +72,7 @@ def prepare_sweep(
     with located(where(loaded)):
         study = Study(loaded.config, loaded.name)
         study.check()
-    folder = Path(default_folder(path) if out_dir is None else out_dir)
+    folder = Path(default_folder(path) if out_dir is None else path_like("out", out_dir))
     stale = fresh_files(folder) if fresh and (folder / MANIFEST).is_file() else []
     store = ResultStore(folder, study) if stale else ResultStore.open(folder, study)
     return PreparedSweep(loaded, study, store, stale)
@@ -82,6 +83,7 @@ def executor_for(study: Study, scheduler: str | None, workers: int | None) -> Ex
     other for `workers == 0`, else on `workers` threads (all cores by default), or on a local
     Dask cluster of `workers` processes for a sweep of more than `LOCAL_CLUSTER_TRAJECTORIES`
     that varies controller parameters."""
+    workers = worker_count(workers)
     if scheduler is not None:
         return DaskExecutor(scheduler, workers)  # which refuses --workers with it
     if workers == 0:
@@ -95,6 +97,7 @@ def executor_for(study: Study, scheduler: str | None, workers: int | None) -> Ex
 def task_executor(scheduler: str | None, workers: int | None) -> InlineExecutor | DaskExecutor:
     """For tasks that need `map_unordered` (a tune's trials): this process for `workers == 0`,
     else Dask (a local cluster of `workers` processes, or the one at `scheduler`)."""
+    workers = worker_count(workers)
     if workers == 0 and scheduler is None:
         return InlineExecutor()
     return DaskExecutor(scheduler, workers)

@@ -25,7 +25,7 @@ from fotsm._tables import require_pandas
 from fotsm.files.overrides import as_overrides
 from fotsm.studies.progress import progress_bar, quiet, say
 from fotsm.studies.sweep.run import task_executor
-from fotsm.studies.tune.run import PreparedTune, TuneOutcome, prepare_tune, run_tune
+from fotsm.studies.tune.run import PreparedTune, TuneOutcome, prepare_tune, run_tune, total_trials
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ def run_prepared(
     """Run a prepared tune with a progress bar and `note`s (stderr by default); its outcome."""
     executor = task_executor(scheduler, workers)
     problem = prepared.problem
-    total = problem.tune.trials if trials is None else trials
+    total = total_trials(problem, trials)
     bar = progress_bar(disable=note is quiet)
     task = bar.add_task("trials", total=total)
 

@@ -34,6 +34,7 @@ import optuna
 from optuna.trial import FrozenTrial
 
 from fotsm import _io
+from fotsm._validation import path_like, positive_int
 from fotsm.errors import ConfigurationError
 from fotsm.files.experiment_file import (
     TUNE_FILES,
@@ -45,6 +46,7 @@ from fotsm.files.experiment_file import (
     result_stem,
     where,
 )
+from fotsm.files.experiment_schema import MAX_TRIALS
 from fotsm.files.overrides import Override
 from fotsm.kernels.status import Status
 from fotsm.studies.sweep.execution import DaskExecutor, InlineExecutor
@@ -117,6 +119,11 @@ def default_folder(path: str | Path) -> Path:
     return Path("results") / f"{result_stem(path)}{TUNE_FOLDER_SUFFIX}"
 
 
+def total_trials(problem: TuneProblem, trials: object) -> int:
+    """The trials in all: `trials` (a count), or the file's `[tune] trials` for None."""
+    return problem.tune.trials if trials is None else positive_int("--trials", trials, maximum=MAX_TRIALS)
+
+
 def prepare_tune(
     path: str | Path, out_dir: str | Path | None = None, storage: str | None = None, overrides: tuple[Override, ...] = ()
 ) -> PreparedTune:
@@ -126,7 +133,9 @@ def prepare_tune(
     with located(where(loaded)):
         problem = TuneProblem(loaded.config, loaded.name)
         problem.check()
-    folder = Path(default_folder(path) if out_dir is None else out_dir)
+    folder = Path(default_folder(path) if out_dir is None else path_like("out", out_dir))
+    if storage is not None and not isinstance(storage, str):
+        raise ConfigurationError(f"--storage must be an optuna storage URL such as sqlite:///study.db; got {storage!r}")
     _io.check_not_locked(folder)
     _io.check_writable_folder(folder)
     prepared = PreparedTune(loaded, problem, folder, storage or own_storage(folder))
@@ -248,7 +257,7 @@ def _run_locked(
     on_start: Callable[[int], None] | None,
 ) -> TuneOutcome:
     problem, tune = prepared.problem, prepared.problem.tune
-    total = tune.trials if trials is None else trials
+    total = total_trials(problem, trials)
     start = problem.score(problem.starting_metrics())
     sole = prepared.storage == own_storage(prepared.folder)
     study = open_study(problem, prepared.storage, prepared.study_name)
