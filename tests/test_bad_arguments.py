@@ -17,6 +17,7 @@ import pytest
 
 import fotsm
 from fotsm.catalog.references import reference_from_spec
+from fotsm.export import c_files, export_c, load_source
 from fotsm.studies.sweep.result import sweep
 from fotsm.studies.tune.result import tune
 from test_sweeps import SWEEP
@@ -118,6 +119,9 @@ def entries(folder: Path) -> Iterator[tuple[str, Callable[..., Any], dict[str, A
     yield "PlanarManipulator.with_payload_change", arm.with_payload_change, {"mass": 0.5, "at": 1.0}
     yield "PlanarManipulator.scaled", arm.scaled, {"factor": 0.7}
     yield "Experiment.replace", case.replace, {"T": 2.0}
+    yield "export_c", export_c, {"controller": controller, "name": "ctrl", "folder": folder / "c"}
+    yield "c_files", c_files, {"controller": controller, "name": "ctrl", "precision": "single"}
+    yield "load_source", load_source, {"path": saved}
 
 
 def _arguments(function: Callable[..., Any]) -> list[str]:

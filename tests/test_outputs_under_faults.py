@@ -111,9 +111,10 @@ def test_a_verification_that_compared_nothing_fails(tmp_path: Path, capsys, monk
     assert any(failure.startswith("trajectory: checked nothing") for failure in report["failures"])
 
 
-def test_a_verification_too_large_to_hold_writes_no_file(tmp_path: Path, capsys, monkeypatch) -> None:
+@pytest.mark.parametrize("command", [("export-c", "--verify"), ("export-fmu", "--check"), ("pil",)], ids=lambda c: c[0])
+def test_a_verification_too_large_to_hold_writes_no_file(tmp_path: Path, capsys, monkeypatch, command: tuple[str, ...]) -> None:
     source = write(tmp_path, CASE2_FILE.replace("Ts = 1e-3", "Ts = 1e-9").replace("T = 3.0", "T = 1e4"))
-    code, _, err = fotsm_cli(capsys, monkeypatch, "export-c", str(source), "--out", str(tmp_path / "c"), "--verify")
+    code, _, err = fotsm_cli(capsys, monkeypatch, command[0], str(source), "--out", str(tmp_path / "c"), *command[1:])
     assert code == 2 and err.count("\n") == 1 and "stores" in err, err
     assert not (tmp_path / "c").exists()
 

@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
+from fotsm._validation import path_like
 from fotsm.errors import FigureWarning, OutputError
 
 try:
@@ -135,7 +136,7 @@ def check_writable_folder(folder: str | os.PathLike[str], what: str = "--out") -
     """`folder`, once a file could be written in it; else an `OutputError` that names the folder
     and the operating system's reason. Leaves nothing behind: the folders it had to create
     to try are removed again."""
-    target = Path(folder)
+    target = Path(path_like(what, folder))
     created: list[Path] = []
     try:
         created = [path for path in (target, *target.parents) if not path.exists()]

@@ -13,6 +13,7 @@ from fotsm.cli.export_c import PlantOption, PrecisionOption, SourceArgument, con
 from fotsm.cli.options import JsonFlag, SetOption, overrides
 from fotsm.cli.progress import say, show
 from fotsm.export.fmu import export_fmu
+from fotsm.simulation.memory import check_result_fits
 
 
 @app.command("export-fmu")
@@ -40,6 +41,8 @@ def export_fmu_command(
     """
     controller, experiment = controller_and_experiment(source, plant_from, overrides(set_fields))
     stop_time = None if experiment is None else experiment.T
+    if check and experiment is not None:
+        check_result_fits(experiment)  # the runs --check makes: refused before any file is written
     written = export_fmu(controller, name, out or Path("results/fmu"), precision, stop_time)
     report: dict[str, object] = {"fmu": str(written.fmu), "guid": written.guid}
     passed = True

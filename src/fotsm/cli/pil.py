@@ -17,6 +17,7 @@ from fotsm.cli.progress import progress_bar, say, show
 from fotsm.errors import ConfigurationError
 from fotsm.export import c_files
 from fotsm.export.pil import PilReport, run_pil
+from fotsm.simulation.memory import check_result_fits
 
 
 @app.command("pil")
@@ -53,6 +54,7 @@ def pil_command(
         raise ConfigurationError(f"a controller file has no plant: give one with --experiment FILE.toml (SOURCE {source!r})")
     if duration is not None:
         experiment = experiment.replace(T=duration)
+    check_result_fits(experiment)  # the engine's run beside the target's: refused before any file is written
     files = c_files(controller, name, precision)
     folder = out or Path("results/pil") / f"{name}-{precision}"
     samples = round(experiment.T / experiment.controller.Ts)

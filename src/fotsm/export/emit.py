@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from fotsm import _io
+from fotsm._validation import path_like
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError, RepairWarning
 from fotsm.export.files import CFiles, controller_files
@@ -109,7 +110,7 @@ def export_c(
 def load_source(path: str | Path, overrides: tuple[Override, ...] = ()) -> tuple[SampledController, Experiment | None]:
     """The controller of a controller file (.json, with its learned state) or of an
     experiment file (.toml with `overrides` set, with its experiment, for verification)."""
-    source = Path(path)
+    source = Path(path_like("path", path))
     if source.suffix == ".toml":
         _, experiment = load_experiment(source, overrides)
         controller = experiment.controller

@@ -37,6 +37,6 @@ PRECISIONS = {p.name: p for p in (DOUBLE, SINGLE)}
 
 def precision_named(name: str) -> Precision:
     """The precision called `name` ("double" or "single")."""
-    if name not in PRECISIONS:
+    if not isinstance(name, str) or name not in PRECISIONS:
         raise ConfigurationError(f"precision must be one of {', '.join(PRECISIONS)}; got {name!r}")
     return PRECISIONS[name]
