@@ -18,6 +18,7 @@ import pytest
 import fotsm
 from fotsm.catalog.references import reference_from_spec
 from fotsm.export import c_files, export_c, load_source
+from fotsm.export.fmu import export_fmu
 from fotsm.studies.sweep.result import sweep
 from fotsm.studies.tune.result import tune
 from test_sweeps import SWEEP
@@ -122,6 +123,7 @@ def entries(folder: Path) -> Iterator[tuple[str, Callable[..., Any], dict[str, A
     yield "export_c", export_c, {"controller": controller, "name": "ctrl", "folder": folder / "c"}
     yield "c_files", c_files, {"controller": controller, "name": "ctrl", "precision": "single"}
     yield "load_source", load_source, {"path": saved}
+    yield "export_fmu", export_fmu, {"controller": controller, "name": "ctrl", "folder": folder / "fmu", "stop_time": 1.0}
 
 
 def _arguments(function: Callable[..., Any]) -> list[str]:
