@@ -183,3 +183,17 @@ def test_files_written_before_the_codec_table_still_load(path: Path, tmp_path: P
     again = tmp_path / path.name
     save_controller(restored, again)
     assert json.loads(again.read_text()) == json.loads(path.read_text())
+
+
+KIND_FILES = sorted((Path(__file__).parent / "data" / "controller_files_kinds").glob("*.json"))
+
+
+@pytest.mark.parametrize("path", KIND_FILES, ids=lambda path: path.stem)
+def test_files_of_every_kind_written_before_declarations_still_load(path: Path, tmp_path: Path) -> None:
+    """A file of every kind (`tests/kinds.py`, and two with real-loop options) as fotsm wrote it
+    before each kind's parameters were declared once: it loads, passes its probes, and is
+    written again byte for byte."""
+    restored = fotsm.load_controller(path)
+    again = tmp_path / path.name
+    save_controller(restored, again)
+    assert again.read_text() == path.read_text()
