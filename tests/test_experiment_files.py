@@ -88,11 +88,11 @@ BAD_FILES = [
     (SMALL.replace("Ts = 1e-3", 'Ts = "fast"'), "simulation.Ts must be a valid number; got 'fast'"),
     (SMALL.replace("T = 3.0", "T = inf"), "simulation.T must be a finite number; got inf"),
     (SMALL.replace("x0 = [1.0, 0.0]", "x0 = [1.0]"), "system: x0 = [1.0] has 1 entries; order = 2 needs 2"),
-    (SMALL.replace('kind = "model-free"', 'kind = "pid"'), "controller: controller kind must be one of"),
+    (SMALL.replace('kind = "model-free"', 'kind = "pid"'), "controller.kind must be one of"),
     (SMALL.replace("chi = 5", "chi = 5\nkp = 2"), "controller: unknown parameter(s) kp for controller 'model-free'"),
     (
         SMALL.replace("chi = 5", "chi = 5\nTs = 0.1"),
-        "controller.Ts is not a controller parameter: the sample period is [simulation] Ts",
+        "controller: Ts is not a controller parameter: the sample period is [simulation] Ts",
     ),
     (SMALL.replace("beta = [10, 7]", "beta = [10, -7]"), "is not Hurwitz"),
     (

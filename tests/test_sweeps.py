@@ -149,7 +149,7 @@ def test_trajectories_are_spread_over_the_grid_as_evenly_as_possible() -> None:
             ),
             "sweep.controller.gamma: at gamma = -10 (the smallest value of its grid): controller: gamma must be > 0",
         ),
-        (("[sweep.controller.k_eta]", "[sweep.controller.kp]"), "unknown parameter(s) kp for controller 'model-free'"),
+        (("[sweep.controller.k_eta]", "[sweep.controller.kp]"), "sweep.controller.kp: kp is not a parameter of controller 'model-free'; the [controller] numbers it may vary are alpha, alphas, beta,"),
         (("worst_cases = 3", 'heatmap = ["controller.chi"]'), "sweep.heatmap: 'controller.chi' is not a swept column"),
         (("std = 4", "std = -4"), "sweep.system.parameters.frequency.std.0 must be greater than or equal to 0"),
         (

@@ -76,7 +76,7 @@ def tuned(tmp_path_factory: pytest.TempPathFactory):
     [
         (
             ("[tune.free.alpha]", "[tune.free.zeta]"),
-            r"tune.free: controller: unknown parameter\(s\) zeta for controller 'model-free'; allowed: alpha, .*k_eta",
+            r"tune.free.zeta: zeta is not a parameter of controller 'model-free'; the \[controller\] numbers it may vary are alpha, .*k_eta",
         ),
         (("low = 10.0\nhigh = 60.0", "low = 60.0\nhigh = 10.0"), r"tune.free.k_eta: bounds \[60, 10\] are in the wrong order"),
         (("low = 10.0\nhigh = 60.0", "low = 0.0\nhigh = 60.0"), r"tune.free.k_eta: a log scale needs bounds > 0; got low = 0"),

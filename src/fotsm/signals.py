@@ -22,7 +22,7 @@ input); its packed form is read by compiled kernels (`signal_derivative`), so th
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from numbers import Real
 
@@ -259,3 +259,40 @@ def feng_disturbance() -> SignalVector:
     """The benchmark's disturbance torque (N m): $[2\\sin t + 0.5\\sin 200t,\\ \\cos 2t + 0.5\\sin 200t]$."""
     ripple = Signal.sinusoid(0.5, 200.0)
     return SignalVector([Signal.sinusoid(2.0, 1.0) + ripple, Signal.sinusoid(1.0, 2.0, 0.5 * math.pi) + ripple])
+
+
+#: The built-in references by name, and the kinds of reference a mapping describes.
+REFERENCES: dict[str, Callable[[], SignalVector]] = {"feng-2002": feng_reference}
+REFERENCE_KINDS: dict[str, Callable[..., SignalVector]] = {
+    "sinusoids": SignalVector.sinusoids,
+    "point-to-point": SignalVector.point_to_point,
+}
+
+
+def reference_from_spec(spec: object, n_joints: int) -> SignalVector:
+    """A reference of `n_joints` components from a `SignalVector`, a built-in name (`REFERENCES`)
+    or a mapping, `{"kind": "sinusoids", "offset": .., "amplitude": .., "omega": .., "phase": ..}`
+    or `{"kind": "point-to-point", "start": .., "end": .., "t0": .., "duration": ..}` (numbers or
+    one per joint); one component stands for every joint."""
+    if isinstance(spec, str):
+        if spec not in REFERENCES:
+            raise ConfigurationError(f"reference must be one of {', '.join(sorted(REFERENCES))} or a mapping; got {spec!r}")
+        reference = REFERENCES[spec]()
+    elif isinstance(spec, Mapping):
+        fields = dict(spec)
+        kind = fields.pop("kind", None)
+        if kind not in REFERENCE_KINDS:
+            raise ConfigurationError(f"reference kind must be one of {', '.join(sorted(REFERENCE_KINDS))}; got {kind!r}")
+        try:
+            reference = REFERENCE_KINDS[kind](**fields)
+        except TypeError as error:
+            raise ConfigurationError(f"reference of kind {kind!r}: {error}") from None
+    elif isinstance(spec, SignalVector):
+        reference = spec
+    else:
+        raise ConfigurationError(f"reference must be a SignalVector, a built-in name or a mapping; got {spec!r}")
+    if reference.size == 1 and n_joints > 1:
+        reference = SignalVector(list(reference.components) * n_joints)
+    if reference.size != n_joints:
+        raise ConfigurationError(f"the reference has {reference.size} components but the plant has {n_joints} joints")
+    return reference

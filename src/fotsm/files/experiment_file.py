@@ -35,12 +35,6 @@ from fotsm.systems.generated import compile_scalar
 
 #: Controller parameters that are models of the plant: given as text, they are expressions.
 MODEL_PARAMETERS = ("f", "b")
-#: Names the file gives elsewhere, not in [controller].
-NOT_CONTROLLER_PARAMETERS = {
-    "Ts": "the sample period is [simulation] Ts",
-    "plant": "the plant is [system]",
-    "name": "the experiment's name is the top-level name",
-}
 
 
 @dataclass(frozen=True)
@@ -130,9 +124,6 @@ def make_controller(
 ) -> SampledController:
     """The controller of `kind` for `plant` from `params`, with some of them replaced."""
     merged = {**params, **(overrides or {})}
-    for key, where in NOT_CONTROLLER_PARAMETERS.items():
-        if key in merged:
-            raise ConfigurationError(f"controller.{key} is not a controller parameter: {where}")
     with located("controller"):
         return build_controller(config.controller.kind, plant, config.simulation.Ts, **merged)
 

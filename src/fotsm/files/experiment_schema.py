@@ -16,7 +16,7 @@ frequency = 20.0
 #   payload, ...), which a sweep varies too
 [controller]
 kind = "model-free"              # any kind of fotsm.catalog.controllers
-alpha = 0.5625                   # then the kind's own parameters
+alpha = 0.5625                   # then the kind's own parameters (its declaration's plain names)
 beta = [10, 7]
 k_eta = 40
 gamma = 50
@@ -34,22 +34,32 @@ T = 10.0
 ```
 
 Every table refuses unknown fields, and a bad value is reported in one line that names the
-field, the value and what is allowed (`describe_validation_error`).
+field, the value and what is allowed (`describe_validation_error`). `[controller]` is typed per
+`kind`: each kind's table is generated from its declaration (`controller_table`), so a kind's
+parameters, their types and which are required are written once, in its module.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Union
 
 from pydantic import (
     BaseModel,
     BeforeValidator,
     ConfigDict,
     Field,
+    ModelWrapValidatorHandler,
+    PrivateAttr,
+    SerializerFunctionWrapHandler,
     ValidationError,
+    create_model,
+    model_serializer,
     model_validator,
 )
 from pydantic_core import ErrorDetails
+
+from fotsm.catalog.controllers import KINDS, REGISTRY, ControllerKind, refuse_unknown
+from fotsm.controllers.fields import NETWORK
 
 MAX_ORDER = 50
 DISTRIBUTIONS = ("uniform", "normal", "grid")
@@ -112,28 +122,91 @@ class SystemTable(Table):
         return self
 
 
-class ControllerTable(Table):
-    """[controller]: `kind` and the kind's own parameters (checked by its builder)."""
+#: Names a file gives elsewhere, not in [controller].
+NOT_CONTROLLER_PARAMETERS = {
+    "Ts": "the sample period is [simulation] Ts",
+    "plant": "the plant is [system]",
+    "name": "the experiment's name is the top-level name",
+}
 
-    model_config = ConfigDict(extra="allow", strict=True, frozen=True, allow_inf_nan=False)
+
+def not_a_controller_parameter(name: str) -> str | None:
+    """Why `name` is not a controller parameter, for a name a file gives elsewhere (else None)."""
+    where = NOT_CONTROLLER_PARAMETERS.get(name)
+    return None if where is None else f"{name} is not a controller parameter: {where}"
+
+
+class ControllerTable(Table):
+    """[controller]: `kind` and the kind's own parameters; each kind's table is generated from
+    its declaration (`controller_table`). It is written back as the file gave it: the keys in
+    the file's order, none that the file left out."""
 
     kind: str
+    _order: tuple[str, ...] = PrivateAttr(default=())
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _keep_order(cls, data: Any, handler: ModelWrapValidatorHandler[ControllerTable]) -> ControllerTable:
+        table = handler(data)
+        if isinstance(data, dict):
+            table._order = tuple(data)
+        return table
+
+    @model_serializer(mode="wrap")
+    def _as_given(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        values: dict[str, Any] = handler(self)
+        order = self._order or tuple(values)
+        return {key: values[key] for key in order if values.get(key) is not None}
+
+    @model_validator(mode="before")
+    @classmethod
+    def _refuse_unknown_fields(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "kind" in cls.model_fields and data.get("kind") in REGISTRY:
+            for name in data:
+                hint = not_a_controller_parameter(name)
+                if hint is not None:
+                    raise ValueError(hint)
+            refuse_unknown(REGISTRY[data["kind"]], [key for key in data if key != "kind"], file_only=True)
+        return data
 
     def parameters(self) -> dict[str, Any]:
         """The parameters besides `kind`, as the file gives them."""
-        return dict(self.model_extra or {})
+        return {name: value for name, value in self.model_dump().items() if name != "kind"}
 
 
-class NetworkTable(Table):
-    """[network]: the default RBF layout's size, range and width (Eq. 5)."""
+def controller_table(kind: ControllerKind) -> type[ControllerTable]:
+    """The [controller] table of `kind`: one optional field per plain parameter a file can give
+    (its declared type), those the kind cannot do without required."""
+    fields: dict[str, Any] = {"kind": (Literal[kind.name], ...)}
+    for plain in kind.parameters:
+        if plain.annotation is not None:
+            required = plain.name in kind.required_names
+            fields[plain.name] = (plain.annotation, ...) if required else (plain.annotation | None, None)
+    table = create_model(f"Controller[{kind.name}]", __base__=ControllerTable, **fields)
+    table.__doc__ = f"[controller] of kind {kind.name!r}: {kind.description}."
+    return table
 
-    n_nodes: int | None = Field(None, ge=1, le=10_000)
-    node_range: list[float] | list[list[float]] | None = None
-    width: float | None = Field(None, gt=0)
+
+class NetworkTableBase(Table):
+    """[network]: the default RBF layout's size, range and width (Eq. 5), as the network field
+    of the paper's laws declares them (`controllers.fields.NETWORK`)."""
 
     def parameters(self) -> dict[str, Any]:
         """The fields given, as controller parameters."""
         return self.model_dump(exclude_none=True)
+
+
+if TYPE_CHECKING:
+    ControllerTables = ControllerTable
+    NetworkTable = NetworkTableBase
+else:
+    #: [controller] as one table per kind, told apart by `kind`.
+    ControllerTables = Annotated[Union[tuple(controller_table(kind) for kind in KINDS)], Field(discriminator="kind")]  # noqa: UP007
+    NetworkTable = create_model(
+        "NetworkTable",
+        __base__=NetworkTableBase,
+        **{plain.name: (plain.annotation | None, None) for plain in NETWORK.names},
+    )
 
 
 class SimulationTable(Table):
@@ -333,7 +406,7 @@ class ExperimentConfig(Table):
     name: str | None = None
     description: str = ""
     system: SystemTable
-    controller: ControllerTable
+    controller: ControllerTables
     network: NetworkTable | None = None
     simulation: SimulationTable
     metrics: MetricsTable = MetricsTable()
@@ -353,9 +426,10 @@ def _broadcast(values: list[float], other: list[float]) -> list[float]:
 
 
 def _is_label(part: object) -> bool:
-    """Whether a location part is pydantic's label of a union member, not a field or key."""
+    """Whether a location part is pydantic's label of a union member (a type, a distribution,
+    a controller kind), not a field or key."""
     text = str(part)
-    return "[" in text or text in {"str", "float", "int", "list", "dict", "bool"} or text in DISTRIBUTIONS
+    return "[" in text or text in {"str", "float", "int", "list", "dict", "bool"} or text in DISTRIBUTIONS or text in REGISTRY
 
 
 def describe_validation_error(error: ValidationError) -> str:
@@ -374,11 +448,16 @@ def _describe(field: str, problems: list[ErrorDetails]) -> str:
     if first["type"] == "missing":
         return f"{field} is required"
     if first["type"] in ("union_tag_invalid", "union_tag_not_found"):
-        got = first["ctx"].get("tag", "nothing")
-        return f"{field}.distribution must be one of {', '.join(map(repr, DISTRIBUTIONS))}; got {got!r}"
+        context = first.get("ctx") or {}
+        tag = str(context.get("discriminator", "'distribution'")).strip("'")
+        tags = DISTRIBUTIONS if tag == "distribution" else tuple(sorted(REGISTRY))
+        return f"{field}.{tag} must be one of {', '.join(map(repr, tags))}; got {context.get('tag', 'nothing')!r}"
     messages = [str(p["msg"]).removeprefix("Value error, ") for p in problems]
     if all(m.startswith("Input should be ") for m in messages):
-        wanted = " or ".join(dict.fromkeys(m.removeprefix("Input should be ") for m in messages))
+        wanted_all = [m.removeprefix("Input should be ") for m in messages]
+        if "a valid number" in wanted_all:  # an integer or a float: a number
+            wanted_all = [w for w in wanted_all if w != "a valid integer"]
+        wanted = " or ".join(dict.fromkeys(wanted_all))
         shown = repr(first["input"])
         shown = shown if len(shown) <= 60 else shown[:57] + "..."
         return f"{field} must be {wanted}; got {shown}"

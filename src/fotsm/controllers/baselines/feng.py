@@ -27,13 +27,16 @@ u: each sample uses its own measurement.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-from fotsm._validation import non_negative, positive, real_number
+from fotsm._validation import non_negative, real_number
+from fotsm.controllers.base import LawParts
 from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_BOUND,
     DISTURBANCE_RATE_BOUND,
     MODEL,
     KnownModelController,
+    KnownModelDesign,
     model_input_status,
     set_control,
 )
@@ -42,12 +45,11 @@ from fotsm.controllers.derivative import (
     ESTIMATOR_SIZE,
     MEMORY,
     MEMORY_SIZE,
-    BackwardDifference,
     DerivativeEstimator,
     estimator_fields,
     measured_sliding_variable,
 )
-from fotsm.errors import ConfigurationError
+from fotsm.controllers.fields import derivative, manifold, model_function, number, sample_period
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -92,67 +94,54 @@ def feng_fotsm_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     return set_control(u, (-z[n] - terms + state[S_FILTER]) / z[n + 1])  # u = b^-1 (u_eq + u_n)
 
 
-class FengFOTSMController(KnownModelController):
-    """Feng, Han and Yu's robust FOTSM controller (Automatica 2014), at sample period Ts.
+@dataclass(frozen=True)
+class FengDesign(KnownModelDesign):
+    """The design of Feng, Han and Yu's robust FOTSM law: the model and the disturbance bounds known."""
 
-    Parameters: the `manifold` (Eq. 2), the model `f` and `b`, the filter pole `T` >= 0, the
-    a priori bounds `k_d` >= sup|d'| and `k_T` >= T sup|d|, the margin `eta` > 0, the
-    `derivative` estimator of x_n' and `initial_un` (u_n(0)). The switching gain is
-    k_d + k_T + eta.
+    manifold: FOTSMManifold = manifold(regularised=False)
+    f: ScalarLike = model_function("f", "the model's f(t, x), cancelled by u_eq")
+    b: ScalarLike = model_function("b", "the model's input gain b(t, x), inverted", default=1.0)
+    T: float = number("the filter's pole T >= 0 of u_n' + T u_n = v (0: an integrator)", non_negative, unit="1/s")
+    k_d: float = number("the a priori bound k_d >= sup|d'|", non_negative)
+    k_T: float = number("the a priori bound k_T >= T sup|d|", non_negative)
+    eta: float = number("the margin eta > 0 of the switching gain k_d + k_T + eta")
+    Ts: float = sample_period()
+    derivative: DerivativeEstimator = derivative(levant=False)
+    initial_un: float = number("u_n(0), the filter's initial output", real_number, default=0.0)
+
+
+class FengFOTSMController(KnownModelController[FengDesign]):
+    """Feng, Han and Yu's robust FOTSM controller (Automatica 2014), at sample period Ts; its
+    parameters are the fields of `FengDesign`: the `manifold` (Eq. 2), the model `f` and `b`,
+    the filter pole `T`, the bounds `k_d` and `k_T`, the margin `eta`, the `derivative`
+    estimator of x_n' and `initial_un`. The switching gain is k_d + k_T + eta.
     """
 
+    design_type = FengDesign
     needs = (MODEL, DISTURBANCE_RATE_BOUND, DISTURBANCE_BOUND)
     law_name = "Feng, Han and Yu's law u = b^-1 (u_eq + u_n)"
+    manifold: FOTSMManifold
+    switching_gain: float
 
-    def __init__(
-        self,
-        manifold: FOTSMManifold,
-        *,
-        f: ScalarLike,
-        b: ScalarLike = 1.0,
-        T: float,
-        k_d: float,
-        k_T: float,
-        eta: float,
-        Ts: float,
-        derivative: DerivativeEstimator = BackwardDifference(),
-        initial_un: float = 0.0,
-    ) -> None:
-        if not isinstance(manifold, FOTSMManifold):
-            raise ConfigurationError(f"manifold must be a FOTSMManifold; got {manifold!r}")
-        period = positive("Ts", Ts)
-        pole = non_negative("T", T)
-        self.switching_gain = non_negative("k_d", k_d) + non_negative("k_T", k_T) + positive("eta", eta)
+    def _assemble(self, design: FengDesign) -> tuple[LawParts, int]:
+        period, pole = float(design.Ts), float(design.T)
+        self.manifold = design.manifold
+        self.switching_gain = float(design.k_d) + float(design.k_T) + float(design.eta)
         params = PARAMS.pack(
-            order=manifold.order,
+            order=design.manifold.order,
             Ts=period,
             gain=self.switching_gain,
             filter=math.exp(-pole * period),
             filter_gain=-math.expm1(-pole * period) / pole if pole > 0 else period,
-            **estimator_fields(derivative, period),
-            beta=manifold.beta,
-            alphas=manifold.alphas,
+            **estimator_fields(design.derivative, period),
+            beta=design.manifold.beta,
+            alphas=design.manifold.alphas,
         )
-        self.manifold = manifold
-        super().__init__(
+        return self._model_parts(
+            design,
             law=feng_fotsm_law,
             params=params,
-            initial_state=STATE.pack(**dict.fromkeys(MEMORY.fields, 0.0), u_n=real_number("initial_un", initial_un)),
+            initial_state=STATE.pack(**dict.fromkeys(MEMORY.fields, 0.0), u_n=design.initial_un),
             log_names=("s", "u_n"),
-            f=f,
-            b=b,
-            Ts=period,
-            n_states=manifold.order,
-            config=dict(
-                manifold=manifold,
-                f=f,
-                b=b,
-                T=T,
-                k_d=k_d,
-                k_T=k_T,
-                eta=eta,
-                Ts=Ts,
-                derivative=derivative,
-                initial_un=initial_un,
-            ),
+            n_states=design.manifold.order,
         )

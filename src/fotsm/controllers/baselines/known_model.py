@@ -8,21 +8,17 @@ surface $s = x_n + \\sum_{i<n} c_i x_i$ of the conventional laws, and their base
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
-from fotsm._validation import vector
-from fotsm.controllers.base import LawParts, SampledController
+from fotsm.controllers.base import LawParts
+from fotsm.controllers.design import DeclaredController, Design
 from fotsm.controllers.paper.adaptive import all_finite
 from fotsm.controllers.paper.model_based import GivenModel
-from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
-from fotsm.kernels.layout import Layout
 from fotsm.kernels.status import NONFINITE_CONTROL, NONFINITE_INPUT, OK, SINGULAR_INPUT_GAIN
-from fotsm.manifold.hurwitz import closed_loop_poles, is_hurwitz
 
 #: What a law that knows the model needs besides x (the entries of `needs`).
 MODEL = "model f, b"
@@ -80,41 +76,28 @@ def set_cancelling_control(u, z, drift, v):  # type: ignore[no-untyped-def]
     return set_control(u, (-z[n] - drift + v) / z[n + 1])
 
 
-def surface_gains(c: Sequence[float] | np.ndarray) -> np.ndarray:
-    """`c = [c_1, ..., c_{n-1}]` of $s = x_n + \\sum_{i<n} c_i x_i$, checked: on s = 0 the state
-    obeys $p^{n-1} + c_{n-1} p^{n-2} + \\dots + c_1$, which must be Hurwitz. Empty for n = 1."""
-    if len(c) == 0:
-        return np.zeros(0)
-    gains = vector("c", c)
-    if not is_hurwitz(gains):
-        roots = np.array2string(closed_loop_poles(gains), precision=4, separator=", ")
-        raise ConfigurationError(
-            f"c = {gains.tolist()} is not Hurwitz: on s = 0 the state has the poles {roots}; every pole needs "
-            "a negative real part (give the surface's poles instead)"
-        )
-    return gains
+class KnownModelDesign(Design):
+    """What the designs of the baselines given the model share (annotations, not fields: each
+    design declares its own): the model f, b and the sample period."""
+
+    f: ScalarLike
+    b: ScalarLike
+    Ts: float
 
 
-class KnownModelController(GivenModel, SampledController):
+K = TypeVar("K", bound=KnownModelDesign)
+
+
+class KnownModelController(GivenModel, DeclaredController[K]):
     """Base of the baselines given the model f, b (numbers or functions of (t, x), which may
     differ from the plant's): they read z = [x, f, b] and refuse b(t, x) = 0."""
 
     needs: ClassVar[tuple[str, ...]] = (MODEL,)
 
-    def __init__(
-        self,
-        *,
-        law: Callable[..., int],
-        params: np.ndarray,
-        initial_state: np.ndarray,
-        log_names: tuple[str, ...],
-        f: ScalarLike,
-        b: ScalarLike,
-        Ts: float,
-        n_states: int,
-        config: dict[str, Any],
-    ) -> None:
-        prepare = self._take_model(f, b)
+    def _model_parts(
+        self, design: K, *, law: Any, params: np.ndarray, initial_state: np.ndarray, log_names: tuple[str, ...], n_states: int
+    ) -> tuple[LawParts, int]:
+        """The parts of a law on z = [x, f, b] (no work array, one input), and n_states."""
         parts = LawParts(
             law=law,
             params=np.ascontiguousarray(params, dtype=np.float64),
@@ -122,42 +105,8 @@ class KnownModelController(GivenModel, SampledController):
             work_size=0,
             log_names=log_names,
             n_inputs=1,
-            prepare=prepare,
+            prepare=self._take_model(design.f, design.b),
             prepare_params=np.zeros(0),
             z_size=n_states + 2,
         )
-        super().__init__(Ts=Ts, n_states=n_states, parts=parts, config=config)
-
-
-class LinearSurfaceController(KnownModelController):
-    """Base of the baselines on the surface $s = x_n + \\sum_{i<n} c_i x_i$ (`read_linear_surface`):
-    their parameters are a `Layout` whose last block, "c", holds the checked surface gains."""
-
-    c: np.ndarray
-
-    def __init__(
-        self,
-        c: Sequence[float] | np.ndarray,
-        *,
-        layout: Layout,
-        header: dict[str, float],
-        law: Callable[..., int],
-        initial_state: np.ndarray,
-        log_names: tuple[str, ...],
-        f: ScalarLike,
-        b: ScalarLike,
-        Ts: float,
-        config: dict[str, Any],
-    ) -> None:
-        self.c = surface_gains(c)
-        super().__init__(
-            law=law,
-            params=layout.pack(**header, c=self.c),
-            initial_state=initial_state,
-            log_names=log_names,
-            f=f,
-            b=b,
-            Ts=Ts,
-            n_states=self.c.size + 1,
-            config=config,
-        )
+        return parts, n_states

@@ -19,17 +19,21 @@ measurement.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from fotsm._validation import non_negative, positive
+from fotsm.controllers.base import LawParts
 from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_BOUND,
     MODEL,
-    LinearSurfaceController,
+    KnownModelController,
+    KnownModelDesign,
     read_linear_surface,
     set_cancelling_control,
 )
+from fotsm.controllers.fields import model_function, number, optional, sample_period, surface, surface_gains
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -52,38 +56,38 @@ def linear_smc_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     return set_cancelling_control(u, z, drift, -params[P_REACHING] * s - params[P_GAIN] * switching(s, params[P_LAYER]))
 
 
-class LinearSlidingModeController(LinearSurfaceController):
-    """The conventional sliding mode controller at sample period Ts.
+@dataclass(frozen=True)
+class LinearSMCDesign(KnownModelDesign):
+    """The design of the conventional sliding mode law (Utkin 1977; Gao and Hung 1993)."""
 
-    Parameters: the surface gains `c` = [c_1, ..., c_{n-1}] (empty for n = 1), the switching
-    gain `K` > 0 (> sup|d| for sliding), the reaching gain `q` >= 0, the `boundary_layer`
-    width phi > 0 (None: sgn switching), and the model `f` and `b`.
+    c: Sequence[float] | np.ndarray = surface()
+    K: float = number("the switching gain K > 0 (> sup|d| for sliding)")
+    q: float = number("the reaching gain q >= 0 of Gao and Hung's q s term", non_negative, default=0.0, unit="1/s")
+    boundary_layer: float | None = number(
+        "the boundary layer's width phi > 0 of sat(s / phi) (None: sgn)", optional(positive), default=None
+    )
+    f: ScalarLike = model_function("f", "the model's f(t, x), cancelled")
+    b: ScalarLike = model_function("b", "the model's input gain b(t, x), inverted", default=1.0)
+    Ts: float = sample_period()
+
+
+class LinearSlidingModeController(KnownModelController[LinearSMCDesign]):
+    """The conventional sliding mode controller at sample period Ts; its parameters are the
+    fields of `LinearSMCDesign`: the surface gains `c` = [c_1, ..., c_{n-1}] (empty for n = 1),
+    the switching gain `K`, the reaching gain `q`, the `boundary_layer` width phi (None: sgn
+    switching), and the model `f` and `b`.
     """
 
+    design_type = LinearSMCDesign
     needs = (MODEL, DISTURBANCE_BOUND)
     law_name = "the linear sliding mode law"
+    c: np.ndarray
+    boundary_layer: float | None
 
-    def __init__(
-        self,
-        c: Sequence[float] | np.ndarray,
-        *,
-        K: float,
-        q: float = 0.0,
-        boundary_layer: float | None = None,
-        f: ScalarLike,
-        b: ScalarLike = 1.0,
-        Ts: float,
-    ) -> None:
-        self.boundary_layer = None if boundary_layer is None else positive("boundary_layer", boundary_layer)
-        super().__init__(
-            c,
-            layout=PARAMS,
-            header=dict(K=positive("K", K), q=non_negative("q", q), boundary_layer=self.boundary_layer or 0.0),
-            law=linear_smc_law,
-            initial_state=np.zeros(0),
-            log_names=("s",),
-            f=f,
-            b=b,
-            Ts=Ts,
-            config=dict(c=c, K=K, q=q, boundary_layer=boundary_layer, f=f, b=b, Ts=Ts),
+    def _assemble(self, design: LinearSMCDesign) -> tuple[LawParts, int]:
+        self.c = surface_gains(design.c)
+        self.boundary_layer = None if design.boundary_layer is None else float(design.boundary_layer)
+        params = PARAMS.pack(K=design.K, q=design.q, boundary_layer=self.boundary_layer or 0.0, c=self.c)
+        return self._model_parts(
+            design, law=linear_smc_law, params=params, initial_state=np.zeros(0), log_names=("s",), n_states=self.c.size + 1
         )

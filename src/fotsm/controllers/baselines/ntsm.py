@@ -18,18 +18,24 @@ measurement.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
 
-from fotsm._validation import positive, positive_int
+from fotsm._validation import positive_int
+from fotsm.controllers.base import LawParts
 from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_BOUND,
     MODEL,
     KnownModelController,
+    KnownModelDesign,
     model_input_status,
     set_control,
 )
+from fotsm.controllers.design import AsGiven, Context, declared
+from fotsm.controllers.fields import model_function, number, sample_period
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
@@ -55,29 +61,55 @@ def ntsm_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
     return set_control(u, -(z[2] + beta / ratio * sig_power(z[1], 2.0 - ratio) + params[P_GAIN] * sgn(s)) / z[3])
 
 
-class NonsingularTSMController(KnownModelController):
-    """Feng, Yu and Man's NTSM controller for second-order plants, at sample period Ts.
+def _exponent_integer(description: str) -> Any:
+    return declared(description, check=positive_int, form=AsGiven(int))
 
-    Parameters: `beta` > 0, the integers `p` > `q` > 0 with p/q < 2, the switching gain `K`
-    (= l_g + eta > sup|d|), and the model `f` and `b`.
+
+@dataclass(frozen=True)
+class NTSMDesign(KnownModelDesign):
+    """The design of Feng, Yu and Man's NTSM law, s = x_1 + sig^(p/q)(x_2) / beta, for second-order plants."""
+
+    beta: float = number("beta > 0 of the surface s = x_1 + sig^(p/q)(x_2) / beta", positional=True)
+    p: int = _exponent_integer("the numerator p of the exponent p/q in (1, 2)")
+    q: int = _exponent_integer("the denominator q of the exponent p/q in (1, 2)")
+    K: float = number("the switching gain K = l_g + eta > sup|d|")
+    f: ScalarLike = model_function("f", "the model's f(t, x), cancelled")
+    b: ScalarLike = model_function("b", "the model's input gain b(t, x), inverted", default=1.0)
+    Ts: float = sample_period()
+
+    def _check_together(self) -> None:
+        if not 1 < Fraction(self.p, self.q) < 2:
+            raise ConfigurationError(
+                f"p/q must lie in (1, 2) for a nonsingular terminal sliding mode; got p/q = {self.p}/{self.q}"
+            )
+
+    @classmethod
+    def context(cls, plant: Any) -> Context:
+        if plant.n_states != 2:
+            raise ConfigurationError(
+                f"controller 'ntsm' (Feng, Yu and Man 2002) is for second-order plants; the plant has {plant.n_states} states"
+            )
+        return super().context(plant)
+
+
+class NonsingularTSMController(KnownModelController[NTSMDesign]):
+    """Feng, Yu and Man's NTSM controller for second-order plants, at sample period Ts; its
+    parameters are the fields of `NTSMDesign`: `beta`, the integers `p` > `q` > 0 with
+    p/q < 2, the switching gain `K`, and the model `f` and `b`.
     """
 
+    design_type = NTSMDesign
     needs = (MODEL, DISTURBANCE_BOUND)
     law_name = "the nonsingular terminal sliding mode law"
+    ratio: Fraction
 
-    def __init__(self, beta: float, *, p: int, q: int, K: float, f: ScalarLike, b: ScalarLike = 1.0, Ts: float) -> None:
-        ratio = Fraction(positive_int("p", p), positive_int("q", q))
-        if not 1 < ratio < 2:
-            raise ConfigurationError(f"p/q must lie in (1, 2) for a nonsingular terminal sliding mode; got p/q = {p}/{q}")
-        self.ratio = ratio
-        super().__init__(
+    def _assemble(self, design: NTSMDesign) -> tuple[LawParts, int]:
+        self.ratio = Fraction(design.p, design.q)
+        return self._model_parts(
+            design,
             law=ntsm_law,
-            params=PARAMS.pack(beta=positive("beta", beta), ratio=float(ratio), K=positive("K", K)),
+            params=PARAMS.pack(beta=design.beta, ratio=float(self.ratio), K=design.K),
             initial_state=np.zeros(0),
             log_names=("s",),
-            f=f,
-            b=b,
-            Ts=Ts,
             n_states=2,
-            config=dict(beta=beta, p=p, q=q, K=K, f=f, b=b, Ts=Ts),
         )

@@ -19,17 +19,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from fotsm._validation import positive, real_number
+from fotsm.controllers.base import LawParts
 from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_RATE_BOUND,
     MODEL,
-    LinearSurfaceController,
+    KnownModelController,
+    KnownModelDesign,
     read_linear_surface,
     set_cancelling_control,
 )
+from fotsm.controllers.fields import model_function, number, sample_period, surface, surface_gains
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -64,36 +68,37 @@ def levant_gains(rate_bound: float) -> tuple[float, float]:
     return 1.5 * math.sqrt(bound), 1.1 * bound
 
 
-class SuperTwistingController(LinearSurfaceController):
-    """Levant's super-twisting controller at sample period Ts.
+@dataclass(frozen=True)
+class SuperTwistingDesign(KnownModelDesign):
+    """The design of Levant's super-twisting law on s = x_n + c^T x, model known."""
 
-    Parameters: the surface gains `c` = [c_1, ..., c_{n-1}], the gains `k1` > 0 and `k2` > 0,
-    the model `f` and `b`, and `initial_w` (w(0)).
+    c: Sequence[float] | np.ndarray = surface()
+    k1: float = number("k1 > 0, the gain of -k1 sig^(1/2)(s) (Levant: 1.5 sqrt(L) for |d'| <= L)")
+    k2: float = number("k2 > 0, the gain of w' = -k2 sgn(s) (Levant: 1.1 L)")
+    f: ScalarLike = model_function("f", "the model's f(t, x), cancelled")
+    b: ScalarLike = model_function("b", "the model's input gain b(t, x), inverted", default=1.0)
+    Ts: float = sample_period()
+    initial_w: float = number("w(0), the integral term's initial value", real_number, default=0.0)
+
+
+class SuperTwistingController(KnownModelController[SuperTwistingDesign]):
+    """Levant's super-twisting controller at sample period Ts; its parameters are the fields of
+    `SuperTwistingDesign`: the surface gains `c` = [c_1, ..., c_{n-1}], the gains `k1` and
+    `k2`, the model `f` and `b`, and `initial_w` (w(0)).
     """
 
+    design_type = SuperTwistingDesign
     needs = (MODEL, DISTURBANCE_RATE_BOUND)
     law_name = "the super-twisting law"
+    c: np.ndarray
 
-    def __init__(
-        self,
-        c: Sequence[float] | np.ndarray,
-        *,
-        k1: float,
-        k2: float,
-        f: ScalarLike,
-        b: ScalarLike = 1.0,
-        Ts: float,
-        initial_w: float = 0.0,
-    ) -> None:
-        super().__init__(
-            c,
-            layout=PARAMS,
-            header=dict(Ts=positive("Ts", Ts), k1=positive("k1", k1), k2=positive("k2", k2)),
+    def _assemble(self, design: SuperTwistingDesign) -> tuple[LawParts, int]:
+        self.c = surface_gains(design.c)
+        return self._model_parts(
+            design,
             law=super_twisting_law,
-            initial_state=STATE.pack(w=real_number("initial_w", initial_w)),
+            params=PARAMS.pack(Ts=design.Ts, k1=design.k1, k2=design.k2, c=self.c),
+            initial_state=STATE.pack(w=design.initial_w),
             log_names=("s", "w"),
-            f=f,
-            b=b,
-            Ts=Ts,
-            config=dict(c=c, k1=k1, k2=k2, f=f, b=b, Ts=Ts, initial_w=initial_w),
+            n_states=self.c.size + 1,
         )

@@ -13,16 +13,19 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
-from fotsm._validation import non_negative, positive
+from fotsm._validation import non_negative
 from fotsm.controllers.base import LawParts
+from fotsm.controllers.design import Design
+from fotsm.controllers.fields import nominal_model, per_joint_number, reference, sample_period
 from fotsm.controllers.joint.tracking import (
     TrackingController,
     model_z_size,
     per_joint,
-    require_reference,
     torque_from_virtual_control,
     track_with_model,
     tracking_params,
@@ -82,95 +85,84 @@ def linear_smc_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     return finish_with_model(z, work[:m], u)
 
 
-class _ModelBaseline(TrackingController):
+@dataclass(frozen=True)
+class ModelBaselineDesign(Design):
+    """What the designs of the baselines with a nominal manipulator model share: the reference
+    and the model, their first fields."""
+
+    reference: SignalVector = reference()
+    model: PlanarManipulator = nominal_model()
+
+
+B = TypeVar("B", bound=ModelBaselineDesign)
+
+
+class ModelBaseline(TrackingController[B]):
     """A baseline with a nominal manipulator model: its parts from per-joint gains."""
 
     needs = ("reference q_d and its derivatives", "nominal model M, C, G, F")
 
-    def _build(
-        self,
-        law: object,
-        reference: SignalVector,
-        model: PlanarManipulator,
-        layout: Layout,
-        gains: dict[str, list[float]],
-        log_names: tuple[str, ...],
-        Ts: float,
-        config: dict[str, object],
-    ) -> None:
-        prepare_params = tracking_params(reference, 2, model)
+    def _model_parts(
+        self, law: object, design: B, layout: Layout, gains: dict[str, list[float]], log_names: tuple[str, ...]
+    ) -> tuple[LawParts, int]:
+        """The parts of `law` on the errors and the model (`track_with_model`), its `layout`
+        packed with the gains of every joint (`per_joint`)."""
+        reference, model = design.reference, design.model
         m = reference.size
-        params = layout.pack(joints=m, **gains)
         parts = LawParts(
             law=law,  # type: ignore[arg-type]
-            params=params,
+            params=layout.pack(joints=m, **{name: per_joint(name, value, m) for name, value in gains.items()}),
             initial_state=np.zeros(0),
             work_size=m,
             log_names=log_names,
             n_inputs=m,
             prepare=track_with_model,
-            prepare_params=prepare_params,
+            prepare_params=tracking_params(reference, 2, model),
             z_size=model_z_size(m),
         )
         self.model = model
         self._set_tracking(reference, 2)
-        super().__init__(Ts=Ts, n_states=2 * m, parts=parts, config=config)
+        return parts, 2 * m
 
 
-class ComputedTorquePD(_ModelBaseline):
+@dataclass(frozen=True)
+class ComputedTorqueDesign(ModelBaselineDesign):
+    """The design of computed torque with PD feedback on the tracking errors."""
+
+    kp: float | Sequence[float] = per_joint_number("kp > 0 of e'' + kd e' + kp e = 0 (one number, or one per joint)")
+    kd: float | Sequence[float] = per_joint_number("kd > 0 of e'' + kd e' + kp e = 0 (one number, or one per joint)")
+    Ts: float = sample_period()
+
+
+class ComputedTorquePD(ModelBaseline[ComputedTorqueDesign]):
     """Computed torque with PD feedback on the tracking errors; `kp`, `kd` > 0 (numbers or one
     per joint): the error dynamics of an exact model are e'' + kd e' + kp e = 0 per joint."""
 
-    def __init__(
-        self,
-        reference: SignalVector,
-        model: PlanarManipulator,
-        *,
-        kp: float | Sequence[float],
-        kd: float | Sequence[float],
-        Ts: float,
-    ) -> None:
-        m = require_reference(reference).size
-        kps = [positive("kp", v) for v in per_joint("kp", kp, m)]
-        kds = [positive("kd", v) for v in per_joint("kd", kd, m)]
-        self._build(
-            computed_torque_law,
-            reference,
-            model,
-            PD_PARAMS,
-            dict(kp=kps, kd=kds),
-            (),
-            Ts,
-            dict(reference=reference, model=model, kp=kp, kd=kd, Ts=Ts),
-        )
+    design_type = ComputedTorqueDesign
+
+    def _assemble(self, design: ComputedTorqueDesign) -> tuple[LawParts, int]:
+        return self._model_parts(computed_torque_law, design, PD_PARAMS, {"kp": design.kp, "kd": design.kd}, ())  # type: ignore[dict-item]
 
 
-class JointLinearSMC(_ModelBaseline):
+@dataclass(frozen=True)
+class JointLinearSMCDesign(ModelBaselineDesign):
+    """The design of the classical sliding mode on s_i = e_i' + lambda_i e_i with the nominal model."""
+
+    lam: float | Sequence[float] = per_joint_number("the slope lambda > 0 of s = e' + lambda e (one number, or one per joint)")
+    k: float | Sequence[float] = per_joint_number("the switching gain K > 0 (one number, or one per joint)")
+    Ts: float = sample_period()
+    boundary_layer: float | Sequence[float] = per_joint_number(
+        "the boundary layer phi >= 0 of sat(s / phi) (0: sgn; one number, or one per joint)", non_negative, default=0.0
+    )
+
+
+class JointLinearSMC(ModelBaseline[JointLinearSMCDesign]):
     """The linear sliding mode controller: slope `lam` > 0, switching gain `k` > 0 and boundary
     layer `boundary_layer` >= 0 (numbers or one per joint; 0 is the discontinuous sgn)."""
 
-    def __init__(
-        self,
-        reference: SignalVector,
-        model: PlanarManipulator,
-        *,
-        lam: float | Sequence[float],
-        k: float | Sequence[float],
-        Ts: float,
-        boundary_layer: float | Sequence[float] = 0.0,
-    ) -> None:
-        m = require_reference(reference).size
-        slopes = [positive("lam", v) for v in per_joint("lam", lam, m)]
-        gains = [positive("k", v) for v in per_joint("k", k, m)]
-        layers = [non_negative("boundary_layer", v) for v in per_joint("boundary_layer", boundary_layer, m)]
-        log_names = tuple(f"s{i}" for i in range(1, m + 1))
-        self._build(
-            linear_smc_law,
-            reference,
-            model,
-            SMC_PARAMS,
-            dict(lam=slopes, k=gains, boundary_layer=layers),
-            log_names,
-            Ts,
-            dict(reference=reference, model=model, lam=lam, k=k, Ts=Ts, boundary_layer=boundary_layer),
-        )
+    design_type = JointLinearSMCDesign
+
+    def _assemble(self, design: JointLinearSMCDesign) -> tuple[LawParts, int]:
+        gains = {"lam": design.lam, "k": design.k, "boundary_layer": design.boundary_layer}
+        log_names = tuple(f"s{i}" for i in range(1, design.reference.size + 1))
+        return self._model_parts(linear_smc_law, design, SMC_PARAMS, gains, log_names)  # type: ignore[arg-type]

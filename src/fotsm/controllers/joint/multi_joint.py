@@ -18,19 +18,22 @@ the single-input controllers, not a copy.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
 from fotsm._validation import real_number
 from fotsm.controllers.base import LawParts
-from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
+from fotsm.controllers.derivative import DerivativeEstimator
+from fotsm.controllers.design import Context, Design
+from fotsm.controllers.fields import derivative, manifold, network, nominal_model, per_joint_number, reference, sample_period
 from fotsm.controllers.joint.tracking import (
     TrackingController,
     model_z_size,
+    order_per_joint,
     per_joint,
-    require_reference,
     torque_from_virtual_control,
     track_errors,
     track_with_model,
@@ -71,6 +74,8 @@ J_HEADER = JOINTS.size
 #: The tables of `JOINTS`, in order (the index `joint_block` takes).
 PARAMS_TABLE, STATE_TABLE, WORK_TABLE = range(3)
 JOINT_LOGS = len(LOG_NAMES)
+#: What has a joint-space manifold's order, in messages.
+JOINT_ERRORS = "each joint's tracking errors (e, e', ...)"
 
 
 @kernel
@@ -179,10 +184,10 @@ def _joint_parts(
     """The paper's law parts of every joint; each design value, and the `initial` integrator
     or filter value (its name, its value), is one for all or one per joint."""
     name, value = initial
-    design["initial_integral"] = [real_number(name, v) for v in per_joint(name, value, n_joints)]
+    design["initial_integral"] = [float(v) for v in per_joint(name, value, n_joints)]
     manifolds = per_joint("manifold", manifold, n_joints)
     networks = per_joint("network", network, n_joints)
-    orders = {m.order for m in manifolds if isinstance(m, FOTSMManifold)}
+    orders = {m.order for m in manifolds}
     if len(orders) > 1:
         raise ConfigurationError(f"every joint's manifold must have the same order; got orders {sorted(orders)}")
     values = {key: per_joint(key, given, n_joints) for key, given in design.items()}
@@ -204,28 +209,58 @@ def adaptive_log_names(n_joints: int) -> tuple[str, ...]:
     return tuple(f"{name}{i}" for i in range(1, n_joints + 1) for name in LOG_NAMES)
 
 
-class MultiJointFOTSM(TrackingController):
-    """What the two multi-joint FOTSM controllers share: per-joint manifolds and networks."""
+class JointFOTSMDesign(Design):
+    """What the designs of the two multi-joint FOTSM controllers share (annotations, not
+    fields): per-joint manifolds of the plant's order per joint, networks and gains."""
 
+    reference: SignalVector
+    manifold: FOTSMManifold | Sequence[FOTSMManifold]
+    network: RBFNetwork | Sequence[RBFNetwork] | None
+    k_eta: float | Sequence[float]
+    gamma: float | Sequence[float]
+    Ts: float
+    derivative: DerivativeEstimator
+
+    @classmethod
+    def context(cls, plant: Any) -> Context:
+        return Context(plant, order_per_joint(plant), JOINT_ERRORS)
+
+
+F = TypeVar("F", bound=JointFOTSMDesign)
+
+
+class MultiJointFOTSM(TrackingController[F]):
+    """What the two multi-joint FOTSM controllers share: per-joint manifolds and networks, each
+    joint running the paper's `joint_law` (`integral`: the design field of its integrator's or
+    filter's initial value, and its state entry's name)."""
+
+    joint_law: ClassVar[Callable[..., int]]
+    integral: ClassVar[tuple[str, str]]
     manifolds: list[FOTSMManifold]
     networks: list[RBFNetwork]
 
-    def _build(
-        self,
-        law: object,
-        joints: tuple[list[LawParts], list[FOTSMManifold], list[RBFNetwork]],
-        *,
-        reference: SignalVector,
-        leading_work: int,
-        prepare: object,
-        prepare_params: np.ndarray,
-        z_size: int,
-        Ts: float,
-        config: dict[str, Any],
-    ) -> None:
-        """Stack the joints' law parts (`_joint_parts`) under `law`, and set up the controller."""
-        parts, self.manifolds, self.networks = joints
-        m, order = reference.size, self.manifolds[0].order
+    def _stacked(
+        self, law: object, design: F, *, chi: Any, leading_work: int, prepare: object, prepare_params: np.ndarray, z_size: int
+    ) -> tuple[LawParts, int]:
+        """Every joint's law parts (`_joint_parts`) stacked under `law`."""
+        initial, name = self.integral
+        reference = design.reference
+        m = reference.size
+        parts, self.manifolds, self.networks = _joint_parts(
+            self.joint_law,
+            m,
+            design.manifold,
+            design.network,
+            (initial, getattr(design, initial)),
+            Ts=design.Ts,
+            k_eta=design.k_eta,
+            gamma=design.gamma,
+            chi=chi,
+            derivative=design.derivative,
+            initial_weights=None,
+            integral_name=name,
+        )
+        order = self.manifolds[0].order
         params, state, work_size = stack_joint_laws(parts, order, leading_work)
         stacked = LawParts(
             law=law,  # type: ignore[arg-type]
@@ -240,7 +275,7 @@ class MultiJointFOTSM(TrackingController):
             state_names=joint_state_names(parts),
         )
         self._set_tracking(reference, order)
-        super().__init__(Ts=Ts, n_states=m * order, parts=stacked, config=config)
+        return stacked, m * order
 
     def weights(self, joint: int) -> np.ndarray:
         """A copy of joint `joint`'s weights W (joints numbered from 1)."""
@@ -250,133 +285,103 @@ class MultiJointFOTSM(TrackingController):
         return self._state[start : start + self.networks[joint - 1].n_nodes].copy()
 
 
-class DecentralisedModelFreeController(MultiJointFOTSM):
+@dataclass(frozen=True)
+class DecentralisedModelFreeDesign(JointFOTSMDesign):
+    """The design of the paper's model-free law on each joint's tracking errors (Eqs. 23, 28, 29)."""
+
+    reference: SignalVector = reference()
+    manifold: FOTSMManifold | Sequence[FOTSMManifold] = manifold(per_joint=True)
+    network: RBFNetwork | Sequence[RBFNetwork] | None = network(per_joint=True)
+    k_eta: float | Sequence[float] = per_joint_number("k + eta > 0 of Eq. (28) (one number, or one per joint)")
+    gamma: float | Sequence[float] = per_joint_number("gamma_2 > 0 of Eq. (29) (one number, or one per joint)")
+    chi: float | Sequence[float] = per_joint_number("chi > 0, the filter's pole of Eq. (23) (one number, or one per joint)")
+    Ts: float = sample_period()
+    derivative: DerivativeEstimator = derivative()
+    initial_u: float | Sequence[float] = per_joint_number(
+        "u(0) of each joint's filter (Eq. 23; one number, or one per joint)", real_number, default=0.0
+    )
+
+
+class DecentralisedModelFreeController(MultiJointFOTSM[DecentralisedModelFreeDesign]):
     """The paper's model-free controller (Eqs. 23, 28, 29) on each joint of a multi-joint
     plant: tau_i from joint i's tracking errors only (decentralised).
 
-    Parameters: the `reference` q_d (a `SignalVector`, one component per joint), the
-    `manifold` of each joint's errors (one for all joints, or one per joint; its order r is the
-    plant's order per joint, 2 for a manipulator), the `network` (likewise; by default
-    `RBFNetwork.evenly_spaced(r + 1)`), and `k_eta`, `gamma`, `chi`, `initial_u` (numbers or one
-    per joint) as in `ModelFreeController`. The plant's state must be [q, q', ...] (blocks).
+    Its parameters are the fields of `DecentralisedModelFreeDesign`: the `reference` q_d (a
+    `SignalVector`, one component per joint), the `manifold` of each joint's errors (one for
+    all joints, or one per joint; its order r is the plant's order per joint, 2 for a
+    manipulator), the `network` (likewise; by default `RBFNetwork.evenly_spaced(r + 1)`), and
+    `k_eta`, `gamma`, `chi`, `initial_u` (numbers or one per joint) as in
+    `ModelFreeController`. The plant's state must be [q, q', ...] (blocks).
     """
 
+    design_type = DecentralisedModelFreeDesign
     needs = ("reference q_d and its derivatives",)
+    joint_law = staticmethod(model_free_law)
+    integral = ("initial_u", "u_filter")
 
-    def __init__(
-        self,
-        reference: SignalVector,
-        manifold: FOTSMManifold | Sequence[FOTSMManifold],
-        network: RBFNetwork | Sequence[RBFNetwork] | None = None,
-        *,
-        k_eta: float | Sequence[float],
-        gamma: float | Sequence[float],
-        chi: float | Sequence[float],
-        Ts: float,
-        derivative: DerivativeEstimator = BackwardDifference(),
-        initial_u: float | Sequence[float] = 0.0,
-    ) -> None:
-        m = require_reference(reference).size
-        joints = _joint_parts(
-            model_free_law,
-            m,
-            manifold,
-            network,
-            ("initial_u", initial_u),
-            Ts=Ts,
-            k_eta=k_eta,
-            gamma=gamma,
-            chi=chi,
-            derivative=derivative,
-            initial_weights=None,
-            integral_name="u_filter",
-        )
-        order = joints[1][0].order
-        self._build(
+    def _assemble(self, design: DecentralisedModelFreeDesign) -> tuple[LawParts, int]:
+        m = design.reference.size
+        order = per_joint("manifold", design.manifold, m)[0].order
+        return self._stacked(
             decentralised_model_free_law,
-            joints,
-            reference=reference,
+            design,
+            chi=design.chi,
             leading_work=0,
             prepare=track_errors,
-            prepare_params=tracking_params(reference, order),
+            prepare_params=tracking_params(design.reference, order),
             z_size=m * order,
-            Ts=Ts,
-            config=dict(
-                reference=reference,
-                manifold=manifold,
-                network=network,
-                k_eta=k_eta,
-                gamma=gamma,
-                chi=chi,
-                Ts=Ts,
-                derivative=derivative,
-                initial_u=initial_u,
-            ),
         )
 
 
-class MultiJointModelBasedController(MultiJointFOTSM):
+@dataclass(frozen=True)
+class MultiJointModelBasedDesign(JointFOTSMDesign):
+    """The design of the paper's model-based law vectorised over a manipulator's joints, with a
+    nominal model in place of f and b (Eqs. 6-9)."""
+
+    reference: SignalVector = reference()
+    model: PlanarManipulator = nominal_model()
+    manifold: FOTSMManifold | Sequence[FOTSMManifold] = manifold(per_joint=True)
+    network: RBFNetwork | Sequence[RBFNetwork] | None = network(per_joint=True)
+    k_eta: float | Sequence[float] = per_joint_number("k + eta > 0 of Eq. (8) (one number, or one per joint)")
+    gamma: float | Sequence[float] = per_joint_number("gamma_1 > 0 of Eq. (9) (one number, or one per joint)")
+    Ts: float = sample_period()
+    derivative: DerivativeEstimator = derivative()
+    initial_u2: float | Sequence[float] = per_joint_number(
+        "u_2(0) of each joint's integrator (Eq. 8; one number, or one per joint)", real_number, default=0.0
+    )
+
+    @classmethod
+    def context(cls, plant: Any) -> Context:
+        return Context(plant, 2, JOINT_ERRORS)
+
+
+class MultiJointModelBasedController(MultiJointFOTSM[MultiJointModelBasedDesign]):
     """The paper's model-based controller (Eqs. 6-9) vectorised over the joints of a
     manipulator, with a nominal `model` (a `PlanarManipulator`, which may be wrong) in place of
     f and b: tau = M(q)(q_d'' + v) + C q' + G + F of the model, v from Eqs. (7)-(9) per joint.
 
-    Parameters: the `reference`, the `model`, the `manifold` of order 2 and the `network` (one
-    for all joints or one per joint), `k_eta`, `gamma`, `initial_u2` (numbers or one per joint)
-    as in `ModelBasedController`.
+    Its parameters are the fields of `MultiJointModelBasedDesign`: the `reference`, the
+    `model`, the `manifold` of order 2 and the `network` (one for all joints or one per joint),
+    `k_eta`, `gamma`, `initial_u2` (numbers or one per joint) as in `ModelBasedController`.
     """
 
+    design_type = MultiJointModelBasedDesign
     needs = ("reference q_d and its derivatives", "nominal model M, C, G, F")
+    joint_law = staticmethod(model_based_law)
+    integral = ("initial_u2", "u2")
 
-    def __init__(
-        self,
-        reference: SignalVector,
-        model: PlanarManipulator,
-        manifold: FOTSMManifold | Sequence[FOTSMManifold],
-        network: RBFNetwork | Sequence[RBFNetwork] | None = None,
-        *,
-        k_eta: float | Sequence[float],
-        gamma: float | Sequence[float],
-        Ts: float,
-        derivative: DerivativeEstimator = BackwardDifference(),
-        initial_u2: float | Sequence[float] = 0.0,
-    ) -> None:
-        prepare_params = tracking_params(reference, 2, model)
-        m = reference.size
-        joints = _joint_parts(
-            model_based_law,
-            m,
-            manifold,
-            network,
-            ("initial_u2", initial_u2),
-            Ts=Ts,
-            k_eta=k_eta,
-            gamma=gamma,
-            chi=0.0,
-            derivative=derivative,
-            initial_weights=None,
-            integral_name="u2",
-        )
-        if joints[1][0].order != 2:
-            raise ConfigurationError(f"a manipulator's joints have order 2; the manifold has order {joints[1][0].order}")
-        self.model = model
-        self._build(
+    def _assemble(self, design: MultiJointModelBasedDesign) -> tuple[LawParts, int]:
+        m = design.reference.size
+        order = per_joint("manifold", design.manifold, m)[0].order
+        if order != 2:
+            raise ConfigurationError(f"a manipulator's joints have order 2; the manifold has order {order}")
+        self.model = design.model
+        return self._stacked(
             multi_joint_model_based_law,
-            joints,
-            reference=reference,
+            design,
+            chi=0.0,
             leading_work=m + 4 * m,  # v, then each [e, e', 0, 1]
             prepare=track_with_model,
-            prepare_params=prepare_params,
+            prepare_params=tracking_params(design.reference, 2, design.model),
             z_size=model_z_size(m),
-            Ts=Ts,
-            config=dict(
-                reference=reference,
-                model=model,
-                manifold=manifold,
-                network=network,
-                k_eta=k_eta,
-                gamma=gamma,
-                Ts=Ts,
-                derivative=derivative,
-                initial_u2=initial_u2,
-            ),
         )

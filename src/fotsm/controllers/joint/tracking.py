@@ -19,12 +19,12 @@ $B = \\hat M^{-1}$ and $f = -\\hat M^{-1}\\hat h - \\ddot q_d$, so $\\tau = B^{-
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from fotsm._validation import format_array, positive_int
-from fotsm.controllers.base import SampledController
+from fotsm.controllers.design import DeclaredController, Design
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -101,22 +101,13 @@ def model_z_size(n_joints: int) -> int:
     return 4 * n_joints + n_joints * n_joints
 
 
-def require_reference(reference: object) -> SignalVector:
-    """`reference` if it is a `SignalVector`."""
-    if not isinstance(reference, SignalVector):
-        raise ConfigurationError(f"reference must be a SignalVector (one signal per joint); got {reference!r}")
-    return reference
-
-
 def tracking_params(reference: SignalVector, order: int, model: PlanarManipulator | None = None) -> np.ndarray:
-    """The `prepare` parameters: header, the packed reference, then the model's parameters."""
-    require_reference(reference)
+    """The `prepare` parameters (reference and model checked by the kind's declaration): header,
+    the packed reference, then the model's parameters."""
     order = positive_int("order", order)
     packed = reference.packed()
     if model is None:
         return TRACKING.pack(joints=reference.size, order=order, model=NO_MODEL, reference=packed, model_params=[])
-    if not isinstance(model, PlanarManipulator):
-        raise ConfigurationError(f"model must be a PlanarManipulator (the nominal model); got {model!r}")
     if model.n_joints != reference.size:
         raise ConfigurationError(f"the model has {model.n_joints} joints but the reference has {reference.size} components")
     return TRACKING.pack(
@@ -134,7 +125,19 @@ def per_joint(name: str, value: Any, n_joints: int) -> list[Any]:
     return [value] * n_joints
 
 
-class TrackingController(SampledController):
+def order_per_joint(plant: Any) -> int:
+    """The plant's order per joint: its states over its inputs."""
+    if plant.n_states % plant.n_inputs:
+        raise ConfigurationError(
+            f"a joint-space controller needs the states in blocks of the {plant.n_inputs} inputs; the plant has {plant.n_states} states"
+        )
+    return int(plant.n_states // plant.n_inputs)
+
+
+J = TypeVar("J", bound=Design)
+
+
+class TrackingController(DeclaredController[J]):
     """Base of the joint-space controllers: a reference of m joints, an order r per joint."""
 
     reference: SignalVector

@@ -13,13 +13,14 @@ z_0..z_r. The work array holds y = [x, x_n'] and phi.
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from typing import ClassVar, TypeVar
 
 import numpy as np
 
-from fotsm._validation import positive, real_number, vector
+from fotsm._validation import vector
 from fotsm.controllers.anti_windup import AntiWindup, limit_integrator, packed_anti_windup
-from fotsm.controllers.base import LawParts, SampledController
+from fotsm.controllers.base import LawParts
 from fotsm.controllers.derivative import (
     ESTIMATOR,
     ESTIMATOR_SIZE,
@@ -31,6 +32,7 @@ from fotsm.controllers.derivative import (
     measured_sliding_variable,
     regularised_sliding_variable,
 )
+from fotsm.controllers.design import DeclaredController, Design
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -159,6 +161,18 @@ def finish_sample(s, output, params, state, u, log):  # type: ignore[no-untyped-
     return OK if np.isfinite(u[0]) else NONFINITE_CONTROL
 
 
+def fitted_network(manifold: FOTSMManifold, network: RBFNetwork | None) -> RBFNetwork:
+    """`network`, or the default layout (`RBFNetwork.evenly_spaced(n + 1)`), on the input
+    y = [x_1..x_n, x_n'] of the manifold's order n."""
+    n = manifold.order
+    net = RBFNetwork.evenly_spaced(n + 1) if network is None else network
+    if net.dim != n + 1:
+        raise ConfigurationError(
+            f"the network's input y = [x_1..x_{n}, x_{n}'] has {n + 1} entries, but the network has dim {net.dim}"
+        )
+    return net
+
+
 def adaptive_law_parts(
     law: object,
     manifold: FOTSMManifold,
@@ -177,20 +191,12 @@ def adaptive_law_parts(
     prepare_params: np.ndarray | None = None,
     extra_inputs: int = 0,
 ) -> tuple[LawParts, RBFNetwork]:
-    """Validate the shared design parameters and pack them for `law`; `integral_name` names
-    the integrator or filter entry of the state, `extra_inputs` counts the entries of z after x
-    (the model's f and b)."""
-    if not isinstance(manifold, FOTSMManifold):
-        raise ConfigurationError(f"manifold must be a FOTSMManifold; got {manifold!r}")
+    """Pack the shared design (checked by the kind's declaration) for `law`; `integral_name`
+    names the integrator or filter entry of the state, `extra_inputs` counts the entries of z
+    after x (the model's f and b)."""
     n = manifold.order
-    net = RBFNetwork.evenly_spaced(n + 1) if network is None else network
-    if not isinstance(net, RBFNetwork):
-        raise ConfigurationError(f"network must be an RBFNetwork; got {net!r}")
-    if net.dim != n + 1:
-        raise ConfigurationError(
-            f"the network's input y = [x_1..x_{n}, x_{n}'] has {n + 1} entries, but the network has dim {net.dim}"
-        )
-    period = positive("Ts", Ts)
+    net = fitted_network(manifold, network)
+    period = float(Ts)
     nodes = net.n_nodes
     weights = np.zeros(nodes) if initial_weights is None else vector("initial_weights", initial_weights, nodes)
     centres, inv_two_width_sq = net.packed()
@@ -204,8 +210,8 @@ def adaptive_law_parts(
         order=n,
         nodes=nodes,
         Ts=period,
-        gain=positive("k_eta", k_eta),
-        adapt_rate=period / positive("gamma", gamma),
+        gain=float(k_eta),
+        adapt_rate=period / float(gamma),
         chi=chi,
         filter=np.exp(-chi * period),
         **estimator_fields(derivative, period, levant=True),
@@ -217,7 +223,7 @@ def adaptive_law_parts(
     )
     state = STATE.pack(
         **dict.fromkeys(MEMORY_NAMES, 0.0),
-        integral=real_number("initial value", initial_integral),
+        integral=float(initial_integral),
         weights=np.concatenate([weights, np.zeros(levant_size)]),
     )
     parts = LawParts(
@@ -240,20 +246,64 @@ def adaptive_law_parts(
     return parts, net
 
 
-class AdaptiveFOTSMController(SampledController):
-    """Base of the paper's two controllers: a manifold, a network and its adapted weights."""
+class PaperLawDesign(Design):
+    """What the designs of the paper's two laws share: the network on y = [x, x_n'] of the
+    manifold's order (the default layout when None is given)."""
 
+    manifold: FOTSMManifold
+    network: RBFNetwork | None
+    k_eta: float
+    gamma: float
+    Ts: float
+    derivative: DerivativeEstimator
+    initial_weights: object
+    anti_windup: AntiWindup | None
+
+    def _check_together(self) -> None:
+        self._resolve(network=fitted_network(self.manifold, self.network))
+
+
+P = TypeVar("P", bound=PaperLawDesign)
+
+
+class AdaptiveFOTSMController(DeclaredController[P]):
+    """Base of the paper's two controllers: a manifold, a network and its adapted weights.
+
+    A subclass names its `law` kernel and its `integral` (the design field of the integrator's
+    or filter's initial value, and its state entry's name); `_model_input` gives the `prepare`
+    step of a law that knows the model.
+    """
+
+    law: ClassVar[Callable[..., int]]
+    integral: ClassVar[tuple[str, str]]
     manifold: FOTSMManifold
     network: RBFNetwork
 
-    def _build(
-        self, law: object, manifold: FOTSMManifold, network: RBFNetwork | None, *, config: dict[str, Any], **design: Any
-    ) -> None:
-        """Pack the design for `law` (`adaptive_law_parts`) and set the controller up; `config`
-        holds the constructor's keyword arguments, its network becoming the one built."""
-        parts, net = adaptive_law_parts(law, manifold, network, **design)
-        self.manifold, self.network = manifold, net
-        super().__init__(Ts=design["Ts"], n_states=manifold.order, parts=parts, config={**config, "network": net})
+    def _assemble(self, design: P) -> tuple[LawParts, int]:
+        initial, name = self.integral
+        prepare, extra_inputs = self._model_input(design)
+        parts, self.network = adaptive_law_parts(
+            self.law,
+            design.manifold,
+            design.network,
+            Ts=design.Ts,
+            k_eta=design.k_eta,
+            gamma=design.gamma,
+            chi=float(getattr(design, "chi", 0.0)),
+            derivative=design.derivative,
+            initial_integral=float(getattr(design, initial)),
+            initial_weights=design.initial_weights,
+            integral_name=name,
+            anti_windup=design.anti_windup,
+            prepare=prepare,
+            extra_inputs=extra_inputs,
+        )
+        self.manifold = design.manifold
+        return parts, design.manifold.order
+
+    def _model_input(self, design: P) -> tuple[object, int]:
+        """(the `prepare` step, the entries of z after x): none for a law that reads x alone."""
+        return None, 0
 
     @property
     def network_output(self) -> float:

@@ -15,19 +15,31 @@ form s (Eq. 2) and phi (Eq. 5), step W by Euler (Eq. 9), then u2 by Euler with t
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from fotsm._validation import real_number
 from fotsm.controllers.anti_windup import AntiWindup
-from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
+from fotsm.controllers.derivative import DerivativeEstimator
+from fotsm.controllers.fields import (
+    anti_windup,
+    derivative,
+    initial_weights,
+    manifold,
+    model_function,
+    network,
+    number,
+    sample_period,
+)
 from fotsm.controllers.paper.adaptive import (
     P_GAIN,
     P_ORDER,
     P_TS,
     S_INTEGRAL,
     AdaptiveFOTSMController,
+    PaperLawDesign,
     adaptive_fotsm_update,
     all_finite,
     anti_windup_on,
@@ -100,62 +112,39 @@ class GivenModel:
         return f", model f(t, x) = {z[n]:g}, b(t, x) = {z[n + 1]:g}"
 
 
-class ModelBasedController(GivenModel, AdaptiveFOTSMController):
-    """The model-based controller of Section 3 (Eqs. 6-9), at sample period Ts.
+@dataclass(frozen=True)
+class ModelBasedDesign(PaperLawDesign):
+    """The design of the model-based law of Section 3 (Eqs. 6-9): f and b known, d and its bounds not."""
 
-    Parameters: the `manifold` (Eq. 2), the `network` (Eq. 5; `RBFNetwork.evenly_spaced(n + 1)`
-    by default), the model `f` and `b` (numbers or functions of (t, x); they may differ from
-    the plant's), `k_eta` = k + eta > 0 (the paper's tables give only the sum; Theorem 2 asks
-    k > |W~^T phi| + eps_N), `gamma` = gamma1 > 0, the `derivative` estimator of x_n'
-    (`BackwardDifference`, `FilteredDifference` or `LevantDifferentiator`), `initial_u2`
-    (u2(0)), `initial_weights` (W(0), zeros by default), and `anti_windup` (an `AntiWindup`:
-    the actuator's limits and how the u2 integrator of Eq. 8 is kept from winding up against
-    them; the output is then limited to them).
+    manifold: FOTSMManifold = manifold()
+    network: RBFNetwork | None = network()
+    f: ScalarLike = model_function("f", "the model's f(t, x) of Eq. (1), cancelled by u_1 of Eq. (7)")
+    b: ScalarLike = model_function("b", "the model's input gain b(t, x) of Eq. (1), inverted by Eq. (6)", default=1.0)
+    k_eta: float = number(
+        "k + eta > 0, the switching gain of Eq. (8) (the tables give only the sum); Theorem 2 asks k > |W~^T phi| + eps_N"
+    )
+    gamma: float = number("gamma_1 > 0 of the adaptive law, Eq. (9): W moves at the rate 1/gamma_1")
+    Ts: float = sample_period()
+    derivative: DerivativeEstimator = derivative()
+    initial_u2: float = number("u_2(0), the integrator's initial value (Eq. 8)", real_number, default=0.0)
+    initial_weights: object = initial_weights()
+    anti_windup: AntiWindup | None = anti_windup(
+        "the actuator's limits, with the u_2 integrator of Eq. (8) kept from winding up against them"
+    )
+
+
+class ModelBasedController(GivenModel, AdaptiveFOTSMController[ModelBasedDesign]):
+    """The model-based controller of Section 3 (Eqs. 6-9), at sample period Ts; its parameters
+    are the fields of `ModelBasedDesign`: the `manifold` (Eq. 2), the `network` (Eq. 5), the
+    model `f` and `b` (numbers or functions of (t, x); they may differ from the plant's), the
+    gains `k_eta` and `gamma`, the `derivative` estimator of x_n', `initial_u2`,
+    `initial_weights` and `anti_windup` (an `AntiWindup`: the output is then limited).
     """
 
+    design_type = ModelBasedDesign
     needs = ("model f, b",)
+    law = staticmethod(model_based_law)
+    integral = ("initial_u2", "u2")
 
-    def __init__(
-        self,
-        manifold: FOTSMManifold,
-        network: RBFNetwork | None = None,
-        *,
-        f: ScalarLike,
-        b: ScalarLike = 1.0,
-        k_eta: float,
-        gamma: float,
-        Ts: float,
-        derivative: DerivativeEstimator = BackwardDifference(),
-        initial_u2: float = 0.0,
-        initial_weights: Any = None,
-        anti_windup: AntiWindup | None = None,
-    ) -> None:
-        self._build(
-            model_based_law,
-            manifold,
-            network,
-            Ts=Ts,
-            k_eta=k_eta,
-            gamma=gamma,
-            chi=0.0,
-            derivative=derivative,
-            initial_integral=real_number("initial_u2", initial_u2),
-            initial_weights=initial_weights,
-            integral_name="u2",
-            anti_windup=anti_windup,
-            prepare=self._take_model(f, b),
-            extra_inputs=2,
-            config=dict(
-                manifold=manifold,
-                network=network,
-                f=f,
-                b=b,
-                k_eta=k_eta,
-                gamma=gamma,
-                Ts=Ts,
-                derivative=derivative,
-                initial_u2=initial_u2,
-                initial_weights=initial_weights,
-                anti_windup=anti_windup,
-            ),
-        )
+    def _model_input(self, design: ModelBasedDesign) -> tuple[object, int]:
+        return self._take_model(design.f, design.b), 2

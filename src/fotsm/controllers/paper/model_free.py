@@ -13,17 +13,19 @@ $a = e^{-\\chi T_s}$ (Eq. 23): stable for any Ts.
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
 
-from fotsm._validation import positive, real_number
+from fotsm._validation import real_number
 from fotsm.controllers.anti_windup import AntiWindup
-from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
+from fotsm.controllers.derivative import DerivativeEstimator
+from fotsm.controllers.fields import anti_windup, derivative, initial_weights, manifold, network, number, sample_period
 from fotsm.controllers.paper.adaptive import (
     P_CHI,
     P_FILTER,
     P_GAIN,
     S_INTEGRAL,
     AdaptiveFOTSMController,
+    PaperLawDesign,
     adaptive_fotsm_update,
     all_finite,
     anti_windup_on,
@@ -54,57 +56,34 @@ def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     return finish_sample(s, output, params, state, u, log)
 
 
-class ModelFreeController(AdaptiveFOTSMController):
-    """The model-free controller of Section 4 (Eqs. 23, 28, 29), at sample period Ts.
+@dataclass(frozen=True)
+class ModelFreeDesign(PaperLawDesign):
+    """The design of the model-free law of Section 4 (Eqs. 23, 28, 29): it needs neither f nor b."""
 
-    Parameters: the `manifold` (Eq. 2), the `network` (Eq. 5; `RBFNetwork.evenly_spaced(n + 1)`
-    by default), `k_eta` = k + eta > 0 (Theorem 4 asks k > (|W~^T phi| + eps_N)/chi),
-    `gamma` = gamma2 > 0, the filter pole `chi` > 0, the `derivative` estimator of x_n'
-    (`BackwardDifference`, `FilteredDifference` or `LevantDifferentiator`), `initial_u` (u(0)),
-    `initial_weights` (W(0), zeros by default), and `anti_windup` (an `AntiWindup`: the
-    actuator's limits and how the filter state u of Eq. 23 is kept from winding up against
-    them; the output is then limited to them). It needs neither f nor b.
+    manifold: FOTSMManifold = manifold()
+    network: RBFNetwork | None = network()
+    k_eta: float = number("k + eta > 0, the switching gain of Eq. (28); Theorem 4 asks k > (|W~^T phi| + eps_N)/chi")
+    gamma: float = number("gamma_2 > 0 of the adaptive law, Eq. (29): W moves at the rate 1/gamma_2")
+    chi: float = number("chi > 0, the pole of the low-pass filter of Eq. (23)", unit="1/s")
+    Ts: float = sample_period()
+    derivative: DerivativeEstimator = derivative()
+    initial_u: float = number("u(0), the filter's initial output (Eq. 23)", real_number, default=0.0)
+    initial_weights: object = initial_weights()
+    anti_windup: AntiWindup | None = anti_windup(
+        "the actuator's limits, with the filter state u of Eq. (23) kept from winding up against them"
+    )
+
+
+class ModelFreeController(AdaptiveFOTSMController[ModelFreeDesign]):
+    """The model-free controller of Section 4 (Eqs. 23, 28, 29), at sample period Ts; its
+    parameters are the fields of `ModelFreeDesign`: the `manifold` (Eq. 2), the `network`
+    (Eq. 5), the gains `k_eta`, `gamma` and `chi`, the `derivative` estimator of x_n'
+    (`BackwardDifference`, `FilteredDifference` or `LevantDifferentiator`), `initial_u`,
+    `initial_weights` and `anti_windup` (an `AntiWindup`: the output is then limited). It needs
+    neither f nor b.
     """
 
+    design_type = ModelFreeDesign
     needs = ()
-
-    def __init__(
-        self,
-        manifold: FOTSMManifold,
-        network: RBFNetwork | None = None,
-        *,
-        k_eta: float,
-        gamma: float,
-        chi: float,
-        Ts: float,
-        derivative: DerivativeEstimator = BackwardDifference(),
-        initial_u: float = 0.0,
-        initial_weights: Any = None,
-        anti_windup: AntiWindup | None = None,
-    ) -> None:
-        self._build(
-            model_free_law,
-            manifold,
-            network,
-            Ts=Ts,
-            k_eta=k_eta,
-            gamma=gamma,
-            chi=positive("chi", chi),
-            derivative=derivative,
-            initial_integral=real_number("initial_u", initial_u),
-            initial_weights=initial_weights,
-            integral_name="u_filter",
-            anti_windup=anti_windup,
-            config=dict(
-                manifold=manifold,
-                network=network,
-                k_eta=k_eta,
-                gamma=gamma,
-                chi=chi,
-                Ts=Ts,
-                derivative=derivative,
-                initial_u=initial_u,
-                initial_weights=initial_weights,
-                anti_windup=anti_windup,
-            ),
-        )
+    law = staticmethod(model_free_law)
+    integral = ("initial_u", "u_filter")

@@ -158,9 +158,9 @@ def matched_design(case: int, plant: SinusoidallyDisturbedChain) -> MatchedDesig
     ratio = 2 - alpha
 
     def paper_rows(kind: str, design_case: int) -> list[Contender]:
-        design = paper_design(design_case)
-        gains: dict[str, float] = {key: design[key] for key in ("k_eta", "gamma", "chi") if key in design}
-        extra = model if kind == "model-based" else {}
+        declared = REGISTRY[kind].allowed
+        gains: dict[str, Any] = {key: value for key, value in paper_design(design_case).items() if key in declared - set(manifold)}
+        extra = model if model.keys() <= declared else {}
         k = gains["k_eta"]
         limit = (
             DisturbanceLimit("A omega < k + eta", _rate, k)

@@ -27,7 +27,10 @@ from typing import Any
 import numpy as np
 
 from fotsm._version import __version__
+from fotsm.catalog.controllers import controller_kind
 from fotsm.controllers.base import LawParts
+from fotsm.controllers.design import Plain
+from fotsm.controllers.fields import NETWORK
 from fotsm.controllers.joint.tracking import tracking_reference
 from fotsm.errors import AdmissibilityWarning, ConfigurationError
 from fotsm.files.experiment_file import (
@@ -39,7 +42,7 @@ from fotsm.files.experiment_file import (
     make_controller,
     sensor_model,
 )
-from fotsm.files.experiment_schema import ExperimentConfig, Grid
+from fotsm.files.experiment_schema import ExperimentConfig, Grid, not_a_controller_parameter
 from fotsm.kernels.status import Status
 from fotsm.simulation.batch import BAND, METRICS, STATUS, T_CONV, BatchRun
 from fotsm.studies.sweep.sampling import (
@@ -89,6 +92,31 @@ def _numeric_base(section: str, name: str, value: Any) -> Any:
     )
 
 
+def controller_address(config: ExperimentConfig, section: str, name: str) -> Plain:
+    """The plain parameter `name` of the file's controller that [sweep.controller.NAME] (or
+    [sweep.network.NAME], [tune.free.NAME]) varies: one of the kind's runtime parameters, the
+    numbers laid into its law's packed rows (`ControllerKind.runtime`); anything else is
+    refused naming the ones it may vary."""
+    kind = controller_kind(config.controller.kind)
+    hint = not_a_controller_parameter(name)
+    if hint is not None:
+        raise ConfigurationError(hint)
+    network = {plain.name for plain in NETWORK.names}
+    varied = [plain for plain in kind.parameters if plain.runtime and (section != "network" or plain.name in network)]
+    found = next((plain for plain in varied if plain.name == name), None)
+    if found is not None:
+        return found
+    if section == "network" and not network & kind.allowed:
+        raise ConfigurationError(f"controller {kind.name!r} has no network (Eq. 5) to vary")
+    why = (
+        f"{name} sets a size or a choice of the law, which would compile it again"
+        if name in kind.allowed
+        else f"{name} is not a parameter of controller {kind.name!r}"
+    )
+    where = "[network]" if section == "network" else "[controller]"
+    raise ConfigurationError(f"{why}; the {where} numbers it may vary are {', '.join(p.name for p in varied)}")
+
+
 def plant_parameter_entries(config: ExperimentConfig, plant: Any, name: str) -> tuple[int, ...]:
     """The entries of the plant's params that `[sweep.system.parameters.NAME]` sets: the named
     parameters of [system.parameters], or of the builtin plant (`NamedParameters`)."""
@@ -121,6 +149,9 @@ def swept_parameters(config: ExperimentConfig, plant: Any) -> list[SweptParamete
                 raise ConfigurationError(
                     f"sweep.{section}.{name}: [{section}] has no field {name!r}; its fields: {', '.join(given)}"
                 )
+            if section in ("controller", "network"):
+                with located(f"sweep.{section}.{name}"):
+                    _check_integer(controller_address(config, section, name), distribution)
             base = _numeric_base(section, name, _listed(given.get(name)))
             size = len(base) if isinstance(base, list) else 1 if base is not None else _widest(distribution)
             found.append(SweptParameter(f"{section}.{name}", base, size, distribution))
@@ -130,6 +161,20 @@ def swept_parameters(config: ExperimentConfig, plant: Any) -> list[SweptParamete
         except ValueError as error:
             raise ConfigurationError(f"sweep.{parameter.path}: {error}") from None
     return found
+
+
+def _check_integer(plain: Plain, distribution: Any) -> None:
+    """Refuse draws that are not whole numbers for an integer parameter (the exponents p, q)."""
+    if plain.annotation is not int:
+        return
+    if isinstance(distribution, Grid):
+        rows = distribution.values or [
+            np.linspace(a, b, distribution.num).tolist()  # type: ignore[arg-type]
+            for a, b in zip(distribution.start, distribution.stop, strict=True)  # type: ignore[arg-type]
+        ]
+        if all(float(v).is_integer() for row in rows for v in row):
+            return
+    raise ConfigurationError(f"{plain.name} is an integer: give a grid of whole numbers")
 
 
 def _listed(value: Any) -> Any:

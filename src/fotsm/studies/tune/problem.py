@@ -21,13 +21,14 @@ from typing import Any
 
 import numpy as np
 
+from fotsm.catalog.controllers import controller_kind
 from fotsm.errors import ConfigurationError
 from fotsm.files.experiment_file import located
 from fotsm.files.experiment_schema import ExperimentConfig, TuneTable
 from fotsm.kernels.status import Status
 from fotsm.manifold.hurwitz import closed_loop_poles
 from fotsm.simulation.batch import BAND, CHATTERING, ENERGY, MAX_U, STATUS, T_CONV
-from fotsm.studies.sweep.study import Study
+from fotsm.studies.sweep.study import Study, controller_address
 from fotsm.studies.tune.scoring import Scenarios, Score, score
 from fotsm.studies.tune.space import SearchSpace
 
@@ -51,11 +52,11 @@ def _number(value: Any) -> Any:
 
 def starting_values(config: ExperimentConfig) -> dict[str, Any]:
     """The file's own values of the controller parameters (as numbers), with the poles of its
-    beta (Eq. 2) when they are real."""
+    beta (Eq. 2), or of a surface's c, when they are real."""
     values = {name: _number(value) for name, value in given_parameters(config).items()}
-    beta = values.get("beta")
-    if "poles" not in values and isinstance(beta, list):
-        roots = closed_loop_poles(beta)
+    gains = values.get(controller_kind(config.controller.kind).alternatives.get("poles", ""))
+    if "poles" not in values and isinstance(gains, list):
+        roots = closed_loop_poles(gains)
         if np.all(np.abs(roots.imag) <= 1e-9 * max(1.0, float(np.max(np.abs(roots))))):
             values["poles"] = [float(r) for r in np.sort(roots.real)]
     return values
@@ -102,7 +103,11 @@ class TuneProblem:
             )
         self.config, self.tune = config, config.tune
         self.sweep = _sweep_of(config, self.tune)
-        self.space = SearchSpace(self.tune, starting_values(config))
+        for free in self.tune.free:
+            with located(f"tune.free.{free}"):
+                if controller_address(config, "controller", free).annotation is int:
+                    raise ConfigurationError(f"{free} is an integer; a tune searches real numbers (sweep it on a grid)")
+        self.space = SearchSpace(self.tune, starting_values(config), controller_kind(config.controller.kind).alternatives)
         with located("tune.free"):
             self.study = Study(design_config(config, self.sweep, self.space.midpoint(), self.space.replaced), name)
         self.horizon = self.study.experiment.T

@@ -3,8 +3,9 @@ as the controller parameters they stand for.
 
 A vector parameter (the manifold's `poles`, giving beta by Eq. (2)) is one optuna parameter per
 component, `poles_1 .. poles_n`, each with its own bounds. A free parameter replaces the file's
-value of the same name and of its alternative form (`poles` replaces `beta`, `alpha` replaces
-`alphas`); everything else in [controller] stays as the file gives it.
+value of the same name and of its alternative form, as the kind declares it (`poles` replaces
+`beta`, or a surface's `c`; `alpha` replaces `alphas`); everything else in [controller] stays as
+the file gives it.
 """
 
 from __future__ import annotations
@@ -18,9 +19,6 @@ import optuna
 
 from fotsm.errors import ConfigurationError
 from fotsm.files.experiment_schema import FreeParameter, TuneTable
-
-#: A parameter and the other form of the same thing in a controller's parameters.
-ALTERNATIVES = {"poles": "beta", "beta": "poles", "alpha": "alphas", "alphas": "alpha"}
 
 
 @dataclass(frozen=True)
@@ -66,18 +64,18 @@ def _component_bounds(name: str, bounds: list[float], size: int, which: str) -> 
     return bounds * size if len(bounds) == 1 else bounds
 
 
-def _size(name: str, table: FreeParameter, given: Mapping[str, Any]) -> tuple[bool, int]:
+def _size(name: str, table: FreeParameter, given: Mapping[str, Any], alternative: str | None) -> tuple[bool, int]:
     """Whether the parameter is a vector, and its number of components: those of the file's value
-    (or of its alternative form), else of the bounds."""
-    for key in (name, ALTERNATIVES.get(name)):
+    (or of its `alternative` form), else of the bounds."""
+    for key in (name, alternative):
         if key is not None and isinstance(given.get(key), list):
             return True, len(given[key])
     widest = max(len(table.low), len(table.high))
     return widest > 1, widest
 
 
-def _free(name: str, table: FreeParameter, given: Mapping[str, Any]) -> Free:
-    vector, size = _size(name, table, given)
+def _free(name: str, table: FreeParameter, given: Mapping[str, Any], alternative: str | None) -> Free:
+    vector, size = _size(name, table, given, alternative)
     lows = _component_bounds(name, table.low, size, "low")
     highs = _component_bounds(name, table.high, size, "high")
     log = table.scale == "log"
@@ -90,12 +88,13 @@ def _free(name: str, table: FreeParameter, given: Mapping[str, Any]) -> Free:
 
 class SearchSpace:
     """The free parameters of a [tune] table, sized against the controller's parameters `given`
-    (the file's [controller] and [network] values)."""
+    (the file's [controller] and [network] values); `alternatives` maps a parameter to the other
+    form of the same thing (`ControllerKind.alternatives`)."""
 
-    def __init__(self, tune: TuneTable, given: Mapping[str, Any]) -> None:
-        self.free = tuple(_free(name, table, given) for name, table in tune.free.items())
+    def __init__(self, tune: TuneTable, given: Mapping[str, Any], alternatives: Mapping[str, str]) -> None:
+        self.free = tuple(_free(name, table, given, alternatives.get(name)) for name, table in tune.free.items())
         self.dimensions = tuple(d for free in self.free for d in free.dimensions)
-        self.replaced = tuple(ALTERNATIVES[f.name] for f in self.free if f.name in ALTERNATIVES)
+        self.replaced = tuple(alternatives[f.name] for f in self.free if f.name in alternatives)
 
     def distributions(self) -> dict[str, optuna.distributions.BaseDistribution]:
         """optuna's distributions, one per dimension."""
