@@ -152,6 +152,9 @@ def test_step_and_the_compiled_engine_run_the_same_law(make) -> None:  # type: i
         (super_twisting, {"k2": -3.0}, "k2 must be > 0; got -3"),
         (super_twisting, {"initial_w": float("inf")}, "initial_w must be finite"),
         (super_twisting, {"c": [1.0, -1.0]}, "is not Hurwitz"),
+        (linear_smc, {"c": 5.0}, "c must be a flat sequence of numbers; got a scalar"),
+        (feng, {"derivative": fotsm.LevantDifferentiator(10.0)}, "derivative must be BackwardDifference or FilteredDifference"),
+        (feng, {"bogus": 1.0}, "FengFOTSMController: got an unexpected keyword argument 'bogus'; it takes manifold, f, b, T"),
     ],
 )
 def test_bad_design_parameters_are_refused(make, changes: dict, message: str) -> None:  # type: ignore[no-untyped-def]
@@ -162,6 +165,9 @@ def test_bad_design_parameters_are_refused(make, changes: dict, message: str) ->
 def test_feng_refuses_a_manifold_that_is_not_one() -> None:
     with pytest.raises(ConfigurationError, match="manifold must be a FOTSMManifold; got"):
         FengFOTSMController([10, 7], f=cubic, T=1, k_d=1, k_T=1, eta=1, Ts=TS)  # type: ignore[arg-type]
+    regularised = fotsm.FOTSMManifold([10, 7], 9 / 16, regularization=0.01)
+    with pytest.raises(ConfigurationError, match=r"this law runs the exact powers of Eq\. \(2\)"):
+        FengFOTSMController(regularised, f=cubic, T=1, k_d=1, k_T=1, eta=1, Ts=TS)
 
 
 @pytest.mark.parametrize(

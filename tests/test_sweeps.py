@@ -149,7 +149,17 @@ def test_trajectories_are_spread_over_the_grid_as_evenly_as_possible() -> None:
             ),
             "sweep.controller.gamma: at gamma = -10 (the smallest value of its grid): controller: gamma must be > 0",
         ),
-        (("[sweep.controller.k_eta]", "[sweep.controller.kp]"), "sweep.controller.kp: kp is not a parameter of controller 'model-free'; the [controller] numbers it may vary are alpha, alphas, beta,"),
+        (
+            ("[sweep.controller.k_eta]", "[sweep.controller.kp]"),
+            "sweep.controller.kp: kp is not a parameter of controller 'model-free'; the [controller] numbers it may vary are alpha, alphas, beta,",
+        ),
+        (
+            (
+                '[sweep.controller.k_eta]\ndistribution = "uniform"\nlow = 10\nhigh = 60',
+                '[sweep.controller.n_nodes]\ndistribution = "grid"\nvalues = [3, 5]',
+            ),
+            "sweep.controller.n_nodes: n_nodes is not a number laid into the law's packed parameters",
+        ),
         (("worst_cases = 3", 'heatmap = ["controller.chi"]'), "sweep.heatmap: 'controller.chi' is not a swept column"),
         (("std = 4", "std = -4"), "sweep.system.parameters.frequency.std.0 must be greater than or equal to 0"),
         (

@@ -324,7 +324,7 @@ def model_function(name: str, description: str, *, default: Any = REQUIRED) -> A
 def surface_gains(c: Sequence[float] | np.ndarray) -> np.ndarray:
     """`c = [c_1, ..., c_{m-1}]` of $s = x_m + \\sum_{i<m} c_i x_i$, checked: on s = 0 the state
     obeys $p^{m-1} + c_{m-1} p^{m-2} + \\dots + c_1$, which must be Hurwitz. Empty for m = 1."""
-    if len(c) == 0:
+    if isinstance(c, list | tuple | np.ndarray) and len(c) == 0:
         return np.zeros(0)
     gains = vector("c", c)
     if not is_hurwitz(gains):

@@ -109,7 +109,7 @@ def controller_address(config: ExperimentConfig, section: str, name: str) -> Pla
     if section == "network" and not network & kind.allowed:
         raise ConfigurationError(f"controller {kind.name!r} has no network (Eq. 5) to vary")
     why = (
-        f"{name} sets a size or a choice of the law, which would compile it again"
+        f"{name} is not a number laid into the law's packed parameters (varying it changes the law or its sizes)"
         if name in kind.allowed
         else f"{name} is not a parameter of controller {kind.name!r}"
     )
