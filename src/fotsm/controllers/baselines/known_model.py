@@ -95,9 +95,19 @@ class KnownModelController(GivenModel, DeclaredController[K]):
     needs: ClassVar[tuple[str, ...]] = (MODEL,)
 
     def _model_parts(
-        self, design: K, *, law: Any, params: np.ndarray, initial_state: np.ndarray, log_names: tuple[str, ...], n_states: int
+        self,
+        design: K,
+        *,
+        law: Any,
+        params: np.ndarray,
+        initial_state: np.ndarray,
+        log_names: tuple[str, ...],
+        n_states: int,
+        state_names: tuple[str, ...] = (),
     ) -> tuple[LawParts, int]:
-        """The parts of a law on z = [x, f, b] (no work array, one input), and n_states."""
+        """The parts of a law on z = [x, f, b] (no work array, one input), and n_states;
+        `state_names` are its state `Layout`'s fields (state0, ... when not given: the laws
+        whose files were first written so)."""
         parts = LawParts(
             law=law,
             params=np.ascontiguousarray(params, dtype=np.float64),
@@ -108,5 +118,6 @@ class KnownModelController(GivenModel, DeclaredController[K]):
             prepare=self._take_model(design.f, design.b),
             prepare_params=np.zeros(0),
             z_size=n_states + 2,
+            state_names=state_names,
         )
         return parts, n_states
