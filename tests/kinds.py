@@ -16,6 +16,7 @@ KIND_EXAMPLES: dict[str, tuple[str, dict[str, Any]]] = {
     "linear-smc-sat": ("paper-3rd-order", {"c": [6, 5], "K": 1.0, "boundary_layer": 0.05}),
     "ntsm": ("paper-2nd-order", {"beta": 2.0, "p": 5, "q": 3, "K": 1.0}),
     "super-twisting": ("mismatch-2nd-order", {"poles": [-3], "k1": 3.0, "k2": 4.4}),
+    "continuous-twisting": ("paper-3rd-order", {"poles": [-2], "k1": 13.7, "k2": 8.3, "k3": 6.3, "k4": 3.0}),
     "decentralised-model-free": (
         "manipulator-2link",
         {"reference": "feng-2002", "alpha": "9/16", "beta": [10, 7], "k_eta": 40, "gamma": 50, "chi": 5},

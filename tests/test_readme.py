@@ -209,6 +209,35 @@ def test_the_comparison_table_of_case_2() -> None:
     assert_tables_match("| controller | needs | t_conv 1e-2 (s) |", printed.splitlines())
 
 
+def test_the_continuous_twisting_paragraph() -> None:
+    """The paragraph on the law added to show one declaration per kind, from `fotsm compare
+    --case N` (N = 1, 2, 3)."""
+    (fastest, model_based, peak, paper_peak, variation, k1, case1, case1_peak, case3, super_twisting) = sentence(
+        r"converges fastest in Case 2, t_conv\(1e-3\) = (\S+) s against (\S+) s for the model-based law, with a "
+        r"continuous u, at the price of the largest control: max \|u\| = (\S+) against (\S+), and a total variation of "
+        r"(\S+) /s, for its u still moves at every sample in sliding \(the zoom above: the sampled sig\^\(1/3\) of "
+        r"sigma near 0, times k1 = (\S+)\)\. At Case 1's K = 3 it takes (\S+) s with max \|u\| = (\S+)\. In third "
+        r"order its output x2 \+ 2 x1 leaves the slowest pole, -2, to decay exponentially: (\S+) s in "
+        r"Case 3, like the super-twisting's (\S+) s\."
+    )
+    case2, case1_outcomes, case3_outcomes = comparison(2), comparison(1), comparison(3)
+    twisting = case2["continuous-twisting"]
+    assert twisting.metrics is not None and case2["model-based, k+eta = 40"].metrics is not None
+    assert_quoted(fastest, t_conv(twisting), "continuous twisting, Case 2")
+    assert all(t_conv(twisting) < t_conv(o) for o in case2.values() if o is not twisting and o.metrics)
+    assert_quoted(model_based, t_conv(case2["model-based (paper)"]), "the model-based law, Case 2")
+    assert_quoted(peak, twisting.metrics.max_abs_u, "continuous twisting, Case 2: max |u|")
+    assert_quoted(paper_peak, case2["model-based (paper)"].metrics.max_abs_u, "the model-based law: max |u|")  # type: ignore[union-attr]
+    assert twisting.metrics.max_abs_u == max(o.metrics.max_abs_u for o in case2.values() if o.metrics and o.failure is None)
+    assert_quoted(variation, twisting.metrics.total_variation_rate, "continuous twisting, Case 2: TV")
+    assert_quoted(k1, twisting.contender.params["k1"], "continuous twisting, Case 2: k1")
+    one = case1_outcomes["continuous-twisting"]
+    assert_quoted(case1, t_conv(one), "continuous twisting, Case 1")
+    assert_quoted(case1_peak, one.metrics.max_abs_u, "continuous twisting, Case 1: max |u|")  # type: ignore[union-attr]
+    assert_quoted(case3, t_conv(case3_outcomes["continuous-twisting"]), "continuous twisting, Case 3")
+    assert_quoted(super_twisting, t_conv(case3_outcomes["super-twisting"]), "super-twisting, Case 3")
+
+
 def test_the_model_free_claim_on_the_mismatched_plants(paper_results: dict[int, fotsm.SimulationResult]) -> None:
     """The bullet "The model-free law needs no model", from `fotsm compare --case N --plant
     mismatch-...` (N = 1 to 4) and `fotsm compare --case 3`."""
@@ -229,12 +258,17 @@ def test_the_model_free_claim_on_the_mismatched_plants(paper_results: dict[int, 
     for text, outcome in zip(bands, (second["model-based (paper)"], third["model-based (paper)"]), strict=True):
         assert outcome.metrics is not None
         assert_quoted(text, outcome.metrics.residual_band, "model-based law on the mismatched plants: band")
-    assert all(not o.metrics or math.isinf(t_conv(o)) for o in second.values() if "model f, b" in o.contender.needs)
-    feng, smc = sentence(
-        r"in third order Feng's law converges \(t_conv\(1e-3\) = (\S+) s\) and so does the linear SMC \((\S+) s\)"
+    model_users = [o for o in second.values() if "model f, b" in o.contender.needs and o.contender.kind != "continuous-twisting"]
+    assert all(not o.metrics or math.isinf(t_conv(o)) for o in model_users)
+    (twisting,) = sentence(r"except the continuous twisting algorithm \(t_conv\(1e-3\) = (\S+) s\)")
+    assert_quoted(twisting, t_conv(second["continuous-twisting"]), "continuous-twisting on mismatch-2nd-order")
+    feng, smc, twisting = sentence(
+        r"In third order Feng's law converges \(t_conv\(1e-3\) = (\S+) s\) and so do the linear SMC \((\S+) s\) "
+        r"and the continuous twisting \((\S+) s\)"
     )
     assert_quoted(feng, t_conv(third["feng-2014"]), "feng-2014 on mismatch-3rd-order")
     assert_quoted(smc, t_conv(third["linear-smc"]), "linear-smc on mismatch-3rd-order")
+    assert_quoted(twisting, t_conv(third["continuous-twisting"]), "continuous-twisting on mismatch-3rd-order")
     assert all(math.isinf(t_conv(third[label])) for label in ("linear-smc-sat", "super-twisting", "model-based (paper)"))
     own_gain = sentence(
         r"K = 40, the model-based law converges \((\S+) s\) and so does Feng's \((\S+) s\); at K = 50 in "

@@ -16,6 +16,7 @@ from fotsm.catalog.paper import paper_case as paper_case
 from fotsm.controllers import AntiWindup as AntiWindup
 from fotsm.controllers import BackwardDifference as BackwardDifference
 from fotsm.controllers import ComputedTorquePD as ComputedTorquePD
+from fotsm.controllers import ContinuousTwistingController as ContinuousTwistingController
 from fotsm.controllers import (
     DecentralisedModelFreeController as DecentralisedModelFreeController,
 )

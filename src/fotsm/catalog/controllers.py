@@ -16,6 +16,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from fotsm.controllers.baselines.continuous_twisting import ContinuousTwistingController
 from fotsm.controllers.baselines.feng import FengFOTSMController
 from fotsm.controllers.baselines.linear_smc import LinearSlidingModeController
 from fotsm.controllers.baselines.ntsm import NonsingularTSMController
@@ -164,6 +165,11 @@ KINDS: tuple[ControllerKind, ...] = (
         "super-twisting",
         SuperTwistingController,
         "Levant (1993) super-twisting on s = x_n + c^T x, model known",
+    ),
+    ControllerKind(
+        "continuous-twisting",
+        ContinuousTwistingController,
+        "Torres-Gonzalez, Fridman and Moreno (2015) continuous twisting on sigma = x_(n-1) + c^T x, model known",
     ),
 )
 #: The kinds by name.

@@ -5,6 +5,12 @@ laws for manipulators of Remark 7 (`joint/`). `fotsm.catalog` knows them by name
 from fotsm.controllers.anti_windup import AntiWindup as AntiWindup
 from fotsm.controllers.base import LawParts as LawParts
 from fotsm.controllers.base import SampledController as SampledController
+from fotsm.controllers.baselines.continuous_twisting import (
+    ContinuousTwistingController as ContinuousTwistingController,
+)
+from fotsm.controllers.baselines.continuous_twisting import (
+    continuous_twisting_gains as continuous_twisting_gains,
+)
 from fotsm.controllers.baselines.feng import FengFOTSMController as FengFOTSMController
 from fotsm.controllers.baselines.linear_smc import (
     LinearSlidingModeController as LinearSlidingModeController,

@@ -14,6 +14,9 @@ paper's Case N controller (3, 40, 3, 50):
   with the true bounds and T = chi of the paper's model-free law), super-twisting k2 = K with
   Levant's k1 = 1.5 sqrt(K / 1.1); the boundary layer is K / (10 p_max) wide, so that its
   linear gain is 10 times the fastest pole p_max;
+- the continuous twisting algorithm's output sigma = x_(n-1) + c^T x takes the n - 2 slowest
+  poles of beta (sigma = x_1 for n = 2), and its gains the usual set for L = K / 1.1, as
+  super-twisting's do: k1 = 7 L^(2/3), k2 = 5 L^(1/2), k3 = 2.3 L and k4 = 1.1 L = K;
 - the paper's controllers keep the gains of Tables 1-3; the paper's other law runs with its
   own gains and again with k + eta = K;
 - every controller that needs the model gets the paper's f and b: on another plant
@@ -35,6 +38,7 @@ import numpy as np
 from fotsm.catalog.controllers import REGISTRY
 from fotsm.catalog.paper import CONTROLLER_KINDS, paper_design
 from fotsm.catalog.plants import BUILTIN_PLANTS, builtin_plant
+from fotsm.controllers.baselines.continuous_twisting import continuous_twisting_gains
 from fotsm.controllers.baselines.super_twisting import levant_gains
 from fotsm.errors import ConfigurationError
 from fotsm.manifold.hurwitz import beta_from_poles, closed_loop_poles
@@ -154,12 +158,16 @@ def matched_design(case: int, plant: SinusoidallyDisturbedChain) -> MatchedDesig
     chi = paper_design(model_free_case)["chi"]
     k_d, k_T = plant.disturbance_rate_bound, chi * plant.disturbance_bound
     k1, k2 = levant_gains(gain / 1.1)
+    twisting = continuous_twisting_gains(gain / 1.1)
+    output = beta_from_poles(closed_loop_poles(beta)[2:]) if n > 2 else np.zeros(0)
     layer = gain / (LAYER_BANDWIDTH_RATIO * fastest)
     ratio = 2 - alpha
 
     def paper_rows(kind: str, design_case: int) -> list[Contender]:
         declared = REGISTRY[kind].allowed
-        gains: dict[str, Any] = {key: value for key, value in paper_design(design_case).items() if key in declared - set(manifold)}
+        gains: dict[str, Any] = {
+            key: value for key, value in paper_design(design_case).items() if key in declared - set(manifold)
+        }
         extra = model if model.keys() <= declared else {}
         k = gains["k_eta"]
         limit = (
@@ -235,6 +243,15 @@ def matched_design(case: int, plant: SinusoidallyDisturbedChain) -> MatchedDesig
             DisturbanceLimit("A omega < k2 / 1.1", _rate, k2 / 1.1),
         )
     )
+    contenders.append(
+        Contender(
+            "continuous-twisting",
+            "continuous-twisting",
+            {"c": output.tolist(), **dict(zip(("k1", "k2", "k3", "k4"), twisting, strict=True)), **model},
+            f"c = {format_vector(output)}, k1..k4 = {', '.join(f'{k:.3g}' for k in twisting)}",
+            DisturbanceLimit("A omega < k4 / 1.1", _rate, twisting[3] / 1.1),
+        )
+    )
     rule = (
         f"K = {gain:g}: the switching gain k + eta of the paper's Case {case} controller, used by every baseline",
         f"full-order manifold of Case {case}: beta = {format_vector(beta)}, alpha = {alpha} ('linear': every alpha_i = 1, Remark 6)",
@@ -243,6 +260,8 @@ def matched_design(case: int, plant: SinusoidallyDisturbedChain) -> MatchedDesig
         + (f"; NTSM: beta = {slowest:g} (the slowest pole), p/q = 2 - alpha = {ratio}" if n == 2 else ""),
         f"Feng: T = chi = {chi:g}, the true bounds k_d = sup|d'| = {k_d:g} and k_T = T sup|d| = {k_T:g} of the plant, eta = K - k_d - k_T",
         f"super-twisting: k2 = K, k1 = 1.5 sqrt(K / 1.1) (Levant's tuning for L = K / 1.1); boundary layer phi = K / (10 p_max) = {layer:.3g}",
+        f"continuous twisting: sigma on the n - 2 slowest poles of beta (c = {format_vector(output)}); k1..k4 = 7 L^(2/3), "
+        "5 L^(1/2), 2.3 L, 1.1 L for L = K / 1.1, so k4 = K",
         "the paper's controllers keep the gains of Tables 1-3; the paper's other law also runs with k + eta = K",
         f"the model f, b given to every controller that needs it is the paper's ({model_plant.name})",
     )
