@@ -49,8 +49,9 @@ Check = Callable[[str, Any], object]
 class Plain:
     """One plain name of a kind (a key of `[controller]`): the type a file gives (None: not
     in files, only through Python), what it is, whether it is `runtime` (a sweep or a tune may
-    vary it: a number laid into the law's packed rows), whether it is `required`, its unit, and
-    the `alternative` name that gives the same thing another way (poles for beta)."""
+    vary it: a number laid into the law's packed rows), whether it is `required`, its unit, the
+    `alternative` name that gives the same thing another way (poles for beta), and its
+    `default` when not given (None: none, or one that follows from the others)."""
 
     name: str
     annotation: Any
@@ -59,6 +60,7 @@ class Plain:
     required: bool = False
     unit: str = ""
     alternative: str = ""
+    default: Any = None
 
 
 @dataclass(frozen=True)
@@ -93,7 +95,8 @@ class AsGiven(Form):
     runtime: bool = True
 
     def plain(self, field: str, spec: Spec) -> tuple[Plain, ...]:
-        return (Plain(field, self.annotation, spec.description, self.runtime, spec.required, spec.unit),)
+        default = None if spec.required else spec.default
+        return (Plain(field, self.annotation, spec.description, self.runtime, spec.required, spec.unit, default=default),)
 
     def value(self, field: str, given: dict[str, Any], context: Context) -> Any:
         return given.get(field, MISSING)
@@ -128,6 +131,7 @@ class Spec:
     check: Check | None = None
     form: Form | None = None
     required: bool = False
+    default: Any = None
 
 
 def declared(
@@ -140,7 +144,7 @@ def declared(
     positional: bool = False,
 ) -> Any:
     """A design field (`dataclasses.field`) with its `Spec`; keyword-only unless `positional`."""
-    spec = Spec(description, unit, check, form, required=default is REQUIRED)
+    spec = Spec(description, unit, check, form, required=default is REQUIRED, default=None if default is REQUIRED else default)
     return dataclasses.field(default=default, kw_only=not positional, metadata={SPEC: spec})
 
 

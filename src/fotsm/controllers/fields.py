@@ -162,21 +162,22 @@ def manifold(*, regularised: bool = True, per_joint: bool = False) -> Any:
 
 # --- the network of Eq. (5) -------------------------------------------------------------
 
-_NODES = Plain("n_nodes", int, f"the number l of Gaussian nodes of Eq. (5), at most {MAX_NODES} (5 by default)")
+_NODES = Plain("n_nodes", int, f"the number l of Gaussian nodes of Eq. (5), at most {MAX_NODES}", default=5)
 _RANGE = Plain(
     "node_range",
     list[Number] | list[list[Number]],
-    "(lo, hi) of the line of centres through [lo, hi]^(n+1), or one pair per input of Eq. (5) ((-1, 1) by default)",
+    "(lo, hi) of the line of centres through [lo, hi]^(n+1), or one pair per input of Eq. (5)",
     True,
+    default=[-1.0, 1.0],
 )
 _SPREAD = Plain("width", Number, "the width omega of every Gaussian of Eq. (5) (default: the centres' spacing)", True)
 
 
 def _network_of(given: dict[str, Any], context: Context) -> RBFNetwork:
-    nodes = positive_int("n_nodes", given.get("n_nodes", 5))
+    nodes = positive_int("n_nodes", given.get("n_nodes", _NODES.default))
     if nodes > MAX_NODES:
         raise ConfigurationError(f"n_nodes must be at most {MAX_NODES}; got {nodes}")
-    return RBFNetwork.evenly_spaced(context.order + 1, nodes, given.get("node_range", (-1.0, 1.0)), given.get("width"))
+    return RBFNetwork.evenly_spaced(context.order + 1, nodes, given.get("node_range", tuple(_RANGE.default)), given.get("width"))
 
 
 #: The network of Eq. (5) from plain values: the default layout's size, range and width.
@@ -205,14 +206,14 @@ def initial_weights() -> Any:
 
 _TIME_CONSTANT = Plain("derivative_time_constant", Number, "the filtered difference's time constant tau", True, unit="s")
 _LIPSCHITZ = Plain("levant_lipschitz", Number, "L >= |x_n^(r+1)| of Levant's differentiator", True)
-_LEVANT_ORDER = Plain("levant_order", int, "the order r of Levant's differentiator (2 by default)")
+_LEVANT_ORDER = Plain("levant_order", int, "the order r of Levant's differentiator", default=2)
 
 
 def _derivative_of(kinds: tuple[str, ...]) -> Callable[[dict[str, Any], Context], Any]:
     """The estimator of `derivative` (one of `kinds`; "backward" by default) from the parameters of that one."""
 
     def make(given: dict[str, Any], context: Context) -> Any:
-        kind = given.get("derivative", "backward")
+        kind = given.get("derivative", DERIVATIVE_KINDS[0])
         if kind not in kinds:
             raise ConfigurationError(f"derivative must be one of {', '.join(map(repr, kinds))}; got {kind!r}")
         return _estimator(kind, given)
@@ -233,7 +234,7 @@ def _estimator(kind: str, given: dict[str, Any]) -> Any:
     if kind == "filtered":
         return FilteredDifference(positive("derivative_time_constant", given["derivative_time_constant"]))
     if kind == "levant":
-        order = positive_int("levant_order", given.get("levant_order", 2))
+        order = positive_int("levant_order", given.get("levant_order", _LEVANT_ORDER.default))
         if order >= len(LEVANT_GAINS):
             raise ConfigurationError(
                 f"levant_order must be at most {len(LEVANT_GAINS) - 1} (Levant's gains go that far); got {order}"
@@ -247,7 +248,7 @@ def derivative(*, levant: bool = True) -> Any:
     parameters; `levant` for a law that runs Levant's differentiator."""
     kinds = DERIVATIVE_KINDS if levant else DERIVATIVE_KINDS[:2]
     estimators: tuple[type, ...] = (BackwardDifference, FilteredDifference, LevantDifferentiator)
-    names = [Plain("derivative", Literal[kinds], f"the estimator of x_n': {', '.join(map(repr, kinds))}"), _TIME_CONSTANT]
+    names = [Plain("derivative", Literal[kinds], "the estimator of x_n'", default=DERIVATIVE_KINDS[0]), _TIME_CONSTANT]
     if levant:
         names += [_LIPSCHITZ, _LEVANT_ORDER]
     else:
@@ -402,25 +403,27 @@ def reference() -> Any:
     )
 
 
+_MODEL = Plain("model", None, "the nominal PlanarManipulator (the plant by default)")
+_SCALE = Plain(
+    "model_scale", Number, "the nominal model's masses, inertias and friction times this (1: exact)", True, default=1.0
+)
+
+
 def _nominal_model_of(given: dict[str, Any], context: Context) -> PlanarManipulator:
     model = given.get("model", context.plant)
     if not isinstance(model, PlanarManipulator):
         raise ConfigurationError(
             f"this controller needs a nominal model: a PlanarManipulator plant, or give model; got {model!r}"
         )
-    scale = given.get("model_scale", 1.0)
+    scale = given.get("model_scale", _SCALE.default)
     return model if scale == 1.0 else model.scaled(real_number("model_scale", scale))
 
 
 def nominal_model() -> Any:
     """The nominal manipulator M, C, G, F (positional): the plant, or `model`, times model_scale."""
-    names = (
-        Plain("model", None, "the nominal PlanarManipulator (the plant by default)"),
-        Plain("model_scale", Number, "the nominal model's masses, inertias and friction times this (1: exact)", True),
-    )
     return declared(
         "the nominal manipulator model M, C, G, F (possibly wrong)",
         check=instance_of(PlanarManipulator, "a PlanarManipulator (the nominal model)"),
-        form=Group(names, _nominal_model_of, first=True),
+        form=Group((_MODEL, _SCALE), _nominal_model_of, first=True),
         positional=True,
     )

@@ -205,6 +205,7 @@ else:
     NetworkTable = create_model(
         "NetworkTable",
         __base__=NetworkTableBase,
+        __doc__=NetworkTableBase.__doc__,
         **{plain.name: (plain.annotation | None, None) for plain in NETWORK.names},
     )
 
@@ -430,6 +431,11 @@ def _is_label(part: object) -> bool:
     a controller kind), not a field or key."""
     text = str(part)
     return "[" in text or text in {"str", "float", "int", "list", "dict", "bool"} or text in DISTRIBUTIONS or text in REGISTRY
+
+
+def error_field(error: ValidationError) -> str:
+    """The dotted field of the first problem of `error` ("" for the file as a whole)."""
+    return ".".join(str(part) for part in error.errors(include_url=False)[0]["loc"] if not _is_label(part))
 
 
 def describe_validation_error(error: ValidationError) -> str:
