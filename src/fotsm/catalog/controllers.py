@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 from fotsm.controllers.baselines.continuous_twisting import ContinuousTwistingController
@@ -54,32 +55,32 @@ class ControllerKind:
         """What the controller must know besides the measured state."""
         return self.controller.needs
 
-    @property
+    @cached_property
     def parameters(self) -> tuple[Plain, ...]:
         """The plain parameters this kind takes, in the declaration's order."""
         return tuple(p for p in self.controller.design_type.plain() if p.name not in self.withheld)
 
-    @property
+    @cached_property
     def allowed(self) -> frozenset[str]:
         """The names of its plain parameters."""
         return frozenset(p.name for p in self.parameters)
 
-    @property
+    @cached_property
     def file_names(self) -> frozenset[str]:
         """The names of its plain parameters that a file can give (not Python objects)."""
         return frozenset(p.name for p in self.parameters if p.annotation is not None)
 
-    @property
+    @cached_property
     def required_names(self) -> frozenset[str]:
         """The plain parameters it cannot do without."""
         return frozenset({p.name for p in self.parameters if p.required} | set(self.required))
 
-    @property
+    @cached_property
     def alternatives(self) -> dict[str, str]:
         """Each plain name that gives the same thing as another (poles for beta), and that other."""
         return {p.name: p.alternative for p in self.parameters if p.alternative}
 
-    @property
+    @cached_property
     def runtime(self) -> tuple[str, ...]:
         """The plain parameters laid into the law's packed rows: what sweeps and tunes vary."""
         return tuple(p.name for p in self.parameters if p.runtime)

@@ -174,11 +174,6 @@ class Design:
         for name, value in values.items():
             object.__setattr__(self, name, value)
 
-    @classmethod
-    def fields(cls) -> tuple[dataclasses.Field[Any], ...]:
-        """The design's fields, in order."""
-        return dataclasses.fields(cls)
-
     def config(self) -> dict[str, Any]:
         """The fields by name, in order: the controller's `config`."""
         return {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
@@ -188,7 +183,7 @@ class Design:
         """The design of these constructor arguments; a missing, unknown or repeated one is
         refused naming `owner` (the controller) and the fields it takes."""
         try:
-            inspect.signature(cls).bind(*args, **values)
+            _parsed(cls).signature.bind(*args, **values)
         except TypeError as error:
             taken = ", ".join(field.name for field in dataclasses.fields(cls))
             raise ConfigurationError(f"{owner}: {error}; it takes {taken}") from None
@@ -214,16 +209,33 @@ class Design:
         """The design's fields (those its forms give) from plain values for `plant`."""
         context = cls.context(plant)
         values: dict[str, Any] = {}
-        for field in sorted(dataclasses.fields(cls), key=lambda field: not getattr(spec_of(field).form, "first", False)):
-            spec = spec_of(field)
-            if spec.form is None:
-                continue
-            names = spec.form.plain(field.name, spec)
-            given = {p.name: plain[p.name] for p in names if p.name in plain}
-            value = spec.form.value(field.name, given, context)
+        for name, form, names in _parsed(cls).forms:
+            value = form.value(name, {p.name: plain[p.name] for p in names if p.name in plain}, context)
             if value is not MISSING:
-                values[field.name] = value
+                values[name] = value
         return values
+
+
+@dataclass(frozen=True)
+class _Parsed:
+    """What building a design reads of its class, found once per class (sweeps and tunes build
+    many controllers): the constructor's signature, and each field with a form, its form and
+    its plain names (the forms built `first` first)."""
+
+    signature: inspect.Signature
+    forms: tuple[tuple[str, Form, tuple[Plain, ...]], ...]
+
+
+_PARSED: dict[type, _Parsed] = {}
+
+
+def _parsed(design: type[Design]) -> _Parsed:
+    if design not in _PARSED:
+        with_form = [field for field in dataclasses.fields(design) if spec_of(field).form is not None]
+        with_form.sort(key=lambda field: not getattr(spec_of(field).form, "first", False))
+        forms = tuple((f.name, spec_of(f).form, _plain_of(f)) for f in with_form)
+        _PARSED[design] = _Parsed(inspect.signature(design), forms)  # type: ignore[arg-type]
+    return _PARSED[design]
 
 
 def _plain_of(field: dataclasses.Field[Any]) -> tuple[Plain, ...]:
@@ -248,7 +260,7 @@ class DeclaredController(SampledController, Generic[D]):
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         if "design_type" in vars(cls):
-            cls.__signature__ = inspect.signature(cls.design_type)  # type: ignore[attr-defined]
+            cls.__signature__ = _parsed(cls.design_type).signature  # type: ignore[attr-defined]
 
     def __init__(self, *args: Any, **values: Any) -> None:
         design: D = self.design_type.build(type(self).__name__, *args, **values)  # type: ignore[assignment]

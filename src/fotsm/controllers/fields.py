@@ -25,12 +25,11 @@ from fotsm.controllers.derivative import (
 )
 from fotsm.controllers.design import MISSING, REQUIRED, AsGiven, Check, Context, Group, Number, Plain, declared
 from fotsm.errors import ConfigurationError
-from fotsm.kernels.functions import scalar_function
+from fotsm.kernels.functions import ScalarFunction, scalar_function
 from fotsm.manifold.hurwitz import beta_from_poles, closed_loop_poles, is_hurwitz
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
 from fotsm.signals import SignalVector, reference_from_spec
-from fotsm.systems.chain import ModelledChain
 from fotsm.systems.manipulator import PlanarManipulator
 
 #: The plain type of a gain given per joint: one number for every joint, or one each.
@@ -304,10 +303,10 @@ def _plant_model(name: str) -> Callable[[dict[str, Any], Context], Any]:
     def model(given: dict[str, Any], context: Context) -> Any:
         if name in given:
             return given[name]
-        plant = context.plant
-        if not isinstance(plant, ModelledChain):
+        own = getattr(context.plant, name, None)  # a chain's f or b (`ModelledChain`)
+        if not isinstance(own, ScalarFunction):
             raise ConfigurationError("a model-based controller needs f and b: give them, or use a chain system")
-        return getattr(plant, name).source
+        return own.source
 
     return model
 
@@ -322,13 +321,18 @@ def model_function(name: str, description: str, *, default: Any = REQUIRED) -> A
 # --- the surface s = x_m + c^T x of the conventional laws -------------------------------
 
 
-def surface_gains(c: Sequence[float] | np.ndarray) -> np.ndarray:
-    """`c = [c_1, ..., c_{m-1}]` of $s = x_m + \\sum_{i<m} c_i x_i$, checked: on s = 0 the state
-    obeys $p^{m-1} + c_{m-1} p^{m-2} + \\dots + c_1$, which must be Hurwitz. Empty for m = 1."""
+def surface_vector(c: Sequence[float] | np.ndarray) -> np.ndarray:
+    """`c = [c_1, ..., c_{m-1}]` of $s = x_m + \\sum_{i<m} c_i x_i$ as a vector (empty for m = 1)."""
     if isinstance(c, list | tuple | np.ndarray) and len(c) == 0:
         return np.zeros(0)
-    gains = vector("c", c)
-    if not is_hurwitz(gains):
+    return vector("c", c)
+
+
+def surface_gains(c: Sequence[float] | np.ndarray) -> np.ndarray:
+    """`c` as a vector (`surface_vector`), checked: on s = 0 the state obeys
+    $p^{m-1} + c_{m-1} p^{m-2} + \\dots + c_1$, which must be Hurwitz."""
+    gains = surface_vector(c)
+    if gains.size and not is_hurwitz(gains):
         roots = np.array2string(closed_loop_poles(gains), precision=4, separator=", ")
         raise ConfigurationError(
             f"c = {gains.tolist()} is not Hurwitz: on s = 0 the state has the poles {roots}; every pole needs "

@@ -51,7 +51,7 @@ from fotsm.controllers.baselines.known_model import (
     set_cancelling_control,
 )
 from fotsm.controllers.design import Context
-from fotsm.controllers.fields import model_function, number, sample_period, surface, surface_gains
+from fotsm.controllers.fields import model_function, number, sample_period, surface, surface_vector
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
@@ -141,7 +141,7 @@ class ContinuousTwistingController(KnownModelController[ContinuousTwistingDesign
     c: np.ndarray
 
     def _assemble(self, design: ContinuousTwistingDesign) -> tuple[LawParts, int]:
-        self.c = surface_gains(design.c)
+        self.c = surface_vector(design.c)  # checked Hurwitz by the design
         return self._model_parts(
             design,
             law=continuous_twisting_law,

@@ -33,7 +33,7 @@ from fotsm.controllers.baselines.known_model import (
     read_linear_surface,
     set_cancelling_control,
 )
-from fotsm.controllers.fields import model_function, number, optional, sample_period, surface, surface_gains
+from fotsm.controllers.fields import model_function, number, optional, sample_period, surface, surface_vector
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -85,7 +85,7 @@ class LinearSlidingModeController(KnownModelController[LinearSMCDesign]):
     boundary_layer: float | None
 
     def _assemble(self, design: LinearSMCDesign) -> tuple[LawParts, int]:
-        self.c = surface_gains(design.c)
+        self.c = surface_vector(design.c)  # checked Hurwitz by the design
         self.boundary_layer = None if design.boundary_layer is None else float(design.boundary_layer)
         params = PARAMS.pack(K=design.K, q=design.q, boundary_layer=self.boundary_layer or 0.0, c=self.c)
         return self._model_parts(

@@ -33,7 +33,7 @@ from fotsm.controllers.baselines.known_model import (
     read_linear_surface,
     set_cancelling_control,
 )
-from fotsm.controllers.fields import model_function, number, sample_period, surface, surface_gains
+from fotsm.controllers.fields import model_function, number, sample_period, surface, surface_vector
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -93,7 +93,7 @@ class SuperTwistingController(KnownModelController[SuperTwistingDesign]):
     c: np.ndarray
 
     def _assemble(self, design: SuperTwistingDesign) -> tuple[LawParts, int]:
-        self.c = surface_gains(design.c)
+        self.c = surface_vector(design.c)  # checked Hurwitz by the design
         return self._model_parts(
             design,
             law=super_twisting_law,
