@@ -13,14 +13,24 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 from fotsm.metrics.convergence import convergence_time
 from fotsm.simulation.result import SimulationResult
 
+#: The line styles that tell series apart once the ten colours of tab10 are used up.
+LINE_STYLES = ("-", "--", "-.", ":")
+
 #: The logged sliding variables: s, or s1..sm for m inputs.
 SLIDING_NAME = re.compile(r"s\d*")
 COMMAND_SUFFIX = "_command"
+
+
+def series_style(index: int) -> dict[str, Any]:
+    """The colour and line style of the `index`-th series of a figure: tab10's colours, then
+    the same colours dashed, ..., so that no two of up to 40 series look alike."""
+    return {"color": colormaps["tab10"](index % 10), "linestyle": LINE_STYLES[index // 10 % len(LINE_STYLES)]}
 
 
 def measured(result: SimulationResult) -> tuple[np.ndarray, tuple[str, ...], str]:

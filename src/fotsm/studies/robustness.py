@@ -55,6 +55,7 @@ from fotsm.metrics.chattering import high_frequency_share
 from fotsm.simulation.batch import BAND, CHATTERING, MAX_U, STATUS, T_CONV, BatchRun
 from fotsm.simulation.engine import PreparedRun
 from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.figures import series_style
 from fotsm.simulation.loop_models import ActuatorModel, SensorModel
 from fotsm.studies.compare.design import comparison_plant, matched_design
 from fotsm.studies.compare.run import DIVERGENCE_BOUND
@@ -446,12 +447,13 @@ def noise_figure(study: Robustness) -> Figure:
     """Band and chattering index against the noise std, every controller, slopes in the legend."""
     figure = Figure(figsize=(12, 5), layout="constrained")
     band_axis, tv_axis = figure.subplots(1, 2)
-    for name in study.controllers:
+    for index, name in enumerate(study.controllers):
+        style = series_style(index)
         x, y = _curve(study.select(name, "noise_std"), "band")
-        line = band_axis.plot(x, y, marker="o", markersize=3, label=f"{name} (slope {study.noise_slope(name):.2f})")[0]
-        band_axis.axhline(study.ideal(name).band, color=line.get_color(), linestyle=":", linewidth=0.7)
+        band_axis.plot(x, y, marker="o", markersize=3, **style, label=f"{name} (slope {study.noise_slope(name):.2f})")
+        band_axis.axhline(study.ideal(name).band, color=style["color"], linestyle=":", linewidth=0.7)
         x, y = _curve(study.select(name, "noise_std"), "chattering")
-        tv_axis.plot(x, y, marker="o", markersize=3, color=line.get_color(), label=name)
+        tv_axis.plot(x, y, marker="o", markersize=3, **style, label=name)
     _log_axis(band_axis, "noise std", "residual band", f"{study.title}: band against noise (dotted: ideal)")
     _log_axis(tv_axis, "noise std", "total variation of u (1/s)", f"{study.title}: chattering against noise")
     band_axis.legend(fontsize="x-small")
@@ -463,9 +465,9 @@ def ts_figure(study: Robustness) -> Figure:
     """Band against Ts (ideal loop), the fitted accuracy order in the legend."""
     figure = Figure(figsize=(7, 5), layout="constrained")
     axis = figure.subplots()
-    for name in study.controllers:
+    for index, name in enumerate(study.controllers):
         x, y = _curve(study.select(name, "Ts"), "band")
-        axis.plot(x, y, marker="o", markersize=3, label=f"{name} (order {study.ts_slope(name):.2f})")
+        axis.plot(x, y, marker="o", markersize=3, **series_style(index), label=f"{name} (order {study.ts_slope(name):.2f})")
     _log_axis(axis, "Ts (s)", "residual band", f"{study.title}: band against the sample period (ideal loop)")
     axis.legend(fontsize="x-small")
     return figure

@@ -11,21 +11,16 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from matplotlib import colormaps
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from fotsm.simulation.figures import series_style
 from fotsm.simulation.result import SimulationResult
 
 Run = tuple[str, SimulationResult]
 ZOOM_START = 5.0
 ZOOM_LENGTH = 0.05
 FLOOR = 1e-12
-
-
-def _colours(count: int) -> list[tuple[float, float, float, float]]:
-    palette = colormaps["tab10"]
-    return [palette(i % 10) for i in range(count)]
 
 
 def _legend(figure: Figure, axis: Axes) -> None:
@@ -38,12 +33,12 @@ def states_overlay(runs: Sequence[Run], title: str) -> Figure:
     n = runs[0][1].x.shape[1]
     figure = Figure(figsize=(10.0, 2.1 * (n + 1) + 0.6), layout="constrained")
     axes = figure.subplots(n + 1, 1, sharex=True)
-    for index, ((label, result), colour) in enumerate(zip(runs, _colours(len(runs)), strict=True)):
-        on_top = len(runs) - index
+    for index, (label, result) in enumerate(runs):
+        on_top, style = len(runs) - index, series_style(index)
         for i in range(n):
-            axes[i].plot(result.t, result.x[:, i], color=colour, linewidth=1.0, label=label, zorder=on_top)
+            axes[i].plot(result.t, result.x[:, i], **style, linewidth=1.0, label=label, zorder=on_top)
         magnitude = np.maximum(np.max(np.abs(result.x), axis=1), FLOOR)
-        axes[n].semilogy(result.t, magnitude, color=colour, linewidth=0.8, zorder=on_top, rasterized=True)
+        axes[n].semilogy(result.t, magnitude, **style, linewidth=0.8, zorder=on_top, rasterized=True)
     for i, name in enumerate(runs[0][1].state_names):
         axes[i].set_ylabel(name)
     axes[n].set_ylabel(r"$\max_i |x_i|$")
@@ -60,8 +55,9 @@ def control_panels(runs: Sequence[Run], title: str) -> Figure:
     """u of each run in a row of its own: over the horizon, and over 50 ms of the sliding phase."""
     figure = Figure(figsize=(10.0, 1.05 * len(runs) + 0.9), layout="constrained")
     axes = figure.subplots(len(runs), 2, sharex="col", squeeze=False, width_ratios=(3, 1))
-    for row, ((label, result), colour) in enumerate(zip(runs, _colours(len(runs)), strict=True)):
+    for row, (label, result) in enumerate(runs):
         whole, zoom = axes[row]
+        colour = series_style(row)["color"]  # a row of its own: the colour names it
         whole.plot(result.t, result.u, color=colour, linewidth=0.7, rasterized=True)
         window = (result.t >= ZOOM_START) & (result.t <= ZOOM_START + ZOOM_LENGTH)
         zoom.step(result.t[window], result.u[window], where="post", color=colour, linewidth=0.8)
@@ -80,9 +76,10 @@ def sliding_overlay(runs: Sequence[Run], title: str) -> Figure:
     """|s| of every run on a log scale."""
     figure = Figure(figsize=(10.0, 4.0), layout="constrained")
     axis = figure.subplots()
-    for index, ((label, result), colour) in enumerate(zip(runs, _colours(len(runs)), strict=True)):
+    for index, (label, result) in enumerate(runs):
         magnitude = np.maximum(np.abs(result.s), FLOOR)
-        axis.semilogy(result.t, magnitude, color=colour, linewidth=0.8, label=label, zorder=len(runs) - index, rasterized=True)
+        style = series_style(index)
+        axis.semilogy(result.t, magnitude, **style, linewidth=0.8, label=label, zorder=len(runs) - index, rasterized=True)
     axis.set_ylim(1e-9, None)
     axis.set_title(f"{title}: |s| (each controller's own sliding variable)")
     axis.set_xlabel("time (s)")
