@@ -95,6 +95,18 @@ BAD_FILES = [
         "controller: Ts is not a controller parameter: the sample period is [simulation] Ts",
     ),
     (SMALL.replace("beta = [10, 7]", "beta = [10, -7]"), "is not Hurwitz"),
+    (SMALL.replace("chi = 5", "chi = true"), "controller.chi must be a valid number; got True"),
+    (SMALL.replace("chi = 5", "chi = 5\nlevant_order = 2.5"), "controller.levant_order must be a valid integer; got 2.5"),
+    (
+        SMALL.replace("chi = 5", 'chi = 5\nderivative = "kalman"'),
+        "controller.derivative must be 'backward', 'filtered' or 'levant'; got 'kalman'",
+    ),
+    (
+        SMALL.replace("chi = 5", 'chi = 5\nderivative = "levant"\nlevant_lipschitz = 3\nlevant_order = 9'),
+        "controller: levant_order must be at most 5",
+    ),
+    (SMALL.replace("k_eta = 40\n", ""), "controller.k_eta is required"),
+    (SMALL.replace("chi = 5", "chi = 5\nmodel = 3"), "unknown parameter(s) model for controller 'model-free'; allowed: alpha,"),
     (
         SMALL.replace('f = "x2**3"', "f = \"__import__('os').system('echo hi')\""),
         "system.f = \"__import__('os').system('echo hi')\" is not allowed",

@@ -2,8 +2,9 @@
 
 Their law reads $z = [x_1, \\dots, x_n, f(t, x), b(t, x)]$, written by the model-based
 controller's own `prepare` step (`model_based.GivenModel`), so every controller given a model
-sees it the same way, right or wrong. Here: the checks of that input, the relative-degree-one
-surface $s = x_n + \\sum_{i<n} c_i x_i$ of the conventional laws, and their base classes.
+sees it the same way, right or wrong. Here: the checks of that input, the kernels of the
+relative-degree-one surface $s = x_n + \\sum_{i<n} c_i x_i$ of the conventional laws (its gains
+are declared by `controllers.fields.surface`), and their base classes.
 """
 
 from __future__ import annotations
