@@ -32,9 +32,6 @@ from fotsm.controllers.paper.model_based import ModelBasedController
 from fotsm.controllers.paper.model_free import ModelFreeController
 from fotsm.errors import ConfigurationError
 
-#: The paper's laws on the linear full-order manifold (Remark 6): every alpha_i = 1.
-LINEAR_MANIFOLD = "every alpha_i = 1 (Remark 6): give beta or poles, not alpha"
-
 
 @dataclass(frozen=True)
 class ControllerKind:
@@ -109,6 +106,18 @@ def refuse_unknown(kind: ControllerKind, names: Iterable[str], *, file_only: boo
         )
 
 
+def on_linear_manifold(name: str, controller: type[DeclaredController[Any]]) -> ControllerKind:
+    """The paper's law `name` on the linear full-order manifold of Remark 6: every alpha_i = 1."""
+    return ControllerKind(
+        f"{name}-linear",
+        controller,
+        f"the paper's {name} law on the linear full-order manifold (Remark 6)",
+        withheld=("alpha", "alphas"),
+        fixed={"alpha": 1},
+        why="every alpha_i = 1 (Remark 6): give beta or poles, not alpha",
+    )
+
+
 KINDS: tuple[ControllerKind, ...] = (
     ControllerKind("model-based", ModelBasedController, "the paper's Eqs. (6)-(9)"),
     ControllerKind("model-free", ModelFreeController, "the paper's Eqs. (23), (28), (29)"),
@@ -129,22 +138,8 @@ KINDS: tuple[ControllerKind, ...] = (
         FengFOTSMController,
         "Feng, Han and Yu (2014): the paper's [20], model and disturbance bounds known",
     ),
-    ControllerKind(
-        "model-based-linear",
-        ModelBasedController,
-        "the paper's model-based law on the linear full-order manifold (Remark 6)",
-        withheld=("alpha", "alphas"),
-        fixed={"alpha": 1},
-        why=LINEAR_MANIFOLD,
-    ),
-    ControllerKind(
-        "model-free-linear",
-        ModelFreeController,
-        "the paper's model-free law on the linear full-order manifold (Remark 6)",
-        withheld=("alpha", "alphas"),
-        fixed={"alpha": 1},
-        why=LINEAR_MANIFOLD,
-    ),
+    on_linear_manifold("model-based", ModelBasedController),
+    on_linear_manifold("model-free", ModelFreeController),
     ControllerKind(
         "linear-smc",
         LinearSlidingModeController,

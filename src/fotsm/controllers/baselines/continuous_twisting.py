@@ -51,7 +51,7 @@ from fotsm.controllers.baselines.known_model import (
     set_cancelling_control,
 )
 from fotsm.controllers.design import Context
-from fotsm.controllers.fields import model_function, number, sample_period, surface, surface_vector
+from fotsm.controllers.fields import model_function, number, sample_period, surface
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
@@ -138,16 +138,17 @@ class ContinuousTwistingController(KnownModelController[ContinuousTwistingDesign
     design_type = ContinuousTwistingDesign
     needs = (MODEL, DISTURBANCE_RATE_BOUND)
     law_name = "the continuous twisting law"
-    c: np.ndarray
 
     def _assemble(self, design: ContinuousTwistingDesign) -> tuple[LawParts, int]:
-        self.c = surface_vector(design.c)  # checked Hurwitz by the design
-        return self._model_parts(
+        header = {"Ts": design.Ts, "k1": design.k1, "k2": design.k2, "k3": design.k3, "k4": design.k4}
+        initial = STATE.pack(eta=design.initial_eta)
+        return self._surface_parts(
             design,
             law=continuous_twisting_law,
-            params=PARAMS.pack(Ts=design.Ts, k1=design.k1, k2=design.k2, k3=design.k3, k4=design.k4, c=self.c),
-            initial_state=STATE.pack(eta=design.initial_eta),
+            layout=PARAMS,
+            header=header,
+            relative_degree=2,
+            initial_state=initial,
             log_names=("s", "eta"),
-            n_states=self.c.size + 2,
             state_names=STATE.fields,
         )

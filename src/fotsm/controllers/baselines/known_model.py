@@ -15,10 +15,12 @@ import numpy as np
 
 from fotsm.controllers.base import LawParts
 from fotsm.controllers.design import DeclaredController, Design
+from fotsm.controllers.fields import surface_vector
 from fotsm.controllers.paper.adaptive import all_finite
 from fotsm.controllers.paper.model_based import GivenModel
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Layout
 from fotsm.kernels.status import NONFINITE_CONTROL, NONFINITE_INPUT, OK, SINGULAR_INPUT_GAIN
 
 #: What a law that knows the model needs besides x (the entries of `needs`).
@@ -94,6 +96,8 @@ class KnownModelController(GivenModel, DeclaredController[K]):
     differ from the plant's): they read z = [x, f, b] and refuse b(t, x) = 0."""
 
     needs: ClassVar[tuple[str, ...]] = (MODEL,)
+    #: A law on a linear surface: its gains c (`_surface_parts`).
+    c: np.ndarray
 
     def _model_parts(
         self,
@@ -122,3 +126,13 @@ class KnownModelController(GivenModel, DeclaredController[K]):
             state_names=state_names,
         )
         return parts, n_states
+
+    def _surface_parts(
+        self, design: K, *, law: Any, layout: Layout, header: dict[str, float], relative_degree: int = 1, **parts: Any
+    ) -> tuple[LawParts, int]:
+        """The parts of a law on the linear surface of the design's gains `c` (of relative
+        degree `relative_degree` in u; Hurwitz, as its declaration checks): `layout` packs the
+        `header` values, then c; `parts` are `_model_parts`'s initial state, log and state names."""
+        self.c = surface_vector(design.c)  # type: ignore[attr-defined]
+        params = layout.pack(**header, c=self.c)
+        return self._model_parts(design, law=law, params=params, n_states=self.c.size + relative_degree, **parts)

@@ -33,7 +33,7 @@ from fotsm.controllers.baselines.known_model import (
     read_linear_surface,
     set_cancelling_control,
 )
-from fotsm.controllers.fields import model_function, number, optional, sample_period, surface, surface_vector
+from fotsm.controllers.fields import model_function, number, optional, sample_period, surface
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -81,13 +81,11 @@ class LinearSlidingModeController(KnownModelController[LinearSMCDesign]):
     design_type = LinearSMCDesign
     needs = (MODEL, DISTURBANCE_BOUND)
     law_name = "the linear sliding mode law"
-    c: np.ndarray
     boundary_layer: float | None
 
     def _assemble(self, design: LinearSMCDesign) -> tuple[LawParts, int]:
-        self.c = surface_vector(design.c)  # checked Hurwitz by the design
         self.boundary_layer = None if design.boundary_layer is None else float(design.boundary_layer)
-        params = PARAMS.pack(K=design.K, q=design.q, boundary_layer=self.boundary_layer or 0.0, c=self.c)
-        return self._model_parts(
-            design, law=linear_smc_law, params=params, initial_state=np.zeros(0), log_names=("s",), n_states=self.c.size + 1
+        header = {"K": design.K, "q": design.q, "boundary_layer": self.boundary_layer or 0.0}
+        return self._surface_parts(
+            design, law=linear_smc_law, layout=PARAMS, header=header, initial_state=np.zeros(0), log_names=("s",)
         )

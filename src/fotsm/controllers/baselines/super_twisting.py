@@ -33,7 +33,7 @@ from fotsm.controllers.baselines.known_model import (
     read_linear_surface,
     set_cancelling_control,
 )
-from fotsm.controllers.fields import model_function, number, sample_period, surface, surface_vector
+from fotsm.controllers.fields import model_function, number, sample_period, surface
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -90,15 +90,10 @@ class SuperTwistingController(KnownModelController[SuperTwistingDesign]):
     design_type = SuperTwistingDesign
     needs = (MODEL, DISTURBANCE_RATE_BOUND)
     law_name = "the super-twisting law"
-    c: np.ndarray
 
     def _assemble(self, design: SuperTwistingDesign) -> tuple[LawParts, int]:
-        self.c = surface_vector(design.c)  # checked Hurwitz by the design
-        return self._model_parts(
-            design,
-            law=super_twisting_law,
-            params=PARAMS.pack(Ts=design.Ts, k1=design.k1, k2=design.k2, c=self.c),
-            initial_state=STATE.pack(w=design.initial_w),
-            log_names=("s", "w"),
-            n_states=self.c.size + 1,
+        header = {"Ts": design.Ts, "k1": design.k1, "k2": design.k2}
+        initial = STATE.pack(w=design.initial_w)
+        return self._surface_parts(
+            design, law=super_twisting_law, layout=PARAMS, header=header, initial_state=initial, log_names=("s", "w")
         )
