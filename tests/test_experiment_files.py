@@ -106,6 +106,7 @@ BAD_FILES = [
         "controller: levant_order must be at most 5",
     ),
     (SMALL.replace("k_eta = 40\n", ""), "controller.k_eta is required"),
+    (SMALL.replace("chi = 5", 'chi = 5\nanti_windup = "clamping"\nu_max = -1'), "controller: u_max must be > 0; got -1"),
     (SMALL.replace("chi = 5", "chi = 5\nmodel = 3"), "unknown parameter(s) model for controller 'model-free'; allowed: alpha,"),
     (
         SMALL.replace('f = "x2**3"', "f = \"__import__('os').system('echo hi')\""),

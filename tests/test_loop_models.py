@@ -251,7 +251,7 @@ def test_bad_loop_models_and_options_are_refused_in_one_line(make, message: str)
         ("[sensor]\ngain = 2.0", "sensor: unknown field 'gain'"),
         (
             CASE2_FILE.replace("chi = 5", "chi = 5\n" + 'derivative = "levant"\nlevant_lipschitz = 100.0\nlevant_order = 0'),
-            "derivative.order must be an integer >= 1; got 0",
+            "levant_order must be an integer >= 1; got 0",  # named as the file names it
         ),
         (CASE2_FILE.replace("chi = 5", "chi = 5\n" + "regularization = -0.01"), "regularization must be > 0; got -0.01"),
         (CASE2_FILE.replace("chi = 5", "chi = 5\n" + 'derivative = "levant"'), "derivative = 'levant' needs levant_lipschitz"),

@@ -70,7 +70,7 @@ def test_overrides_are_validated_like_the_file(tmp_path: Path) -> None:
         (["simulation.Ts.x=1"], "--set simulation.Ts.x=1: simulation.Ts is a value (0.001), not a table"),
         (["sensor.delay=1.5"], "--set sensor.delay=1.5: sensor.delay must be a valid integer"),
         (["controller.k_eta=-1"], "case2.toml with --set controller.k_eta=-1: controller: k_eta must be > 0; got -1"),
-        (["controller.kind=nope"], "case2.toml with --set controller.kind=nope: controller: controller kind must be one of"),
+        (["controller.kind=nope"], "--set controller.kind=nope: controller.kind must be one of"),
     ],
 )
 def test_an_error_an_override_causes_names_it(tmp_path: Path, given: list[str], message: str) -> None:

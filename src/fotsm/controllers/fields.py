@@ -242,9 +242,10 @@ def _estimator(kind: str, given: dict[str, Any]) -> Any:
     return MISSING
 
 
-def derivative(*, levant: bool = True) -> Any:
+def derivative(*, levant: bool = True, per_joint: bool = False) -> Any:
     """The estimator of x_n' (the backward difference by default): from derivative and its
-    parameters; `levant` for a law that runs Levant's differentiator."""
+    parameters; `levant` for a law that runs Levant's differentiator; one for every joint or
+    one per joint."""
     kinds = DERIVATIVE_KINDS if levant else DERIVATIVE_KINDS[:2]
     estimators: tuple[type, ...] = (BackwardDifference, FilteredDifference, LevantDifferentiator)
     names = [Plain("derivative", Literal[kinds], "the estimator of x_n'", default=DERIVATIVE_KINDS[0]), _TIME_CONSTANT]
@@ -252,10 +253,11 @@ def derivative(*, levant: bool = True) -> Any:
         names += [_LIPSCHITZ, _LEVANT_ORDER]
     else:
         estimators = estimators[:2]
+    one = instance_of(estimators, " or ".join(kind.__name__ for kind in estimators))  # type: ignore[arg-type]
     return declared(
         "the estimator of x_n' (Section 3: the backward difference)",
         default=BackwardDifference(),
-        check=instance_of(estimators, " or ".join(kind.__name__ for kind in estimators)),  # type: ignore[arg-type]
+        check=each(one) if per_joint else one,
         form=Group(tuple(names), _derivative_of(kinds)),
     )
 
@@ -279,6 +281,9 @@ def _anti_windup_of(given: dict[str, Any], context: Context) -> Any:
         return MISSING
     if "u_max" not in limits:
         raise ConfigurationError(f"anti_windup = {scheme!r} needs u_max (the actuator's limit)")
+    for name, value in limits.items():  # named as a file names them (AntiWindup says anti_windup.u_max)
+        check = positive if name == "tracking_time" or (name == "u_max" and "u_min" not in limits) else real_number
+        check(name, value)
     return AntiWindup(method=scheme, **limits)
 
 

@@ -219,7 +219,7 @@ class JointFOTSMDesign(Design):
     k_eta: float | Sequence[float]
     gamma: float | Sequence[float]
     Ts: float
-    derivative: DerivativeEstimator
+    derivative: DerivativeEstimator | Sequence[DerivativeEstimator]
 
     @classmethod
     def context(cls, plant: Any) -> Context:
@@ -296,7 +296,7 @@ class DecentralisedModelFreeDesign(JointFOTSMDesign):
     gamma: float | Sequence[float] = per_joint_number("gamma_2 > 0 of Eq. (29) (one number, or one per joint)")
     chi: float | Sequence[float] = per_joint_number("chi > 0, the filter's pole of Eq. (23) (one number, or one per joint)")
     Ts: float = sample_period()
-    derivative: DerivativeEstimator = derivative()
+    derivative: DerivativeEstimator | Sequence[DerivativeEstimator] = derivative(per_joint=True)
     initial_u: float | Sequence[float] = per_joint_number(
         "u(0) of each joint's filter (Eq. 23; one number, or one per joint)", real_number, default=0.0
     )
@@ -345,7 +345,7 @@ class MultiJointModelBasedDesign(JointFOTSMDesign):
     k_eta: float | Sequence[float] = per_joint_number("k + eta > 0 of Eq. (8) (one number, or one per joint)")
     gamma: float | Sequence[float] = per_joint_number("gamma_1 > 0 of Eq. (9) (one number, or one per joint)")
     Ts: float = sample_period()
-    derivative: DerivativeEstimator = derivative()
+    derivative: DerivativeEstimator | Sequence[DerivativeEstimator] = derivative(per_joint=True)
     initial_u2: float | Sequence[float] = per_joint_number(
         "u_2(0) of each joint's integrator (Eq. 8; one number, or one per joint)", real_number, default=0.0
     )
