@@ -42,8 +42,8 @@ import numpy as np
 
 import fotsm
 from fotsm.export import c_files
+from fotsm.export.files import CFiles
 from fotsm.export.pil import QEMU, TARGET_FILES, TOLERANCES
-from fotsm.export.program import CFiles
 from fotsm.export.toolchains import CORTEX_M4, build_shared, tool
 from fotsm.export.verify import CController, closed_loop, engine_run, loop_metrics, record, trajectory_samples
 

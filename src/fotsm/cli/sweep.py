@@ -13,6 +13,7 @@ from fotsm.cli.progress import show
 from fotsm.studies.sweep.result import run_prepared
 from fotsm.studies.sweep.run import LOCAL_CLUSTER_TRAJECTORIES, prepare_sweep
 from fotsm.studies.sweep.store import CSV_ROWS
+from fotsm.studies.sweep.summary import converged_within
 
 
 @app.command("sweep")
@@ -41,7 +42,7 @@ def sweep_command(
         typer.Option(
             "--exact",
             help="The exact kernel: every row equals fotsm.simulate() bit for bit (default: the fast kernel, "
-            "which may differ in the last bits; the file's [sweep] exact = true does the same).",
+            "which may differ in the last bits; the file's \\[sweep] exact = true does the same).",
         ),
     ] = False,
     fresh: Annotated[
@@ -69,7 +70,7 @@ def sweep_command(
         show(json.dumps(summary, indent=2))
         return
     show(
-        f"{summary['converged']} of {summary['trajectories']} trajectories converged "
+        f"{summary['converged']} of {summary['trajectories']} trajectories converged {converged_within(summary['tolerance'], summary['deadline'])} "
         f"({100 * summary['success_rate']:.1f}%), {summary['diverged']} diverged; results in {store.folder}"
     )
     for case in summary["worst_cases"]:

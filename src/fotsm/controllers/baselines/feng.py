@@ -140,6 +140,7 @@ class FengFOTSMController(KnownModelController[FengDesign]):
         return self._model_parts(
             design,
             law=feng_fotsm_law,
+            layout=PARAMS,
             params=params,
             initial_state=STATE.pack(**dict.fromkeys(MEMORY.fields, 0.0), u_n=design.initial_un),
             log_names=("s", "u_n"),

@@ -104,6 +104,7 @@ class KnownModelController(GivenModel, DeclaredController[K]):
         design: K,
         *,
         law: Any,
+        layout: Layout,
         params: np.ndarray,
         initial_state: np.ndarray,
         log_names: tuple[str, ...],
@@ -111,11 +112,12 @@ class KnownModelController(GivenModel, DeclaredController[K]):
         state_names: tuple[str, ...] = (),
     ) -> tuple[LawParts, int]:
         """The parts of a law on z = [x, f, b] (no work array, one input), and n_states;
-        `state_names` are its state `Layout`'s fields (state0, ... when not given: the laws
-        whose files were first written so)."""
+        `params` packed by `layout` (which names them); `state_names` are its state `Layout`'s
+        fields (state0, ... when not given: the laws whose files were first written so)."""
+        packed = np.ascontiguousarray(params, dtype=np.float64)
         parts = LawParts(
             law=law,
-            params=np.ascontiguousarray(params, dtype=np.float64),
+            params=packed,
             initial_state=np.ascontiguousarray(initial_state, dtype=np.float64),
             work_size=0,
             log_names=log_names,
@@ -123,6 +125,7 @@ class KnownModelController(GivenModel, DeclaredController[K]):
             prepare=self._take_model(design.f, design.b),
             prepare_params=np.zeros(0),
             z_size=n_states + 2,
+            param_names=layout.names(packed),
             state_names=state_names,
         )
         return parts, n_states
@@ -135,4 +138,4 @@ class KnownModelController(GivenModel, DeclaredController[K]):
         `header` values, then c; `parts` are `_model_parts`'s initial state, log and state names."""
         self.c = surface_vector(design.c)  # type: ignore[attr-defined]
         params = layout.pack(**header, c=self.c)
-        return self._model_parts(design, law=law, params=params, n_states=self.c.size + relative_degree, **parts)
+        return self._model_parts(design, law=law, layout=layout, params=params, n_states=self.c.size + relative_degree, **parts)

@@ -108,6 +108,7 @@ class NonsingularTSMController(KnownModelController[NTSMDesign]):
         return self._model_parts(
             design,
             law=ntsm_law,
+            layout=PARAMS,
             params=PARAMS.pack(beta=design.beta, ratio=float(self.ratio), K=design.K),
             initial_state=np.zeros(0),
             log_names=("s",),

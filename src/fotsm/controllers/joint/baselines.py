@@ -109,9 +109,10 @@ class ModelBaseline(TrackingController[B]):
         packed with the gains of every joint (`per_joint`)."""
         reference, model = design.reference, design.model
         m = reference.size
+        params = layout.pack(joints=m, **{name: per_joint(name, value, m) for name, value in gains.items()})
         parts = LawParts(
             law=law,  # type: ignore[arg-type]
-            params=layout.pack(joints=m, **{name: per_joint(name, value, m) for name, value in gains.items()}),
+            params=params,
             initial_state=np.zeros(0),
             work_size=m,
             log_names=log_names,
@@ -119,6 +120,7 @@ class ModelBaseline(TrackingController[B]):
             prepare=track_with_model,
             prepare_params=tracking_params(reference, 2, model),
             z_size=model_z_size(m),
+            param_names=layout.names(params),
         )
         self.model = model
         self._set_tracking(reference, 2)
