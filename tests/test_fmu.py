@@ -34,7 +34,9 @@ def test_fmpy_validates_the_fmu_and_reproduces_step_and_simulate_bit_for_bit(cas
     written = export_fmu(run.controller, "law", tmp_path, stop_time=run.T)
     checked = check_fmu(written, run.controller, run)
     assert checked.problems == ()
-    assert checked.samples == round(run.T / run.controller.Ts) and checked.identical == checked.samples
+    for opened in (checked.opened, checked.tuned):
+        assert opened is not None and opened.samples == round(run.T / run.controller.Ts) and opened.identical == opened.samples
+    assert checked.tuned is not None and checked.tuned.changed > 0.9 * checked.tuned.samples
     assert checked.loop is not None and checked.loop.max_state_difference == 0.0 and checked.loop.stopped < 0
     assert checked.passed
 
@@ -101,6 +103,7 @@ def test_fotsm_export_fmu_checks_with_fmpy_and_refuses_a_bad_name(
     )
     assert code == 0, stderr
     assert "FMPy validate_fmu: no problem" in stdout and "at 500 of 500 samples" in stdout and "FMU check passed" in stdout
+    assert "every tunable parameter" in stdout
     assert (tmp_path / "c2.fmu").is_file()
     code, _, stderr = fotsm_cli(capsys, monkeypatch, "export-fmu", str(file), "--name", "2bad", "--out", str(tmp_path))
     assert code == 2 and "name must be a C identifier" in stderr and len(stderr.strip().splitlines()) == 1
@@ -122,4 +125,4 @@ def test_fmpy_builds_the_binary_from_the_fmus_sources_alone_and_it_gives_the_sam
     shutil.make_archive(str(rebuilt.fmu.with_suffix("")), "zip", tree)
     rebuilt.fmu.with_suffix(".zip").rename(rebuilt.fmu)
     checked = check_fmu(rebuilt, run.controller, run)
-    assert checked.problems == () and checked.identical == checked.samples > 0
+    assert checked.problems == () and checked.opened is not None and checked.opened.identical == checked.opened.samples > 0

@@ -69,5 +69,12 @@ def _show_check(check: dict[str, object]) -> None:
             f"FMPy's simulation fed the states of a fotsm run: u bit-identical to step() at {opened['bit_identical_u']} of "
             f"{opened['samples']} samples (largest difference {opened['max_u_difference']:.3g})"
         )
+        tuned: dict[str, float] | None = check["tuned_open_loop"]  # type: ignore[assignment]
+        if tuned is not None:
+            show(
+                f"the same with every tunable parameter x (1 + {tuned['relative_change']:g}): u bit-identical to "
+                f"with_law_params' step() at {tuned['bit_identical_u']} of {tuned['samples']} samples, "
+                f"u changed by the tuning at {tuned['u_changed_by_tuning']}"
+            )
         show(f"closed loop, FMPy driving the FMU: {loop_text(loop)}")
     show("FMU check passed" if check["passed"] else "FMU check FAILED")

@@ -86,6 +86,8 @@ class ExportedLaw:
     fixed: tuple[int, ...]
     #: the entries of params that --frozen set to 0 (the weights' adaptation rates)
     adaptation: tuple[int, ...]
+    #: the values of params at export (NAME_default_params, before rounding to the precision)
+    default_params: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -182,6 +184,7 @@ def controller_files(controller: SampledController, name: str, precision: Precis
         param_names=names,
         fixed=fixed,
         adaptation=adaptation_entries(controller) if frozen else (),
+        default_params=tuple(float(v) for v in parts.params),
     )
     layout = _Layout(name, precision, parts, exported, frozen)
     declarations = layout.declarations()

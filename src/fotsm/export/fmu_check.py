@@ -3,7 +3,9 @@
 1. `fmpy.validation.validate_fmu`: the model description and the binary as FMPy reads them;
 2. open loop: FMPy's own simulation (`fmpy.simulate_fmu`) fed the states of a `simulate()` run
    as the FMU's inputs, against `step()` fed the same states. FMPy records the outputs before it
-   applies the inputs of the same communication point, so its row k + 1 holds the u of sample k;
+   applies the inputs of the same communication point, so its row k + 1 holds the u of sample k.
+   Then again with every tunable parameter changed (FMPy's start values) against the controller
+   on the same parameters (`SampledController.with_law_params`);
 3. closed loop: the FMU, driven through FMPy's `FMU2Slave` one sample per doStep, in the SIL
    closed loop (`verify.closed_loop`: the experiment's plant, sensor and actuator) beside the
    engine's run.
@@ -20,7 +22,7 @@ import numpy as np
 
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
-from fotsm.export.fmu import FmuExport, variables
+from fotsm.export.fmu import FmuExport, tunable_names, variables
 from fotsm.export.verify import LoopOutcome, closed_loop, engine_run
 from fotsm.simulation.experiment import Experiment
 
@@ -40,9 +42,7 @@ class FmuController:
         self._references = {v.name: v.valueReference for v in description.modelVariables}
         law = export.files.law
         self._x = [self._references[f"x[{i + 1}]"] for i in range(law.n_states)]
-        self._outputs = [self._references[name] for name, causality, kind, _ in variables(export.files) if kind == "Real"][
-            law.n_states :
-        ]
+        self._outputs = [v.reference for v in variables(export.files) if v.causality == "output" and v.kind == "Real"]
         self._n_inputs = law.n_inputs
         self._slave = FMU2Slave(
             guid=description.guid,
@@ -72,6 +72,18 @@ class FmuController:
         self._values = np.array(self._slave.getReal(self._outputs))
         return int(self._slave.getInteger([self._references["status"]])[0])
 
+    def set_parameters(self, values: dict[str, float]) -> None:
+        """fmi2SetReal of the FMU's parameters by name (`{"gain": 50.0, "beta[1]": 12.0}`): the
+        tunable ones apply from the next sample; FMPy raises on any other."""
+        unknown = sorted(set(values) - set(self._references))
+        if unknown:
+            raise ConfigurationError(f"the FMU has no variable {', '.join(map(repr, unknown))}")
+        self._slave.setReal([self._references[name] for name in values], [float(v) for v in values.values()])
+
+    def parameters(self, names: list[str]) -> list[float]:
+        """fmi2GetReal of the FMU's parameters `names`."""
+        return list(self._slave.getReal([self._references[name] for name in names]))
+
     @property
     def u(self) -> np.ndarray:
         """The control output."""
@@ -89,42 +101,76 @@ class FmuController:
         self._slave.freeInstance()
 
 
-@dataclass(frozen=True)
-class FmuCheck:
-    """FMPy's validation problems (none is a pass), the open loop's count of samples where
-    FMPy's u equals `step()`'s bit for bit, and the closed loop with FMPy as the master."""
+#: The tuned open loop's change of every tunable parameter, relative: small, so that the law
+#: stays the design's, but enough to change u's last bits at every sample.
+TUNING = 1e-6
 
-    problems: tuple[str, ...]
+
+@dataclass(frozen=True)
+class OpenLoop:
+    """FMPy's simulation fed the states of a fotsm run, against `step()` fed the same states:
+    the samples, how many u are bit-identical, the largest |difference|; for a tuned run, at
+    how many samples u differs from the untuned step()'s (the tuning took effect)."""
+
     samples: int
     identical: int
     max_difference: float
-    loop: LoopOutcome | None
+    changed: int = 0
 
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "samples": self.samples,
+            "bit_identical_u": self.identical,
+            "max_u_difference": self.max_difference,
+            "u_changed_by_tuning": self.changed,
+        }
+
+
+@dataclass(frozen=True)
+class FmuCheck:
+    """FMPy's validation problems (none is a pass), the open loop with the parameters at
+    export and with every tunable one changed (FMPy's start values, against
+    `SampledController.with_law_params`), and the closed loop with FMPy as the master."""
+
+    problems: tuple[str, ...]
+    opened: OpenLoop | None
+    tuned: OpenLoop | None
+    loop: LoopOutcome | None
     precision: str
 
     @property
     def passed(self) -> bool:
-        """No problem; in double precision every u bit-identical and the closed loop the
-        engine's run to the last bit; in single precision the closed loop ran to its end."""
+        """No problem; in double precision every u bit-identical (tuned too, and the tuning
+        changed u) and the closed loop the engine's run to the last bit; in single precision
+        the closed loop ran to its end."""
         if self.problems:
             return False
         if self.precision == "single":
             return self.loop is None or self.loop.stopped < 0
-        return self.identical == self.samples and (self.loop is None or self.loop.max_state_difference == 0)
+        runs = [run for run in (self.opened, self.tuned) if run is not None]
+        tuned = self.tuned is None or self.tuned.changed > 0
+        return (
+            all(run.identical == run.samples for run in runs)
+            and tuned
+            and (self.loop is None or self.loop.max_state_difference == 0)
+        )
 
     def as_dict(self) -> dict[str, Any]:
         return {
             "passed": self.passed,
             "precision": self.precision,
             "fmpy_validation_problems": list(self.problems),
-            "open_loop": {"samples": self.samples, "bit_identical_u": self.identical, "max_u_difference": self.max_difference},
+            "open_loop": None if self.opened is None else self.opened.as_dict(),
+            "tuned_open_loop": None if self.tuned is None else {"relative_change": TUNING, **self.tuned.as_dict()},
             "closed_loop": None if self.loop is None else self.loop.as_dict(),
         }
 
 
-def open_loop(export: FmuExport, controller: SampledController, experiment: Experiment) -> tuple[int, int, float]:
+def open_loop(export: FmuExport, controller: SampledController, experiment: Experiment, tuning: float = 0.0) -> OpenLoop:
     """FMPy's `simulate_fmu` of the FMU with the states of a `simulate()` run as its inputs,
-    against `step()` on the same states: (samples, bit-identical u, largest |difference|)."""
+    against `step()` on the same states. With `tuning`, every tunable parameter is started at
+    its value times (1 + tuning) (FMPy's `start_values`), and the reference is the controller
+    on those parameters (`with_law_params`)."""
     from fmpy import simulate_fmu
 
     run = engine_run(experiment)
@@ -134,34 +180,55 @@ def open_loop(export: FmuExport, controller: SampledController, experiment: Expe
     for i in range(run.x.shape[1]):
         signals[f"x[{i + 1}]"] = run.x[:, i]
     names = [f"u[{i + 1}]" for i in range(controller.n_inputs)]
+    params = controller.law_parts().params.copy()
+    start_values = {name: float(params[entry] * (1.0 + tuning)) for name, entry in tunable_names(export.files).items()}
+    for name, entry in tunable_names(export.files).items():
+        params[entry] = start_values[name]
     Ts = controller.Ts
     result = simulate_fmu(
-        str(export.fmu), input=signals, output=names, step_size=Ts, output_interval=Ts, stop_time=float(run.t[-1])
+        str(export.fmu),
+        input=signals,
+        output=names,
+        step_size=Ts,
+        output_interval=Ts,
+        stop_time=float(run.t[-1]),
+        start_values=start_values if tuning else {},
     )
-    python = controller.replace()
-    python.state = controller.state
-    ours = np.array([np.atleast_1d(python.step(float(run.t[k]), run.x[k])).copy() for k in range(run.t.size - 1)])
+    ours = _steps(controller, params, run.t, run.x)
     theirs = np.column_stack([result[name] for name in names])[1 : ours.shape[0] + 1]
     if theirs.shape != ours.shape:
         raise ConfigurationError(f"FMPy recorded {theirs.shape[0]} samples of u; the run has {ours.shape[0]}")
     same = np.all(theirs == ours, axis=1)
-    return int(same.size), int(np.count_nonzero(same)), float(np.max(np.abs(theirs - ours))) if same.size else 0.0
+    untuned = _steps(controller, controller.law_parts().params, run.t, run.x) if tuning else ours
+    changed = int(np.count_nonzero(np.any(ours != untuned, axis=1)))
+    difference = float(np.max(np.abs(theirs - ours))) if same.size else 0.0
+    return OpenLoop(int(same.size), int(np.count_nonzero(same)), difference, changed)
+
+
+def _steps(controller: SampledController, params: np.ndarray, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """u of `step()` of a fresh copy of `controller` in its state, on the packed parameters
+    `params`, fed x[k] at t[k] (all but the last)."""
+    python = controller.replace()
+    python.state = controller.state
+    python = python.with_law_params(params)
+    return np.array([np.atleast_1d(python.step(float(t[k]), x[k])).copy() for k in range(t.size - 1)])
 
 
 def check_fmu(export: FmuExport, controller: SampledController, experiment: Experiment | None = None) -> FmuCheck:
-    """The three checks (open and closed loop only with an experiment)."""
+    """The checks (the open loops and the closed loop only with an experiment)."""
     from fmpy.validation import validate_fmu
 
     problems = tuple(validate_fmu(str(export.fmu)))
     if experiment is None:
-        return FmuCheck(problems, 0, 0, 0.0, None, export.files.precision.name)
-    samples, identical, difference = open_loop(export, controller, experiment)
+        return FmuCheck(problems, None, None, None, export.files.precision.name)
+    opened = open_loop(export, controller, experiment)
+    tuned = open_loop(export, controller, experiment, TUNING) if tunable_names(export.files) else None
     master = FmuController(export)
     try:
         loop = closed_loop(experiment, master)  # type: ignore[arg-type]
     finally:
         master.close()
-    return FmuCheck(problems, samples, identical, difference, loop, export.files.precision.name)
+    return FmuCheck(problems, opened, tuned, loop, export.files.precision.name)
 
 
 def defined_functions(binary: Path) -> set[str]:

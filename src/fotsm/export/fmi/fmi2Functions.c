@@ -1,9 +1,11 @@
 /* FMI 2.0 co-simulation interface of ${p}, written by fotsm (fotsm export-fmu).
  *
  * The controller samples at Ts = $Ts s from the experiment's start time: doStep(t, h) runs
- * NAME_step at every sample time t_k = t_start + k Ts in [t, t + h) with the inputs (the measured
- * state) as set (sample times before t that no doStep covered are skipped), and the outputs (u, the logged signals and the step's status) hold the last
- * sample's values. A refused sample (a non-finite measurement, b = 0, a non-finite control)
+ * NAME_step_with at every sample time t_k = t_start + k Ts in [t, t + h) with the inputs (the
+ * measured state) and the law's parameters as set (sample times before t that no doStep covered
+ * are skipped), and the outputs (u, the logged signals and the step's status) hold the last
+ * sample's values. The parameters start as ${p}_default_params; fmi2SetReal changes the tunable
+ * ones (those ${p}_step_with reads, less the sample period) from the next sample on. A refused sample (a non-finite measurement, b = 0, a non-finite control)
  * holds u, sets the status output and makes doStep return fmi2Warning.
  *
  * Memory: the instance and the FMU states are allocated through the callbacks given to
@@ -17,8 +19,17 @@
 
 #define GUID "$guid"
 #define SAMPLE_PERIOD $Ts_literal
-/* Value references of the Real variables: the inputs, then u, then the logged signals. */
-enum { VR_X = 0, VR_U = ${P}_N_STATES, VR_LOG = ${P}_N_STATES + ${P}_N_INPUTS, N_REALS = VR_LOG + ${P}_N_LOGS };
+/* Value references of the Real variables: the inputs, then u, then the logged signals, then
+ * entry i of the law's parameters at VR_PARAMS + i. */
+enum {
+    VR_X = 0,
+    VR_U = ${P}_N_STATES,
+    VR_LOG = ${P}_N_STATES + ${P}_N_INPUTS,
+    VR_PARAMS = VR_LOG + ${P}_N_LOGS,
+    N_REALS = VR_PARAMS + ${P}_N_PARAMS
+};
+/* Which entries of the parameters a master may set (1), and which are fixed (0). */
+static const unsigned char tunable[${P}_N_PARAMS > 0 ? ${P}_N_PARAMS : 1] = {$tunable};
 /* The Integer variable: the status of the last sample. */
 enum { VR_STATUS = 0 };
 
@@ -27,6 +38,7 @@ typedef struct {
     ${p}_state state;
     fmi2Real inputs[${P}_N_STATES > 0 ? ${P}_N_STATES : 1];
     fmi2Real outputs[${P}_N_INPUTS + ${P}_N_LOGS];
+    ${p}_real params[${P}_N_PARAMS > 0 ? ${P}_N_PARAMS : 1];
     fmi2Integer status;
     fmi2Real start_time;
     fmi2Real time;
@@ -51,6 +63,7 @@ static void start(Instance *instance)
 {
     memset(&instance->now, 0, sizeof instance->now);
     ${p}_init(&instance->now.state);
+    memcpy(instance->now.params, ${p}_default_params, sizeof ${p}_default_params);
 }
 
 static fmi2Status unsupported(fmi2Component c, const char *what)
@@ -170,8 +183,10 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     for (i = 0; i < nvr; ++i) {
         if (vr[i] < VR_U) {
             value[i] = instance->now.inputs[vr[i]];
-        } else if (vr[i] < N_REALS) {
+        } else if (vr[i] < VR_PARAMS) {
             value[i] = instance->now.outputs[vr[i] - VR_U];
+        } else if (vr[i] < N_REALS) {
+            value[i] = (fmi2Real)instance->now.params[vr[i] - VR_PARAMS];
         } else {
             return unsupported(c, "fmi2GetReal: no Real variable has this value reference");
         }
@@ -210,10 +225,16 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     Instance *instance = (Instance *)c;
     size_t i;
     for (i = 0; i < nvr; ++i) {
-        if (vr[i] >= VR_U) {
-            return unsupported(c, "fmi2SetReal: only the inputs x (value references 0 to N_STATES - 1) can be set");
+        if (vr[i] < VR_U) {
+            instance->now.inputs[vr[i]] = value[i];
+        } else if (vr[i] >= VR_PARAMS && vr[i] < N_REALS && tunable[vr[i] - VR_PARAMS]) {
+            if (isnan(value[i])) {
+                return unsupported(c, "fmi2SetReal: a parameter must not be NaN");
+            }
+            instance->now.params[vr[i] - VR_PARAMS] = (${p}_real)value[i];
+        } else {
+            return unsupported(c, "fmi2SetReal: only the inputs x and the tunable parameters can be set");
         }
-        instance->now.inputs[vr[i]] = value[i];
     }
     return fmi2OK;
 }
@@ -422,7 +443,7 @@ static fmi2Status sample(Instance *instance, fmi2Real t)
     for (i = 0; i < ${P}_N_INPUTS; ++i) {
         u[i] = (${p}_real)instance->now.outputs[i];
     }
-    status = ${p}_step(&instance->now.state, (${p}_real)t, x, u);
+    status = ${p}_step_with(instance->now.params, &instance->now.state, (${p}_real)t, x, u);
     instance->now.status = status;
     if (status != ${P}_OK) {
         say(instance, fmi2Warning, "logStatusWarning", "a sample was refused (see the status output): u is held");
