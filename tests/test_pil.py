@@ -108,12 +108,12 @@ def test_fotsm_pil_writes_its_report_and_refuses_a_controller_file_without_a_pla
     file.write_text(CASE2_FILE, encoding="utf-8")
     out = tmp_path / "pil"
     code, stdout, _ = fotsm_cli(
-        capsys, monkeypatch, "pil", str(file), "--precision", "single", "--duration", "0.2", "--out", str(out)
+        capsys, monkeypatch, "pil", str(file), "--precision", "single", "--duration", "0.2", "--out", str(out), "--frozen"
     )
     assert code == 0, stdout
     assert "instructions per step" in stdout and "PIL passed" in stdout
     report = json.loads((out / "pil.json").read_text(encoding="utf-8"))
-    assert report["passed"] and report["against_host_c"]["samples"] == 200
+    assert report["passed"] and report["frozen"] and report["against_host_c"]["samples"] == 200
     assert (out / "controller-pil.elf").is_file() and not (out / "pil.in").exists() and not (out / "pil.out").exists()
     saved = tmp_path / "law.json"
     fotsm.save_controller(fotsm.paper_case(2).controller, saved)
@@ -167,3 +167,15 @@ def test_the_how_to_quotes_what_its_command_prints(
     printed = stdout.splitlines()
     for start in ("against host C:", "instructions per step:", "sizes:", "stack:", "PIL passed"):
         assert [line for line in printed if line.startswith(start)] == [line for line in quoted if line.startswith(start)]
+
+
+def test_frozen_weights_on_the_target_follow_the_frozen_controller_and_not_the_adapting_one(tmp_path: Path) -> None:
+    run = fotsm.paper_case(2).replace(T=0.1)
+    report = run_pil(run, c_files(run.controller, "ctrl", frozen=True), tmp_path / "frozen")
+    assert report.frozen and report.passed, report.failures
+    assert report.python.max_relative <= 1e-9 and report.python.status_mismatches == 0
+    assert report.as_dict()["frozen"] is True
+    adapting = run_pil(run, c_files(run.controller, "ctrl"), tmp_path / "adapting")
+    assert not adapting.frozen and adapting.passed
+    # the frozen target's weights stay where they were: its closed loop is not the adapting one's
+    assert report.loop.band != adapting.loop.band

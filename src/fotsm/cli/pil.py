@@ -35,6 +35,9 @@ def pil_command(
     duration: Annotated[
         float | None, typer.Option(help="Run this many seconds instead of the experiment's T.", show_default=False)
     ] = None,
+    frozen: Annotated[
+        bool, typer.Option("--frozen", help="Keep the network weights fixed on the target (adaptation rate 0), as export-c's.")
+    ] = False,
     plant_from: PlantOption = None,
     set_fields: SetOption = None,
     as_json: JsonFlag = False,
@@ -53,11 +56,11 @@ def pil_command(
         raise ConfigurationError(f"a controller file has no plant: give one with --experiment FILE.toml (SOURCE {source!r})")
     if duration is not None:
         experiment = experiment.replace(T=duration)
-    files = c_files(controller, name, precision)
+    files = c_files(controller, name, precision, frozen)
     folder = out or Path("results/pil") / f"{name}-{precision}"
     samples = round(experiment.T / experiment.controller.Ts)
     with progress_bar() as bar:
-        task = bar.add_task(f"PIL on the Cortex-M4F ({precision})", total=samples)
+        task = bar.add_task(f"PIL on the Cortex-M4F ({precision}{', weights frozen' if frozen else ''})", total=samples)
         report = run_pil(experiment, files, folder, lambda: bar.advance(task))
     summary = report.as_dict()
     _io.write_text(folder / "pil.json", json.dumps(summary, indent=2) + "\n")

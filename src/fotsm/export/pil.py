@@ -35,7 +35,7 @@ import numpy as np
 
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
-from fotsm.export.files import CFiles
+from fotsm.export.files import CFiles, frozen_twin
 from fotsm.export.toolchains import (
     CORTEX_M4,
     STRICT_FLOATS,
@@ -419,6 +419,8 @@ class PilReport:
     host_loop: LoopOutcome
     cost: Cost
     failures: tuple[str, ...]
+    #: whether the weights were frozen (adaptation rate 0, `--frozen`) on the target and in the reference
+    frozen: bool = False
 
     @property
     def passed(self) -> bool:
@@ -429,6 +431,7 @@ class PilReport:
             "passed": self.passed,
             "failures": list(self.failures),
             "precision": self.precision,
+            "frozen": self.frozen,
             "against_python": {**self.python.as_dict(), "max_u_difference_share": self.python_u_share},
             "against_host_c": {
                 **self.host.as_dict(),
@@ -456,11 +459,17 @@ def largest_share(ours: Recording, reference: Recording, field: str) -> float:
 
 
 def run_pil(experiment: Experiment, files: CFiles, folder: Path, on_sample: Callable[[], None] | None = None) -> PilReport:
-    """The PIL check of `files` (the C of `experiment.controller`) on `experiment`."""
-    loop, target, samples, cost = drive(experiment, files, folder, on_sample)
+    """The PIL check of `files` (the C of `experiment.controller`) on `experiment`. Frozen
+    files (`c_files(..., frozen=True)`) are held to the controller with its adaptation rates 0
+    (`frozen_twin`), in the comparisons and in the engine's run."""
     controller = experiment.controller
     if not isinstance(controller, SampledController):
         raise ConfigurationError(f"PIL takes fotsm's own controllers; got {type(controller).__name__}")
+    frozen = bool(files.law.adaptation)
+    if frozen:
+        controller = frozen_twin(controller)
+        experiment = experiment.replace(controller=controller)
+    loop, target, samples, cost = drive(experiment, files, folder, on_sample)
     python = record_python(controller, samples, controller.law_parts().initial_state)
     host_c = load_c_controller(files, folder / "host")
     host_c.reset()
@@ -491,4 +500,5 @@ def run_pil(experiment: Experiment, files: CFiles, folder: Path, on_sample: Call
         host_loop,
         cost,
         tuple(failures),
+        frozen,
     )
