@@ -28,10 +28,11 @@ def experiment(case: int | str) -> fotsm.Experiment:
     return fotsm.manipulator_experiment(T=0.5) if case == "arm" else fotsm.paper_case(case).replace(T=0.2)
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
 @pytest.mark.parametrize("case", [1, 2, 3, 4, "arm"])
-def test_fmpy_validates_the_fmu_and_reproduces_step_and_simulate_bit_for_bit(case: int | str, tmp_path: Path) -> None:
+def test_fmpy_validates_the_fmu_and_reproduces_step_and_simulate_bit_for_bit(case: int | str, fmi: int, tmp_path: Path) -> None:
     run = experiment(case)
-    written = export_fmu(run.controller, "law", tmp_path, stop_time=run.T)
+    written = export_fmu(run.controller, "law", tmp_path, stop_time=run.T, fmi=fmi)
     checked = check_fmu(written, run.controller, run)
     assert checked.problems == ()
     for opened in (checked.opened, checked.tuned):
@@ -48,48 +49,61 @@ def test_a_single_precision_fmu_follows_the_engine_run(tmp_path: Path) -> None:
     assert checked.loop is not None and 0 < checked.loop.max_state_difference <= 1e-4
 
 
-def test_the_fmu_holds_the_exported_c_every_fmi2_function_and_allocates_only_through_the_callbacks(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("fmi", "platform", "functions"), [(2, "linux64", 40), (3, "x86_64-linux", 70)])
+def test_the_fmu_holds_the_exported_c_every_fmi_function_and_allocates_only_as_its_standard_says(
+    fmi: int, platform: str, functions: int, tmp_path: Path
+) -> None:
     run = fotsm.manipulator_experiment()
-    written = export_fmu(run.controller, "arm_law", tmp_path)
+    export_fmu(run.controller, "arm_law", tmp_path, fmi=3 if fmi == 2 else 2)  # an earlier export of the other version
+    written = export_fmu(run.controller, "arm_law", tmp_path, fmi=fmi)
     with zipfile.ZipFile(written.fmu) as archive:
         names = set(archive.namelist())
         description = archive.read("modelDescription.xml").decode("utf-8")
-    assert {
+    expected = {
         "modelDescription.xml",
         "sources/arm_law.c",
         "sources/arm_law.h",
-        "sources/fmi2Functions.c",
-        "binaries/linux64/arm_law.so",
-    } <= names
-    for name in ("x[1]", "x[4]", "u[1]", "u[2]", "s1", "s2", "status"):
+        "sources/arm_law_fmu_instance.c",
+        "sources/arm_law_fmu_instance.h",
+        f"sources/fmi{fmi}Functions.c",
+        f"binaries/{platform}/arm_law.so",
+    }
+    assert names == expected | ({"sources/buildDescription.xml"} if fmi == 3 else set())  # nothing the other export left
+    for name in ("x[1]", "x[4]", "u[1]", "u[2]", "s1", "s2", "status", "joint1.gain", "joint2.beta[2]"):
         assert f'name="{name}"' in description
+    assert f'fmiVersion="{fmi}.0"' in description
     assert 'stepSize="0.001"' in description and 'modelIdentifier="arm_law"' in description
-    declared = set(re.findall(r"typedef\s+\w+\*?\s+(fmi2\w+)TYPE", (fmi_headers() / "fmi2FunctionTypes.h").read_text()))
-    binary = written.folder / "binaries" / "linux64" / "arm_law.so"
-    assert len(declared) >= 40 and declared <= defined_functions(binary)
+    types = (fmi_headers() / f"fmi{fmi}FunctionTypes.h").read_text()
+    declared = set(re.findall(rf"typedef\s+[\w ]+\*?\s*(fmi{fmi}\w+)TYPE\s*\(", types))
+    binary = written.folder / "binaries" / platform / "arm_law.so"
+    assert len(declared) >= functions and declared <= defined_functions(binary)
     undefined = subprocess.run(["nm", "-D", "--undefined-only", str(binary)], capture_output=True, text=True, check=True).stdout
-    assert not {"malloc", "calloc", "realloc", "free"} & {line.split()[-1].split("@")[0] for line in undefined.splitlines()}
+    called = {line.split()[-1].split("@")[0] for line in undefined.splitlines()}
+    # FMI 2.0 allocates through fmi2Instantiate's callbacks; FMI 3.0 gives no callbacks: calloc and free
+    assert not {"malloc", "realloc"} & called and (not {"calloc", "free"} & called if fmi == 2 else {"calloc", "free"} <= called)
 
 
-def test_fmu_states_restore_the_controller_and_a_bad_input_holds_u(tmp_path: Path) -> None:
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_fmu_states_restore_the_controller_and_a_bad_input_holds_u(fmi: int, tmp_path: Path) -> None:
     run = experiment(1)
-    master = FmuController(export_fmu(run.controller, "law", tmp_path))
+    master = FmuController(export_fmu(run.controller, "law", tmp_path, fmi=fmi))
     master.reset()
-    slave = master._slave
     x = np.array([0.5, 0.1])
     for k in range(50):
         assert master.step(k * 1e-4, x * (1 - 1e-3 * k)) == Status.OK
-    saved = slave.getFMUstate()
-    serialized = slave.serializeFMUstate(saved)
+    saved = master.save()
+    serialized = master.serialize(saved)
     later = [master.step(k * 1e-4, x * (1 - 1e-3 * k)) == Status.OK and master.u[0] for k in range(50, 80)]
-    slave.setFMUstate(saved)
+    master.restore(saved)
     assert [master.step(k * 1e-4, x * (1 - 1e-3 * k)) == Status.OK and master.u[0] for k in range(50, 80)] == later
-    slave.setFMUstate(slave.deSerializeFMUstate(serialized))
+    copied = master.deserialize(serialized)
+    master.restore(copied)
     assert [master.step(k * 1e-4, x * (1 - 1e-3 * k)) == Status.OK and master.u[0] for k in range(50, 80)] == later
     held = master.u
     assert master.step(80 * 1e-4, np.array([np.nan, 0.1])) == Status.NONFINITE_INPUT
     assert np.array_equal(master.u, held)
-    slave.freeFMUstate(saved)
+    master.free(saved)
+    master.free(copied)
     master.close()
 
 
@@ -104,17 +118,25 @@ def test_fotsm_export_fmu_checks_with_fmpy_and_refuses_a_bad_name(
     assert code == 0, stderr
     assert "FMPy validate_fmu: no problem" in stdout and "at 500 of 500 samples" in stdout and "FMU check passed" in stdout
     assert "every tunable parameter" in stdout
+    code, stdout, stderr = fotsm_cli(
+        capsys, monkeypatch, "export-fmu", str(file), "--name", "c3", "--out", str(tmp_path), "--fmi", "3", "--frozen", "--check"
+    )
+    assert code == 0, stderr
+    assert "at 500 of 500 samples" in stdout and "FMU check passed" in stdout
+    code, _, stderr = fotsm_cli(capsys, monkeypatch, "export-fmu", str(file), "--out", str(tmp_path), "--fmi", "4")
+    assert code == 2 and "fmi must be one of 2, 3" in stderr and len(stderr.strip().splitlines()) == 1
     assert (tmp_path / "c2.fmu").is_file()
     code, _, stderr = fotsm_cli(capsys, monkeypatch, "export-fmu", str(file), "--name", "2bad", "--out", str(tmp_path))
     assert code == 2 and "name must be a C identifier" in stderr and len(stderr.strip().splitlines()) == 1
 
 
 @pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake is not installed (Debian package cmake): FMPy builds with it")
-def test_fmpy_builds_the_binary_from_the_fmus_sources_alone_and_it_gives_the_same_u(tmp_path: Path) -> None:
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_fmpy_builds_the_binary_from_the_fmus_sources_alone_and_it_gives_the_same_u(fmi: int, tmp_path: Path) -> None:
     from fmpy.build import build_platform_binary
 
     run = experiment(2)
-    written = export_fmu(run.controller, "law", tmp_path / "ours", stop_time=run.T)
+    written = export_fmu(run.controller, "law", tmp_path / "ours", stop_time=run.T, fmi=fmi)
     tree = tmp_path / "rebuilt"
     with zipfile.ZipFile(written.fmu) as archive:
         archive.extractall(tree)

@@ -28,7 +28,7 @@ def scalar_variables(fmu: Path) -> dict[str, ET.Element]:
 
 
 def measurements(k: int) -> np.ndarray:
-    return np.array([0.5 * np.cos(3e-3 * k), -0.4 * np.sin(5e-3 * k)])
+    return np.array([0.5 * np.cos(3e-3 * k), -0.4 * np.sin(5e-3 * k), 0.2 * np.cos(7e-3 * k)])
 
 
 def test_the_run_time_entries_are_tunable_parameters_started_at_the_design_and_the_fixed_ones_constants(tmp_path: Path) -> None:
@@ -59,13 +59,18 @@ def test_the_run_time_entries_are_tunable_parameters_started_at_the_design_and_t
 
 
 @pytest.mark.parametrize(
-    ("case", "changes"), [(2, {"gain": 55.0, "beta[2]": 8.5, "adapt_rate": 0.0}), ("arm", {"joint2.gain": 12.0})]
+    ("case", "changes", "fmi"),
+    [
+        (2, {"gain": 55.0, "beta[2]": 8.5, "adapt_rate": 0.0}, 2),
+        (4, {"chi": 2.0, "filter": 0.9998, "alphas[1]": 0.55}, 3),
+        ("arm", {"joint2.gain": 12.0}, 2),
+    ],
 )
 def test_a_gain_set_mid_run_changes_u_from_the_next_sample_exactly_as_with_law_params(
-    case: int | str, changes: dict[str, float], tmp_path: Path
+    case: int | str, changes: dict[str, float], fmi: int, tmp_path: Path
 ) -> None:
     controller = fotsm.manipulator_experiment().controller if case == "arm" else fotsm.paper_case(case).controller
-    written = export_fmu(controller, "law", tmp_path)
+    written = export_fmu(controller, "law", tmp_path, fmi=fmi)
     master = FmuController(written)
     master.reset()
     python = controller.replace()
@@ -128,3 +133,10 @@ def test_a_single_precision_fmu_starts_its_parameters_at_their_float_values(tmp_
     master.set_parameters({"gain": 0.1})
     assert master.parameters(["gain"]) == [float(np.float32(0.1))]
     master.close()
+
+
+def test_a_frozen_fmu_starts_the_adaptation_rate_at_zero_and_keeps_it_tunable(tmp_path: Path) -> None:
+    controller = fotsm.paper_case(2).controller
+    found = scalar_variables(export_fmu(controller, "law", tmp_path, frozen=True).fmu)
+    assert float(found["adapt_rate"][0].get("start", "")) == 0.0 and found["adapt_rate"].get("variability") == "tunable"
+    assert float(found["gain"][0].get("start", "")) == 40.0

@@ -26,13 +26,18 @@ def export_fmu_command(
     check: Annotated[
         bool, typer.Option("--check", help="Validate with FMPy, and run it open and closed loop against fotsm (FMPy needed).")
     ] = False,
+    fmi: Annotated[int, typer.Option("--fmi", help="The FMI version: 2 (2.0) or 3 (3.0).")] = 2,
+    frozen: Annotated[
+        bool,
+        typer.Option("--frozen", help="Start the network weights' adaptation rates at 0 (they stay tunable parameters)."),
+    ] = False,
     plant_from: PlantOption = None,
     set_fields: SetOption = None,
     as_json: JsonFlag = False,
 ) -> None:
-    """Write NAME.fmu: FMI 2.0 co-simulation, inputs x[1..n], outputs u[1..m], the logged signals
-    (s first) and the status; sources/ holds the exported C and its fmi2Functions.c, and
-    binaries/linux64/NAME.so is built here.
+    """Write NAME.fmu: FMI 2.0 (or 3.0) co-simulation, inputs x[1..n], outputs u[1..m], the
+    logged signals (s first) and the status; the law's run-time gains as tunable parameters;
+    sources/ holds the exported C and the FMI wrapper, and the binary is built here.
 
     --check runs FMPy's validate_fmu, FMPy's simulation fed the states of a simulate() run
     against step() (bit for bit in double), and a closed loop with FMPy driving the FMU against
@@ -40,8 +45,8 @@ def export_fmu_command(
     """
     controller, experiment = controller_and_experiment(source, plant_from, overrides(set_fields))
     stop_time = None if experiment is None else experiment.T
-    written = export_fmu(controller, name, out or Path("results/fmu"), precision, stop_time)
-    report: dict[str, object] = {"fmu": str(written.fmu), "guid": written.guid}
+    written = export_fmu(controller, name, out or Path("results/fmu"), precision, stop_time, fmi, frozen)
+    report: dict[str, object] = {"fmu": str(written.fmu), "guid": written.guid, "fmi_version": f"{fmi}.0"}
     passed = True
     if check:
         from fotsm.export.fmu_check import check_fmu

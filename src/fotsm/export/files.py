@@ -129,6 +129,12 @@ def frozen_twin(controller: SampledController) -> SampledController:
     return controller.with_law_params(params)
 
 
+def exported_design(files: CFiles, controller: SampledController) -> SampledController:
+    """The controller whose `step()` the files of `controller` reproduce: its `frozen_twin`
+    when they were exported with frozen weights, else itself."""
+    return frozen_twin(controller) if files.law.adaptation else controller
+
+
 def controller_files(controller: SampledController, name: str, precision: Precision, frozen: bool) -> CFiles:
     """NAME.h and NAME.c of `controller` in its current state (see the module)."""
     if not isinstance(controller, SampledController):

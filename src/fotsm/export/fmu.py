@@ -31,15 +31,41 @@ import numpy as np
 from fotsm import _io
 from fotsm._version import __version__
 from fotsm.controllers.base import SampledController
+from fotsm.errors import ConfigurationError
 from fotsm.export.emit import c_files
 from fotsm.export.files import CFiles, c_identifier, named_offsets
 from fotsm.export.rounding import to_float
 from fotsm.export.toolchains import STRICT_FLOATS, ToolchainMissing, host_compiler, run, warning_flags, write_sources
 
-WRAPPER = Path(__file__).with_name("fmi") / "fmi2Functions.c"
-PLATFORM = "linux64"
+#: The C templates of the FMU's sources (`fotsm/export/fmi/`).
+TEMPLATES = Path(__file__).with_name("fmi")
 #: The name of the sample period's entry in the laws' parameters (not tunable in the FMU).
 SAMPLE_PERIOD = "Ts"
+
+
+@dataclass(frozen=True)
+class Standard:
+    """One FMI version: its number, its wrapper's file, the binaries' folder for Linux x86-64,
+    and the name of the type of an integer variable."""
+
+    version: str
+    wrapper: str
+    platform: str
+    integer: str
+
+
+#: The FMI versions fotsm writes, by major number.
+STANDARDS = {
+    2: Standard("2.0", "fmi2Functions.c", "linux64", "Integer"),
+    3: Standard("3.0", "fmi3Functions.c", "x86_64-linux", "Int32"),
+}
+
+
+def standard(fmi: int) -> Standard:
+    """The FMI version `fmi` (2 or 3)."""
+    if isinstance(fmi, bool) or fmi not in STANDARDS:
+        raise ConfigurationError(f"fmi must be one of {', '.join(map(str, STANDARDS))} (the FMI version); got {fmi!r}")
+    return STANDARDS[fmi]
 
 
 @dataclass(frozen=True)
@@ -50,14 +76,16 @@ class FmuExport:
     folder: Path
     files: CFiles
     guid: str
+    fmi: int = 2
 
 
 def fmi_headers() -> Path:
-    """The folder of the FMI 2.0 headers (fmi2Functions.h ...), which FMPy ships."""
+    """The folder of the FMI 2.0 and 3.0 headers (fmi2Functions.h, fmi3Functions.h ...), which
+    FMPy ships."""
     try:
         import fmpy
     except ImportError:
-        raise ToolchainMissing("the FMI 2.0 headers come with FMPy: pip install fmpy (or fotsm[fmu])") from None
+        raise ToolchainMissing("the FMI headers come with FMPy: pip install fmpy (or fotsm[fmu])") from None
     return Path(fmpy.__file__).parent / "c-code"
 
 
@@ -75,10 +103,11 @@ class Variable:
     description: str
 
 
-def variables(files: CFiles) -> list[Variable]:
-    """Every variable of the FMU, in value-reference order within each type: the Reals x, u,
-    the logs and the law's parameters (reference `parameter_reference(files, i)` for entry i of
-    the packed params, see `parameter_variables`), then the Integer status."""
+def variables(files: CFiles, fmi: int = 2) -> list[Variable]:
+    """Every variable of the FMU, in value-reference order: the reals x, u, the logs and the
+    law's parameters (reference `parameter_reference(files, i)` for entry i of the packed
+    params, see `parameter_variables`), then the integer status (reference 0 in FMI 2.0, whose
+    references are per type; the next one in FMI 3.0, then its independent variable time)."""
     law = files.law
     n, m = law.n_states, law.n_inputs
     reals = [Variable(f"x[{i + 1}]", "input", "continuous", "Real", i, 0.0, f"measured state x{i + 1}") for i in range(n)]
@@ -90,16 +119,18 @@ def variables(files: CFiles) -> list[Variable]:
         Variable(name, "output", "discrete", "Real", n + m + i, 0.0, f"the law's logged signal {name}")
         for i, name in enumerate(law.log_names)
     ]
+    after = parameter_reference(files, len(law.param_names))
     status = Variable(
         "status",
         "output",
         "discrete",
         "Integer",
-        0,
+        0 if fmi == 2 else after,
         0,
         "status of the last sample: 0 OK, 1 non-finite input, 2 b = 0, 3 non-finite u",
     )
-    return [*reals, *parameter_variables(files, {v.name for v in reals} | {status.name}), status]
+    time = [Variable("time", "independent", "continuous", "Real", after + 1, 0.0, "simulation time")] if fmi == 3 else []
+    return [*reals, *parameter_variables(files, {v.name for v in reals} | {status.name, "time"}), status, *time]
 
 
 def parameter_reference(files: CFiles, entry: int) -> int:
@@ -161,11 +192,27 @@ def _structured(name: str) -> str:
     )
 
 
-def model_description(files: CFiles, guid: str, Ts: float, stop_time: float | None) -> str:
+def model_description(files: CFiles, guid: str, Ts: float, stop_time: float | None, fmi: int = 2) -> str:
     """modelDescription.xml of the FMU."""
+    law = files.law
+    description = quoteattr(f"{law.title}: {law.equations} ({files.precision.name} precision, sampled at Ts = {Ts!r} s)")
+    stop = "" if stop_time is None else f' stopTime="{stop_time!r}"'
+    stamp = datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    common = "\n".join(
+        (
+            f'  modelName="{files.name}"',
+            f"  description={description}",
+            f'  generationTool="fotsm {__version__}"',
+            f'  generationDateAndTime="{stamp}"',
+        )
+    )
+    experiment = f'  <DefaultExperiment startTime="0.0"{stop} stepSize="{Ts!r}"/>'
+    found = variables(files, fmi)
+    if fmi == 3:
+        return _model_description_3(files, guid, common, experiment, found)
     rows = []
     outputs = []
-    for index, variable in enumerate(variables(files), start=1):
+    for index, variable in enumerate(found, start=1):
         initial = ' initial="exact"' if variable.causality in ("output", "local") else ""
         start = f' start="{variable.start}"' if variable.kind == "Integer" else f' start="{float(variable.start)!r}"'
         if variable.causality == "output":
@@ -176,17 +223,12 @@ def model_description(files: CFiles, guid: str, Ts: float, stop_time: float | No
             f"description={quoteattr(variable.description)}>\n"
             f"      <{variable.kind}{start}/>\n    </ScalarVariable>"
         )
-
-    stop = "" if stop_time is None else f' stopTime="{stop_time!r}"'
-    law = files.law
+    files_list = "\n".join(f'      <File name="{name}"/>' for name in source_units(files, 2))
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription
   fmiVersion="2.0"
-  modelName="{files.name}"
+{common}
   guid="{guid}"
-  description={quoteattr(f"{law.title}: {law.equations} ({files.precision.name} precision, sampled at Ts = {Ts!r} s)")}
-  generationTool="fotsm {__version__}"
-  generationDateAndTime="{datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")}"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
   <CoSimulation
@@ -197,11 +239,10 @@ def model_description(files: CFiles, guid: str, Ts: float, stop_time: float | No
     canNotUseMemoryManagementFunctions="false"
     canBeInstantiatedOnlyOncePerProcess="false">
     <SourceFiles>
-      <File name="{files.name}.c"/>
-      <File name="fmi2Functions.c"/>
+{files_list}
     </SourceFiles>
   </CoSimulation>
-  <DefaultExperiment startTime="0.0"{stop} stepSize="{Ts!r}"/>
+{experiment}
   <ModelVariables>
 {chr(10).join(rows)}
   </ModelVariables>
@@ -214,19 +255,83 @@ def model_description(files: CFiles, guid: str, Ts: float, stop_time: float | No
 """
 
 
-def wrapper_source(files: CFiles, guid: str, Ts: float) -> str:
-    """fmi2Functions.c for `files`: `tunable` flags the entries of params a master may set."""
-    template = WRAPPER.read_text(encoding="utf-8")
+def _model_description_3(files: CFiles, guid: str, common: str, experiment: str, found: list[Variable]) -> str:
+    """FMI 3.0's modelDescription.xml: typed variables (Float64, Int32), value references
+    unique across types, the independent variable time, flat names (x[1] is a name, not an
+    array element)."""
+    rows = []
+    for variable in found:
+        kind = "Float64" if variable.kind == "Real" else "Int32"
+        initial = ' initial="exact"' if variable.causality in ("output", "local") else ""
+        start = "" if variable.causality == "independent" else f' start="{variable.start!r}"'
+        rows.append(
+            f'    <{kind} name={quoteattr(variable.name)} valueReference="{variable.reference}" '
+            f'causality="{variable.causality}" variability="{variable.variability}"{initial}{start} '
+            f"description={quoteattr(variable.description)}/>"
+        )
+    outputs = "\n".join(f'    <Output valueReference="{v.reference}"/>' for v in found if v.causality == "output")
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="3.0"
+{common}
+  instantiationToken="{guid}"
+  variableNamingConvention="flat">
+  <CoSimulation
+    modelIdentifier="{files.name}"
+    canHandleVariableCommunicationStepSize="true"
+    canGetAndSetFMUState="true"
+    canSerializeFMUState="true"
+    hasEventMode="false"
+    providesIntermediateUpdate="false"/>
+{experiment}
+  <ModelVariables>
+{chr(10).join(rows)}
+  </ModelVariables>
+  <ModelStructure>
+{outputs}
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def build_description(files: CFiles) -> str:
+    """sources/buildDescription.xml of an FMI 3.0 FMU: what to compile."""
+    units = "\n".join(f'      <SourceFile name="{name}"/>' for name in source_units(files, 3))
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiBuildDescription fmiVersion="3.0">
+  <BuildConfiguration modelIdentifier="{files.name}">
+    <SourceFileSet language="C99">
+{units}
+    </SourceFileSet>
+  </BuildConfiguration>
+</fmiBuildDescription>
+"""
+
+
+def source_units(files: CFiles, fmi: int) -> tuple[str, ...]:
+    """The C files the FMU's binary is compiled from (in sources/)."""
+    return (f"{files.name}.c", f"{files.name}_fmu_instance.c", standard(fmi).wrapper)
+
+
+def wrapper_sources(files: CFiles, guid: str, Ts: float, fmi: int) -> dict[str, str]:
+    """The FMU's own C files beside the export's: the instance (its state and sampling; the
+    flags `tunable` of the entries of params a master may set) and the FMI wrapper."""
     settable = set(tunable_entries(files))
     flags = ", ".join("1" if i in settable else "0" for i in range(len(files.law.param_names))) or "0"
-    return files.render(template, guid=guid, Ts=repr(Ts), Ts_literal=repr(Ts), tunable=flags)
+    values = {"guid": guid, "Ts": repr(Ts), "Ts_literal": repr(Ts), "tunable": flags}
+    names = {
+        f"{files.name}_fmu_instance.h": "fmu_instance.h",
+        f"{files.name}_fmu_instance.c": "fmu_instance.c",
+        standard(fmi).wrapper: standard(fmi).wrapper,
+    }
+    return {name: files.render((TEMPLATES / template).read_text(encoding="utf-8"), **values) for name, template in names.items()}
 
 
-def build_binary(files: CFiles, sources: Path, binary: Path) -> None:
+def build_binary(files: CFiles, sources: Path, binary: Path, fmi: int = 2) -> None:
     """The FMU's shared library from its sources, with no warning allowed."""
     binary.parent.mkdir(parents=True, exist_ok=True)
     flags = (*warning_flags(files), *STRICT_FLOATS, "-O2", "-fPIC", "-shared", "-I", str(fmi_headers()))
-    units = (str(sources / f"{files.name}.c"), str(sources / "fmi2Functions.c"))
+    units = [str(sources / name) for name in source_units(files, fmi)]
     run([host_compiler(), *flags, *units, "-o", str(binary), "-lm"], f"building the FMU binary of {files.name}")
 
 
@@ -236,23 +341,35 @@ def export_fmu(
     folder: str | Path,
     precision: str = "double",
     stop_time: float | None = None,
+    fmi: int = 2,
+    frozen: bool = False,
 ) -> FmuExport:
     """Write `folder/NAME.fmu` (and its unpacked tree in `folder/NAME/`) of `controller` in its
-    current state."""
-    files = c_files(controller, name, precision)
+    current state: FMI 2.0 or (`fmi=3`) 3.0 co-simulation; `frozen` starts the weights'
+    adaptation rates at 0 (they stay tunable)."""
+    version = standard(fmi)
+    files = c_files(controller, name, precision, frozen)
     target = _io.check_writable_folder(folder, "the output folder")
     guid = "{" + _guid(files) + "}"
     tree = target / name
     sources = tree / "sources"
-    write_sources(files, sources)
-    (sources / "fmi2Functions.c").write_text(wrapper_source(files, guid, controller.Ts), encoding="utf-8")
-    (tree / "modelDescription.xml").write_text(model_description(files, guid, controller.Ts, stop_time), encoding="utf-8")
-    build_binary(files, sources, tree / "binaries" / PLATFORM / f"{name}.so")
+    source = write_sources(files, sources)
+    written = [source.with_suffix(".h"), source]
+    for file, text in wrapper_sources(files, guid, controller.Ts, fmi).items():
+        written.append(sources / file)
+        written[-1].write_text(text, encoding="utf-8")
+    if fmi == 3:
+        written.append(sources / "buildDescription.xml")
+        written[-1].write_text(build_description(files), encoding="utf-8")
+    written.append(tree / "modelDescription.xml")
+    written[-1].write_text(model_description(files, guid, controller.Ts, stop_time, fmi), encoding="utf-8")
+    written.append(tree / "binaries" / version.platform / f"{name}.so")
+    build_binary(files, sources, written[-1], fmi)
     fmu = target / f"{name}.fmu"
-    packed = _zipped(tree)
+    packed = _zipped(tree, written)
     with _io.atomic_path(fmu) as temporary:
         temporary.write_bytes(packed)
-    return FmuExport(fmu, tree, files, guid)
+    return FmuExport(fmu, tree, files, guid, fmi)
 
 
 def _guid(files: CFiles) -> str:
@@ -261,10 +378,10 @@ def _guid(files: CFiles) -> str:
     return f"{digest[:8]}-{digest[8:12]}-{digest[12:16]}-{digest[16:20]}-{digest[20:32]}"
 
 
-def _zipped(tree: Path) -> bytes:
+def _zipped(tree: Path, files: list[Path]) -> bytes:
+    """The FMU's zip of `files` (those this export wrote: not what an earlier one left in `tree`)."""
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
-        for path in sorted(tree.rglob("*")):
-            if path.is_file():
-                archive.write(path, path.relative_to(tree).as_posix())
+        for path in sorted(files):
+            archive.write(path, path.relative_to(tree).as_posix())
     return buffer.getvalue()

@@ -22,19 +22,21 @@ import numpy as np
 
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
+from fotsm.export.files import exported_design
 from fotsm.export.fmu import FmuExport, tunable_names, variables
 from fotsm.export.verify import LoopOutcome, closed_loop, engine_run
 from fotsm.simulation.experiment import Experiment
 
 
 class FmuController:
-    """An FMU driven by FMPy's FMU2Slave with the interface the SIL closed loop uses
-    (`reset`, `step(t, x) -> status`, `u`, `log`): each step sets the inputs and runs one
+    """An FMU driven by FMPy's FMU2Slave or FMU3Slave with the interface the SIL closed loop
+    uses (`reset`, `step(t, x) -> status`, `u`, `log`): each step sets the inputs and runs one
     doStep of one sample period from t."""
 
     def __init__(self, export: FmuExport) -> None:
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
+        from fmpy.fmi3 import FMU3Slave
 
         self.export = export
         description = read_model_description(str(export.fmu))
@@ -42,9 +44,10 @@ class FmuController:
         self._references = {v.name: v.valueReference for v in description.modelVariables}
         law = export.files.law
         self._x = [self._references[f"x[{i + 1}]"] for i in range(law.n_states)]
-        self._outputs = [v.reference for v in variables(export.files) if v.causality == "output" and v.kind == "Real"]
+        self._outputs = [v.reference for v in variables(export.files, export.fmi) if v.causality == "output" and v.kind == "Real"]
         self._n_inputs = law.n_inputs
-        self._slave = FMU2Slave(
+        slave = FMU2Slave if export.fmi == 2 else FMU3Slave
+        self._slave = slave(
             guid=description.guid,
             unzipDirectory=extract(str(export.fmu)),
             modelIdentifier=description.coSimulation.modelIdentifier,
@@ -55,11 +58,14 @@ class FmuController:
         self._values = np.zeros(len(self._outputs))
 
     def reset(self) -> None:
-        """fmi2Reset, then a new experiment from t = 0."""
+        """fmi2Reset/fmi3Reset, then a new experiment from t = 0."""
         if self._started:
             self._slave.reset()
-        self._slave.setupExperiment(startTime=0.0)
-        self._slave.enterInitializationMode()
+        if self.export.fmi == 2:
+            self._slave.setupExperiment(startTime=0.0)
+            self._slave.enterInitializationMode()
+        else:
+            self._slave.enterInitializationMode(startTime=0.0)
         self._slave.exitInitializationMode()
         self._started = True
 
@@ -67,22 +73,29 @@ class FmuController:
         """One sample: the inputs x, doStep(t, Ts); the status output."""
         if not self._started:
             self.reset()
-        self._slave.setReal(self._x, [float(v) for v in x])
+        self._set(self._x, [float(v) for v in x])
         self._slave.doStep(currentCommunicationPoint=float(t), communicationStepSize=self._Ts)
-        self._values = np.array(self._slave.getReal(self._outputs))
-        return int(self._slave.getInteger([self._references["status"]])[0])
+        self._values = np.array(self._get(self._outputs))
+        status = [self._references["status"]]
+        return int((self._slave.getInteger(status) if self.export.fmi == 2 else self._slave.getInt32(status))[0])
+
+    def _set(self, references: list[int], values: list[float]) -> None:
+        (self._slave.setReal if self.export.fmi == 2 else self._slave.setFloat64)(references, values)
+
+    def _get(self, references: list[int]) -> list[float]:
+        return list((self._slave.getReal if self.export.fmi == 2 else self._slave.getFloat64)(references))
 
     def set_parameters(self, values: dict[str, float]) -> None:
-        """fmi2SetReal of the FMU's parameters by name (`{"gain": 50.0, "beta[1]": 12.0}`): the
+        """fmi2SetReal/fmi3SetFloat64 of the FMU's parameters by name (`{"gain": 50.0, "beta[1]": 12.0}`): the
         tunable ones apply from the next sample; FMPy raises on any other."""
         unknown = sorted(set(values) - set(self._references))
         if unknown:
             raise ConfigurationError(f"the FMU has no variable {', '.join(map(repr, unknown))}")
-        self._slave.setReal([self._references[name] for name in values], [float(v) for v in values.values()])
+        self._set([self._references[name] for name in values], [float(v) for v in values.values()])
 
     def parameters(self, names: list[str]) -> list[float]:
-        """fmi2GetReal of the FMU's parameters `names`."""
-        return list(self._slave.getReal([self._references[name] for name in names]))
+        """fmi2GetReal/fmi3GetFloat64 of the FMU's parameters `names`."""
+        return self._get([self._references[name] for name in names])
 
     @property
     def u(self) -> np.ndarray:
@@ -94,8 +107,28 @@ class FmuController:
         """The logged signals' outputs."""
         return self._values[self._n_inputs :].copy()
 
+    def save(self) -> Any:
+        """A new FMU state holding the instance as it is (fmi2GetFMUstate/fmi3GetFMUState)."""
+        return self._slave.getFMUstate() if self.export.fmi == 2 else self._slave.getFMUState()
+
+    def restore(self, state: Any) -> None:
+        """The instance set to a saved FMU state."""
+        (self._slave.setFMUstate if self.export.fmi == 2 else self._slave.setFMUState)(state)
+
+    def serialize(self, state: Any) -> bytes:
+        """A saved FMU state as bytes."""
+        return bytes((self._slave.serializeFMUstate if self.export.fmi == 2 else self._slave.serializeFMUState)(state))
+
+    def deserialize(self, serialized: bytes) -> Any:
+        """A new FMU state from `serialize`'s bytes."""
+        return (self._slave.deSerializeFMUstate if self.export.fmi == 2 else self._slave.deserializeFMUState)(serialized)
+
+    def free(self, state: Any) -> None:
+        """Free a saved FMU state."""
+        (self._slave.freeFMUstate if self.export.fmi == 2 else self._slave.freeFMUState)(state)
+
     def close(self) -> None:
-        """fmi2Terminate and fmi2FreeInstance."""
+        """Terminate and free the instance."""
         if self._started:
             self._slave.terminate()
         self._slave.freeInstance()
@@ -215,12 +248,15 @@ def _steps(controller: SampledController, params: np.ndarray, t: np.ndarray, x: 
 
 
 def check_fmu(export: FmuExport, controller: SampledController, experiment: Experiment | None = None) -> FmuCheck:
-    """The checks (the open loops and the closed loop only with an experiment)."""
+    """The checks (the open loops and the closed loop only with an experiment), against the
+    design the FMU was exported from (`exported_design`: frozen weights where it has them)."""
     from fmpy.validation import validate_fmu
 
     problems = tuple(validate_fmu(str(export.fmu)))
+    controller = exported_design(export.files, controller)
     if experiment is None:
         return FmuCheck(problems, None, None, None, export.files.precision.name)
+    experiment = experiment.replace(controller=controller)
     opened = open_loop(export, controller, experiment)
     tuned = open_loop(export, controller, experiment, TUNING) if tunable_names(export.files) else None
     master = FmuController(export)
@@ -232,6 +268,6 @@ def check_fmu(export: FmuExport, controller: SampledController, experiment: Expe
 
 
 def defined_functions(binary: Path) -> set[str]:
-    """The fmi2 functions that the FMU's shared library exports (nm -D)."""
+    """The fmi2 or fmi3 functions that the FMU's shared library exports (nm -D)."""
     listed = subprocess.run(["nm", "-D", "--defined-only", str(binary)], capture_output=True, text=True, check=True).stdout
-    return {line.split()[-1] for line in listed.splitlines() if line.split()[-1].startswith("fmi2")}
+    return {line.split()[-1] for line in listed.splitlines() if line.split()[-1].startswith(("fmi2", "fmi3"))}

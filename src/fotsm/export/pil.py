@@ -35,7 +35,7 @@ import numpy as np
 
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
-from fotsm.export.files import CFiles, frozen_twin
+from fotsm.export.files import CFiles, exported_design
 from fotsm.export.toolchains import (
     CORTEX_M4,
     STRICT_FLOATS,
@@ -466,9 +466,8 @@ def run_pil(experiment: Experiment, files: CFiles, folder: Path, on_sample: Call
     if not isinstance(controller, SampledController):
         raise ConfigurationError(f"PIL takes fotsm's own controllers; got {type(controller).__name__}")
     frozen = bool(files.law.adaptation)
-    if frozen:
-        controller = frozen_twin(controller)
-        experiment = experiment.replace(controller=controller)
+    controller = exported_design(files, controller)
+    experiment = experiment.replace(controller=controller)
     loop, target, samples, cost = drive(experiment, files, folder, on_sample)
     python = record_python(controller, samples, controller.law_parts().initial_state)
     host_c = load_c_controller(files, folder / "host")

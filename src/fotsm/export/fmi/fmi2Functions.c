@@ -1,49 +1,20 @@
-/* FMI 2.0 co-simulation interface of ${p}, written by fotsm (fotsm export-fmu).
- *
- * The controller samples at Ts = $Ts s from the experiment's start time: doStep(t, h) runs
- * NAME_step_with at every sample time t_k = t_start + k Ts in [t, t + h) with the inputs (the
- * measured state) and the law's parameters as set (sample times before t that no doStep covered
- * are skipped), and the outputs (u, the logged signals and the step's status) hold the last
- * sample's values. The parameters start as ${p}_default_params; fmi2SetReal changes the tunable
- * ones (those ${p}_step_with reads, less the sample period) from the next sample on. A refused sample (a non-finite measurement, b = 0, a non-finite control)
- * holds u, sets the status output and makes doStep return fmi2Warning.
+/* FMI 2.0 co-simulation interface of ${p}, written by fotsm (fotsm export-fmu): the FMI 2.0
+ * functions over the FMU's state and sampling (${p}_fmu_instance.h, which says how it samples).
+ * A refused sample makes doStep return fmi2Warning.
  *
  * Memory: the instance and the FMU states are allocated through the callbacks given to
  * fmi2Instantiate, and nothing else is: the controller's state lives in the instance. */
-#include <math.h>
 #include <stddef.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
-#include "${p}.h"
+#include "${p}_fmu_instance.h"
 
 #define GUID "$guid"
-#define SAMPLE_PERIOD $Ts_literal
-/* Value references of the Real variables: the inputs, then u, then the logged signals, then
- * entry i of the law's parameters at VR_PARAMS + i. */
-enum {
-    VR_X = 0,
-    VR_U = ${P}_N_STATES,
-    VR_LOG = ${P}_N_STATES + ${P}_N_INPUTS,
-    VR_PARAMS = VR_LOG + ${P}_N_LOGS,
-    N_REALS = VR_PARAMS + ${P}_N_PARAMS
-};
-/* Which entries of the parameters a master may set (1), and which are fixed (0). */
-static const unsigned char tunable[${P}_N_PARAMS > 0 ? ${P}_N_PARAMS : 1] = {$tunable};
 /* The Integer variable: the status of the last sample. */
 enum { VR_STATUS = 0 };
 
-/* What an FMU state saves: everything that changes while the FMU runs. */
-typedef struct {
-    ${p}_state state;
-    fmi2Real inputs[${P}_N_STATES > 0 ? ${P}_N_STATES : 1];
-    fmi2Real outputs[${P}_N_INPUTS + ${P}_N_LOGS];
-    ${p}_real params[${P}_N_PARAMS > 0 ? ${P}_N_PARAMS : 1];
-    fmi2Integer status;
-    fmi2Real start_time;
-    fmi2Real time;
-    unsigned long next_sample;
-} Snapshot;
+typedef ${p}_fmu Snapshot;
 
 typedef struct {
     fmi2CallbackFunctions callbacks;
@@ -57,13 +28,6 @@ static void say(const Instance *instance, fmi2Status status, const char *categor
     if (instance->logging && instance->callbacks.logger != NULL) {
         instance->callbacks.logger(instance->callbacks.componentEnvironment, instance->name, status, category, "%s", message);
     }
-}
-
-static void start(Instance *instance)
-{
-    memset(&instance->now, 0, sizeof instance->now);
-    ${p}_init(&instance->now.state);
-    memcpy(instance->now.params, ${p}_default_params, sizeof ${p}_default_params);
 }
 
 static fmi2Status unsupported(fmi2Component c, const char *what)
@@ -124,7 +88,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     memcpy(instance->name, instanceName, length);
     instance->callbacks = *functions;
     instance->logging = loggingOn;
-    start(instance);
+    ${p}_fmu_start(&instance->now);
     return instance;
 }
 
@@ -146,9 +110,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     (void)tolerance;
     (void)stopTimeDefined;
     (void)stopTime;
-    instance->now.start_time = startTime;
-    instance->now.time = startTime;
-    instance->now.next_sample = 0;
+    ${p}_fmu_begin(&instance->now, startTime);
     return fmi2OK;
 }
 
@@ -172,22 +134,15 @@ fmi2Status fmi2Terminate(fmi2Component c)
 
 fmi2Status fmi2Reset(fmi2Component c)
 {
-    start((Instance *)c);
+    ${p}_fmu_start(&((Instance *)c)->now);
     return fmi2OK;
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
-    const Instance *instance = (const Instance *)c;
     size_t i;
     for (i = 0; i < nvr; ++i) {
-        if (vr[i] < VR_U) {
-            value[i] = instance->now.inputs[vr[i]];
-        } else if (vr[i] < VR_PARAMS) {
-            value[i] = instance->now.outputs[vr[i] - VR_U];
-        } else if (vr[i] < N_REALS) {
-            value[i] = (fmi2Real)instance->now.params[vr[i] - VR_PARAMS];
-        } else {
+        if (${p}_fmu_get_real(&((const Instance *)c)->now, vr[i], &value[i]) != ${P}_FMU_OK) {
             return unsupported(c, "fmi2GetReal: no Real variable has this value reference");
         }
     }
@@ -222,17 +177,13 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
-    Instance *instance = (Instance *)c;
     size_t i;
     for (i = 0; i < nvr; ++i) {
-        if (vr[i] < VR_U) {
-            instance->now.inputs[vr[i]] = value[i];
-        } else if (vr[i] >= VR_PARAMS && vr[i] < N_REALS && tunable[vr[i] - VR_PARAMS]) {
-            if (isnan(value[i])) {
-                return unsupported(c, "fmi2SetReal: a parameter must not be NaN");
-            }
-            instance->now.params[vr[i] - VR_PARAMS] = (${p}_real)value[i];
-        } else {
+        int result = ${p}_fmu_set_real(&((Instance *)c)->now, vr[i], value[i]);
+        if (result == ${P}_FMU_NAN) {
+            return unsupported(c, "fmi2SetReal: a parameter must not be NaN");
+        }
+        if (result != ${P}_FMU_OK) {
             return unsupported(c, "fmi2SetReal: only the inputs x and the tunable parameters can be set");
         }
     }
@@ -430,62 +381,20 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     return unsupported(c, "fmi2GetRealOutputDerivatives: the outputs are held between samples");
 }
 
-/* One sample at time t from the inputs: u and the log on a good sample, the status always. */
-static fmi2Status sample(Instance *instance, fmi2Real t)
-{
-    ${p}_real x[${P}_N_STATES > 0 ? ${P}_N_STATES : 1];
-    ${p}_real u[${P}_N_INPUTS];
-    size_t i;
-    int status;
-    for (i = 0; i < ${P}_N_STATES; ++i) {
-        x[i] = (${p}_real)instance->now.inputs[i];
-    }
-    for (i = 0; i < ${P}_N_INPUTS; ++i) {
-        u[i] = (${p}_real)instance->now.outputs[i];
-    }
-    status = ${p}_step_with(instance->now.params, &instance->now.state, (${p}_real)t, x, u);
-    instance->now.status = status;
-    if (status != ${P}_OK) {
-        say(instance, fmi2Warning, "logStatusWarning", "a sample was refused (see the status output): u is held");
-        return fmi2Warning;
-    }
-    for (i = 0; i < ${P}_N_INPUTS; ++i) {
-        instance->now.outputs[i] = (fmi2Real)u[i];
-    }
-    for (i = 0; i < ${P}_N_LOGS; ++i) {
-        instance->now.outputs[${P}_N_INPUTS + i] = (fmi2Real)instance->now.state.log[i];
-    }
-    return fmi2OK;
-}
-
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentCommunicationPoint)
 {
     Instance *instance = (Instance *)c;
-    fmi2Real end = currentCommunicationPoint + communicationStepSize;
-    fmi2Status result = fmi2OK;
-    fmi2Real first = ceil((currentCommunicationPoint - instance->now.start_time) / SAMPLE_PERIOD - 1e-6);
+    int result = ${p}_fmu_do_step(&instance->now, currentCommunicationPoint, communicationStepSize);
     (void)noSetFMUStatePriorToCurrentCommunicationPoint;
-    if (!(communicationStepSize >= 0.0)) {
+    if (result == ${P}_FMU_NEGATIVE_STEP) {
         return unsupported(c, "fmi2DoStep: the communication step size must not be negative");
     }
-    if (first > (fmi2Real)instance->now.next_sample) {
-        instance->now.next_sample = (unsigned long)first;
+    if (result == ${P}_FMU_REFUSED) {
+        say(instance, fmi2Warning, "logStatusWarning", "a sample was refused (see the status output): u is held");
+        return fmi2Warning;
     }
-    /* The samples at t_k < end, less a millionth of a period against the rounding of the
-     * master's time. */
-    for (;;) {
-        fmi2Real t = instance->now.start_time + (fmi2Real)instance->now.next_sample * SAMPLE_PERIOD;
-        if (!(t < end - 1e-6 * SAMPLE_PERIOD)) {
-            break;
-        }
-        if (sample(instance, t) != fmi2OK) {
-            result = fmi2Warning;
-        }
-        instance->now.next_sample += 1;
-    }
-    instance->now.time = end;
-    return result;
+    return fmi2OK;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c)
