@@ -214,15 +214,9 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     Instance *instance = (Instance *)c;
-    Snapshot *saved = (Snapshot *)*FMUstate;
-    if (saved == NULL) {
-        saved = (Snapshot *)instance->callbacks.allocateMemory(1, sizeof(Snapshot));
-        if (saved == NULL) {
-            return unsupported(c, "fmi2GetFMUstate: out of memory");
-        }
+    if (${p}_fmu_save(&instance->now, sizeof instance->now, FMUstate, instance->callbacks.allocateMemory) != ${P}_FMU_OK) {
+        return unsupported(c, "fmi2GetFMUstate: out of memory");
     }
-    *saved = instance->now;
-    *FMUstate = saved;
     return fmi2OK;
 }
 
@@ -254,28 +248,19 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
 {
-    if (FMUstate == NULL || size < sizeof(Snapshot)) {
+    if (${p}_fmu_serialize(FMUstate, (unsigned char *)serializedState, size) != ${P}_FMU_OK) {
         return unsupported(c, "fmi2SerializeFMUstate: no state, or the buffer is smaller than fmi2SerializedFMUstateSize");
     }
-    memcpy(serializedState, FMUstate, sizeof(Snapshot));
     return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size, fmi2FMUstate *FMUstate)
 {
-    fmi2FMUstate target = *FMUstate;
-    if (size != sizeof(Snapshot)) {
+    int result = ${p}_fmu_save(serializedState, size, FMUstate, ((Instance *)c)->callbacks.allocateMemory);
+    if (result == ${P}_FMU_NOT_A_STATE) {
         return unsupported(c, "fmi2DeSerializeFMUstate: the serialized state is not of this FMU");
     }
-    if (target == NULL) {
-        target = ((Instance *)c)->callbacks.allocateMemory(1, sizeof(Snapshot));
-        if (target == NULL) {
-            return unsupported(c, "fmi2DeSerializeFMUstate: out of memory");
-        }
-    }
-    memcpy(target, serializedState, sizeof(Snapshot));
-    *FMUstate = target;
-    return fmi2OK;
+    return result == ${P}_FMU_OK ? fmi2OK : unsupported(c, "fmi2DeSerializeFMUstate: out of memory");
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,

@@ -329,15 +329,10 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState)
 {
-    Snapshot *saved = (Snapshot *)*FMUState;
-    if (saved == NULL) {
-        saved = (Snapshot *)calloc(1, sizeof(Snapshot));
-        if (saved == NULL) {
-            return unsupported(instance, "fmi3GetFMUState: out of memory");
-        }
+    const Instance *self = (const Instance *)instance;
+    if (${p}_fmu_save(&self->now, sizeof self->now, FMUState, calloc) != ${P}_FMU_OK) {
+        return unsupported(instance, "fmi3GetFMUState: out of memory");
     }
-    *saved = ((const Instance *)instance)->now;
-    *FMUState = saved;
     return fmi3OK;
 }
 
@@ -368,28 +363,19 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUSta
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[], size_t size)
 {
-    if (FMUState == NULL || size < sizeof(Snapshot)) {
+    if (${p}_fmu_serialize(FMUState, serializedState, size) != ${P}_FMU_OK) {
         return unsupported(instance, "fmi3SerializeFMUState: no state, or the buffer is smaller than fmi3SerializedFMUStateSize");
     }
-    memcpy(serializedState, FMUState, sizeof(Snapshot));
     return fmi3OK;
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size, fmi3FMUState *FMUState)
 {
-    Snapshot *target = (Snapshot *)*FMUState;
-    if (size != sizeof(Snapshot)) {
+    int result = ${p}_fmu_save(serializedState, size, FMUState, calloc);
+    if (result == ${P}_FMU_NOT_A_STATE) {
         return unsupported(instance, "fmi3DeserializeFMUState: the serialized state is not of this FMU");
     }
-    if (target == NULL) {
-        target = (Snapshot *)calloc(1, sizeof(Snapshot));
-        if (target == NULL) {
-            return unsupported(instance, "fmi3DeserializeFMUState: out of memory");
-        }
-    }
-    memcpy(target, serializedState, sizeof(Snapshot));
-    *FMUState = target;
-    return fmi3OK;
+    return result == ${P}_FMU_OK ? fmi3OK : unsupported(instance, "fmi3DeserializeFMUState: out of memory");
 }
 
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,

@@ -106,3 +106,27 @@ int ${p}_fmu_do_step(${p}_fmu *fmu, double t, double h)
     fmu->time = end;
     return result;
 }
+
+int ${p}_fmu_save(const void *from, size_t size, void **saved, ${p}_fmu_allocate allocate)
+{
+    if (from == NULL || size != sizeof(${p}_fmu)) {
+        return ${P}_FMU_NOT_A_STATE;
+    }
+    if (*saved == NULL) {
+        *saved = allocate(1, sizeof(${p}_fmu));
+        if (*saved == NULL) {
+            return ${P}_FMU_NO_MEMORY;
+        }
+    }
+    memcpy(*saved, from, sizeof(${p}_fmu));
+    return ${P}_FMU_OK;
+}
+
+int ${p}_fmu_serialize(const void *saved, unsigned char *bytes, size_t size)
+{
+    if (saved == NULL || size < sizeof(${p}_fmu)) {
+        return ${P}_FMU_NOT_A_STATE;
+    }
+    memcpy(bytes, saved, sizeof(${p}_fmu));
+    return ${P}_FMU_OK;
+}

@@ -11,6 +11,8 @@
 #ifndef ${P}_FMU_INSTANCE_H
 #define ${P}_FMU_INSTANCE_H
 
+#include <stddef.h>
+
 #include "${p}.h"
 
 #define ${P}_FMU_SAMPLE_PERIOD $Ts_literal
@@ -44,8 +46,13 @@ enum {
     ${P}_FMU_NOT_SETTABLE = 2, /* an output, or a parameter fixed at export */
     ${P}_FMU_NAN = 3, /* a parameter set to NaN */
     ${P}_FMU_REFUSED = 4, /* a sample was refused: u is held, the status says why */
-    ${P}_FMU_NEGATIVE_STEP = 5 /* a negative communication step */
+    ${P}_FMU_NEGATIVE_STEP = 5, /* a negative communication step */
+    ${P}_FMU_NO_MEMORY = 6, /* the allocation of an FMU state failed */
+    ${P}_FMU_NOT_A_STATE = 7 /* no FMU state, or bytes that are not one of this FMU */
 };
+
+/* How an FMU state is allocated: (count, size), as calloc and FMI 2.0's allocateMemory. */
+typedef void *(*${p}_fmu_allocate)(size_t count, size_t size);
 
 /* The state at export, the parameters at export, no input, time 0. */
 void ${p}_fmu_start(${p}_fmu *fmu);
@@ -55,5 +62,10 @@ int ${p}_fmu_get_real(const ${p}_fmu *fmu, unsigned int reference, double *value
 int ${p}_fmu_set_real(${p}_fmu *fmu, unsigned int reference, double value);
 /* The samples in [t, t + h); the time becomes t + h. */
 int ${p}_fmu_do_step(${p}_fmu *fmu, double t, double h);
+/* An FMU state: `size` bytes from `from` (a ${p}_fmu, or its serialized bytes) copied to *saved,
+ * allocated with `allocate` when *saved is NULL. */
+int ${p}_fmu_save(const void *from, size_t size, void **saved, ${p}_fmu_allocate allocate);
+/* The FMU state `saved` as bytes, in a buffer of `size` bytes. */
+int ${p}_fmu_serialize(const void *saved, unsigned char *bytes, size_t size);
 
 #endif
