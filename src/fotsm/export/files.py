@@ -86,6 +86,8 @@ class ExportedLaw:
     fixed: tuple[int, ...]
     #: the entries of params that --frozen set to 0 (the weights' adaptation rates)
     adaptation: tuple[int, ...]
+    #: the values of params at export (NAME_default_params, before rounding to the precision)
+    default_params: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -125,6 +127,12 @@ def frozen_twin(controller: SampledController) -> SampledController:
     params = parts.params.copy()
     params[list(adaptation_entries(controller))] = 0.0
     return controller.with_law_params(params)
+
+
+def exported_design(files: CFiles, controller: SampledController) -> SampledController:
+    """The controller whose `step()` the files of `controller` reproduce: its `frozen_twin`
+    when they were exported with frozen weights, else itself."""
+    return frozen_twin(controller) if files.law.adaptation else controller
 
 
 def controller_files(controller: SampledController, name: str, precision: Precision, frozen: bool) -> CFiles:
@@ -182,6 +190,7 @@ def controller_files(controller: SampledController, name: str, precision: Precis
         param_names=names,
         fixed=fixed,
         adaptation=adaptation_entries(controller) if frozen else (),
+        default_params=tuple(float(v) for v in parts.params),
     )
     layout = _Layout(name, precision, parts, exported, frozen)
     declarations = layout.declarations()
