@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 import fotsm
-from fotsm.catalog.references import reference_from_spec
 from fotsm.export import c_files, export_c, load_source
 from fotsm.export.fmu import export_fmu
+from fotsm.signals import reference_from_spec
 from fotsm.studies.sweep.result import sweep
 from fotsm.studies.tune.result import tune
 from test_sweeps import SWEEP

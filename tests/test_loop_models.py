@@ -222,10 +222,10 @@ def test_the_manipulator_takes_models_per_joint() -> None:
             lambda: case2(sensor=fotsm.SensorModel(resolution=[1, 2, 3])),
             r"sensor.resolution has 3 entries; the plant has 2 states",
         ),
-        (lambda: LevantDifferentiator(10.0, 0), "order must be an integer >= 1; got 0"),
-        (lambda: LevantDifferentiator(-1.0), "lipschitz must be > 0; got -1"),
-        (lambda: LevantDifferentiator(1.0, 6), "order = 6 has no default gains"),
-        (lambda: LevantDifferentiator(1.0, 2, gains=(1.1, 1.5)), r"gains must have order \+ 1 = 3 entries"),
+        (lambda: LevantDifferentiator(10.0, 0), "derivative.order must be an integer >= 1; got 0"),
+        (lambda: LevantDifferentiator(-1.0), "derivative.lipschitz must be > 0; got -1"),
+        (lambda: LevantDifferentiator(1.0, 6), "derivative.order = 6 has no default gains"),
+        (lambda: LevantDifferentiator(1.0, 2, gains=(1.1, 1.5)), r"derivative.gains must have order \+ 1 = 3 entries"),
         (lambda: fotsm.FOTSMManifold([10, 7], 0.5, regularization=0.0), "regularization must be > 0; got 0"),
         (lambda: fotsm.FOTSMManifold([10, 7], 0.5, regularization=-1e-3), "regularization must be > 0; got -0.001"),
         (lambda: fotsm.AntiWindup(u_max=-1.0), "anti_windup.u_max must be > 0; got -1"),
@@ -251,7 +251,7 @@ def test_bad_loop_models_and_options_are_refused_in_one_line(make, message: str)
         ("[sensor]\ngain = 2.0", "sensor: unknown field 'gain'"),
         (
             CASE2_FILE.replace("chi = 5", "chi = 5\n" + 'derivative = "levant"\nlevant_lipschitz = 100.0\nlevant_order = 0'),
-            "levant_order must be an integer >= 1; got 0",
+            "levant_order must be an integer >= 1; got 0",  # named as the file names it
         ),
         (CASE2_FILE.replace("chi = 5", "chi = 5\n" + "regularization = -0.01"), "regularization must be > 0; got -0.01"),
         (CASE2_FILE.replace("chi = 5", "chi = 5\n" + 'derivative = "levant"'), "derivative = 'levant' needs levant_lipschitz"),

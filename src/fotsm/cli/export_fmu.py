@@ -27,13 +27,18 @@ def export_fmu_command(
     check: Annotated[
         bool, typer.Option("--check", help="Validate with FMPy, and run it open and closed loop against fotsm (FMPy needed).")
     ] = False,
+    fmi: Annotated[int, typer.Option("--fmi", help="The FMI version: 2 (2.0) or 3 (3.0).")] = 2,
+    frozen: Annotated[
+        bool,
+        typer.Option("--frozen", help="Start the network weights' adaptation rates at 0 (they stay tunable parameters)."),
+    ] = False,
     plant_from: PlantOption = None,
     set_fields: SetOption = None,
     as_json: JsonFlag = False,
 ) -> None:
-    """Write NAME.fmu: FMI 2.0 co-simulation, inputs x[1..n], outputs u[1..m], the logged signals
-    (s first) and the status; sources/ holds the exported C and its fmi2Functions.c, and
-    binaries/linux64/NAME.so is built here.
+    """Write NAME.fmu: FMI 2.0 (or 3.0) co-simulation, inputs x[1..n], outputs u[1..m], the
+    logged signals (s first) and the status; the law's run-time gains as tunable parameters;
+    sources/ holds the exported C and the FMI wrapper, and the binary is built here.
 
     --check runs FMPy's validate_fmu, FMPy's simulation fed the states of a simulate() run
     against step() (bit for bit in double), and a closed loop with FMPy driving the FMU against
@@ -43,8 +48,8 @@ def export_fmu_command(
     stop_time = None if experiment is None else experiment.T
     if check and experiment is not None:
         check_result_fits(experiment)  # the runs --check makes: refused before any file is written
-    written = export_fmu(controller, name, out or Path("results/fmu"), precision, stop_time)
-    report: dict[str, object] = {"fmu": str(written.fmu), "guid": written.guid}
+    written = export_fmu(controller, name, out or Path("results/fmu"), precision, stop_time, fmi, frozen)
+    report: dict[str, object] = {"fmu": str(written.fmu), "guid": written.guid, "fmi_version": f"{fmi}.0"}
     passed = True
     if check:
         from fotsm.export.fmu_check import check_fmu
@@ -72,5 +77,12 @@ def _show_check(check: dict[str, object]) -> None:
             f"FMPy's simulation fed the states of a fotsm run: u bit-identical to step() at {opened['bit_identical_u']} of "
             f"{opened['samples']} samples (largest difference {opened['max_u_difference']:.3g})"
         )
+        tuned: dict[str, float] | None = check["tuned_open_loop"]  # type: ignore[assignment]
+        if tuned is not None:
+            show(
+                f"the same with every tunable parameter x (1 + {tuned['relative_change']:g}): u bit-identical to "
+                f"with_law_params' step() at {tuned['bit_identical_u']} of {tuned['samples']} samples, "
+                f"u changed by the tuning at {tuned['u_changed_by_tuning']}"
+            )
         show(f"closed loop, FMPy driving the FMU: {loop_text(loop)}")
     show("FMU check passed" if check["passed"] else "FMU check FAILED")

@@ -2,15 +2,11 @@
 plants and their named parameters, the references, an experiment file's fields (with their
 types, defaults and bounds) and what a [sweep] can vary, and the distributions.
 
-Every record is read from where the thing is defined: the kinds from `catalog.controllers.KINDS`,
-the plants from `catalog.plants`, the references from `catalog.references`, the fields and
-distributions from the schema's pydantic models (`files.experiment_schema`). Nothing is
-restated here, so nothing here can fall out of date.
-
-A kind's parameters (`kind_parameters`) are the one thing the catalog does not yet state as
-data: each builder checks them in code. Once each kind declares them (issue 19's
-declarations), `kind_parameters` reads the declaration, and `fotsm list kinds` shows them
-with their defaults and units.
+Every record is read from where the thing is defined: the kinds and their parameters from
+`catalog.controllers.KINDS` and each kind's declaration (`controllers.design`: type, default,
+unit, description, whether a sweep may vary it), the plants from `catalog.plants`, the
+references from `signals`, the fields and distributions from the schema's pydantic models
+(`files.experiment_schema`). Nothing is restated here, so nothing here can fall out of date.
 """
 
 from __future__ import annotations
@@ -26,9 +22,9 @@ from pydantic.fields import FieldInfo
 
 from fotsm.catalog.controllers import KINDS, ControllerKind
 from fotsm.catalog.plants import BUILTIN_PLANTS
-from fotsm.catalog.references import REFERENCE_KINDS, REFERENCES
 from fotsm.errors import ConfigurationError
-from fotsm.files.experiment_schema import ExperimentConfig, Grid, Normal, Uniform
+from fotsm.files.experiment_schema import ControllerTable, ExperimentConfig, Grid, Normal, Uniform
+from fotsm.signals import REFERENCE_KINDS, REFERENCES
 from fotsm.systems.base import parameter_columns
 
 Record = dict[str, Any]
@@ -44,10 +40,22 @@ SWEEPABLE = {
 }
 
 
-def kind_parameters(kind: ControllerKind) -> list[Record] | None:
-    """The parameters of `kind` (name, type, default, unit, description), or None while the
-    catalog states them in its builders' code only (see the module)."""
-    return None
+def kind_parameters(kind: ControllerKind) -> list[Record]:
+    """The plain parameters of `kind` as its declaration states them: name, the type a file
+    gives (`Python object` for one only Python can give), default, unit, description, and
+    whether a sweep or a tune may vary it (`runtime`)."""
+    return [
+        {
+            "name": plain.name,
+            "type": "Python object" if plain.annotation is None else _type_name(plain.annotation),
+            "default": "required" if plain.name in kind.required_names else plain.default,
+            "bounds": None,
+            "unit": plain.unit or None,
+            "description": plain.description,
+            "runtime": plain.runtime,
+        }
+        for plain in kind.parameters
+    ]
 
 
 def kinds() -> list[Record]:
@@ -107,11 +115,30 @@ def _fields(prefix: str, model: type[BaseModel]) -> list[Record]:
         if inner in DISTRIBUTIONS.values():
             continue
         path = f"{prefix}{name}"
-        if inner is None:
+        if inner is not None and issubclass(inner, ControllerTable):
+            records += _controller_fields(path)
+        elif inner is None:
             records.append(_field(path, info, model))
         else:
             records += _fields(f"{path}.NAME." if keyed else f"{path}.", inner)
     return records
+
+
+def _controller_fields(path: str) -> list[Record]:
+    """[controller]: its `kind`, then the kind's own parameters (each kind's table is its own:
+    `fotsm list kinds` shows them)."""
+    table = _first_line(ControllerTable.__doc__)
+    kinds_ = " | ".join(repr(kind.name) for kind in KINDS)
+    return [
+        {"name": f"{path}.kind", "type": kinds_, "default": "required", "bounds": None, "table": table},
+        {
+            "name": f"{path}.NAME",
+            "type": "a parameter of the kind (fotsm list kinds)",
+            "default": None,
+            "bounds": None,
+            "table": table,
+        },
+    ]
 
 
 def distributions() -> list[Record]:
