@@ -179,7 +179,10 @@ def test_a_tune_whose_storage_fails_stops_in_one_line(tmp_path: Path, capsys, mo
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        ('derivative = "levant"\nlevant_lipschitz = 10.0\nlevant_order = 10', r"levant_order must be at most 5 .*cannot give"),
+        (
+            'derivative = "levant"\nlevant_lipschitz = 10.0\nlevant_order = 10',
+            r"levant_order must be at most 5 \(Levant's gains go that far\); got 10$",
+        ),
         ('derivative = "levant"\nlevant_lipschitz = -1.0', r"levant_lipschitz must be > 0; got -1"),
         ('derivative = "filtered"\nderivative_time_constant = 0', r"derivative_time_constant must be > 0; got 0"),
     ],
@@ -189,6 +192,7 @@ def test_errors_name_the_files_own_fields(tmp_path: Path, change: str, message: 
     with pytest.raises(ConfigurationError, match=message) as refused:
         load_experiment(source)
     assert "derivative.order" not in str(refused.value) and "derivative.lipschitz" not in str(refused.value)
+    assert "gains = [" not in str(refused.value)  # no advice a file cannot follow
 
 
 def test_a_damaged_parquet_chunk_names_its_file_and_the_remedy(tmp_path: Path) -> None:

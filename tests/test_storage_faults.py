@@ -9,7 +9,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -125,16 +124,15 @@ def test_a_folder_in_use_is_refused_at_once_by_another_process(tmp_path: Path) -
     source, folder = write(tmp_path, SMALL.replace("trajectories = 200", "trajectories = 20")), tmp_path / "out"
     holder = _holder(folder)
     try:
-        started = time.perf_counter()
         refused = _fotsm("sweep", str(source), "--workers", "0", "--out", str(folder))
-        waited = time.perf_counter() - started
+        held = holder.poll() is None  # refused (within the 600 s timeout) while the lock was still held: no waiting
         tune = _fotsm("tune", str(write(tmp_path, TUNE, "tune.toml")), "--workers", "0", "--out", str(folder))
     finally:
         holder.communicate("")
     expected = f"error: --out {str(folder)!r} is in use by another fotsm run (pid {holder.pid}): wait for it to end, or give another folder"
     assert (refused.returncode, refused.stdout, refused.stderr) == (2, "", expected + "\n"), refused.stderr
     assert tune.returncode == 2 and tune.stderr == expected + "\n", tune.stderr
-    assert waited < 60 and not folder.exists()  # the holder removed the folder it made, and the others wrote nothing
+    assert held and not folder.exists()  # the holder removed the folder it made, and the others wrote nothing
     done = _fotsm("sweep", str(source), "--workers", "0", "--out", str(folder))
     assert done.returncode == 0, done.stderr
     assert (folder / MANIFEST).is_file() and not (folder / LOCK_FILE).exists()

@@ -63,7 +63,7 @@ STANDARDS = {
 
 def standard(fmi: int) -> Standard:
     """The FMI version `fmi` (2 or 3)."""
-    if isinstance(fmi, bool) or fmi not in STANDARDS:
+    if isinstance(fmi, bool) or not isinstance(fmi, int) or fmi not in STANDARDS:
         raise ConfigurationError(f"fmi must be one of {', '.join(map(str, STANDARDS))} (the FMI version); got {fmi!r}")
     return STANDARDS[fmi]
 
