@@ -6,10 +6,9 @@
   and their u, status and s are compared sample by sample. In double precision each u should
   be bit-identical; a sample where s has another sign is counted apart (a flipped switching
   sign is a fault to explain, never a tolerance).
-- Closed loop: the C controller against the engine's plant (`Plant.integrate`, the engine's own
-  sample integrator) through the experiment's sensor and actuator (`fotsm.Sensor`,
-  `fotsm.Actuator`, the engine's kernels), a Python loop; its band and convergence time
-  against the engine's run.
+- Closed loop: the C controller in the law slot of the engine's own loop
+  (`fotsm.simulation.loop`, interpreted: the experiment's plant, sensor and actuator, the
+  same kernels); its band and convergence time against the engine's run.
 """
 
 from __future__ import annotations
@@ -23,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from fotsm.controllers.base import SampledController
+from fotsm.controllers.base import LawParts, SampledController
 from fotsm.controllers.joint.tracking import TrackingController
 from fotsm.errors import FotsmError, SimulationError
 from fotsm.export.program import CFiles
@@ -31,9 +30,9 @@ from fotsm.export.toolchains import build_shared
 from fotsm.kernels.status import Status
 from fotsm.metrics.convergence import convergence_time, residual_band
 from fotsm.metrics.tracking import angle_error_result
-from fotsm.simulation.engine import simulate
+from fotsm.simulation.engine import PreparedRun, simulate
 from fotsm.simulation.experiment import Experiment
-from fotsm.simulation.loop_models import Actuator, Sensor
+from fotsm.simulation.loop_models import Sensor
 from fotsm.simulation.result import SimulationResult
 
 #: Random excursions per verification, and how often one of them is not finite.
@@ -226,32 +225,37 @@ class LoopOutcome:
         }
 
 
+def c_law_parts(controller: SampledController, c: CController) -> LawParts:
+    """The C controller in the law slot of the engine's loop: a law (`LAW_SIGNATURE`) that
+    calls `NAME_step` on the measurement and copies its u and logs; its state lives in the C
+    struct (`NAME_reset` starts it where the design starts)."""
+    log_size = len(controller.log_names)
+
+    def c_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+        status = c.step(t, z)
+        if status == Status.OK:
+            u[:] = c.u
+            log[:] = c.log[:log_size]
+        return status
+
+    empty = np.zeros(0)
+    return LawParts(c_law, empty, empty, 0, controller.log_names, controller.n_inputs, None, empty, 0)
+
+
 def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
-    """The C controller against the experiment's plant, through its sensor and actuator, u held
-    over each sample and the plant advanced by its own sample integrator (`Plant.integrate`),
-    beside `simulate()`; both start from the design's initial state (`NAME_reset`), as the
-    engine does, and the law waits for a delayed sensor's first measurement with u = 0."""
+    """The C controller in the engine's own loop (its `PreparedRun`, the loop interpreted
+    with the C law in the law slot: the experiment's sensor and actuator, u held over each
+    sample, the plant advanced by its own sample integrator), beside `simulate()`; both start
+    from the design's initial state (`NAME_reset`), over the samples the engine's run reached.
+    `stopped` is the sample where the C loop stopped before that (a refusal, a diverging
+    state), -1 if it did not."""
     reference = engine_run(experiment)
     c.reset()
-    plant, Ts = experiment.plant, experiment.Ts
-    sensor = Sensor(experiment.sensor, plant.n_states)
-    actuator = Actuator(experiment.actuator, plant.n_inputs, Ts)
-    x = np.array(experiment.x0, dtype=np.float64)
-    states = np.empty((reference.t.size, x.size))
-    states[0] = x
-    stopped = -1
-    for k in range(reference.t.size - 1):
-        t = float(reference.t[k])
-        measured = sensor.measure(x)
-        if measured is not None and c.step(t, measured) != Status.OK:
-            stopped = k
-            states = states[: k + 1]
-            break
-        command = np.zeros(plant.n_inputs) if measured is None else c.u
-        x = plant.integrate(t, x, actuator.apply(command), Ts, experiment.substeps)
-        states[k + 1] = x
-    ours = reference.truncated(states.shape[0]).replace(x=states)
-    difference = float(np.max(np.abs(states - reference.x[: states.shape[0]])))
+    prepared = PreparedRun(experiment, engine="python", parts=c_law_parts(experiment.controller, c))
+    status, k = prepared.execute()
+    stopped = k if status != Status.OK and k < reference.t.size - 1 else -1
+    ours = prepared.result().truncated(min(k + 1, reference.t.size))
+    difference = float(np.max(np.abs(ours.x - reference.x[: ours.t.size])))
     controller = experiment.controller
     if isinstance(controller, TrackingController):
         ours, reference = angle_error_result(ours, controller.reference), angle_error_result(reference, controller.reference)

@@ -18,8 +18,9 @@ and `outfcn(t, x, u, params)` with named states, inputs and outputs, and `dt` it
   by sample exactly as the engine does.
 
 The law updates its state in place; here every update and output function runs it on copies
-(`SampledController.evaluate`), so that they are pure, as python-control requires: it calls
-the output function more than once per sample.
+(`SampledController.evaluate`; the loop's `controller_sample` for the sampled loop), so that
+they are pure, as python-control requires: it calls the output function more than once per
+sample.
 """
 
 from __future__ import annotations
@@ -30,17 +31,14 @@ from typing import Any
 import control
 import numpy as np
 
-from fotsm._validation import positive, positive_int
+from fotsm._validation import positive, positive_int, real_number, vector
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import interpreted, is_compiled
+from fotsm.kernels.status import Status
 from fotsm.simulation.experiment import check_plant_and_controller
-from fotsm.simulation.loop_models import (
-    ACTUATOR_STATE_BLOCKS,
-    ActuatorModel,
-    SensorModel,
-    actuate,
-    measure,
-)
+from fotsm.simulation.loop import controller_group, controller_sample
+from fotsm.simulation.loop_models import ActuatorModel, SensorModel, actuator_state_size
 from fotsm.systems.base import Plant
 
 #: Prefix of the loop's inputs added to the plant's inputs (input disturbances).
@@ -137,7 +135,7 @@ def sampled_loop_system(
     sensor_params, actuator_params = sensor.packed(n), actuator.packed(m, controller.Ts)
     n_line = sensor.buffer_size(n)
     sensor_states = [] if sensor.ideal else ["sensor_sample", *(f"sensor_line{i}" for i in range(n_line))]
-    actuator_states = [] if actuator.ideal else [f"actuator{i}" for i in range(ACTUATOR_STATE_BLOCKS * m)]
+    actuator_states = [] if actuator.ideal else [f"actuator{i}" for i in range(actuator_state_size(m))]
     delimiter = control.config.defaults["iosys.state_name_delim"]
     states = [
         *plant.state_names,
@@ -149,25 +147,36 @@ def sampled_loop_system(
     outputs = [*plant.state_names, *plant.input_names, *controller.log_names]
     _require_distinct("outputs", outputs)
     n_sensor = len(sensor_states)
+    parts = controller.law_parts()
+    uses_prepare, prepare, prepare_params, law, law_params, _ = controller_group(
+        parts, parts.law, parts.params, parts.initial_state, parts.prepare_params
+    )
+    compiled = all(is_compiled(f) for f in (prepare, law))
+    run_sample = controller_sample if compiled else interpreted(controller_sample)
 
-    def sample(t: float, state: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(the plant's input, the next controller and loop-model states, the logs), on copies."""
-        x, loop_state = state[:n], state[n + n_c :].copy()
-        measured, ready = x + w[m:], True
-        if not sensor.ideal:
-            k, line = int(loop_state[0]), loop_state[1:n_sensor]
-            ready = measure(k, int(trajectory), x + w[m:], sensor_params, line, measured)
+    def sample(t: float, state: Any, w: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The loop's measure, control and actuate (`fotsm.simulation.loop.controller_side`) on
+        copies: (the plant's input, the next controller and loop-model states, the logs)."""
+        state, w = vector("state", state, len(states)), vector("input", w, len(inputs))
+        x, following, loop_state = state[:n], state[n : n + n_c].copy(), state[n + n_c :].copy()
+        seen = x + w[m:]
+        k = int(loop_state[0]) if n_sensor else 0
+        u, log, z, measured, applied = (
+            np.zeros(m),
+            np.full(len(controller.log_names), np.nan),
+            np.zeros(parts.z_size),
+            np.zeros(n),
+            np.zeros(m),
+        )
+        row = (uses_prepare, prepare, prepare_params[0], law, law_params[0], following, np.zeros(parts.work_size), z, u, log)
+        sensing, actuating = (sensor_params, loop_state[1:n_sensor], measured), (actuator_params, loop_state[n_sensor:], applied)
+        status = run_sample(k, real_number("t", t), int(trajectory), seen, row, sensing, actuating)
+        if status != Status.OK:
+            read = seen if sensor.ideal else measured
+            raise controller.explain(status, float(t), read, z if uses_prepare else read)
+        if n_sensor:
             loop_state[0] = k + 1
-        if ready:
-            evaluation = controller.evaluate(t, measured, state[n : n + n_c])
-            u, following, log = evaluation.u, evaluation.state, evaluation.log
-        else:
-            u, following, log = np.zeros(m), state[n : n + n_c], np.full(len(controller.log_names), np.nan)
-        applied = u
-        if not actuator.ideal:
-            applied = np.zeros(m)
-            actuate(np.ascontiguousarray(u, dtype=np.float64), actuator_params, loop_state[n_sensor:], applied)
-        return applied, following, loop_state, log
+        return (u if actuator.ideal else applied), following, loop_state, log
 
     def next_state(t: float, state: np.ndarray, w: np.ndarray, params: dict[str, Any]) -> np.ndarray:
         applied, following, loop_state, _ = sample(t, state, w)

@@ -16,6 +16,11 @@ versions it was tested with (`TESTED_NUMBA`) gives a `NumbaVersionWarning` that 
 and the environment variable `FOTSM_NUMBA_NRT=1` turns reference counting back on everywhere
 (numba's defaults; kernels 2-3x slower, and compiled afresh in each process: not cached, so
 that code compiled under one setting is never loaded under the other).
+
+The entry points (`compiled`) are called at their compiled entry, without numba's dispatch, and
+numba's search for the address of a function passed to them is remembered
+(`_remember_addresses`, which wraps numba's private `_get_wrapper_address` and
+`_get_jit_address`): a call of the engine costs 0.06 ms instead of 0.5-1.7 ms.
 """
 
 from __future__ import annotations
@@ -25,11 +30,14 @@ import os
 import re
 import types as pytypes
 import warnings
+import weakref
 from collections.abc import Callable
 from typing import Any
 
 import numba
 from numba import njit, types
+from numba.core.errors import NumbaExperimentalFeatureWarning
+from numba.experimental import function_type
 from numba.extending import is_jitted
 
 from fotsm.errors import FotsmWarning, NumbaVersionWarning, PerformanceWarning
@@ -123,22 +131,57 @@ def compiled(signature: Any) -> Callable[[Callable[..., Any]], Any]:
     take functions as arguments.
 
     Such kernels must have an explicit signature: numba would otherwise specialise them for
-    each function passed in, and could not cache them. They are called from Python only.
+    each function passed in, and could not cache them. They are called from Python only, by
+    library code that builds their arguments of exactly the signature's types: the call goes
+    straight to the compiled code's entry point, without numba's dispatch (which types every
+    argument anew: 0.5 ms per call for a tuple holding a function, the cost of 5,000 samples
+    of the engine's loop). `tests/test_loop.py` checks that the library's arguments have the
+    signature's types.
     """
 
     def decorate(function: Callable[..., Any]) -> Callable[..., Any]:
         @functools.cache
-        def dispatcher() -> Any:
-            return njit(signature, **JIT_OPTIONS)(function)
+        def entry() -> Any:
+            with warnings.catch_warnings():  # numba's note that function types in tuples are "experimental"
+                warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
+                dispatcher = njit(signature, **JIT_OPTIONS)(function)
+            return next(iter(dispatcher.overloads.values())).entry_point
 
         @functools.wraps(function)
         def call(*args: Any) -> Any:
-            return dispatcher()(*args)
+            return entry()(*args)
 
         call.py_func = function  # type: ignore[attr-defined]
+        call.signature = signature  # type: ignore[attr-defined]
         return call
 
     return decorate
+
+
+def _remember_addresses(look_up: Callable[[Any, Any], int]) -> Callable[[Any, Any], int]:
+    """`look_up(function, signature)`, numba's search for the address of a compiled function
+    passed where a function type is expected (as a law is to the engine), remembered per
+    function and signature: numba repeats the search at every call (0.1 ms per function), and
+    its answer never changes while the function lives. Weakly keyed, so a function that goes
+    takes its entries with it; a function that cannot be weakly referenced is looked up anew."""
+    remembered: weakref.WeakKeyDictionary[Any, dict[int, tuple[Any, int]]] = weakref.WeakKeyDictionary()
+
+    def remembering(function: Any, signature: Any) -> int:
+        try:
+            table = remembered.setdefault(function, {})
+        except TypeError:
+            return look_up(function, signature)
+        found = table.get(id(signature))  # numba keeps each signature object alive and unique
+        if found is None or found[0] is not signature:
+            found = table[id(signature)] = (signature, look_up(function, signature))
+        return found[1]
+
+    return remembering
+
+
+for _look_up in ("_get_wrapper_address", "_get_jit_address"):  # numba's private functions, by name
+    if hasattr(function_type, _look_up):
+        setattr(function_type, _look_up, _remember_addresses(getattr(function_type, _look_up)))
 
 
 def compile_cached(function: Callable[..., Any], signature: Any) -> Any:

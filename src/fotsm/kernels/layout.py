@@ -15,6 +15,17 @@ attributes: take every offset and size a kernel uses as a module-level int):
 
 Python packs and reads by name (`pack`, `view`, `unpack`); a kernel slices a block from the
 offset `layout.size` (where the blocks start) and the sizes it reads from the header.
+
+A block's size may also be a *dimension*: a size the vector does not hold, because its reader
+knows it (the n states of a sensor's per-state blocks, the kernel's `x.size`). It is given by
+keyword to `pack`, `unpack`, `view`, `start` and `length`. Where the blocks all have one size,
+block p starts at `size + p * that size`: `positions` gives the p of each name and the kernel
+`block_start` gives its offset:
+
+    SENSOR = Layout("active", blocks=(Block("level", "states"), Block("resolution", "states")),
+                    dimensions=("states",))
+    S_LEVEL, S_RESOLUTION = SENSOR.positions("level", "resolution")    # 0, 1
+    resolution = block_start(SENSOR.size, S_RESOLUTION, n)              # in a kernel: params[resolution + i]
 """
 
 from __future__ import annotations
@@ -27,9 +38,11 @@ from typing import Any
 import numpy as np
 
 from fotsm.errors import ConfigurationError
+from fotsm.kernels.jit import kernel
 
 #: How a block's size follows from the header's values: a fixed count, the name of a header
-#: field holding it, a function of the header, or None for "the rest of the vector" (last block).
+#: field or of a dimension holding it, a function of the header (and dimensions), or None for
+#: "the rest of the vector" (last block).
 Size = int | str | Callable[[Mapping[str, float]], "int | None"] | None
 
 
@@ -50,15 +63,17 @@ class Block:
 
 
 class Layout:
-    """Scalar header fields at offsets 0, 1, ..., then `blocks` in order."""
+    """Scalar header fields at offsets 0, 1, ..., then `blocks` in order; `dimensions` name
+    block sizes that are given, not stored (see the module)."""
 
-    def __init__(self, *fields: str, blocks: Sequence[Block] = ()) -> None:
-        names = [*fields, *(block.name for block in blocks)]
+    def __init__(self, *fields: str, blocks: Sequence[Block] = (), dimensions: Sequence[str] = ()) -> None:
+        names = [*fields, *(block.name for block in blocks), *dimensions]
         repeated = sorted({name for name in names if names.count(name) > 1})
         if repeated:
             raise ValueError(f"layout names must be distinct; repeated: {', '.join(repeated)}")
         self.fields: tuple[str, ...] = tuple(fields)
         self.blocks: tuple[Block, ...] = tuple(blocks)
+        self.dimensions: tuple[str, ...] = tuple(dimensions)
         self._offsets = {name: i for i, name in enumerate(fields)}
 
     @property
@@ -78,7 +93,7 @@ class Layout:
         return tuple(self.offset(name) for name in names)
 
     def start(self, name: str, **header: float) -> int:
-        """The offset of the block `name` in a vector with these header values."""
+        """The offset of the block `name` in a vector with these header values (and dimensions)."""
         at = self.size
         for block in self.blocks:
             if block.name == name:
@@ -89,16 +104,35 @@ class Layout:
             at += length
         raise KeyError(f"no block {name!r} at a known offset; the blocks are {', '.join(b.name for b in self.blocks)}")
 
+    def length(self, **header: float) -> int:
+        """The vector's number of entries for these header values (and dimensions)."""
+        return self.size + sum(int(block.length(header) or 0) for block in self.blocks)
+
+    def positions(self, *names: str) -> tuple[int, ...]:
+        """The position p of each block `names` in a run of blocks that all have the size of the
+        first: block p starts at `size + p * that size` (a kernel's `block_start`)."""
+        known = [block.name for block in self.blocks]
+        found = []
+        for name in names:
+            if name not in known:
+                raise KeyError(f"no block {name!r}; the blocks are {', '.join(known)}")
+            p = known.index(name)
+            if any(block.size != self.blocks[0].size for block in self.blocks[: p + 1]):
+                raise ValueError(f"block {name!r} does not follow blocks of one size; its start is not size + p * size")
+            found.append(p)
+        return tuple(found)
+
     def pack(self, **values: Any) -> np.ndarray:
         """The vector of these values: a number for each header field, a 1-D sequence for each
-        block, of the size its rule gives. A missing, unknown or wrongly sized value is refused."""
-        expected = set(self.fields) | {block.name for block in self.blocks}
+        block, of the size its rule gives, and each dimension's size. A missing, unknown or
+        wrongly sized value is refused."""
+        expected = set(self.fields) | {block.name for block in self.blocks} | set(self.dimensions)
         missing, unknown = sorted(expected - set(values)), sorted(set(values) - expected)
         if missing or unknown:
             raise ConfigurationError(
                 f"layout values missing: {', '.join(missing) or 'none'}; unknown: {', '.join(unknown) or 'none'}"
             )
-        header: dict[str, float] = {}
+        header: dict[str, float] = {name: int(values[name]) for name in self.dimensions}
         for name in self.fields:
             value = values[name]
             if isinstance(value, bool) or not isinstance(value, Real | np.number):
@@ -120,20 +154,33 @@ class Layout:
         """The header fields of `vector` by name."""
         return {name: float(vector[i]) for i, name in enumerate(self.fields)}
 
-    def unpack(self, vector: np.ndarray) -> dict[str, Any]:
-        """Every field (a float) and block (a view of `vector`) by name."""
-        values: dict[str, Any] = self.header(vector)
+    def unpack(self, vector: np.ndarray, **dimensions: int) -> dict[str, Any]:
+        """Every field (a float) and block (a view of `vector`) by name; the layout's
+        `dimensions` given by keyword."""
+        missing = sorted(set(self.dimensions) - set(dimensions))
+        if missing:
+            raise KeyError(f"give the layout's dimensions {', '.join(missing)} to read it")
+        values: dict[str, Any] = {**dimensions, **self.header(vector)}
         at = self.size
         for block in self.blocks:
             length = block.length(values)
             stop = vector.size if length is None else at + length
             values[block.name] = vector[at:stop]
             at = stop
+        for name in dimensions:
+            del values[name]
         return values
 
-    def view(self, vector: np.ndarray, name: str) -> Any:
+    def view(self, vector: np.ndarray, name: str, **dimensions: int) -> Any:
         """The field (a float) or block (a view of `vector`) `name`."""
-        values = self.unpack(vector)
+        values = self.unpack(vector, **dimensions)
         if name not in values:
             raise KeyError(f"no field or block {name!r}; the layout has {', '.join(values)}")
         return values[name]
+
+
+@kernel
+def block_start(start, position, count):  # type: ignore[no-untyped-def]
+    """The offset of block number `position` in a run of blocks of `count` entries each from
+    offset `start` on (`Layout.positions`): its entry i is at `block_start(...) + i`."""
+    return start + position * count

@@ -48,18 +48,51 @@ import numpy as np
 from fotsm._validation import format_array, non_negative, positive, real_number
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
+from fotsm.kernels.layout import Block, Layout, block_start
 
 NOISE_NONE, NOISE_GAUSSIAN, NOISE_UNIFORM = 0, 1, 2
-#: The sensor's packed header: active, noise kind, delay, seed (two 32-bit halves), quantizing.
-S_ACTIVE, S_NOISE, S_DELAY, S_SEED_LOW, S_SEED_HIGH, S_QUANTIZE = range(6)
-SENSOR_HEADER = 6
-#: The actuator's packed header: active, computation delay, quantizing, rate limiting, saturating, lag.
-A_ACTIVE, A_DELAY, A_QUANTIZE, A_RATE, A_SATURATE, A_LAG = range(6)
-ACTUATOR_HEADER = 6
-#: Per input, the actuator's packed blocks: resolution, 1/resolution, R Ts, u_min, u_max, a (after the header).
-ACTUATOR_BLOCKS = 6
-#: Per input, the actuator's state: the held command, the last output before the lag, the lag.
-ACTUATOR_STATE_BLOCKS = 3
+#: The sensor's packed parameters: a header (active, noise kind, delay, the seed's two 32-bit
+#: halves, quantizing), then per state the noise level, the resolution and its reciprocal.
+SENSOR = Layout(
+    "active",
+    "noise",
+    "delay",
+    "seed_low",
+    "seed_high",
+    "quantize",
+    blocks=(Block("level", "states"), Block("resolution", "states"), Block("reciprocal", "states")),
+    dimensions=("states",),
+)
+S_ACTIVE, S_NOISE, S_DELAY, S_SEED_LOW, S_SEED_HIGH, S_QUANTIZE = SENSOR.offsets(*SENSOR.fields)
+SENSOR_BLOCKS = SENSOR.size
+S_LEVEL, S_RESOLUTION, S_RECIPROCAL = SENSOR.positions("level", "resolution", "reciprocal")
+#: The sensor's delay line: the slot the next measurement goes to, then d + 1 measurements.
+DELAY_LINE = Layout("slot", blocks=(Block("line"),))
+D_SLOT = DELAY_LINE.offset("slot")
+LINE_START = DELAY_LINE.size
+#: The actuator's packed parameters: a header (active, computation delay, quantizing, rate
+#: limiting, saturating, lag), then per input the resolution, its reciprocal, R Ts, u_min, u_max
+#: and the lag's pole a.
+ACTUATOR = Layout(
+    "active",
+    "delay",
+    "quantize",
+    "rate",
+    "saturate",
+    "lag",
+    blocks=tuple(Block(name, "inputs") for name in ("resolution", "reciprocal", "rate_step", "u_min", "u_max", "pole")),
+    dimensions=("inputs",),
+)
+A_ACTIVE, A_DELAY, A_QUANTIZE, A_RATE, A_SATURATE, A_LAG = ACTUATOR.offsets(*ACTUATOR.fields)
+ACTUATOR_BLOCKS = ACTUATOR.size
+A_RESOLUTION, A_RECIPROCAL, A_RATE_STEP, A_U_MIN, A_U_MAX, A_POLE = ACTUATOR.positions(
+    "resolution", "reciprocal", "rate_step", "u_min", "u_max", "pole"
+)
+#: The actuator's state, per input: the held command, the last output before the lag, the lag.
+ACTUATOR_STATE = Layout(
+    blocks=(Block("held", "inputs"), Block("output", "inputs"), Block("lag", "inputs")), dimensions=("inputs",)
+)
+AS_HELD, AS_OUTPUT, AS_LAG = ACTUATOR_STATE.positions("held", "output", "lag")
 MAX_SEED = 2**53
 MAX_DELAY = 10_000
 
@@ -149,19 +182,24 @@ class SensorModel:
         return self.noise_kind == NOISE_NONE and self.resolution is None and self.delay == 0
 
     def packed(self, n_states: int) -> np.ndarray:
-        """The kernel's parameters: the header, then per state the noise level, the resolution
-        and its reciprocal."""
+        """The kernel's parameters (`SENSOR`): the header, then per state the noise level, the
+        resolution and its reciprocal."""
         kind = self.noise_kind
         level = self.noise_std if kind == NOISE_GAUSSIAN else self.noise_half_width
-        header = np.zeros(SENSOR_HEADER)
-        header[S_ACTIVE] = 0.0 if self.ideal else 1.0
-        header[S_NOISE] = kind
-        header[S_DELAY] = self.delay
-        header[S_SEED_LOW], header[S_SEED_HIGH] = self.seed % 2**32, self.seed // 2**32
-        header[S_QUANTIZE] = 0.0 if self.resolution is None else 1.0
         name = "sensor.noise_std" if kind == NOISE_GAUSSIAN else "sensor.noise_half_width"
         resolution = _broadcast("sensor.resolution", self.resolution, n_states, "states")
-        return np.concatenate([header, _broadcast(name, level, n_states, "states"), resolution, _reciprocal(resolution)])
+        return SENSOR.pack(
+            active=0.0 if self.ideal else 1.0,
+            noise=kind,
+            delay=self.delay,
+            seed_low=self.seed % 2**32,
+            seed_high=self.seed // 2**32,
+            quantize=0.0 if self.resolution is None else 1.0,
+            level=_broadcast(name, level, n_states, "states"),
+            resolution=resolution,
+            reciprocal=_reciprocal(resolution),
+            states=n_states,
+        )
 
     def buffer_size(self, n_states: int) -> int:
         """The entries of the delay line: its write slot, then d + 1 measurements of n states."""
@@ -184,8 +222,14 @@ class SensorModel:
 
 
 def delay_line_size(delay: int, n_states: int) -> int:
-    """The entries of a delay line of `delay` samples: its write slot, then d + 1 measurements."""
-    return 1 + (delay + 1) * n_states if delay else 0
+    """The entries of a delay line of `delay` samples (`DELAY_LINE`): its write slot, then
+    d + 1 measurements; none without a delay."""
+    return LINE_START + (delay + 1) * n_states if delay else 0
+
+
+def actuator_state_size(n_inputs: int) -> int:
+    """The entries of the actuator's state (`ACTUATOR_STATE`) for `n_inputs` inputs."""
+    return ACTUATOR_STATE.length(inputs=n_inputs)
 
 
 def _reciprocal(values: np.ndarray) -> np.ndarray:
@@ -250,30 +294,26 @@ class ActuatorModel:
         return low, high
 
     def packed(self, n_inputs: int, Ts: float) -> np.ndarray:
-        """The kernel's parameters at sample period Ts: the header, then per input the
-        resolution, its reciprocal, R Ts, u_min, u_max and the lag's pole a."""
+        """The kernel's parameters at sample period Ts (`ACTUATOR`): the header, then per input
+        the resolution, its reciprocal, R Ts, u_min, u_max and the lag's pole a."""
         period = positive("Ts", Ts)
-        header = np.zeros(ACTUATOR_HEADER)
-        header[A_ACTIVE] = 0.0 if self.ideal else 1.0
-        header[A_DELAY] = float(bool(self.computation_delay))
-        header[A_QUANTIZE] = float(self.resolution is not None)
-        header[A_RATE] = float(self.rate_limit is not None)
-        header[A_SATURATE] = float(self.u_max is not None)
         tau = _broadcast("actuator.time_constant", self.time_constant, n_inputs, "inputs")
-        header[A_LAG] = float(bool(np.any(tau > 0)))
         low, high = self.limits(n_inputs)
-        pole = np.array([math.exp(-period / value) if value > 0 else 0.0 for value in tau])
         resolution = _broadcast("actuator.resolution", self.resolution, n_inputs, "inputs")
-        return np.concatenate(
-            [
-                header,
-                resolution,
-                _reciprocal(resolution),
-                period * _broadcast("actuator.rate_limit", self.rate_limit, n_inputs, "inputs"),
-                low,
-                high,
-                pole,
-            ]
+        return ACTUATOR.pack(
+            active=0.0 if self.ideal else 1.0,
+            delay=float(bool(self.computation_delay)),
+            quantize=float(self.resolution is not None),
+            rate=float(self.rate_limit is not None),
+            saturate=float(self.u_max is not None),
+            lag=float(bool(np.any(tau > 0))),
+            resolution=resolution,
+            reciprocal=_reciprocal(resolution),
+            rate_step=period * _broadcast("actuator.rate_limit", self.rate_limit, n_inputs, "inputs"),
+            u_min=low,
+            u_max=high,
+            pole=np.array([math.exp(-period / value) if value > 0 else 0.0 for value in tau]),
+            inputs=n_inputs,
         )
 
     def describe(self) -> str:
@@ -390,6 +430,7 @@ def add_noise(params, trajectory, k, y):  # type: ignore[no-untyped-def]
     per Philox block."""
     n = y.size
     gaussian = params[S_NOISE] == NOISE_GAUSSIAN
+    level = block_start(SENSOR_BLOCKS, S_LEVEL, n)
     for pair in range((n + 1) // 2):
         a, b = uniform_pair(params, trajectory, k, pair)
         if gaussian:
@@ -397,9 +438,9 @@ def add_noise(params, trajectory, k, y):  # type: ignore[no-untyped-def]
         else:
             first, second = 2.0 * a - 1.0, 2.0 * b - 1.0
         i = 2 * pair
-        y[i] += params[SENSOR_HEADER + i] * first
+        y[i] += params[level + i] * first
         if i + 1 < n:
-            y[i + 1] += params[SENSOR_HEADER + i + 1] * second
+            y[i + 1] += params[level + i + 1] * second
 
 
 @kernel
@@ -419,22 +460,31 @@ def measure(k, trajectory, x, params, buffer, y):  # type: ignore[no-untyped-def
     if params[S_NOISE] != NOISE_NONE:
         add_noise(params, trajectory, k, y)
     if params[S_QUANTIZE] != 0.0:
+        resolution, reciprocal = block_start(SENSOR_BLOCKS, S_RESOLUTION, n), block_start(SENSOR_BLOCKS, S_RECIPROCAL, n)
         for i in range(n):
-            if params[SENSOR_HEADER + n + i] > 0.0:
-                y[i] = quantize(y[i], params[SENSOR_HEADER + n + i], params[SENSOR_HEADER + 2 * n + i])
+            if params[resolution + i] > 0.0:
+                y[i] = quantize(y[i], params[resolution + i], params[reciprocal + i])
     d = int(params[S_DELAY])
     if d == 0:
         return True
-    slot = 0 if k == 0 else int(buffer[0])  # k mod (d + 1), kept in buffer[0]
+    slot = 0 if k == 0 else int(buffer[D_SLOT])  # k mod (d + 1)
+    written = block_start(LINE_START, slot, n)
     for i in range(n):
-        buffer[1 + slot * n + i] = y[i]
+        buffer[written + i] = y[i]
     slot = 0 if slot == d else slot + 1  # (k - d) mod (d + 1), and k + 1 mod (d + 1)
-    buffer[0] = slot
+    buffer[D_SLOT] = slot
     if k < d:
         return False
+    delivered = block_start(LINE_START, slot, n)
     for i in range(n):
-        y[i] = buffer[1 + slot * n + i]
+        y[i] = buffer[delivered + i]
     return True
+
+
+@kernel
+def actuator_entry(block, m, j):  # type: ignore[no-untyped-def]
+    """The offset of input j's entry of the actuator's per-input block at `block` (`ACTUATOR`)."""
+    return block_start(ACTUATOR_BLOCKS, block, m) + j
 
 
 @kernel
@@ -443,23 +493,23 @@ def actuate(command, params, state, v):  # type: ignore[no-untyped-def]
     (computation delay, DAC quantization, rate limit, saturation, lag; see the module).
     `state` holds per input the held command, the last output before the lag, and the lag."""
     m = command.size
-    base = ACTUATOR_HEADER
     for j in range(m):
         c = command[j]
+        held, output, lag = block_start(0, AS_HELD, m) + j, block_start(0, AS_OUTPUT, m) + j, block_start(0, AS_LAG, m) + j
         if params[A_DELAY] != 0.0:
-            c, state[j] = state[j], c
+            c, state[held] = state[held], c
         if params[A_QUANTIZE] != 0.0:
-            c = quantize(c, params[base + j], params[base + m + j])
+            c = quantize(c, params[actuator_entry(A_RESOLUTION, m, j)], params[actuator_entry(A_RECIPROCAL, m, j)])
         if params[A_RATE] != 0.0:
-            previous, step = state[m + j], params[base + 2 * m + j]
-            c = min(max(c, previous - step), previous + step)
+            step = params[actuator_entry(A_RATE_STEP, m, j)]
+            c = min(max(c, state[output] - step), state[output] + step)
         if params[A_SATURATE] != 0.0:
-            c = min(max(c, params[base + 3 * m + j]), params[base + 4 * m + j])
-        state[m + j] = c
+            c = min(max(c, params[actuator_entry(A_U_MIN, m, j)]), params[actuator_entry(A_U_MAX, m, j)])
+        state[output] = c
         if params[A_LAG] != 0.0:
-            a = params[base + 5 * m + j]
-            c = a * state[2 * m + j] + (1.0 - a) * c
-            state[2 * m + j] = c
+            a = params[actuator_entry(A_POLE, m, j)]
+            c = a * state[lag] + (1.0 - a) * c
+            state[lag] = c
         v[j] = c
 
 
@@ -495,7 +545,7 @@ class Actuator:
     def __init__(self, model: ActuatorModel, n_inputs: int, Ts: float) -> None:
         self.model = model
         self.params = model.packed(n_inputs, Ts)
-        self.state = np.zeros(ACTUATOR_STATE_BLOCKS * n_inputs)
+        self.state = np.zeros(actuator_state_size(n_inputs))
         self.v = np.zeros(n_inputs)
 
     def reset(self) -> None:
