@@ -39,12 +39,31 @@ def test_reproduce_one_case_writes_its_figures_report_and_json(tmp_path: Path) -
     assert record["claim_holds"] is True and record["t_conv_1e-3"] < 1.8
     assert {"t_conv_1e-2", "max_abs_u", "chattering", "claim"} <= set(record)
     assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "case1.json",
         "fig05_case1_states.png",
         "fig06_case1_control.png",
         "report.md",
     ]
+    assert json.loads((tmp_path / "case1.json").read_text()) == record
     report = (tmp_path / "report.md").read_text()
-    assert "Choices the paper leaves open" in report and "| 1 | model-based |" in report
+    assert "Choices the paper leaves open" in report and "| 1 | model-based |" in report and "earlier runs" not in report
+
+
+def test_reproduce_of_one_case_keeps_the_other_cases_of_an_earlier_run(tmp_path: Path) -> None:
+    """After a run of Cases 1 and 2, a run of Case 1 rewrites Case 1's files and rows and keeps
+    Case 2's figures, record and rows, and says so; a case at another Ts is shown with its own."""
+    first = fotsm("reproduce", "--case", "2", "--out", str(tmp_path))
+    assert first.returncode == 0, first.stderr
+    kept = {p.name: p.read_bytes() for p in tmp_path.iterdir() if "case2" in p.name}
+    assert sorted(kept) == ["case2.json", "fig07_case2_states.png", "fig08_case2_control.png"]
+    run = fotsm("reproduce", "--case", "1", "--Ts", "1e-3", "--out", str(tmp_path))
+    assert run.returncode == 0, run.stderr
+    assert {name: (tmp_path / name).read_bytes() for name in kept} == kept
+    assert f"report.md keeps Case 2 (case2.json) of an earlier run in {tmp_path}, untouched" in run.stderr
+    report = (tmp_path / "report.md").read_text()
+    assert "| 1 | model-based |" in report and "| 2 | model-free |" in report
+    assert "From this run: Case 1. From earlier runs, kept with their records (case2.json): Case 2." in report
+    assert "- sample period Ts: 0.0001 s (Case 2), 0.001 s (Case 1)" in report
 
 
 @pytest.mark.parametrize(
@@ -78,6 +97,8 @@ REQUIRED_ARGUMENTS: dict[str, tuple[str, ...]] = {
     "sweep": (str(EXAMPLES / "sweep_case2.toml"), "--workers", "0"),
     "tune": (str(EXAMPLES / "tune_case2.toml"), "--workers", "0"),
     "export-c": (str(EXAMPLES / "paper_case2.toml"),),
+    "export-fmu": (str(EXAMPLES / "paper_case2.toml"),),
+    "pil": (str(EXAMPLES / "paper_case2.toml"),),
 }
 
 
@@ -205,18 +226,22 @@ def test_a_reader_gone_before_the_first_byte_ends_the_command_quietly(arguments:
 def test_results_go_to_stdout_unwrapped_and_notes_to_stderr(tmp_path: Path) -> None:
     out = tmp_path / "a folder with a name long enough that a line naming it passes eighty columns"
     out.mkdir()
-    stale = out / "fig07_case2_states.png"
-    stale.write_bytes(b"from an earlier run of every case")
+    other = out / "fig07_case2_states.png"
+    other.write_bytes(b"a file this run did not write")
     run = fotsm("reproduce", "--case", "1", "--out", str(out))
     assert run.returncode == 0, run.stderr
     verdict = run.stdout.splitlines()
     assert len(verdict) == 1 and verdict[0].startswith("Case 1 (model-based): claim holds: ")
     assert f"figures and report: {out / 'report.md'}" in run.stderr.splitlines()
-    assert not stale.exists() and sorted(p.name for p in out.iterdir()) == [
+    assert other.read_bytes() == b"a file this run did not write"  # not deleted; not in the report (no record)
+    assert sorted(p.name for p in out.iterdir()) == [
+        "case1.json",
         "fig05_case1_states.png",
         "fig06_case1_control.png",
+        "fig07_case2_states.png",
         "report.md",
     ]
+    assert "Case 2" not in (out / "report.md").read_text()
 
 
 def test_an_inadmissible_alpha_is_one_warning_line(tmp_path: Path) -> None:
@@ -270,3 +295,38 @@ def test_an_error_exits_with_2_when_stderr_is_closed() -> None:
     process = subprocess.Popen([*FOTSM, "compare", "--case", "9"], stdout=subprocess.DEVNULL, stderr=write)
     os.close(write)
     assert process.wait(timeout=120) == 2
+
+
+def test_compiling_is_said_on_a_terminal_only(tmp_path: Path) -> None:
+    """A new plant compiles for seconds: on a terminal the command says so on stderr; a pipe
+    (scripts, logs, CI) keeps its exact lines."""
+    import pty
+    import uuid
+
+    def new_plant(name: str) -> Path:
+        coefficient = 1 + int(uuid.uuid4().hex[:6], 16) / 1e9  # a plant no cache holds
+        path = tmp_path / f"{name}.toml"
+        path.write_text(
+            f'[system]\norder = 2\nf = "{coefficient!r}*x2"\nb = 1\nx0 = [1.0, 0.0]\n'
+            '[controller]\nkind = "linear-smc"\npoles = [-3]\nK = 5\n[simulation]\nTs = 1e-3\nT = 0.5\n'
+        )
+        return path
+
+    piped = fotsm("run", str(new_plant("piped")), "--out", str(tmp_path / "piped"), "--trajectory", "none")
+    assert piped.returncode == 0 and "compiling ..." not in piped.stderr
+    leader, follower = pty.openpty()
+    with os.fdopen(leader, "rb", buffering=0) as terminal:
+        command = [*FOTSM, "run", str(new_plant("terminal")), "--out", str(tmp_path / "terminal"), "--trajectory", "none"]
+        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=follower, stdin=subprocess.DEVNULL)
+        os.close(follower)
+        seen = b""
+        while True:
+            try:
+                data = terminal.read(4096)
+            except OSError:  # the process has closed its end
+                break
+            if not data:
+                break
+            seen += data
+        assert process.wait(timeout=600) == 0
+    assert b"compiling ... (numba compiles a plant or controller on its first use" in seen

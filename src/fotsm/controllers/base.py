@@ -13,13 +13,15 @@ it (its model f and b, a reference), which its `prepare(t, x, params, z)` functi
 from __future__ import annotations
 
 import copy
+import math
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from fotsm._validation import format_array, positive, vector
+from fotsm._validation import float_array, format_array, positive, real_number, vector
 from fotsm.errors import (
     ConfigurationError,
     FotsmError,
@@ -35,7 +37,8 @@ class LawParts:
 
     `prepare` is None when the law reads the measured state as it is (z = x). `state_names`
     names the entries of the state (`state0`, `state1`, ... when not given), for
-    python-control systems and controller files.
+    python-control systems and controller files; `param_names` those of `params` (`param0`,
+    ... when not given: see `Layout.names`), for C export's tables of tunable gains.
     """
 
     law: Callable[..., int]
@@ -48,6 +51,7 @@ class LawParts:
     prepare_params: np.ndarray
     z_size: int
     state_names: tuple[str, ...] = ()
+    param_names: tuple[str, ...] = ()
 
 
 class Evaluation(NamedTuple):
@@ -107,6 +111,8 @@ class SampledController:
             raise ConfigurationError(
                 f"state_names must name the {parts.initial_state.size} state entries; got {len(parts.state_names)}"
             )
+        if parts.param_names and len(parts.param_names) != parts.params.size:
+            raise ConfigurationError(f"param_names must name the {parts.params.size} parameters; got {len(parts.param_names)}")
         self._config = dict(config)
         self._state = parts.initial_state.copy()
         self._work = np.zeros(parts.work_size)
@@ -147,13 +153,9 @@ class SampledController:
         (overwritten at the next call: copy it to keep it). Allocates nothing when x is a
         float64 array and the controller is compiled.
         """
-        measured = np.ascontiguousarray(x, dtype=np.float64)
-        if measured.shape != self._shape:
-            raise ConfigurationError(
-                f"x must have shape {self._shape} (the plant's {self.n_states} states); got shape {measured.shape}"
-            )
+        measured = float_array("x", x, self._shape, f"the plant's {self.n_states} measured states")
         parts = self._parts
-        time = float(t)
+        time = t if type(t) is float and math.isfinite(t) else real_number("t", t)
         if parts.prepare is None:
             z = measured
         else:
@@ -222,6 +224,19 @@ class SampledController:
                 f"allowed: {', '.join(sorted(self._config))}"
             )
         return type(self)(**{**self._config, **changes})
+
+    def with_law_params(self, params: Any) -> SampledController:
+        """A copy that runs the same law on other packed parameters (of the same size), in this
+        controller's state: for variants its design parameters do not express (C export's
+        `--frozen`: the weights' adaptation rate 0)."""
+        twin = copy.copy(self)
+        twin._parts = dataclasses.replace(self._parts, params=vector("params", params, self._parts.params.size).copy())
+        twin._state = self._state.copy()
+        twin._work = np.zeros_like(self._work)
+        twin._z = np.zeros_like(self._z)
+        twin._u = self._u.copy()
+        twin._log = self._log.copy()
+        return twin
 
     def with_sample_period(self, Ts: float) -> SampledController:
         """The same design at another sample period."""

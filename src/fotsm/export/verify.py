@@ -5,27 +5,37 @@
   measurements of a `simulate()` run and random excursions (with non-finite ones among them),
   and their u, status and s are compared sample by sample. In double precision each u should
   be bit-identical; a sample where s has another sign is counted apart (a flipped switching
-  sign is a fault to explain, never a tolerance).
+  sign is a fault to explain, never a tolerance). In single precision every sample is held
+  to the criterion of `fotsm.export.rounding`: the law in double on the C's own inputs, from
+  the C's state, within an allowance derived from float's rounding.
 - Closed loop: the C controller in the law slot of the engine's own loop
   (`fotsm.simulation.loop`, interpreted: the experiment's plant, sensor and actuator, the
-  same kernels); its band and convergence time against the engine's run.
+  same kernels); its band and convergence time against the engine's run. In double precision
+  its states must be the engine's to the last bit; in single precision (the C keeps a float
+  state, so its trajectory drifts, as a sliding mode's is not bit-stable) it must run to the
+  end.
+
+`Verification.failures` says, in words, what did not hold; a check of no sample at all is a
+failure too (it checked nothing).
 """
 
 from __future__ import annotations
 
 import math
 import tempfile
-from collections.abc import Iterator
-from dataclasses import dataclass
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from fotsm._io import finite_or_none
 from fotsm.controllers.base import LawParts, SampledController
 from fotsm.controllers.joint.tracking import TrackingController
 from fotsm.errors import FotsmError, SimulationError
-from fotsm.export.program import CFiles
+from fotsm.export.files import CFiles, frozen_twin
+from fotsm.export.rounding import RoundingAgreement, compare_rounded
 from fotsm.export.toolchains import build_shared
 from fotsm.kernels.status import Status
 from fotsm.metrics.convergence import convergence_time, residual_band
@@ -103,14 +113,29 @@ class Agreement:
     failed_samples: int
 
     @property
+    def checked(self) -> int:
+        """The samples both accepted, whose outputs were compared."""
+        return self.samples - self.failed_samples - self.status_mismatches
+
+    @property
     def identical(self) -> bool:
         """Every good sample bit-identical (u and state), every status the same."""
         return self.bit_identical == self.samples - self.failed_samples and self.status_mismatches == 0
 
+    @property
+    def passed(self) -> bool:
+        """Some sample checked, every good one within `RELATIVE_TOLERANCE` (bit-identical in
+        practice), no flipped sign of s, every status the same."""
+        return (
+            self.checked > 0 and self.status_mismatches == 0 and self.sign_flips == 0 and self.max_relative <= RELATIVE_TOLERANCE
+        )
+
     def as_dict(self) -> dict[str, Any]:
         return {
             "precision": self.precision,
+            "criterion": f"bit-identical (relative difference <= {RELATIVE_TOLERANCE:g}), no flipped sign of s",
             "samples": self.samples,
+            "checked": self.checked,
             "bit_identical": self.bit_identical,
             "max_relative_difference": self.max_relative,
             "sign_flips": self.sign_flips,
@@ -124,45 +149,83 @@ def python_status(error: FotsmError) -> int | None:
     return error.status if isinstance(error, SimulationError) else None
 
 
+@dataclass
+class Recording:
+    """What a controller answered at each sample of a run: the status (None where Python
+    raised an error of another kind than a law status), u, the state in `state_names` order and
+    the logged signals, as they stood after the sample (unchanged after a refused one)."""
+
+    status: list[int | None] = field(default_factory=list)
+    u: list[np.ndarray] = field(default_factory=list)
+    state: list[np.ndarray] = field(default_factory=list)
+    log: list[np.ndarray] = field(default_factory=list)
+
+    def add(self, status: int | None, u: np.ndarray, state: np.ndarray, log: np.ndarray) -> None:
+        """Append one sample's answer (copies of the arrays)."""
+        self.status.append(status)
+        self.u.append(np.array(u, dtype=np.float64))
+        self.state.append(np.array(state, dtype=np.float64))
+        self.log.append(np.array(log, dtype=np.float64))
+
+
+def record(c: CController, samples: Iterable[tuple[float, np.ndarray]]) -> Recording:
+    """The answers of the C controller `c` (or any object with its interface) to `samples`."""
+    recording = Recording()
+    for t, x in samples:
+        recording.add(c.step(t, x), c.u, c.flat_state(), c.log)
+    return recording
+
+
+def record_python(
+    controller: SampledController, samples: Iterable[tuple[float, np.ndarray]], state: np.ndarray | None = None
+) -> Recording:
+    """The answers of `step()` (by way of `evaluate`) to `samples`, from `state` (the
+    controller's own by default); a refused sample leaves u and the state as they were."""
+    state = controller.state if state is None else state.copy()
+    u, log = np.zeros(controller.n_inputs), np.full(len(controller.log_names), np.nan)
+    recording = Recording()
+    for t, x in samples:
+        try:
+            u, state, log = controller.evaluate(t, x, state)
+            status: int | None = Status.OK
+        except FotsmError as error:
+            status = python_status(error)
+        recording.add(status, u, state, log)
+    return recording
+
+
+def agreement(ours: Recording, reference: Recording, log_names: tuple[str, ...], precision: str) -> Agreement:
+    """Count, sample by sample, where `ours` has the status of `reference` and, on the good
+    samples, the bit-identical u and state; the largest relative difference of u and the
+    samples where a sliding variable (a log signal named s...) has another sign."""
+    identical = flips = mismatches = failed = 0
+    worst = 0.0
+    s_slots = [i for i, name in enumerate(log_names) if name.startswith("s")]
+    for k, theirs_status in enumerate(reference.status):
+        if theirs_status != Status.OK:
+            mismatches += ours.status[k] != theirs_status
+            failed += 1
+            continue
+        if ours.status[k] != Status.OK:
+            mismatches += 1
+            continue
+        mine, theirs = ours.u[k], reference.u[k]
+        if np.array_equal(mine, theirs) and np.array_equal(ours.state[k], reference.state[k]):
+            identical += 1
+        scale = np.maximum(np.abs(theirs), np.finfo(np.float64).tiny)
+        worst = max(worst, float(np.max(np.abs(mine - theirs) / scale)))
+        flips += int(np.any(np.sign(ours.log[k][s_slots]) != np.sign(reference.log[k][s_slots])))
+    return Agreement(precision, len(reference.status), identical, worst, flips, mismatches, failed)
+
+
 def compare(
-    controller: SampledController, c: CController, samples: Iterator[tuple[float, np.ndarray]], state: np.ndarray | None = None
+    controller: SampledController, c: CController, samples: Iterable[tuple[float, np.ndarray]], state: np.ndarray | None = None
 ) -> Agreement:
     """Feed both the same samples, from `state` (the controller's own by default); count
     the samples where u and the whole state are bit-identical."""
-    state = controller.state if state is None else state.copy()
-    total = identical = flips = mismatches = failed = 0
-    worst = 0.0
-    s_slots = [i for i, name in enumerate(controller.log_names) if name.startswith("s")]
-    for t, x in samples:
-        total += 1
-        status = c.step(t, x)
-        try:
-            sample = controller.evaluate(t, x, state)
-        except FotsmError as error:
-            mismatches += status != python_status(error)
-            failed += 1
-            continue
-        if status != Status.OK:
-            mismatches += 1
-            continue
-        state = sample.state
-        ours, theirs = c.u, sample.u
-        if np.array_equal(ours, theirs) and np.array_equal(c.flat_state(), state):
-            identical += 1
-        scale = np.maximum(np.abs(theirs), np.finfo(np.float64).tiny)
-        worst = max(worst, float(np.max(np.abs(ours - theirs) / scale)))
-        flips += int(np.any(np.sign(c.log[s_slots]) != np.sign(sample.log[s_slots])))
-    return Agreement(c.files.precision.name, total, identical, worst, flips, mismatches, failed)
-
-
-def frozen_twin(controller: SampledController) -> SampledController:
-    """The controller with weights that cannot move (gamma = `FROZEN_GAMMA`: a step of
-    Ts s phi / gamma is lost in the rounding of any weight that is not exactly 0), the Python
-    reference of code exported with frozen weights."""
-    return controller.replace(gamma=FROZEN_GAMMA)
-
-
-FROZEN_GAMMA = 1e300
+    fed = list(samples)
+    reference = record_python(controller, fed, state)
+    return agreement(record(c, fed), reference, controller.log_names, c.files.precision.name)
 
 
 def engine_run(experiment: Experiment) -> SimulationResult:
@@ -215,12 +278,13 @@ class LoopOutcome:
     stopped: int
 
     def as_dict(self) -> dict[str, Any]:
+        """Plain values; a t_conv that was not reached is null."""
         return {
-            "band": self.band,
-            "t_conv_1e-3": self.t_conv,
-            "engine_band": self.engine_band,
-            "engine_t_conv_1e-3": self.engine_t_conv,
-            "max_state_difference": self.max_state_difference,
+            "band": finite_or_none(self.band),
+            "t_conv_1e-3": finite_or_none(self.t_conv),
+            "engine_band": finite_or_none(self.engine_band),
+            "engine_t_conv_1e-3": finite_or_none(self.engine_t_conv),
+            "max_state_difference": finite_or_none(self.max_state_difference),
             "stopped_at_sample": self.stopped,
         }
 
@@ -256,17 +320,17 @@ def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
     stopped = k if status != Status.OK and k < reference.t.size - 1 else -1
     ours = prepared.result().truncated(min(k + 1, reference.t.size))
     difference = float(np.max(np.abs(ours.x - reference.x[: ours.t.size])))
-    controller = experiment.controller
-    if isinstance(controller, TrackingController):
-        ours, reference = angle_error_result(ours, controller.reference), angle_error_result(reference, controller.reference)
     return LoopOutcome(
-        residual_band(ours.t, ours.x),
-        convergence_time(ours.t, ours.x, 1e-3),
-        residual_band(reference.t, reference.x),
-        convergence_time(reference.t, reference.x, 1e-3),
-        difference,
-        stopped,
+        *loop_metrics(ours, experiment.controller), *loop_metrics(reference, experiment.controller), difference, stopped
     )
+
+
+def loop_metrics(result: SimulationResult, controller: object) -> tuple[float, float]:
+    """The band (max |x| over the last 20%) and t_conv at 1e-3 of a run, of the angle errors
+    q_i - q_d,i for a joint-space controller."""
+    if isinstance(controller, TrackingController):
+        result = angle_error_result(result, controller.reference)
+    return residual_band(result.t, result.x), convergence_time(result.t, result.x, 1e-3)
 
 
 @dataclass(frozen=True)
@@ -274,29 +338,66 @@ class Verification:
     """The SIL results of one export: open loop on a `simulate()` run's measurements (when
     there is an experiment) and on random excursions, and the closed loop."""
 
-    trajectory: Agreement | None
-    excursions: Agreement
+    trajectory: Agreement | RoundingAgreement | None
+    excursions: Agreement | RoundingAgreement
     loop: LoopOutcome | None
 
     @property
+    def precision(self) -> str:
+        """The arithmetic of the C checked: "double" or "single"."""
+        return self.excursions.precision
+
+    @property
+    def failures(self) -> list[str]:
+        """What did not hold, in words (nothing: the verification passed). Double precision:
+        every good sample bit-identical (within `RELATIVE_TOLERANCE`), no flipped sign of s,
+        every status the same, the closed loop the engine's run to the last bit. Single
+        precision: every sample within the rounding criterion (`fotsm.export.rounding`), every
+        status the same, the closed loop run to the end. A run of no sample checks nothing."""
+        found = []
+        for name, agreement in (("trajectory", self.trajectory), ("excursions", self.excursions)):
+            if agreement is not None:
+                found += [f"{name}: {text}" for text in agreement_failures(agreement)]
+        if self.loop is not None:
+            if self.loop.stopped >= 0:
+                found.append(f"closed loop: the C refused sample {self.loop.stopped}, where the engine's run went on")
+            elif self.precision == "double" and self.loop.max_state_difference != 0.0:
+                found.append(f"closed loop: the states left the engine's run, by up to {self.loop.max_state_difference:.3g}")
+        return found
+
+    @property
     def passed(self) -> bool:
-        """Double precision: every good sample bit-identical or within `RELATIVE_TOLERANCE`,
-        no flipped sign of s, every status the same. Single precision: the statuses agree and
-        the closed loop ran to the end."""
-        agreements = [a for a in (self.trajectory, self.excursions) if a is not None]
-        if any(a.status_mismatches for a in agreements):
-            return False
-        if agreements[0].precision == "double":
-            return all(a.max_relative <= RELATIVE_TOLERANCE and a.sign_flips == 0 for a in agreements)
-        return self.loop is None or self.loop.stopped < 0
+        """Whether every check held (`failures` is empty)."""
+        return not self.failures
 
     def as_dict(self) -> dict[str, Any]:
         return {
             "passed": self.passed,
+            "failures": self.failures,
             "trajectory": None if self.trajectory is None else self.trajectory.as_dict(),
             "excursions": self.excursions.as_dict(),
             "closed_loop": None if self.loop is None else self.loop.as_dict(),
         }
+
+
+def agreement_failures(agreement: Agreement | RoundingAgreement) -> list[str]:
+    """What an open-loop comparison did not meet, in words."""
+    if agreement.checked == 0:
+        return [f"checked nothing: of {agreement.samples} samples none was accepted by both C and Python"]
+    found = []
+    if agreement.status_mismatches:
+        found.append(f"{agreement.status_mismatches} samples with another status in C than in Python")
+    if isinstance(agreement, RoundingAgreement):
+        if agreement.beyond:
+            found.append(
+                f"{agreement.beyond} of {agreement.checked} samples beyond the rounding allowance; the worst, {agreement.worst}"
+            )
+        return found
+    if agreement.sign_flips:
+        found.append(f"{agreement.sign_flips} samples where s has another sign")
+    if agreement.max_relative > RELATIVE_TOLERANCE:
+        found.append(f"u apart by up to {agreement.max_relative:.3g} relative, above {RELATIVE_TOLERANCE:g}")
+    return found
 
 
 RELATIVE_TOLERANCE = 1e-12
@@ -307,14 +408,17 @@ def verify_export(
 ) -> Verification:
     """Compile `files` on the host and check them against `controller` (see the module doc);
     the experiment, when given, supplies the measurements and the closed loop."""
-    reference = frozen_twin(controller) if frozen and files.law.weights else controller
+    reference = frozen_twin(controller) if frozen else controller
     state = controller.state
-    trajectory = (
-        None if experiment is None else compare(reference, load_c_controller(files), trajectory_samples(experiment), state)
-    )
+
+    def checked(samples: Iterator[tuple[float, np.ndarray]]) -> Agreement | RoundingAgreement:
+        c = load_c_controller(files)
+        if files.precision.name == "single":
+            return compare_rounded(reference, c, samples)
+        return compare(reference, c, samples, state)
+
+    trajectory = None if experiment is None else checked(trajectory_samples(experiment))
     scale = 1.0 if experiment is None else max(1.0, float(np.max(np.abs(experiment.x0))))
-    excursions = compare(
-        reference, load_c_controller(files), random_excursions(controller.n_states, scale, Ts=controller.Ts), state
-    )
+    excursions = checked(random_excursions(controller.n_states, scale, Ts=controller.Ts))
     loop = None if experiment is None or frozen else closed_loop(experiment, load_c_controller(files))
     return Verification(trajectory, excursions, loop)

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import types
 
-from fotsm._validation import positive_int
+from fotsm._validation import format_array, matrix_rows, positive_int
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.flavour import fast_twin
 from fotsm.kernels.jit import compiled, interpreted
@@ -70,11 +70,26 @@ def batch_loop(plant, controller, models, clock, scratch, tallied):  # type: ign
     run_trajectories(plant, controller, models, clock, scratch, tally_sample, tally_metrics, tallied)
 
 
-def _rows(name: str, values: np.ndarray, width: int) -> np.ndarray:
-    matrix = np.ascontiguousarray(np.atleast_2d(np.asarray(values, dtype=np.float64)))
-    if matrix.shape[1] != width or matrix.shape[0] == 0:
-        raise ConfigurationError(f"{name} must have rows of {width} numbers; got shape {matrix.shape}")
+def _rows(name: str, values: np.ndarray, width: int, count: int | None = None) -> np.ndarray:
+    """`values` as the kernel's matrix of rows of `width`: one row for every trajectory, or
+    `count` rows, one per trajectory (the kernel reads row j, or the only row)."""
+    matrix = matrix_rows(name, values, width)
+    if count is not None and matrix.shape[0] not in (1, count):
+        raise ConfigurationError(
+            f"{name} must have one row, or one per row of x0s ({count}); got {matrix.shape[0]} rows"
+        )
     return matrix
+
+
+def trajectory_keys(trajectories: object, count: int) -> np.ndarray:
+    """The trajectories' noise keys: `count` integers in [0, 2**53) (the loop holds them as
+    floats, exactly), or an error naming `trajectories`."""
+    keys = np.asarray(trajectories)
+    if keys.shape != (count,) or keys.dtype.kind not in "iu" or (count and not (0 <= keys.min() and keys.max() < 2**53)):
+        raise ConfigurationError(
+            f"trajectories must be {count} integer indices in [0, 2**53), one per row of x0s; got {format_array(keys)}"
+        )
+    return keys.astype(np.float64)
 
 
 class BatchRun:
@@ -143,26 +158,27 @@ class BatchRun:
         trajectories' noise keys to 0, 1, 2, ..."""
         run, parts = self.run, self.prepared.parts
         starts = _rows("x0s", x0s, run.plant.n_states)
-        plant = _rows("plant_params", run.plant.params if plant_params is None else plant_params, run.plant.params.size)
-        law = _rows("law_params", parts.params if law_params is None else law_params, parts.params.size)
+        count = starts.shape[0]
+        plant = _rows("plant_params", run.plant.params if plant_params is None else plant_params, run.plant.params.size, count)
+        law = _rows("law_params", parts.params if law_params is None else law_params, parts.params.size, count)
         states = _rows(
-            "initial_states", parts.initial_state if initial_states is None else initial_states, parts.initial_state.size
+            "initial_states",
+            parts.initial_state if initial_states is None else initial_states,
+            parts.initial_state.size,
+            count,
         )
         prepared = _rows(
-            "prepare_params", parts.prepare_params if prepare_params is None else prepare_params, parts.prepare_params.size
+            "prepare_params",
+            parts.prepare_params if prepare_params is None else prepare_params,
+            parts.prepare_params.size,
+            count,
         )
         own_sensor, own_actuator = self.prepared.models[0][0], self.prepared.models[1][0]
-        sensor = _rows("sensor_params", own_sensor if sensor_params is None else sensor_params, own_sensor.size)
-        actuator = _rows("actuator_params", own_actuator if actuator_params is None else actuator_params, own_actuator.size)
-        keys = (
-            np.arange(starts.shape[0], dtype=np.int64)
-            if trajectories is None
-            else np.ascontiguousarray(trajectories, dtype=np.int64)
+        sensor = _rows("sensor_params", own_sensor if sensor_params is None else sensor_params, own_sensor.size, count)
+        actuator = _rows(
+            "actuator_params", own_actuator if actuator_params is None else actuator_params, own_actuator.size, count
         )
-        if keys.shape != (starts.shape[0],):
-            raise ConfigurationError(
-                f"trajectories must have one index per row of x0s ({starts.shape[0]}); got shape {keys.shape}"
-            )
+        keys = np.arange(count, dtype=np.float64) if trajectories is None else trajectory_keys(trajectories, count)
         longest = int(sensor[:, S_DELAY].max()) if np.any(sensor[:, S_ACTIVE]) else 0
         width = min(self.block, starts.shape[0])
         n = run.plant.n_states

@@ -21,6 +21,7 @@ from numba import types
 
 from fotsm._validation import format_array, one_of, positive, positive_int
 from fotsm.controllers.base import LawParts
+from fotsm.controllers.joint.tracking import tracking_reference
 from fotsm.errors import ConfigurationError, DivergenceError, FotsmError, NonFiniteError
 from fotsm.kernels.jit import I8, compiled, interpreted, is_compiled
 from fotsm.kernels.status import Status
@@ -54,7 +55,7 @@ def closed_loop(plant, controller, models, clock, scratch, stored):  # type: ign
     its last sample (the stop sample of a run that stopped)."""
     run_trajectories(plant, controller, models, clock, scratch, store_sample, store_stop, stored)
     stops = scratch[3][1]
-    return stops[0, 0], stops[0, 1]
+    return int(stops[0, 0]), int(stops[0, 1])
 
 
 class PreparedRun:
@@ -89,7 +90,7 @@ class PreparedRun:
         self.u_out, self.log_out = np.empty((n, m)), np.empty((n, n_logs + commands))
         self.scratch = Scratch(1, n_states, parts, run.sensor.buffer_size(n_states))
         self.plant = plant_group(plant.advance, None, plant.params, run.x0, self.bound)
-        self.keys = np.zeros(1, dtype=np.int64)
+        self.keys = np.zeros(1)
         self.models = models_group(run.sensor.packed(n_states), run.actuator.packed(m, run.Ts), self.keys)
         self.clock = clock_group(run.t0, run.Ts, run.substeps, n)
         self.outputs = (self.t_out, self.x_out, self.u_out, self.log_out)
@@ -129,6 +130,8 @@ class PreparedRun:
             engine="compiled" if self.compiled else "python",
             name=self.run.name,
             wall_time=wall_time,
+            reference=tracking_reference(self.run.controller),
+            input_limits=None if self.run.actuator.u_max is None else np.array(self.run.actuator.limits(plant.n_inputs)),
         )
 
 

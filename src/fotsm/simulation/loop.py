@@ -74,20 +74,19 @@ from fotsm.kernels.status import DIVERGED, NONFINITE_STATE, OK
 from fotsm.simulation.loop_models import A_ACTIVE, S_ACTIVE, actuate, actuator_state_size, measure
 from fotsm.systems.base import no_shared_advance
 
-#: The stop record of each row of a block (`Scratch`): its status and the sample it ended at.
+#: The stop record of each row of a block (`Scratch`): its status and the sample it ended at
+#: (integers held as floats, as every array of the loop is float64: generated C takes those).
 STOP_STATUS, STOP_SAMPLE = 0, 1
-INDICES = types.int64[::1]
-STOPS = types.int64[:, ::1]
 PLANT_TYPE = types.Tuple((MATRIX, MATRIX, F8, ADVANCE_TYPE, types.boolean, SHARED_ADVANCE_TYPE))
 CONTROLLER_TYPE = types.Tuple((types.boolean, PREPARE_TYPE, MATRIX, LAW_TYPE, MATRIX, MATRIX))
-MODELS_TYPE = types.Tuple((MATRIX, MATRIX, INDICES))
+MODELS_TYPE = types.Tuple((MATRIX, MATRIX, VECTOR))
 CLOCK_TYPE = types.Tuple((F8, F8, I8, I8))
 SCRATCH_TYPE = types.Tuple(
     (
         types.Tuple((MATRIX, MATRIX, MATRIX, VECTOR)),
         types.UniTuple(MATRIX, 5),
         types.UniTuple(MATRIX, 4),
-        types.Tuple((VECTOR, STOPS)),
+        types.Tuple((VECTOR, MATRIX)),
     )
 )
 #: One trajectory's controller and loop models at one sample, as `controller_side` takes them.
@@ -196,7 +195,7 @@ def start_block(first, rows, x0s, initial_states, scratch, n_samples):  # type: 
 def advance_block(t, rows, first, plant, clock, scratch):  # type: ignore[no-untyped-def]
     """Advance: every running row over [t, t + Ts] with its input held; by the plant's block
     integrator when it `shares` work between rows, else row by row."""
-    params, _, _, advance, shares, shared_advance = plant
+    params, advance, shares, shared_advance = plant[0], plant[3], plant[4], plant[5]
     Ts, substeps = clock[1], clock[2]
     x, inputs, stages, table = scratch[0]
     running = scratch[3][0]
@@ -255,7 +254,7 @@ def run_trajectories(plant, controller, models, clock, scratch, note, finish, ou
                 status, held = controller_side(
                     k,
                     t,
-                    keys[j],
+                    int(keys[j]),
                     x[r],
                     (
                         uses_prepare,
@@ -283,7 +282,7 @@ def run_trajectories(plant, controller, models, clock, scratch, note, finish, ou
             if check_block(rows, k + 1, bound, scratch) == 0:
                 break
         for r in range(rows):
-            finish(outputs, clock, r, first + r, stops[r, STOP_STATUS], stops[r, STOP_SAMPLE], x[r])
+            finish(outputs, clock, r, first + r, int(stops[r, STOP_STATUS]), int(stops[r, STOP_SAMPLE]), x[r])
 
 
 @compiled(I8(I8, F8, I8, VECTOR, CONTROLLER_ROW_TYPE, MODEL_ROW_TYPE, MODEL_ROW_TYPE))
@@ -320,7 +319,7 @@ def controller_group(
 def models_group(sensor_params: np.ndarray, actuator_params: np.ndarray, keys: np.ndarray) -> tuple[Any, ...]:
     """The loop models' group of these packed rows (`SensorModel.packed`, `ActuatorModel.packed`)
     and each trajectory's noise key."""
-    return (rows(sensor_params), rows(actuator_params), np.ascontiguousarray(keys, dtype=np.int64))
+    return (rows(sensor_params), rows(actuator_params), np.ascontiguousarray(keys, dtype=np.float64))
 
 
 def clock_group(t0: float, Ts: float, substeps: int, n_samples: int) -> tuple[float, float, int, int]:
@@ -342,7 +341,7 @@ class Scratch:
         self.z, self.u, self.log = np.zeros((width, parts.z_size)), np.zeros((width, m)), np.zeros((width, len(parts.log_names)))
         self.measured, self.line = np.zeros((width, n_states)), np.zeros((width, line_entries))
         self.applied, self.actuator_state = np.zeros((width, m)), np.zeros((width, actuator_state_size(m)))
-        self.running, self.stops = np.zeros(width), np.zeros((width, 2), dtype=np.int64)
+        self.running, self.stops = np.zeros(width), np.zeros((width, 2))
         self.group = (
             (self.x, self.inputs, self.stages, self.table),
             (self.law_state, self.work, self.z, self.u, self.log),

@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import format_array, non_negative, positive, real_number
+from fotsm._validation import float_array, format_array, non_negative, positive, positive_int, real_number
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout, block_start
@@ -518,9 +518,12 @@ class Sensor:
     engine's kernel on the next sample; `reset()` starts again at sample 0."""
 
     def __init__(self, model: SensorModel, n_states: int, trajectory: int = 0) -> None:
+        if not isinstance(model, SensorModel):
+            raise ConfigurationError(f"model must be a fotsm.SensorModel; got {model!r}")
+        n_states = positive_int("n_states", n_states)
         self.model = model
         self.params = model.packed(n_states)
-        self.trajectory = int(trajectory)
+        self.trajectory = positive_int("trajectory", trajectory, minimum=0)
         self.buffer = np.zeros(max(model.buffer_size(n_states), 1))
         self.y = np.zeros(n_states)
         self.k = 0
@@ -532,7 +535,7 @@ class Sensor:
     def measure(self, x: Any) -> np.ndarray | None:
         """The measurement the law reads at this sample (overwritten at the next call), or None
         while the delayed measurement has not arrived."""
-        state = np.ascontiguousarray(x, dtype=np.float64)
+        state = float_array("x", x, self.y.shape, "the measured states")
         ready = measure(self.k, self.trajectory, state, self.params, self.buffer, self.y)
         self.k += 1
         return self.y if ready else None
@@ -543,6 +546,9 @@ class Actuator:
     command u (the engine's kernel); `reset()` returns it to rest."""
 
     def __init__(self, model: ActuatorModel, n_inputs: int, Ts: float) -> None:
+        if not isinstance(model, ActuatorModel):
+            raise ConfigurationError(f"model must be a fotsm.ActuatorModel; got {model!r}")
+        n_inputs = positive_int("n_inputs", n_inputs)
         self.model = model
         self.params = model.packed(n_inputs, Ts)
         self.state = np.zeros(actuator_state_size(n_inputs))
@@ -555,6 +561,6 @@ class Actuator:
     def apply(self, u: Any) -> Any:
         """The input the plant receives for the command u: a float for one input, else the
         actuator's own array (overwritten at the next call)."""
-        command = np.atleast_1d(np.asarray(u, dtype=np.float64))
+        command = float_array("u", u, self.v.shape, "the commanded inputs")
         actuate(command, self.params, self.state, self.v)
         return float(self.v[0]) if self.v.size == 1 else self.v

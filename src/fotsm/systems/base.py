@@ -15,7 +15,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numba import njit
 
-from fotsm._validation import format_array, positive, positive_int, vector
+from fotsm._validation import float_array, format_array, positive, positive_int, real_number, vector
 from fotsm.errors import ConfigurationError, NonFiniteError
 from fotsm.kernels.jit import ADVANCE_SIGNATURE, JIT_OPTIONS, SHARED_ADVANCE_SIGNATURE, interpreted, is_compiled, try_compile
 from fotsm.kernels.rk4 import rk4_sample
@@ -163,6 +163,14 @@ class Plant:
         """The named entries of `params` (`NamedParameters`): none unless a subclass names them."""
         return {}
 
+    @property
+    def rhs_kernel(self) -> tuple[Callable[..., None], int]:
+        """(kernel, scratch size): the right-hand side for generated code (`fotsm.transpile`),
+        which allocates nothing: `rhs` itself (size 0), or for a plant whose rhs needs scratch
+        of its own, a kernel `(t, x, u, params, dx, scratch)` whose scratch of that size the
+        caller provides, computing the same bits as `rhs`."""
+        return self.rhs, 0
+
     def with_parameters(self, values: Mapping[str, float]) -> Any:
         """The plant with these named parameters (`NamedParameters`); a plant without names
         takes none."""
@@ -179,7 +187,7 @@ class Plant:
         state = vector("x", x, self.n_states)
         inputs = vector("u", np.atleast_1d(u), self.n_inputs)
         dx = np.empty(self.n_states)
-        self.rhs(float(t), state, inputs, self.params, dx)
+        self.rhs(real_number("t", t), state, inputs, self.params, dx)
         return dx
 
     def integrate(self, t: float, x: Any, u: Any, Ts: float, substeps: int = 1) -> np.ndarray:
@@ -187,14 +195,10 @@ class Plant:
 
         Returns a new array; x is not modified. Cheap enough for a Python loop (about 1 us).
         """
-        state = np.array(x, dtype=np.float64)
-        inputs = np.array(u, dtype=np.float64, ndmin=1)
-        if state.shape != (self.n_states,) or inputs.shape != (self.n_inputs,):
-            state, inputs = vector("x", x, self.n_states).copy(), vector("u", np.atleast_1d(u), self.n_inputs)
-        if not (Ts > 0 and substeps >= 1):
-            positive("Ts", Ts)
-            positive_int("substeps", substeps)
-        self.advance(float(t), state, inputs, self.params, float(Ts), int(substeps), self._stages)
+        state = float_array("x", x, (self.n_states,), "the plant's states").copy()
+        inputs = float_array("u", u, (self.n_inputs,), "the plant's inputs")
+        period, steps = positive("Ts", Ts), positive_int("substeps", substeps)
+        self.advance(real_number("t", t), state, inputs, self.params, period, steps, self._stages)
         if not math.isfinite(state.sum()):
             raise NonFiniteError(
                 f"the state became non-finite over [{t:g}, {t + Ts:g}] s from x = {format_array(x)}, u = {format_array(u)}",
