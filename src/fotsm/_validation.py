@@ -123,8 +123,7 @@ def signal_rows(name: str, values: object, n_samples: int | None = None) -> np.n
     array = _real_array(name, values, "an array (samples, or samples x signals)")
     if array.ndim not in (1, 2) or array.shape[0] == 0 or (array.ndim == 2 and array.shape[1] == 0):
         raise ConfigurationError(
-            f"{name} must have one row per sample, of one or more signals (shape (N,) or (N, n), N >= 1); "
-            f"got shape {array.shape}"
+            f"{name} must have one row per sample, of one or more signals (shape (N,) or (N, n), N >= 1); got shape {array.shape}"
         )
     if n_samples is not None and array.shape[0] != n_samples:
         raise ConfigurationError(f"{name} must have one row per sample time ({n_samples}); got {array.shape[0]} rows")

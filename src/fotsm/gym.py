@@ -41,15 +41,15 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from fotsm._validation import non_negative
+from fotsm._validation import float_array, non_negative
 from fotsm.controllers.joint.tracking import tracking_reference
 from fotsm.errors import ConfigurationError
 from fotsm.files.experiment_file import load_experiment
 from fotsm.files.overrides import as_overrides
 from fotsm.kernels.status import Status
 from fotsm.simulation.engine import DEFAULT_DIVERGENCE_BOUND
-from fotsm.simulation.loop import state_status
 from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.loop import state_status
 from fotsm.simulation.loop_models import Actuator, Sensor
 from fotsm.studies.sweep.sampling import SweptParameter, draw
 
@@ -154,8 +154,8 @@ class ExperimentEnv(gymnasium.Env):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply the command `action` over one sample period; the next observation, the
         reward, terminated (diverged or non-finite), truncated (the horizon reached), info."""
-        command = np.asarray(action, dtype=np.float64).reshape(-1)
-        if command.size != self.n_inputs or not np.all(np.isfinite(command)):
+        command = float_array("action", action, (self.n_inputs,), "the commanded inputs")
+        if not np.all(np.isfinite(command)):
             raise ConfigurationError(f"action must be {self.n_inputs} finite number(s); got {action!r}")
         run = self.experiment
         applied = np.array(self.actuator.apply(command), dtype=np.float64).reshape(self.n_inputs)

@@ -13,8 +13,8 @@ it (its model f and b, a reference), which its `prepare(t, x, params, z)` functi
 from __future__ import annotations
 
 import copy
-import math
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable

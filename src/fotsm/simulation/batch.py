@@ -75,9 +75,7 @@ def _rows(name: str, values: np.ndarray, width: int, count: int | None = None) -
     `count` rows, one per trajectory (the kernel reads row j, or the only row)."""
     matrix = matrix_rows(name, values, width)
     if count is not None and matrix.shape[0] not in (1, count):
-        raise ConfigurationError(
-            f"{name} must have one row, or one per row of x0s ({count}); got {matrix.shape[0]} rows"
-        )
+        raise ConfigurationError(f"{name} must have one row, or one per row of x0s ({count}); got {matrix.shape[0]} rows")
     return matrix
 
 

@@ -108,7 +108,7 @@ class PreparedRun:
     def execute(self, trajectory: int = 0) -> tuple[int, int]:
         """Run the loop from the experiment's initial state; (status, last sample index).
         `trajectory` keys the sensor's noise (trajectory j of a batch draws the same noise)."""
-        self.keys[0] = trajectory
+        self.keys[0] = positive_int("trajectory", trajectory, minimum=0)
         status, k = self.loop(self.plant, self.controller, self.models, self.clock, self.scratch.group, self.outputs)
         return int(status), int(k)
 
