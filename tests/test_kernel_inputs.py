@@ -133,7 +133,10 @@ def test_a_batch_refuses_rows_that_do_not_fit() -> None:
         ({"x0s": np.zeros((5, N + 1))}, "x0s must have rows of 2 numbers"),
         ({"x0s": np.zeros((0, N))}, "x0s must have rows of 2 numbers"),
         ({"x0s": [["a", "b"]]}, "x0s must be rows of 2 numbers of real numbers"),
-        ({"plant_params": np.zeros((3, batch.run.plant.params.size))}, r"plant_params must have one row, or one per row of x0s \(5\)"),
+        (
+            {"plant_params": np.zeros((3, batch.run.plant.params.size))},
+            r"plant_params must have one row, or one per row of x0s \(5\)",
+        ),
         ({"law_params": np.zeros((2, batch.prepared.parts.params.size))}, "law_params must have one row, or one per row"),
         ({"initial_states": np.zeros((1, batch.prepared.parts.initial_state.size + 1))}, "initial_states must have rows of"),
         ({"trajectories": np.arange(4)}, "trajectories must be 5 integer indices"),

@@ -289,11 +289,11 @@ class LoopOutcome:
         }
 
 
-def c_law_parts(controller: SampledController, c: CController) -> LawParts:
-    """The C controller in the law slot of the engine's loop: a law (`LAW_SIGNATURE`) that
-    calls `NAME_step` on the measurement and copies its u and logs; its state lives in the C
-    struct (`NAME_reset` starts it where the design starts)."""
-    log_size = len(controller.log_names)
+def c_law_parts(parts: LawParts, c: CController) -> LawParts:
+    """The C controller in the law slot of the engine's loop, for the controller of law parts
+    `parts`: a law (`LAW_SIGNATURE`) that calls `NAME_step` on the measurement and copies its u
+    and logs; its state lives in the C struct (`NAME_reset` starts it where the design starts)."""
+    log_size = len(parts.log_names)
 
     def c_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
         status = c.step(t, z)
@@ -303,7 +303,7 @@ def c_law_parts(controller: SampledController, c: CController) -> LawParts:
         return status
 
     empty = np.zeros(0)
-    return LawParts(c_law, empty, empty, 0, controller.log_names, controller.n_inputs, None, empty, 0)
+    return LawParts(c_law, empty, empty, 0, parts.log_names, parts.n_inputs, None, empty, 0)
 
 
 def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
@@ -315,7 +315,7 @@ def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
     state), -1 if it did not."""
     reference = engine_run(experiment)
     c.reset()
-    prepared = PreparedRun(experiment, engine="python", parts=c_law_parts(experiment.controller, c))
+    prepared = PreparedRun(experiment, engine="python", parts=c_law_parts(experiment.controller.law_parts(), c))
     status, k = prepared.execute()
     stopped = k if status != Status.OK and k < reference.t.size - 1 else -1
     ours = prepared.result().truncated(min(k + 1, reference.t.size))
