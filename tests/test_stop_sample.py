@@ -20,42 +20,8 @@ from fotsm.simulation.engine import PreparedRun
 #: A value no loop writes: its bit pattern in a result would be memory the loop left alone.
 SENTINEL = 1.2345678e300
 BOUND = 1e3
-MODEL_FREE = """
-[controller]
-kind = "model-free"
-alpha = "9/16"
-beta = [10, 7]
-k_eta = 40
-gamma = 50
-chi = 5
-"""
-#: (stop reason, experiment file): a plant the law cannot hold (it leaves the bound), a plant
-#: whose f is not defined beyond x1 < 0 (log: the state becomes NaN), and a model-based law
-#: whose plant's b becomes 0 at t = 0.1 s (the law refuses the sample).
-STOPS = {
-    Status.DIVERGED: f"""
-[system]
-order = 2
-f = "100*x2"
-b = 1
-x0 = [1.0, 1.0]
-{MODEL_FREE}
-[simulation]
-Ts = 1e-3
-T = 2.0
-""",
-    Status.NONFINITE_STATE: f"""
-[system]
-order = 2
-f = "log(x1)"
-b = 1
-x0 = [1.0, -3.0]
-{MODEL_FREE}
-[simulation]
-Ts = 1e-3
-T = 2.0
-""",
-    Status.SINGULAR_INPUT_GAIN: """
+#: A model-based law whose plant's b becomes 0 at t = 0.1 s: the law refuses the sample.
+SINGULAR = """
 [system]
 order = 2
 f = "x2**3"
@@ -72,15 +38,24 @@ gamma = 50
 [simulation]
 Ts = 1e-3
 T = 2.0
-""",
-}
+"""
 
 
 def experiment(status: Status) -> fotsm.Experiment:
-    return build_experiment(parse_config(STOPS[status]))
+    """A run that stops with `status`: the paper's model-free law on a plant it cannot hold
+    (it leaves the bound), on a plant whose f is not defined for x1 < 0 (log: the state becomes
+    NaN), or the model-based law of `SINGULAR`."""
+    if status == Status.SINGULAR_INPUT_GAIN:
+        return build_experiment(parse_config(SINGULAR))
+    f, x0 = ("100*x2", [1.0, 1.0]) if status == Status.DIVERGED else ("log(x1)", [1.0, -3.0])
+    case2 = fotsm.paper_case(2, Ts=1e-3)
+    return case2.replace(plant=fotsm.ExpressionSystem(2, f=f, b=1.0), x0=np.array(x0), T=2.0)
 
 
-@pytest.mark.parametrize("status", list(STOPS), ids=[status.outcome for status in STOPS])
+STOPS = (Status.DIVERGED, Status.NONFINITE_STATE, Status.SINGULAR_INPUT_GAIN)
+
+
+@pytest.mark.parametrize("status", STOPS, ids=[status.outcome for status in STOPS])
 def test_the_stop_sample_is_filled_and_nothing_else_is_left_uninitialised(status: Status) -> None:
     prepared = PreparedRun(experiment(status), divergence_bound=BOUND)
     for table in prepared.outputs:
@@ -97,7 +72,7 @@ def test_the_stop_sample_is_filled_and_nothing_else_is_left_uninitialised(status
         assert np.max(np.abs(result.x[k])) > BOUND
 
 
-@pytest.mark.parametrize("status", list(STOPS), ids=[status.outcome for status in STOPS])
+@pytest.mark.parametrize("status", STOPS, ids=[status.outcome for status in STOPS])
 def test_the_stopped_runs_metrics_equal_the_batch_rows(status: Status) -> None:
     run = experiment(status)
     with pytest.raises(FotsmError) as stopped:

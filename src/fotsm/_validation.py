@@ -133,10 +133,10 @@ def signal_rows(name: str, values: object, n_samples: int | None = None) -> np.n
 def matrix_rows(name: str, values: object, width: int) -> np.ndarray:
     """A vector of `width` numbers or a matrix of such rows (at least one), as a C-contiguous
     float64 matrix of rows (a kernel reads row j of it, or its only row, for trajectory j)."""
-    array = _real_array(name, values, f"rows of {width} numbers")
-    if array.ndim not in (1, 2) or array.shape[-1] != width or (array.ndim == 2 and array.shape[0] == 0):
+    array = np.atleast_2d(_real_array(name, values, f"rows of {width} numbers"))
+    if array.ndim != 2 or array.shape[1] != width or array.shape[0] == 0:
         raise ConfigurationError(f"{name} must have rows of {width} numbers; got shape {array.shape}")
-    return np.ascontiguousarray(np.atleast_2d(array))
+    return np.ascontiguousarray(array)
 
 
 def vector(name: str, value: object, size: int | None = None) -> np.ndarray:

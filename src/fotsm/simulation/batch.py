@@ -31,21 +31,10 @@ from fotsm.kernels.rk4 import stage_table_size
 from fotsm.metrics.online import tail_start
 from fotsm.metrics.tracking import NO_REFERENCE
 from fotsm.signals import SignalVector
+from fotsm.simulation import loop
 from fotsm.simulation.engine import DEFAULT_DIVERGENCE_BOUND, PreparedRun
 from fotsm.simulation.experiment import Experiment
-from fotsm.simulation.loop import (
-    CLOCK_TYPE,
-    CONTROLLER_TYPE,
-    MODELS_TYPE,
-    PLANT_TYPE,
-    SCRATCH_TYPE,
-    Scratch,
-    clock_group,
-    controller_group,
-    models_group,
-    plant_group,
-    run_trajectories,
-)
+from fotsm.simulation.loop import run_trajectories
 from fotsm.simulation.loop_models import S_ACTIVE, S_DELAY, delay_line_size
 from fotsm.simulation.records import BAND as BAND
 from fotsm.simulation.records import CHATTERING as CHATTERING
@@ -62,7 +51,7 @@ from fotsm.simulation.records import T_END as T_END
 DEFAULT_BLOCK = 32
 
 
-@compiled(types.void(PLANT_TYPE, CONTROLLER_TYPE, MODELS_TYPE, CLOCK_TYPE, SCRATCH_TYPE, TALLIED_TYPE))
+@compiled(types.void(loop.PLANT_TYPE, loop.CONTROLLER_TYPE, loop.MODELS_TYPE, loop.CLOCK_TYPE, loop.SCRATCH_TYPE, TALLIED_TYPE))
 def batch_loop(plant, controller, models, clock, scratch, tallied):  # type: ignore[no-untyped-def]
     """Every trajectory j of the plant's x0s by the loop (`fotsm.simulation.loop`, the groups
     of its docstring), in blocks of the scratch's rows, its log tallying the metrics into
@@ -183,13 +172,13 @@ class BatchRun:
         out = np.empty((starts.shape[0], len(METRICS)))
         tally = np.zeros((starts.shape[0], len(TALLY)))
         tally[:, LAST_OUTSIDE] = -1.0
-        scratch = Scratch(width, n, parts, delay_line_size(longest, n), stage_table_size(plant.shape[1], run.substeps))
+        scratch = loop.Scratch(width, n, parts, delay_line_size(longest, n), stage_table_size(plant.shape[1], run.substeps))
         u_previous = np.zeros((width, parts.n_inputs))
         self.loop(
-            plant_group(run.plant.advance, self.shared_advance, plant, starts, self.prepared.bound),
-            controller_group(parts, self.law, law, states, prepared),
-            models_group(sensor, actuator, keys),
-            clock_group(run.t0, run.Ts, run.substeps, self.n_samples),
+            loop.plant_group(run.plant.advance, self.shared_advance, plant, starts, self.prepared.bound),
+            loop.controller_group(parts, self.law, law, states, prepared),
+            loop.models_group(sensor, actuator, keys),
+            loop.clock_group(run.t0, run.Ts, run.substeps, self.n_samples),
             scratch.group,
             (tally, u_previous, self.reference, self.tolerance, self.tail_start, out),
         )
