@@ -103,16 +103,15 @@ def float_array(name: str, value: object, shape: tuple[int, ...], what: str = ""
     says what its entries are) and the one given otherwise (a number stands for a vector of
     one). Non-finite entries are allowed:
     the kernels report them. A float64 array already so is returned as it is (no copy)."""
-    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape == shape and value.flags.c_contiguous:
-        return value
-    expected = f"{shape[0]} numbers" if len(shape) == 1 else f"an array of shape {shape}"
-    expected += f" ({what})" if what else ""
-    array = _real_array(name, value, expected)
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape == shape:
+        return np.ascontiguousarray(value)  # itself when contiguous: nothing allocated
+    explained = f" ({what})" if what else ""
+    array = _real_array(name, value, f"an array of shape {shape}{explained}")
     if array.ndim == 0 and shape == (1,):  # one number for a vector of one
         array = array.reshape(shape)
     if array.shape != shape:
         got = "a scalar" if array.ndim == 0 else f"shape {array.shape}"
-        raise ConfigurationError(f"{name} must be {expected}; got {got}: {_describe(value)}")
+        raise ConfigurationError(f"{name} must have shape {shape}{explained}; got {got}: {_describe(value)}")
     return np.ascontiguousarray(array)
 
 

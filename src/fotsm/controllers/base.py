@@ -153,7 +153,7 @@ class SampledController:
         (overwritten at the next call: copy it to keep it). Allocates nothing when x is a
         float64 array and the controller is compiled.
         """
-        measured = float_array("x", x, self._shape, f"the plant's {self.n_states} measured states")
+        measured = float_array("x", x, self._shape, "the plant's measured states")
         parts = self._parts
         time = t if type(t) is float and math.isfinite(t) else real_number("t", t)
         if parts.prepare is None:

@@ -289,13 +289,17 @@ class LoopOutcome:
         }
 
 
-def c_law_parts(parts: LawParts, c: CController) -> LawParts:
+def c_law_parts(parts: LawParts, c: CController, last: float) -> LawParts:
     """The C controller in the law slot of the engine's loop, for the controller of law parts
     `parts`: a law (`LAW_SIGNATURE`) that calls `NAME_step` on the measurement and copies its u
-    and logs; its state lives in the C struct (`NAME_reset` starts it where the design starts)."""
+    and logs; its state lives in the C struct (`NAME_reset` starts it where the design starts).
+    At the `last` sample time, whose control no step of the plant uses (the engine computes it
+    for its logs), the C is not stepped: it runs once per step of the plant."""
     log_size = len(parts.log_names)
 
     def c_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+        if t == last:
+            return Status.OK
         status = c.step(t, z)
         if status == Status.OK:
             u[:] = c.u
@@ -315,7 +319,8 @@ def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
     state), -1 if it did not."""
     reference = engine_run(experiment)
     c.reset()
-    prepared = PreparedRun(experiment, engine="python", parts=c_law_parts(experiment.controller.law_parts(), c))
+    last = experiment.t0 + (experiment.n_samples() - 1) * experiment.Ts  # the loop's time of its last sample
+    prepared = PreparedRun(experiment, engine="python", parts=c_law_parts(experiment.controller.law_parts(), c, last))
     status, k = prepared.execute()
     stopped = k if status != Status.OK and k < reference.t.size - 1 else -1
     ours = prepared.result().truncated(min(k + 1, reference.t.size))
