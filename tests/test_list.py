@@ -16,11 +16,35 @@ def test_every_kind_plant_and_reference_is_listed_as_the_catalog_has_it(capsys, 
     code, out, _ = fotsm_cli(capsys, monkeypatch, "list", "kinds", "--json")
     kinds = json.loads(out)
     assert code == 0 and [k["name"] for k in kinds] == [k.name for k in KINDS]
-    assert kinds[0] == {
+    assert {key: kinds[0][key] for key in ("name", "description", "needs")} == {
         "name": "model-based",
         "description": "the paper's Eqs. (6)-(9)",
         "needs": ["model f, b"],
-        "parameters": None,
+    }
+    parameters = {p["name"]: p for p in kinds[0]["parameters"]}
+    assert [p.name for p in KINDS[0].parameters] == list(parameters)  # as the declaration has them, in order
+    assert parameters["k_eta"]["default"] == "required" and parameters["k_eta"]["runtime"]
+    assert parameters["n_nodes"] == {
+        "name": "n_nodes",
+        "type": "int",
+        "default": 5,
+        "bounds": None,
+        "unit": None,
+        "description": "the number l of Gaussian nodes of Eq. (5), at most 10000",
+        "runtime": False,
+    }
+    assert parameters["derivative_time_constant"]["unit"] == "s" and parameters["initial_u2"]["default"] == 0.0
+    twisting = {p["name"]: p for p in kinds[-1]["parameters"]}
+    assert kinds[-1]["name"] == "continuous-twisting" and set(twisting) == {
+        "c",
+        "poles",
+        "k1",
+        "k2",
+        "k3",
+        "k4",
+        "f",
+        "b",
+        "initial_eta",
     }
     plants = {p["name"]: p for p in listing("plants")}
     arm = builtin_plant("manipulator-2link")
@@ -46,7 +70,10 @@ def test_the_fields_are_the_schemas(capsys, monkeypatch) -> None:
     }
     assert fields["sensor.noise_std"]["type"] == "float | list[float]" and fields["simulation.substeps"]["default"] == 1
     assert fields["tune.constraints.success_rate"]["bounds"] == "> 0, <= 1" and "tune.free.NAME.scale" in fields
-    assert {"sweep.system.x0", "sweep.controller.NAME", "sweep.actuator.NAME"} <= set(fields)
+    assert {"sweep.system.x0", "sweep.controller.NAME", "sweep.actuator.NAME", "controller.kind", "controller.NAME"} <= set(
+        fields
+    )
+    assert "'continuous-twisting'" in fields["controller.kind"]["type"] and "controller.k_eta" not in fields
     tables = {name.split(".")[0] for name in fields}
     assert tables <= set(ExperimentConfig.model_fields) and tables >= {
         "system",

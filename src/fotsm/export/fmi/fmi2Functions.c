@@ -1,37 +1,20 @@
-/* FMI 2.0 co-simulation interface of ${p}, written by fotsm (fotsm export-fmu).
- *
- * The controller samples at Ts = $Ts s from the experiment's start time: doStep(t, h) runs
- * NAME_step at every sample time t_k = t_start + k Ts in [t, t + h) with the inputs (the measured
- * state) as set (sample times before t that no doStep covered are skipped), and the outputs (u, the logged signals and the step's status) hold the last
- * sample's values. A refused sample (a non-finite measurement, b = 0, a non-finite control)
- * holds u, sets the status output and makes doStep return fmi2Warning.
+/* FMI 2.0 co-simulation interface of ${p}, written by fotsm (fotsm export-fmu): the FMI 2.0
+ * functions over the FMU's state and sampling (${p}_fmu_instance.h, which says how it samples).
+ * A refused sample makes doStep return fmi2Warning.
  *
  * Memory: the instance and the FMU states are allocated through the callbacks given to
  * fmi2Instantiate, and nothing else is: the controller's state lives in the instance. */
-#include <math.h>
 #include <stddef.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
-#include "${p}.h"
+#include "${p}_fmu_instance.h"
 
 #define GUID "$guid"
-#define SAMPLE_PERIOD $Ts_literal
-/* Value references of the Real variables: the inputs, then u, then the logged signals. */
-enum { VR_X = 0, VR_U = ${P}_N_STATES, VR_LOG = ${P}_N_STATES + ${P}_N_INPUTS, N_REALS = VR_LOG + ${P}_N_LOGS };
 /* The Integer variable: the status of the last sample. */
 enum { VR_STATUS = 0 };
 
-/* What an FMU state saves: everything that changes while the FMU runs. */
-typedef struct {
-    ${p}_state state;
-    fmi2Real inputs[${P}_N_STATES > 0 ? ${P}_N_STATES : 1];
-    fmi2Real outputs[${P}_N_INPUTS + ${P}_N_LOGS];
-    fmi2Integer status;
-    fmi2Real start_time;
-    fmi2Real time;
-    unsigned long next_sample;
-} Snapshot;
+typedef ${p}_fmu Snapshot;
 
 typedef struct {
     fmi2CallbackFunctions callbacks;
@@ -45,12 +28,6 @@ static void say(const Instance *instance, fmi2Status status, const char *categor
     if (instance->logging && instance->callbacks.logger != NULL) {
         instance->callbacks.logger(instance->callbacks.componentEnvironment, instance->name, status, category, "%s", message);
     }
-}
-
-static void start(Instance *instance)
-{
-    memset(&instance->now, 0, sizeof instance->now);
-    ${p}_init(&instance->now.state);
 }
 
 static fmi2Status unsupported(fmi2Component c, const char *what)
@@ -111,7 +88,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     memcpy(instance->name, instanceName, length);
     instance->callbacks = *functions;
     instance->logging = loggingOn;
-    start(instance);
+    ${p}_fmu_start(&instance->now);
     return instance;
 }
 
@@ -133,9 +110,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     (void)tolerance;
     (void)stopTimeDefined;
     (void)stopTime;
-    instance->now.start_time = startTime;
-    instance->now.time = startTime;
-    instance->now.next_sample = 0;
+    ${p}_fmu_begin(&instance->now, startTime);
     return fmi2OK;
 }
 
@@ -159,20 +134,15 @@ fmi2Status fmi2Terminate(fmi2Component c)
 
 fmi2Status fmi2Reset(fmi2Component c)
 {
-    start((Instance *)c);
+    ${p}_fmu_start(&((Instance *)c)->now);
     return fmi2OK;
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
-    const Instance *instance = (const Instance *)c;
     size_t i;
     for (i = 0; i < nvr; ++i) {
-        if (vr[i] < VR_U) {
-            value[i] = instance->now.inputs[vr[i]];
-        } else if (vr[i] < N_REALS) {
-            value[i] = instance->now.outputs[vr[i] - VR_U];
-        } else {
+        if (${p}_fmu_get_real(&((const Instance *)c)->now, vr[i], &value[i]) != ${P}_FMU_OK) {
             return unsupported(c, "fmi2GetReal: no Real variable has this value reference");
         }
     }
@@ -207,13 +177,15 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
-    Instance *instance = (Instance *)c;
     size_t i;
     for (i = 0; i < nvr; ++i) {
-        if (vr[i] >= VR_U) {
-            return unsupported(c, "fmi2SetReal: only the inputs x (value references 0 to N_STATES - 1) can be set");
+        int result = ${p}_fmu_set_real(&((Instance *)c)->now, vr[i], value[i]);
+        if (result == ${P}_FMU_NAN) {
+            return unsupported(c, "fmi2SetReal: a parameter must not be NaN");
         }
-        instance->now.inputs[vr[i]] = value[i];
+        if (result != ${P}_FMU_OK) {
+            return unsupported(c, "fmi2SetReal: only the inputs x and the tunable parameters can be set");
+        }
     }
     return fmi2OK;
 }
@@ -242,15 +214,9 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     Instance *instance = (Instance *)c;
-    Snapshot *saved = (Snapshot *)*FMUstate;
-    if (saved == NULL) {
-        saved = (Snapshot *)instance->callbacks.allocateMemory(1, sizeof(Snapshot));
-        if (saved == NULL) {
-            return unsupported(c, "fmi2GetFMUstate: out of memory");
-        }
+    if (${p}_fmu_save(&instance->now, sizeof instance->now, FMUstate, instance->callbacks.allocateMemory) != ${P}_FMU_OK) {
+        return unsupported(c, "fmi2GetFMUstate: out of memory");
     }
-    *saved = instance->now;
-    *FMUstate = saved;
     return fmi2OK;
 }
 
@@ -282,28 +248,19 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
 {
-    if (FMUstate == NULL || size < sizeof(Snapshot)) {
+    if (${p}_fmu_serialize(FMUstate, (unsigned char *)serializedState, size) != ${P}_FMU_OK) {
         return unsupported(c, "fmi2SerializeFMUstate: no state, or the buffer is smaller than fmi2SerializedFMUstateSize");
     }
-    memcpy(serializedState, FMUstate, sizeof(Snapshot));
     return fmi2OK;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size, fmi2FMUstate *FMUstate)
 {
-    fmi2FMUstate target = *FMUstate;
-    if (size != sizeof(Snapshot)) {
+    int result = ${p}_fmu_save(serializedState, size, FMUstate, ((Instance *)c)->callbacks.allocateMemory);
+    if (result == ${P}_FMU_NOT_A_STATE) {
         return unsupported(c, "fmi2DeSerializeFMUstate: the serialized state is not of this FMU");
     }
-    if (target == NULL) {
-        target = ((Instance *)c)->callbacks.allocateMemory(1, sizeof(Snapshot));
-        if (target == NULL) {
-            return unsupported(c, "fmi2DeSerializeFMUstate: out of memory");
-        }
-    }
-    memcpy(target, serializedState, sizeof(Snapshot));
-    *FMUstate = target;
-    return fmi2OK;
+    return result == ${P}_FMU_OK ? fmi2OK : unsupported(c, "fmi2DeSerializeFMUstate: out of memory");
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
@@ -409,62 +366,20 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     return unsupported(c, "fmi2GetRealOutputDerivatives: the outputs are held between samples");
 }
 
-/* One sample at time t from the inputs: u and the log on a good sample, the status always. */
-static fmi2Status sample(Instance *instance, fmi2Real t)
-{
-    ${p}_real x[${P}_N_STATES > 0 ? ${P}_N_STATES : 1];
-    ${p}_real u[${P}_N_INPUTS];
-    size_t i;
-    int status;
-    for (i = 0; i < ${P}_N_STATES; ++i) {
-        x[i] = (${p}_real)instance->now.inputs[i];
-    }
-    for (i = 0; i < ${P}_N_INPUTS; ++i) {
-        u[i] = (${p}_real)instance->now.outputs[i];
-    }
-    status = ${p}_step(&instance->now.state, (${p}_real)t, x, u);
-    instance->now.status = status;
-    if (status != ${P}_OK) {
-        say(instance, fmi2Warning, "logStatusWarning", "a sample was refused (see the status output): u is held");
-        return fmi2Warning;
-    }
-    for (i = 0; i < ${P}_N_INPUTS; ++i) {
-        instance->now.outputs[i] = (fmi2Real)u[i];
-    }
-    for (i = 0; i < ${P}_N_LOGS; ++i) {
-        instance->now.outputs[${P}_N_INPUTS + i] = (fmi2Real)instance->now.state.log[i];
-    }
-    return fmi2OK;
-}
-
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentCommunicationPoint)
 {
     Instance *instance = (Instance *)c;
-    fmi2Real end = currentCommunicationPoint + communicationStepSize;
-    fmi2Status result = fmi2OK;
-    fmi2Real first = ceil((currentCommunicationPoint - instance->now.start_time) / SAMPLE_PERIOD - 1e-6);
+    int result = ${p}_fmu_do_step(&instance->now, currentCommunicationPoint, communicationStepSize);
     (void)noSetFMUStatePriorToCurrentCommunicationPoint;
-    if (!(communicationStepSize >= 0.0)) {
+    if (result == ${P}_FMU_NEGATIVE_STEP) {
         return unsupported(c, "fmi2DoStep: the communication step size must not be negative");
     }
-    if (first > (fmi2Real)instance->now.next_sample) {
-        instance->now.next_sample = (unsigned long)first;
+    if (result == ${P}_FMU_REFUSED) {
+        say(instance, fmi2Warning, "logStatusWarning", "a sample was refused (see the status output): u is held");
+        return fmi2Warning;
     }
-    /* The samples at t_k < end, less a millionth of a period against the rounding of the
-     * master's time. */
-    for (;;) {
-        fmi2Real t = instance->now.start_time + (fmi2Real)instance->now.next_sample * SAMPLE_PERIOD;
-        if (!(t < end - 1e-6 * SAMPLE_PERIOD)) {
-            break;
-        }
-        if (sample(instance, t) != fmi2OK) {
-            result = fmi2Warning;
-        }
-        instance->now.next_sample += 1;
-    }
-    instance->now.time = end;
-    return result;
+    return fmi2OK;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c)
