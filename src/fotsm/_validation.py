@@ -104,12 +104,70 @@ def name_mapping(name: str, value: object) -> dict[str, Any]:
     return dict(value)
 
 
+#: numpy's kinds of real numbers (signed and unsigned integers, floats): what a kernel's float64
+#: input may be given as, besides Python numbers such as fractions (booleans, complex numbers
+#: and strings are not real numbers here).
+REAL_KINDS = "iuf"
+
+
+def _real_array(name: str, value: object, what: str) -> np.ndarray:
+    """`value` as a float64 array, or an error naming `name` when it does not hold real numbers."""
+    try:
+        given = np.asarray(value)
+        numbers = given.dtype.kind in REAL_KINDS or (
+            given.dtype.kind == "O" and all(isinstance(v, Real) and not isinstance(v, bool) for v in given.flat)
+        )
+        if not numbers:
+            raise TypeError
+        return np.array(given, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} must be {what} of real numbers; got {_describe(value)}") from None
+
+
+def float_array(name: str, value: object, shape: tuple[int, ...], what: str = "") -> np.ndarray:
+    """`value` as a C-contiguous float64 array of `shape`, for a compiled kernel that reads
+    and writes exactly that many entries; an error naming `name`, the shape allowed (`what`
+    says what its entries are) and the one given otherwise (a number stands for a vector of
+    one). Non-finite entries are allowed:
+    the kernels report them. A float64 array already so is returned as it is (no copy)."""
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape == shape:
+        return np.ascontiguousarray(value)  # itself when contiguous: nothing allocated
+    explained = f" ({what})" if what else ""
+    array = _real_array(name, value, f"an array of shape {shape}{explained}")
+    if array.ndim == 0 and shape == (1,):  # one number for a vector of one
+        array = array.reshape(shape)
+    if array.shape != shape:
+        got = "a scalar" if array.ndim == 0 else f"shape {array.shape}"
+        raise ConfigurationError(f"{name} must have shape {shape}{explained}; got {got}: {_describe(value)}")
+    return np.ascontiguousarray(array)
+
+
+def signal_rows(name: str, values: object, n_samples: int | None = None) -> np.ndarray:
+    """The samples of one signal (N,) or several (N, n) as a C-contiguous float64 (N, n)
+    matrix of N >= 1 rows (`n_samples` of them when given, the sample times'), for the
+    metrics' kernels; an error naming `name` otherwise. Non-finite entries are allowed."""
+    array = _real_array(name, values, "an array (samples, or samples x signals)")
+    if array.ndim not in (1, 2) or array.shape[0] == 0 or (array.ndim == 2 and array.shape[1] == 0):
+        raise ConfigurationError(
+            f"{name} must have one row per sample, of one or more signals (shape (N,) or (N, n), N >= 1); got shape {array.shape}"
+        )
+    if n_samples is not None and array.shape[0] != n_samples:
+        raise ConfigurationError(f"{name} must have one row per sample time ({n_samples}); got {array.shape[0]} rows")
+    return np.ascontiguousarray(array.reshape(array.shape[0], -1))
+
+
+def matrix_rows(name: str, values: object, width: int) -> np.ndarray:
+    """A vector of `width` numbers or a matrix of such rows (at least one), as a C-contiguous
+    float64 matrix of rows (a kernel reads row j of it, or its only row, for trajectory j)."""
+    array = np.atleast_2d(_real_array(name, values, f"rows of {width} numbers"))
+    if array.ndim != 2 or array.shape[1] != width or array.shape[0] == 0:
+        raise ConfigurationError(f"{name} must have rows of {width} numbers; got shape {array.shape}")
+    return np.ascontiguousarray(array)
+
+
 def vector(name: str, value: object, size: int | None = None) -> np.ndarray:
     """`value` as a finite, C-contiguous float64 vector (of length `size` when given)."""
-    try:
-        array = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ConfigurationError(f"{name} must be a sequence of real numbers; got {_describe(value)}") from None
+    array = _real_array(name, value, "a sequence")
     if array.ndim != 1:
         shape = "a scalar" if array.ndim == 0 else f"shape {array.shape}"
         expected = f"{size} numbers" if size is not None else "a flat sequence of numbers"

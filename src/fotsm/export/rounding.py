@@ -46,7 +46,7 @@ from numba import types
 from fotsm.controllers.base import SampledController
 from fotsm.kernels.jit import F8, LAW_TYPE, MATRIX, PREPARE_TYPE, VECTOR, compiled, interpreted, is_compiled, kernel
 from fotsm.kernels.status import OK
-from fotsm.simulation.engine import control_sample, copy_measurement
+from fotsm.simulation.loop import control_sample, copy_measurement
 
 #: float's unit roundoff: rounding to float changes a value by at most this share of it.
 UNIT_ROUNDOFF = 2.0**-24
@@ -91,7 +91,7 @@ def outputs_at(controller, t, x, state, z, work, u, log, out):  # type: ignore[n
     [u, the next state, the logs] into `out`; the law's status. `controller` is (prepare,
     uses_prepare, prepare_params, law, params)."""
     prepare, uses_prepare, prepare_params, law, params = controller
-    status = control_sample(t, x, z, uses_prepare, prepare, prepare_params, law, params, state, work, u, log)
+    status = control_sample(t, x, (uses_prepare, prepare, prepare_params, law, params, state, work, z, u, log))
     k = 0
     for block in (u, state, log):
         for value in block:

@@ -8,12 +8,12 @@
   sign is a fault to explain, never a tolerance). In single precision every sample is held
   to the criterion of `fotsm.export.rounding`: the law in double on the C's own inputs, from
   the C's state, within an allowance derived from float's rounding.
-- Closed loop: the C controller against the engine's plant (`Plant.integrate`, the engine's own
-  sample integrator) through the experiment's sensor and actuator (`fotsm.Sensor`,
-  `fotsm.Actuator`, the engine's kernels), a Python loop; its band and convergence time
-  against the engine's run. In double precision its states must be the engine's to the last
-  bit; in single precision (the C keeps a float state, so its trajectory drifts, as a sliding
-  mode's is not bit-stable) it must run to the end.
+- Closed loop: the C controller in the law slot of the engine's own loop
+  (`fotsm.simulation.loop`, interpreted: the experiment's plant, sensor and actuator, the
+  same kernels); its band and convergence time against the engine's run. In double precision
+  its states must be the engine's to the last bit; in single precision (the C keeps a float
+  state, so its trajectory drifts, as a sliding mode's is not bit-stable) it must run to the
+  end.
 
 `Verification.failures` says, in words, what did not hold; a check of no sample at all is a
 failure too (it checked nothing).
@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from fotsm._io import finite_or_none
-from fotsm.controllers.base import SampledController
+from fotsm.controllers.base import LawParts, SampledController
 from fotsm.controllers.joint.tracking import TrackingController
 from fotsm.errors import FotsmError, SimulationError
 from fotsm.export.files import CFiles, frozen_twin
@@ -40,9 +40,9 @@ from fotsm.export.toolchains import build_shared
 from fotsm.kernels.status import Status
 from fotsm.metrics.convergence import convergence_time, residual_band
 from fotsm.metrics.tracking import angle_error_result
-from fotsm.simulation.engine import simulate
+from fotsm.simulation.engine import PreparedRun, simulate
 from fotsm.simulation.experiment import Experiment
-from fotsm.simulation.loop_models import Actuator, Sensor
+from fotsm.simulation.loop_models import Sensor
 from fotsm.simulation.result import SimulationResult
 
 #: Random excursions per verification, and how often one of them is not finite.
@@ -289,32 +289,42 @@ class LoopOutcome:
         }
 
 
+def c_law_parts(parts: LawParts, c: CController, last: float) -> LawParts:
+    """The C controller in the law slot of the engine's loop, for the controller of law parts
+    `parts`: a law (`LAW_SIGNATURE`) that calls `NAME_step` on the measurement and copies its u
+    and logs; its state lives in the C struct (`NAME_reset` starts it where the design starts).
+    At the `last` sample time, whose control no step of the plant uses (the engine computes it
+    for its logs), the C is not stepped: it runs once per step of the plant."""
+    log_size = len(parts.log_names)
+
+    def c_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
+        if t == last:
+            return Status.OK
+        status = c.step(t, z)
+        if status == Status.OK:
+            u[:] = c.u
+            log[:] = c.log[:log_size]
+        return status
+
+    empty = np.zeros(0)
+    return LawParts(c_law, empty, empty, 0, parts.log_names, parts.n_inputs, None, empty, 0)
+
+
 def closed_loop(experiment: Experiment, c: CController) -> LoopOutcome:
-    """The C controller against the experiment's plant, through its sensor and actuator, u held
-    over each sample and the plant advanced by its own sample integrator (`Plant.integrate`),
-    beside `simulate()`; both start from the design's initial state (`NAME_reset`), as the
-    engine does, and the law waits for a delayed sensor's first measurement with u = 0."""
+    """The C controller in the engine's own loop (its `PreparedRun`, the loop interpreted
+    with the C law in the law slot: the experiment's sensor and actuator, u held over each
+    sample, the plant advanced by its own sample integrator), beside `simulate()`; both start
+    from the design's initial state (`NAME_reset`), over the samples the engine's run reached.
+    `stopped` is the sample where the C loop stopped before that (a refusal, a diverging
+    state), -1 if it did not."""
     reference = engine_run(experiment)
     c.reset()
-    plant, Ts = experiment.plant, experiment.Ts
-    sensor = Sensor(experiment.sensor, plant.n_states)
-    actuator = Actuator(experiment.actuator, plant.n_inputs, Ts)
-    x = np.array(experiment.x0, dtype=np.float64)
-    states = np.empty((reference.t.size, x.size))
-    states[0] = x
-    stopped = -1
-    for k in range(reference.t.size - 1):
-        t = float(reference.t[k])
-        measured = sensor.measure(x)
-        if measured is not None and c.step(t, measured) != Status.OK:
-            stopped = k
-            states = states[: k + 1]
-            break
-        command = np.zeros(plant.n_inputs) if measured is None else c.u
-        x = plant.integrate(t, x, actuator.apply(command), Ts, experiment.substeps)
-        states[k + 1] = x
-    ours = reference.truncated(states.shape[0]).replace(x=states)
-    difference = float(np.max(np.abs(states - reference.x[: states.shape[0]])))
+    last = experiment.t0 + (experiment.n_samples() - 1) * experiment.Ts  # the loop's time of its last sample
+    prepared = PreparedRun(experiment, engine="python", parts=c_law_parts(experiment.controller.law_parts(), c, last))
+    status, k = prepared.execute()
+    stopped = k if status != Status.OK and k < reference.t.size - 1 else -1
+    ours = prepared.result().truncated(min(k + 1, reference.t.size))
+    difference = float(np.max(np.abs(ours.x - reference.x[: ours.t.size])))
     return LoopOutcome(
         *loop_metrics(ours, experiment.controller), *loop_metrics(reference, experiment.controller), difference, stopped
     )

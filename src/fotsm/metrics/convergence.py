@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fotsm._validation import positive
+from fotsm._validation import positive, signal_rows, vector
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.rk4 import max_abs
 from fotsm.metrics.online import settled_time, tail_peak, tail_start
@@ -29,10 +29,10 @@ def row_magnitudes(values, out):  # type: ignore[no-untyped-def]
         out[k] = max_abs(values[k])
 
 
-def magnitudes(values: np.ndarray) -> np.ndarray:
-    """$\\max_i |v_i|$ at each sample of a (N,) or (N, n) array."""
-    array = np.asarray(values, dtype=np.float64)
-    matrix = np.ascontiguousarray(array.reshape(array.shape[0], -1))
+def magnitudes(values: np.ndarray, name: str = "x", n_samples: int | None = None) -> np.ndarray:
+    """$\\max_i |v_i|$ at each sample of a (N,) or (N, n) array (`name` in errors; of
+    `n_samples` rows when given)."""
+    matrix = signal_rows(name, values, n_samples)
     out = np.empty(matrix.shape[0])
     row_magnitudes(matrix, out)
     return out
@@ -41,17 +41,19 @@ def magnitudes(values: np.ndarray) -> np.ndarray:
 def convergence_time(t: np.ndarray, x: np.ndarray, tol: float) -> float:
     """The last time $\\max_i |x_i| \\ge$ tol ($t_0$ if never), if the state then stays within
     tol over the dwell of `fotsm.metrics.online`; else `NOT_REACHED` (inf)."""
-    return settled_time(t, magnitudes(x), positive("tol", tol))
+    times = vector("t", t)
+    return settled_time(times, magnitudes(x, "x", times.size), positive("tol", tol))
 
 
 def reaching_time(t: np.ndarray, s: np.ndarray, tol: float) -> float:
     """The last time $|s| \\ge$ tol ($\\max_i |s_i|$ for several), if s then stays within tol
     over the dwell of `fotsm.metrics.online`; else `NOT_REACHED` (inf)."""
-    return settled_time(t, magnitudes(s), positive("tol", tol))
+    times = vector("t", t)
+    return settled_time(times, magnitudes(s, "s", times.size), positive("tol", tol))
 
 
 def residual_band(t: np.ndarray, x: np.ndarray, tail: float = 0.2) -> float:
     """$\\max_i |x_i|$ over the last `tail` fraction of the run: where the state rests."""
     share = positive("tail", tail)
-    times = np.ascontiguousarray(t, dtype=np.float64)
-    return float(tail_peak(times, magnitudes(x), tail_start(float(times[0]), float(times[-1]), share)))
+    times = vector("t", t)
+    return float(tail_peak(times, magnitudes(x, "x", times.size), tail_start(float(times[0]), float(times[-1]), share)))

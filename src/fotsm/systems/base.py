@@ -15,7 +15,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numba import njit
 
-from fotsm._validation import MAX_SUBSTEPS, format_array, name_mapping, positive, positive_int, real_number, vector
+from fotsm._validation import MAX_SUBSTEPS, float_array, format_array, name_mapping, positive, positive_int, real_number, vector
 from fotsm.errors import ConfigurationError, NonFiniteError
 from fotsm.kernels.jit import ADVANCE_SIGNATURE, JIT_OPTIONS, SHARED_ADVANCE_SIGNATURE, interpreted, is_compiled, try_compile
 from fotsm.kernels.rk4 import rk4_sample
@@ -216,17 +216,12 @@ class Plant:
 
         Returns a new array; x is not modified. Cheap enough for a Python loop (about 1 us).
         """
-        try:
-            state = np.array(x, dtype=np.float64)
-            inputs = np.array(u, dtype=np.float64, ndmin=1)
-        except (TypeError, ValueError):
-            state, inputs = np.empty(0), np.empty(0)  # checked below, naming the argument
-        if state.shape != (self.n_states,) or inputs.shape != (self.n_inputs,):
-            state, inputs = vector("x", x, self.n_states).copy(), vector("u", np.atleast_1d(u), self.n_inputs)
+        state = float_array("x", x, (self.n_states,), "the plant's states").copy()
+        inputs = float_array("u", u, (self.n_inputs,), "the plant's inputs")
         if not (type(Ts) is float and Ts > 0 and type(substeps) is int and 1 <= substeps <= MAX_SUBSTEPS):
             Ts = positive("Ts", Ts)
             substeps = positive_int("substeps", substeps, maximum=MAX_SUBSTEPS)
-        time = t if type(t) is float else real_number("t", t)
+        time = t if type(t) is float and math.isfinite(t) else real_number("t", t)
         self.advance(time, state, inputs, self.params, float(Ts), int(substeps), self._stages)
         if not math.isfinite(state.sum()):
             raise NonFiniteError(
