@@ -156,9 +156,12 @@ def test_every_bad_argument_is_refused_by_a_fotsm_error(tmp_path: Path) -> None:
     [
         (lambda: fotsm.Sensor(fotsm.SensorModel(), -1), r"n_states must be an integer >= 1; got -1"),
         (lambda: fotsm.Sensor(fotsm.SensorModel(), 0), r"n_states must be an integer >= 1; got 0"),
-        (lambda: fotsm.Sensor(None, 2), r"model must be a SensorModel; got None"),
+        (lambda: fotsm.Sensor(None, 2), r"model must be a fotsm.SensorModel; got None"),
         (lambda: fotsm.ActuatorModel(u_min=[-1, -1, -1], u_max=[1, 1]), r"actuator.u_min has 3 entries and u_max 2"),
-        (lambda: fotsm.paper_case(2).controller.step(0, "ab"), r"x must be a sequence of real numbers; got 'ab'"),
+        (
+            lambda: fotsm.paper_case(2).controller.step(0, "ab"),
+            r"x must be an array of shape \(2,\) \(the plant's measured states\) of real numbers; got 'ab'",
+        ),
         (lambda: fotsm.paper_case(2).plant.integrate(0.0, [1.0, 0.0], [0.0], Ts="1e-3"), r"Ts must be a real number; got '1e-3'"),
         (lambda: fotsm.ChainSystem(10**30), r"order must be an integer in 1..50; got 1,000"),
     ],

@@ -151,7 +151,7 @@ def test_a_batch_refuses_rows_that_do_not_fit() -> None:
 
 def test_a_prepared_run_refuses_a_trajectory_that_is_not_an_index() -> None:
     prepared = PreparedRun(case2())
-    for trajectory in (-1, 0.5, "ab", None):
+    for trajectory in (-1, 0.5, "ab"):  # None: the sensor's stream
         with pytest.raises(FotsmError, match="trajectory must be an integer >= 0"):
             prepared.execute(trajectory)  # type: ignore[arg-type]
 
