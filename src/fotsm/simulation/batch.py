@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import types
 
-from fotsm._validation import positive_int
+from fotsm._validation import one_of, positive_int
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.flavour import fast_twin
 from fotsm.kernels.jit import (
@@ -61,12 +61,16 @@ from fotsm.simulation.engine import (
     state_status,
 )
 from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.generated_batch import GeneratedLoops, compiler_available
 from fotsm.simulation.loop_models import A_ACTIVE, S_ACTIVE, S_DELAY, delay_line_size
 from fotsm.systems.base import no_shared_advance
 
 #: The columns of `BatchRun.execute`'s result.
 METRICS = ("status", "t_conv", "residual_band", "chattering", "max_abs_u", "t_end", "energy")
 STATUS, T_CONV, BAND, CHATTERING, MAX_U, T_END, ENERGY = range(len(METRICS))
+#: Where the batch loop runs: numba's compiled kernel, the kernel generated as C for the
+#: experiment (`fotsm.simulation.generated_batch`), or C where a compiler is found, else numba.
+LOOPS = ("numba", "c", "auto")
 #: Trajectories run side by side in a block (`BatchRun`): enough to share a plant's
 #: time-only work, few enough that a block's scratch stays in the first-level cache.
 DEFAULT_BLOCK = 32
@@ -309,7 +313,10 @@ class BatchRun:
     trajectories run `block` at a time, side by side. With `exact=False` the law is its fast
     twin (`fotsm.kernels.flavour.fast_twin`: the same law with fewer transcendental calls),
     whose rows may differ from `simulate`'s in the last bits (docs/performance.md states the
-    agreement measured); `exact=True` rows are `simulate`'s, bit for bit. Given a
+    agreement measured); `exact=True` rows are `simulate`'s, bit for bit. `loop="c"` runs the
+    batch kernel generated as C for this experiment (`fotsm.simulation.generated_batch`: the same
+    rows, bit for bit, faster), `"auto"` does so where a C compiler is found (`uses_c` says
+    which ran), `"numba"` (the default) runs numba's kernel. Given a
     `reference` (a `SignalVector` of m signals), the metrics are of the angle errors
     |q_i - q_d,i| of the first m states (`fotsm.metrics.tracking`) instead of x.
     """
@@ -324,6 +331,7 @@ class BatchRun:
         reference: SignalVector | None = None,
         block: int = DEFAULT_BLOCK,
         exact: bool = True,
+        loop: str = "numba",
     ) -> None:
         if run.T < run.Ts:
             raise ConfigurationError(f"T must be at least one sample period Ts = {run.Ts:g}; got T = {run.T:g}")
@@ -338,6 +346,14 @@ class BatchRun:
             raise ConfigurationError(f"exact must be True or False; got {exact!r}")
         self.exact = exact
         self.law = self.prepared.parts.law if self.exact or not compiled_loop else fast_twin(self.prepared.parts.law)
+        one_of("loop", loop, LOOPS)
+        if loop == "c" and not compiled_loop:
+            raise ConfigurationError("loop='c' needs a compiled plant and controller; a user function did not compile")
+        if loop == "c" and not compiler_available():
+            raise ConfigurationError("loop='c' needs a C compiler: install gcc or clang, or set CC")
+        self.uses_c = loop != "numba" and compiled_loop and compiler_available()
+        if self.uses_c:
+            self.loop = GeneratedLoops(batch_loop)
         self.tolerance = float(tolerance)
         self.n_samples = run.n_samples()
         t_last = run.t0 + (self.n_samples - 1) * run.Ts

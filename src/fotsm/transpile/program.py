@@ -160,6 +160,7 @@ class Argument:
     function: object = None
     items: tuple[Argument, ...] | None = None
     name: str = ""
+    alike: bool = False
 
 
 def scalar(kind: Kind = Kind.REAL, value: Number | None = None) -> Argument:
@@ -172,15 +173,19 @@ def array(
     contents: np.ndarray | None = None,
     bakeable: bool | frozenset[int] = True,
     name: str = "",
+    alike: bool = False,
+    kind: Kind = Kind.REAL,
 ) -> Argument:
-    """A float64 array argument: one dimension of `shape` elements (None: a run-time size), or
-    the tuple of its extents; `contents` known (the export's packed vectors), of which the
-    entries `bakeable` (all, none, or a set of indices) may be fixed in the C."""
+    """An array argument of `kind` (float64 unless told): one dimension of `shape` elements
+    (None: a run-time size), or the tuple of its extents; `contents` known (the export's packed
+    vectors), of which the entries `bakeable` (all, none, or a set of indices) may be fixed in
+    the C. `alike`: a matrix each row of which has the `contents` (a batch's rows of one
+    design, which differ only in entries that are not bakeable)."""
     if shape is None or isinstance(shape, int):
         extents: tuple[int | None, ...] = (shape,)
     else:
         extents = tuple(shape)
-    return Argument(shape=extents, contents=contents, bakeable=bakeable, name=name)
+    return Argument(kind=kind, shape=extents, contents=contents, bakeable=bakeable, name=name, alike=alike)
 
 
 def function(target: object) -> Argument:
@@ -283,9 +288,9 @@ class Program:
                 from fotsm.transpile.values import Contents
 
                 root = self._root_data(argument.name or name, argument.contents, argument.bakeable)
-                contents = Contents(root, 0)
+                contents = Contents(root, 0, argument.alike)
             shape = tuple(Extent.fixed(s) if s is not None else Extent(Lit("?")) for s in argument.shape)
-            return ArrayValue(len(shape), Var(name), shape, node, contents)
+            return ArrayValue(len(shape), Var(name), shape, node, contents, argument.kind or Kind.REAL)
         kind = argument.kind or Kind.REAL
         if argument.value is not None:
             operand = self.literals.of(argument.value, kind)

@@ -33,6 +33,7 @@ from fotsm.transpile.cir import (
     Bin,
     Call,
     Comment,
+    Cond,
     Const,
     CType,
     Decl,
@@ -61,6 +62,7 @@ from fotsm.transpile.kinds import Kind, kind_of_value
 from fotsm.transpile.semantics import Literals, Number, Operand, Unsupported
 from fotsm.transpile.source import KernelSource, comment_text, python_function
 from fotsm.transpile.values import (
+    Contents,
     ArrayValue,
     BuiltinValue,
     ConstArrayValue,
@@ -128,6 +130,8 @@ class ArrayReturn:
     static: tuple[int | None, ...]
     #: (the argument path of the parameter it views, its static offset) when fixed
     provenance: tuple[tuple[object, ...], int] | None
+    #: its known contents, when every return has the same (a row of a matrix of rows alike)
+    contents: Contents | None = None
 
 
 @dataclass(frozen=True)
@@ -787,7 +791,7 @@ class Translator:
                 for path, param_node in self.spec.param_nodes.items():
                     if param_node is value.origin[0]:
                         provenance = (path, value.origin[1])
-            return ArrayReturn(value.ndim, value.kind, tuple(e.static for e in value.shape), provenance)
+            return ArrayReturn(value.ndim, value.kind, tuple(e.static for e in value.shape), provenance, value.contents)
         if isinstance(value, TupleValue):
             return TupleReturn(tuple(self.shape_of(item, node) for item in value.items))
         raise self.refuse(node, f"returning {describe(value)}", "a kernel returns numbers, arrays or tuples of them")
@@ -1047,7 +1051,7 @@ class Translator:
             element = ScalarValue(array.kind, Index(array.data, Var(index)))  # the index counts from 0 up
         else:
             cols = array.shape[1]
-            element = array.view(Bin("+", array.data, Bin("*", Var(index), cols.code)), (cols,), None)
+            element = array.view(Bin("+", array.data, Bin("*", Var(index), cols.code)), (cols,), None, row=True)
         extent = array.shape[0]
         stop = extent.code if extent.static is not None or is_named(extent.code) else self.invariant(extent.code, node, "count")
         with self.nested() as body:
@@ -1097,7 +1101,9 @@ class Translator:
     # --- expressions ----------------------------------------------------------------------
 
     def scalar(self, node: ast.expr) -> ScalarValue:
-        value = self.expr(node)
+        return self.as_scalar(self.expr(node), node)
+
+    def as_scalar(self, value: Value, node: ast.expr) -> ScalarValue:
         if not isinstance(value, ScalarValue):
             raise self.refuse(
                 node, f"{describe(value)} where a number is needed", "array expressions allocate: write an element loop"
@@ -1145,9 +1151,12 @@ class Translator:
                 return self.expr(node.body if test.const else node.orelse)
             self.lazy += 1
             try:
-                then, other = self.scalar(node.body), self.scalar(node.orelse)
+                then_value, other_value = self.expr(node.body), self.expr(node.orelse)
             finally:
                 self.lazy -= 1
+            if isinstance(then_value, ArrayValue) and isinstance(other_value, ArrayValue):
+                return self.select_array(node, test, then_value, other_value)
+            then, other = (self.as_scalar(v, n) for v, n in ((then_value, node.body), (other_value, node.orelse)))
             result = semantics.select(test.operand, then.operand, other.operand)
             return ScalarValue(result.kind, result.code, result.const)
         if isinstance(node, ast.Call):
@@ -1302,8 +1311,23 @@ class Translator:
             row = self.wrapped(self.index(node.slice, node), base.shape[0])
             cols = base.shape[1]
             offset = None if cols.static is None or row.const is None else int(row.const) * cols.static
-            return base.view(offset_of(base.data, Bin("*", row.code, cols.code)), (cols,), offset)
+            return base.view(offset_of(base.data, Bin("*", row.code, cols.code)), (cols,), offset, row=True)
         return self.element_value(base, node)
+
+    def select_array(self, node: ast.IfExp, test: ScalarValue, then: ArrayValue, other: ArrayValue) -> ArrayValue:
+        """`then if test else other` of two arrays of one type: the pointer (and the sizes)
+        selected at run time; written through, it writes both arms."""
+        if then.ndim != other.ndim or then.kind != other.kind:
+            raise self.refuse(node, "a conditional expression of arrays of different types", "both arms need one type")
+        shape = tuple(
+            a if a.static is not None and a.static == b.static else Extent(Cond(test.code, a.code, b.code))
+            for a, b in zip(then.shape, other.shape, strict=True)
+        )
+        pointer = self.program.node(f"{self.source.name}.select")
+        self.program.edge(pointer, then.node)
+        self.program.edge(pointer, other.node)
+        contents = then.contents if then.contents == other.contents else None
+        return ArrayValue(then.ndim, Cond(test.code, then.data, other.data), shape, pointer, contents, then.kind)
 
     def index(self, node: ast.expr, where: ast.AST) -> ScalarValue:
         value = self.expr(node)
@@ -1547,7 +1571,7 @@ class Translator:
             shape_of = tuple(
                 Extent.fixed(size) if size is not None else Extent(Var(received.extents[d])) for d, size in enumerate(leaf.static)
             )
-            value = ArrayValue(leaf.ndim, Var(received.data), shape_of, received.node, None, leaf.kind)
+            value = ArrayValue(leaf.ndim, Var(received.data), shape_of, received.node, leaf.contents, leaf.kind)
             if leaf.provenance is not None:
                 source = component(arguments, leaf.provenance[0])
                 if isinstance(source, ArrayValue):
@@ -1743,7 +1767,13 @@ def unify_shapes(a: ReturnShape, b: ReturnShape, refuse: Refuse) -> ReturnShape:
         return ScalarReturn(semantics.unify(a.kind, b.kind), a.const if same else None, a.known if a.known == b.known else None)
     if isinstance(a, ArrayReturn) and isinstance(b, ArrayReturn) and a.ndim == b.ndim:
         static = tuple(x if x == y else None for x, y in zip(a.static, b.static, strict=True))
-        return ArrayReturn(a.ndim, a.kind, static, a.provenance if a.provenance == b.provenance else None)
+        return ArrayReturn(
+            a.ndim,
+            a.kind,
+            static,
+            a.provenance if a.provenance == b.provenance else None,
+            a.contents if a.contents == b.contents else None,
+        )
     if isinstance(a, TupleReturn) and isinstance(b, TupleReturn) and len(a.items) == len(b.items):
         return TupleReturn(tuple(unify_shapes(x, y, refuse) for x, y in zip(a.items, b.items, strict=True)))
     raise refuse("returns of different shapes", "every return of a kernel gives the same kinds of values")

@@ -90,10 +90,13 @@ class Extent:
 
 @dataclass(frozen=True)
 class Contents:
-    """Known contents of an array: it starts at `offset` of the vector of `root`."""
+    """Known contents of an array: it starts at `offset` of the vector of `root`; `alike`: the
+    array is a matrix each row of which is that vector (a batch's rows of one design), so that a
+    row taken at a run-time index still has them."""
 
     root: Root
     offset: int
+    alike: bool = False
 
     def read(self, index: int) -> Known | None:
         at = self.offset + index
@@ -113,11 +116,15 @@ class ArrayValue:
     #: the parameter pointer this array views and its static offset from it, when known
     origin: tuple[PointerNode, int] | None = None
 
-    def view(self, data: Expr, shape: tuple[Extent, ...], offset: int | None) -> ArrayValue:
-        """A view of this array starting `offset` elements in (None: not static)."""
-        contents = (
-            None if self.contents is None or offset is None else Contents(self.contents.root, self.contents.offset + offset)
-        )
+    def view(self, data: Expr, shape: tuple[Extent, ...], offset: int | None, row: bool = False) -> ArrayValue:
+        """A view of this array starting `offset` elements in (None: not static); `row`: the
+        view is a row of this matrix (of rows alike, it has their contents wherever it is)."""
+        if self.contents is not None and self.contents.alike:
+            contents = Contents(self.contents.root, self.contents.offset) if row else None
+        else:
+            contents = (
+                None if self.contents is None or offset is None else Contents(self.contents.root, self.contents.offset + offset)
+            )
         origin = None if self.origin is None or offset is None else (self.origin[0], self.origin[1] + offset)
         return ArrayValue(len(shape), data, shape, self.node, contents, self.kind, origin)
 
@@ -180,7 +187,7 @@ def signature(value: Value) -> tuple[object, ...]:
         known = None if value.known is None else (value.known.value, tuple(sorted((id(r), i) for r, i in value.known.entries)))
         return ("s", value.kind, _exact(value.const), known, value.non_negative)
     if isinstance(value, ArrayValue):
-        contents = None if value.contents is None else (id(value.contents.root), value.contents.offset)
+        contents = None if value.contents is None else (id(value.contents.root), value.contents.offset, value.contents.alike)
         return ("a", value.ndim, value.kind, tuple(e.static for e in value.shape), contents)
     if isinstance(value, FunctionValue):
         return ("f", id(getattr(value.target, "py_func", value.target)))
