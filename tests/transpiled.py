@@ -18,8 +18,8 @@ import numpy as np
 
 from fotsm.export.toolchains import STRICT_FLOATS, WARNINGS, host_compiler
 from fotsm.transpile import Argument, Program
-from fotsm.transpile.cir import OutScalar, Printer, Scalar
 from fotsm.transpile.kinds import C_TYPES, Kind
+from fotsm.transpile.library import Entry
 from fotsm.transpile.precision import DOUBLE, Precision
 from fotsm.transpile.translate import ArrayReturn, ScalarReturn, TupleReturn, leaves_of
 
@@ -46,19 +46,8 @@ class Compiled:
         spec = self.root.spec
         assert spec is not None
         self.spec = spec
-        real = precision.ctype
-        params = [self._declare(p.ctype, p.name, real) for p in spec.params] + [
-            self._declare(o.ctype, o.name, real) for o in spec.outputs
-        ]
-        result = "void" if spec.return_kind is None else c_type(spec.return_kind, real)
-        signature = f"{result} t_entry({', '.join(params) or 'void'})"
-        call = f"t_root({', '.join([p.name for p in spec.params] + [o.name for o in spec.outputs])})"
-        body = f"return {call};" if spec.return_kind is not None else f"{call};"
-        self.source = (
-            "#include <math.h>\n#include <stddef.h>\n#include <stdint.h>\n"
-            + text
-            + f"\n{signature};\n{signature}\n{{\n    {body}\n}}\n"
-        )
+        self.entry = Entry(self.program, self.root, "t_entry")
+        self.source = "#include <math.h>\n#include <stddef.h>\n#include <stdint.h>\n" + text + self.entry.text
         digest = hashlib.sha256(self.source.encode()).hexdigest()[:16]
         c_file = FOLDER / f"t_{digest}.c"
         library = FOLDER / f"libt_{digest}.so"
@@ -86,57 +75,19 @@ class Compiled:
             if built.returncode != 0 or built.stderr.strip():
                 raise AssertionError(f"the transpiled C does not compile cleanly:\n{built.stderr}\n{self.source}")
         self.ffi = cffi.FFI()
-        self.ffi.cdef(signature.replace("ptrdiff_t", "intptr_t") + ";")
+        self.ffi.cdef(self.entry.declaration.replace("ptrdiff_t", "intptr_t") + ";")
         self.lib = self.ffi.dlopen(str(library))
-
-    @staticmethod
-    def _declare(ctype: object, name: str, real: str) -> str:
-        return Printer(_Types(real)).ctype(ctype, name)  # type: ignore[arg-type]
 
     def __call__(self, *values: Any) -> Any:
         """Call the C with Python values (arrays are passed by pointer, and written in place)."""
-        args: list[Any] = []
-        keep: list[Any] = []
-        for param in self.spec.params:
-            value: Any = values[param.path[0]]  # type: ignore[index]
-            rest = list(param.path[1:])
-            while rest and isinstance(rest[0], int):
-                value = value[rest.pop(0)]
-            if rest and isinstance(rest[0], tuple):
-                args.append(int(np.shape(value)[rest[0][1]]))
-            elif isinstance(param.ctype, Scalar):
-                args.append(int(value) if param.ctype.kind != Kind.REAL else float(value))
-            elif rest and rest[0] == "data":
-                array = np.asarray(value)
-                assert array.flags.c_contiguous and array.dtype == np.float64
-                keep.append(array)
-                args.append(self.ffi.cast("double *", array.ctypes.data))
-            else:
-                raise AssertionError(f"unexpected parameter {param}")
-        outs = []
-        for output in self.spec.outputs:
-            if isinstance(output.ctype, OutScalar):
-                cell = self.ffi.new(f"{c_type(output.ctype.kind).replace('ptrdiff_t', 'intptr_t')} *")
-            else:
-                cell = self.ffi.new("double **")
-            outs.append(cell)
-        result = self.lib.t_entry(*args, *outs)
+        outs = self.entry.outputs(self.ffi)
+        result = self.lib.t_entry(*self.entry.arguments(self.ffi, values), *outs)
         if self.spec.returns is None:
             return None
         if isinstance(self.spec.returns, ScalarReturn):
             return result
         leaves = [cell[0] for cell in outs]
         return _rebuild(self.spec.returns, iter(leaves))
-
-
-class _Types:
-    """The printer's type names for the entry point (the rest of `Names` is not needed there)."""
-
-    def __init__(self, real: str) -> None:
-        self.real = real
-
-    def type_name(self, kind: Kind) -> str:
-        return c_type(kind, self.real)
 
 
 def _rebuild(shape: object, leaves: Any) -> Any:

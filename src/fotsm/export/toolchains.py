@@ -6,7 +6,6 @@ that says which package provides it.
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 from dataclasses import dataclass
@@ -16,10 +15,11 @@ import numpy as np
 
 from fotsm.errors import ConfigurationError
 from fotsm.export.files import CFiles
+from fotsm.transpile.library import STRICT_FLOATS, ToolchainMissing, host_compiler
+
+__all__ = ["STRICT_FLOATS", "ToolchainMissing", "host_compiler"]
 
 WARNINGS = ("-std=c99", "-Wall", "-Wextra", "-pedantic", "-Wconversion", "-Werror")
-#: Floating-point contraction (fused multiply-add) off, as numba compiles fotsm's kernels.
-STRICT_FLOATS = ("-ffp-contract=off",)
 CORTEX_M4 = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-O2")
 PACKAGES = {
     "arm-none-eabi-gcc": "gcc-arm-none-eabi and libnewlib-arm-none-eabi",
@@ -29,10 +29,6 @@ PACKAGES = {
     "arm-linux-gnueabihf-gcc": "gcc-arm-linux-gnueabihf",
     "qemu-arm": "qemu-user",
 }
-
-
-class ToolchainMissing(ConfigurationError):
-    """A compiler or emulator the task needs is not installed."""
 
 
 @dataclass(frozen=True)
@@ -50,14 +46,6 @@ def tool(name: str) -> str:
     if found is None:
         raise ToolchainMissing(f"{name} is not installed (Debian package: {PACKAGES.get(name, name)})")
     return found
-
-
-def host_compiler() -> str:
-    """$CC, else gcc, cc or clang on PATH."""
-    for name in (os.environ.get("CC"), "gcc", "cc", "clang"):
-        if name and shutil.which(name):
-            return str(shutil.which(name))
-    raise ToolchainMissing("no C compiler found: install gcc or clang, or set CC")
 
 
 def warning_flags(files: CFiles) -> tuple[str, ...]:

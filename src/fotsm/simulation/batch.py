@@ -315,8 +315,9 @@ class BatchRun:
     whose rows may differ from `simulate`'s in the last bits (docs/performance.md states the
     agreement measured); `exact=True` rows are `simulate`'s, bit for bit. `loop="c"` runs the
     batch kernel generated as C for this experiment (`fotsm.simulation.generated_batch`: the same
-    rows, bit for bit, faster), `"auto"` does so where a C compiler is found (`uses_c` says
-    which ran), `"numba"` (the default) runs numba's kernel. Given a
+    rows, bit for bit, faster), `"auto"` does so where a C compiler is found and the loop can
+    be generated, else runs numba's kernel (`loop_note` says which runs, in one line), `"numba"`
+    (the default) runs numba's kernel. Given a
     `reference` (a `SignalVector` of m signals), the metrics are of the angle errors
     |q_i - q_d,i| of the first m states (`fotsm.metrics.tracking`) instead of x.
     """
@@ -351,9 +352,10 @@ class BatchRun:
             raise ConfigurationError("loop='c' needs a compiled plant and controller; a user function did not compile")
         if loop == "c" and not compiler_available():
             raise ConfigurationError("loop='c' needs a C compiler: install gcc or clang, or set CC")
-        self.uses_c = loop != "numba" and compiled_loop and compiler_available()
-        if self.uses_c:
-            self.loop = GeneratedLoops(batch_loop)
+        self.generated: GeneratedLoops | None = None
+        if loop != "numba" and compiled_loop and compiler_available():
+            self.generated = GeneratedLoops(batch_loop, fallback=batch_loop if loop == "auto" else None)
+            self.loop = self.generated
         self.tolerance = float(tolerance)
         self.n_samples = run.n_samples()
         t_last = run.t0 + (self.n_samples - 1) * run.Ts
@@ -366,6 +368,15 @@ class BatchRun:
             )
         else:
             self.reference = np.array(reference.packed())
+
+    @property
+    def loop_note(self) -> str:
+        """One line on where the batch loop runs (empty before the first batch of loop="auto")."""
+        if self.generated is None:
+            return "the batch loop runs on numba" + ("" if compiler_available() else " (no C compiler found)")
+        if self.generated.note:
+            return self.generated.note
+        return "the batch loop runs as C generated for the experiment" if self.generated.loops else ""
 
     def execute(
         self,

@@ -37,7 +37,7 @@ import numpy as np
 from fotsm.errors import ConfigurationError
 from fotsm.transpile import Argument, Program, array, function, scalar
 from fotsm.transpile.kinds import Kind
-from fotsm.transpile.library import STRICT_FLOATS, CompilerMissing, Entry, Library, compile_library, host_compiler
+from fotsm.transpile.library import STRICT_FLOATS, Entry, Library, ToolchainMissing, compile_library, host_compiler
 from fotsm.transpile.precision import DOUBLE
 
 #: The flags of the exact loop: no fast-math, no contraction (numba's floats, bit for bit).
@@ -55,7 +55,7 @@ def compiler_available() -> bool:
     """Whether a C compiler is on this machine (the generated loop needs one)."""
     try:
         host_compiler()
-    except CompilerMissing:
+    except ToolchainMissing:
         return False
     return True
 
@@ -86,9 +86,7 @@ def loop_arguments(names: Sequence[str], values: Sequence[Any]) -> list[Argument
                 shape = (None, *value.shape[1:])
             kind = Kind.INT64 if value.dtype == np.int64 else Kind.REAL
             if name in ROW_MATRICES:
-                arguments.append(
-                    array(shape, value[0], bakeable=constant_columns(value), name=name, alike=True)
-                )
+                arguments.append(array(shape, value[0], bakeable=constant_columns(value), name=name, alike=True))
             else:
                 arguments.append(array(shape, kind=kind))
         elif isinstance(value, int | np.integer):
@@ -164,22 +162,30 @@ def shape_signature(names: Sequence[str], values: Sequence[Any]) -> tuple[object
 
 
 class GeneratedLoops:
-    """The generated loops of a `BatchRun`, one per set of baked values its batches needed."""
+    """The generated loops of a `BatchRun`, one per set of baked values its batches needed.
+    With a `fallback` (numba's kernel), a loop that cannot be generated (a kernel outside the
+    subset, no compiler) runs the fallback instead, and `note` says why, in one line."""
 
-    def __init__(self, loop: object, flags: Sequence[str] = EXACT_FLAGS) -> None:
-        self.loop, self.flags = loop, tuple(flags)
+    def __init__(self, loop: object, flags: Sequence[str] = EXACT_FLAGS, fallback: Any = None) -> None:
+        self.loop, self.flags, self.fallback = loop, tuple(flags), fallback
         self.loops: list[GeneratedBatch] = []
+        self.note = ""
 
     def __call__(self, *values: Any) -> None:
+        if self.note:
+            self.fallback(*values)
+            return
         for generated in self.loops:
             if generated.fits(values):
                 generated(*values)
                 return
         try:
             generated = GeneratedBatch(self.loop, values, self.flags)
-        except CompilerMissing:
-            raise
         except ConfigurationError as error:
-            raise ConfigurationError(f"the batch loop cannot be generated as C: {error}") from None
+            if self.fallback is None:
+                raise ConfigurationError(f"the batch loop cannot be generated as C: {error}") from None
+            self.note = f"the batch loop runs on numba, not as generated C: {str(error).splitlines()[0]}"
+            self.fallback(*values)
+            return
         self.loops.append(generated)
         generated(*values)

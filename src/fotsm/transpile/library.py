@@ -39,8 +39,8 @@ STRICT_FLOATS = ("-ffp-contract=off",)
 ARRAY_DTYPES = {Kind.REAL: np.float64, Kind.INT64: np.int64, Kind.INT: np.intp}
 
 
-class CompilerMissing(ConfigurationError):
-    """No C compiler on this machine (set CC, or install gcc or clang)."""
+class ToolchainMissing(ConfigurationError):
+    """A compiler or emulator the task needs is not installed."""
 
 
 def host_compiler() -> str:
@@ -48,7 +48,7 @@ def host_compiler() -> str:
     for name in (os.environ.get("CC"), "gcc", "cc", "clang"):
         if name and shutil.which(name):
             return str(shutil.which(name))
-    raise CompilerMissing("no C compiler found: install gcc or clang, or set CC")
+    raise ToolchainMissing("no C compiler found: install gcc or clang, or set CC")
 
 
 @functools.cache

@@ -62,10 +62,10 @@ from fotsm.transpile.kinds import Kind, kind_of_value
 from fotsm.transpile.semantics import Literals, Number, Operand, Unsupported
 from fotsm.transpile.source import KernelSource, comment_text, python_function
 from fotsm.transpile.values import (
-    Contents,
     ArrayValue,
     BuiltinValue,
     ConstArrayValue,
+    Contents,
     Entry,
     Extent,
     FunctionValue,
