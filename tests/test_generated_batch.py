@@ -17,6 +17,7 @@ from fotsm.catalog.plants import builtin_plant
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.status import Status
 from fotsm.simulation import batch as batch_module
+from fotsm.simulation import generated_batch
 from fotsm.simulation.batch import STATUS, BatchRun
 from kinds import KIND_EXAMPLES
 from test_batch_blocks import X0S, real_loop
@@ -90,11 +91,13 @@ def test_a_pendulum_written_in_an_experiment_file_gives_numbas_rows() -> None:
 
 def test_a_warm_start_compiles_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("FOTSM_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(generated_batch, "_GENERATED", {})  # as in a new process
     run = BatchRun(CASE2, loop="c")
     run.execute(X0S[:2])
     assert run.generated is not None
     cold = run.generated.loops[0]
     assert cold.library.built and cold.library.path.parent == tmp_path
+    monkeypatch.setattr(generated_batch, "_GENERATED", {})
     again = BatchRun(CASE2, loop="c")
     again.execute(X0S[:2])
     assert again.generated is not None

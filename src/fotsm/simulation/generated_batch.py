@@ -27,6 +27,7 @@ Flags: `EXACT_FLAGS` (-O2 with contraction off, as numba compiles: bit-identical
 from __future__ import annotations
 
 import inspect
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -123,6 +124,7 @@ class GeneratedBatch:
         self.timing = Timing(transpiled - started, time.perf_counter() - transpiled if self.library.built else 0.0)
         self.source, self.entry, self.flags = source, entry, tuple(flags)
         self.function = self.library.function(entry)
+        self.functions = tuple(value for value in values if callable(value))  # their ids key the loop
         self.signature = shape_signature(self.names, values)
         #: (argument position, column, value) of every entry fixed in the C
         self.baked = tuple((self.names.index(name), column, value) for name, column, value in program.baked_entries())
@@ -161,13 +163,21 @@ def shape_signature(names: Sequence[str], values: Sequence[Any]) -> tuple[object
     return tuple(signature)
 
 
+#: The loops generated in this process, by (kernel, flags, `shape_signature`): every
+#: `BatchRun` of the same experiment (a sweep's thread each builds its own) shares them.
+_GENERATED: dict[tuple[object, ...], list[GeneratedBatch]] = {}
+_GENERATING = threading.Lock()
+
+
 class GeneratedLoops:
-    """The generated loops of a `BatchRun`, one per set of baked values its batches needed.
-    With a `fallback` (numba's kernel), a loop that cannot be generated (a kernel outside the
-    subset, no compiler) runs the fallback instead, and `note` says why, in one line."""
+    """The generated loops of a `BatchRun`, one per set of baked values its batches needed
+    (shared in the process). With a `fallback` (numba's kernel), a loop that cannot be
+    generated (a kernel outside the subset, no compiler) runs the fallback instead, and `note`
+    says why, in one line."""
 
     def __init__(self, loop: object, flags: Sequence[str] = EXACT_FLAGS, fallback: Any = None) -> None:
         self.loop, self.flags, self.fallback = loop, tuple(flags), fallback
+        self.names = parameter_names(loop)
         self.loops: list[GeneratedBatch] = []
         self.note = ""
 
@@ -175,17 +185,37 @@ class GeneratedLoops:
         if self.note:
             self.fallback(*values)
             return
+        generated = self.find(values)
+        if generated is None:
+            with _GENERATING:
+                generated = self.find(values) or self.generate(values)
+        if generated is None:
+            self.fallback(*values)
+        else:
+            generated(*values)
+
+    def find(self, values: Sequence[Any]) -> GeneratedBatch | None:
+        """A loop generated before (by this run, or another in the process) that runs `values`."""
         for generated in self.loops:
             if generated.fits(values):
-                generated(*values)
-                return
+                return generated
+        key = (id(self.loop), self.flags, shape_signature(self.names, values))
+        for generated in _GENERATED.get(key, ()):
+            if generated.fits(values):
+                self.loops.append(generated)
+                return generated
+        return None
+
+    def generate(self, values: Sequence[Any]) -> GeneratedBatch | None:
+        """The loop for `values`, generated and compiled; None (with the `note`) when it cannot
+        be and there is a fallback."""
         try:
             generated = GeneratedBatch(self.loop, values, self.flags)
         except ConfigurationError as error:
             if self.fallback is None:
                 raise ConfigurationError(f"the batch loop cannot be generated as C: {error}") from None
             self.note = f"the batch loop runs on numba, not as generated C: {str(error).splitlines()[0]}"
-            self.fallback(*values)
-            return
+            return None
+        _GENERATED.setdefault((id(self.loop), self.flags, generated.signature), []).append(generated)
         self.loops.append(generated)
-        generated(*values)
+        return generated

@@ -130,6 +130,7 @@ def run_prepared(
         note(
             f"{prepared.file.name}: {counted(study.n_trajectories, 'trajectory', 'trajectories')} in {counted(study.n_chunks, 'chunk')}, {executor.description}"
         )
+        note(study.batch.loop_note)
         bar.start()
 
     def advance(result: ChunkResult) -> None:

@@ -135,5 +135,6 @@ def run_sweep(
         "resumed_from": study.n_trajectories - ran,
         "wall_time": elapsed,
         "trajectories_per_second": ran / elapsed if ran and elapsed > 0 else None,
+        "loop": study.batch.loop_note,
     }
     return summary

@@ -173,6 +173,7 @@ class Study:
             divergence_bound=config.simulation.divergence_bound,
             reference=tracking_reference(self.experiment.controller),
             exact=self.spec.exact,
+            loop="auto",
         )
         self.chunk_size = _chunk_size(self.spec.chunk_size, self.batch.n_samples, self.n_trajectories)
         self.n_chunks = math.ceil(self.n_trajectories / self.chunk_size)
