@@ -5,8 +5,11 @@ a block of BATCH trajectories from the paper's x0:
 - the plain C loop (benchmarks/c/case2_loop.c, gcc -O2 -march=native: one trajectory, no checks,
   no metrics; it stores t, x, u and s), run as its own process once per round,
 - numba's batch kernel (`BatchRun`), exact and fast (the laws' fast twins),
-- the generated C (`BatchRun(loop="c")`, `fotsm.simulation.generated_batch`), exact and fast
-  twin: the same rows as numba's, bit for bit (checked here too).
+- the generated C (`BatchRun(loop="c")`, `fotsm.simulation.generated_loop`), exact and fast
+  twin: the same rows as numba's, bit for bit (checked here too);
+- `fotsm.simulate()` end to end, one trajectory (it stores t, x, u and the logs, as the C loop
+  stores t, x, u and s), on numba's engine and on the engine's loop generated as C
+  (`simulate(loop="c")`: the same arrays, bit for bit, checked here).
 
 Each is run REPEATS times, the candidates in turn, so that the load of the shared machine falls
 on all alike; the best CPU time of each is kept (of this thread; the C loop's of its process),
@@ -30,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 import fotsm
-from fotsm.simulation import generated_batch
+from fotsm.simulation import generated_loop
 from fotsm.simulation.batch import BatchRun
 
 HERE = Path(__file__).resolve().parent
@@ -53,19 +56,19 @@ def run_c_loop(binary: Path, n: int, Ts: float) -> tuple[float, float]:
     return float(fields[0]), float(fields[4])
 
 
-def cold_generation(experiment: fotsm.Experiment, starts: np.ndarray) -> generated_batch.Timing:
+def cold_generation(experiment: fotsm.Experiment, starts: np.ndarray) -> generated_loop.Timing:
     """The exact loop generated and compiled in a new, empty cache (as a first run does)."""
-    saved, registry = os.environ.get("FOTSM_CACHE_DIR"), generated_batch._GENERATED
+    saved, registry = os.environ.get("FOTSM_CACHE_DIR"), generated_loop._GENERATED
     with tempfile.TemporaryDirectory() as cache:
         os.environ["FOTSM_CACHE_DIR"] = cache
-        generated_batch._GENERATED = {}
+        generated_loop._GENERATED = {}
         try:
             run = BatchRun(experiment, loop="c")
             run.execute(starts[:1])
             assert run.generated is not None
             return run.generated.loops[0].timing
         finally:
-            generated_batch._GENERATED = registry
+            generated_loop._GENERATED = registry
             if saved is None:
                 del os.environ["FOTSM_CACHE_DIR"]
             else:
@@ -88,8 +91,15 @@ def main() -> None:
         "generated C, exact": BatchRun(experiment, loop="c"),
         "generated C, fast twins": BatchRun(experiment, exact=False, loop="c"),
     }
-    candidates: dict[str, Callable[[], np.ndarray]] = {name: (lambda r=run: r.execute(starts)) for name, run in runs.items()}
+    candidates: dict[str, Callable[[], object]] = {name: (lambda r=run: r.execute(starts)) for name, run in runs.items()}
     rows = {name: function() for name, function in candidates.items()}  # compile, or load from the caches
+    simulated = {loop: fotsm.simulate(experiment, loop=loop) for loop in ("numba", "c")}
+    assert all(
+        np.array_equal(getattr(simulated["numba"], name).view(np.uint64), getattr(simulated["c"], name).view(np.uint64))
+        for name in ("t", "x", "inputs", "logs")
+    ), "simulate(): the arrays differ"
+    one = {"simulate(), numba": "numba", "simulate(), generated C": "c"}
+    candidates |= {name: (lambda loop=loop: fotsm.simulate(experiment, loop=loop)) for name, loop in one.items()}
     for flavour in ("exact", "fast"):
         numba_rows = rows[f"numba batch, {flavour}"]
         c_rows = rows["generated C, exact" if flavour == "exact" else "generated C, fast twins"]
@@ -105,20 +115,23 @@ def main() -> None:
                 wall, cpu = time.perf_counter(), time.thread_time()
                 function()
                 wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
-                best[name] = (min(best[name][0], wall / BATCH), min(best[name][1], cpu / BATCH))
+                size = 1 if name in one else BATCH
+                best[name] = (min(best[name][0], wall / size), min(best[name][1], cpu / size))
     load_after = os.getloadavg()
-    print(f"Case 2, Ts = {experiment.Ts:g} s, T = {experiment.T:g} s: {n} samples; {BATCH} trajectories a batch; best of {arguments.repeats}")
+    print(
+        f"Case 2, Ts = {experiment.Ts:g} s, T = {experiment.T:g} s: {n} samples; {BATCH} trajectories a batch; best of {arguments.repeats}"
+    )
     print(
         f"load average (1, 5, 15 min) before {load_before[0]:.2f} {load_before[1]:.2f} {load_before[2]:.2f}, "
         f"after {load_after[0]:.2f} {load_after[1]:.2f} {load_after[2]:.2f} on {os.cpu_count()} cores"
     )
     print(f"cold generation of the exact loop: transpile {timing.transpile:.2f} s, compile {timing.compile:.2f} s (wall)")
-    print("rows of the generated C = numba's, bit for bit: exact and fast twins")
+    print("rows of the generated C = numba's, bit for bit: exact and fast twins; simulate()'s arrays too")
     c_cpu = best["plain C loop"][1]
     print(f"  {'':<28} {'wall ns/sample':>15} {'CPU ns/sample':>14} {'CPU / C':>8} {'C / CPU':>8}")
     for name, (wall, cpu) in best.items():
         print(f"  {name:<28} {1e9 * wall / n:15.1f} {1e9 * cpu / n:14.1f} {cpu / c_cpu:8.2f} {c_cpu / cpu:8.2f}")
-    print("  (per trajectory-sample; C / CPU > 1: faster than the plain C loop per core)")
+    print("  (batch rows per trajectory-sample, simulate() per sample; C / CPU > 1: faster than the plain C loop per core)")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ Prints, measured side by side in one run:
 - the plain C loop of Case 2 (benchmarks/c/case2_loop.c, one trajectory, best of 30): the
   reference; the goal is the whole command within 1.0x its time on one core for all the
   trajectories divided by the number of cores;
-- the batch kernel on one core, fast (the default of `fotsm sweep`) and exact (`--exact`),
+- the batch kernel on one core as `fotsm sweep` runs it (generated C where a compiler is), fast (its default) and exact (`--exact`),
   best of 30 runs of 32 trajectories (one block): the bound the command can reach;
 - the whole command, `fotsm sweep FILE` (in a new process: start, import, checks, chunks on
   threads, Parquet, CSV export, figures, worst cases), with `--exact`, and `--workers 0` (one
@@ -100,7 +100,7 @@ def main() -> None:
         blocks = [x0s[i : i + 32] for i in range(0, 960, 32)]
         kernels = {}
         for exact in (False, True):
-            batch = BatchRun(experiment, tolerance=1e-3, exact=exact)
+            batch = BatchRun(experiment, tolerance=1e-3, exact=exact, loop="auto")  # as fotsm sweep runs it
             batch.execute(x0s[:10])
             kernels[exact] = (
                 min(timed(lambda block=block, batch=batch: batch.execute(block))[0] for block in blocks) / 32,

@@ -61,16 +61,13 @@ from fotsm.simulation.engine import (
     state_status,
 )
 from fotsm.simulation.experiment import Experiment
-from fotsm.simulation.generated_batch import GeneratedLoops, compiler_available
+from fotsm.simulation.generated_loop import BATCH, LOOPS, GeneratedLoops, compiler_available
 from fotsm.simulation.loop_models import A_ACTIVE, S_ACTIVE, S_DELAY, delay_line_size
 from fotsm.systems.base import no_shared_advance
 
 #: The columns of `BatchRun.execute`'s result.
 METRICS = ("status", "t_conv", "residual_band", "chattering", "max_abs_u", "t_end", "energy")
 STATUS, T_CONV, BAND, CHATTERING, MAX_U, T_END, ENERGY = range(len(METRICS))
-#: Where the batch loop runs: numba's compiled kernel, the kernel generated as C for the
-#: experiment (`fotsm.simulation.generated_batch`), or C where a compiler is found, else numba.
-LOOPS = ("numba", "c", "auto")
 #: Trajectories run side by side in a block (`BatchRun`): enough to share a plant's
 #: time-only work, few enough that a block's scratch stays in the first-level cache.
 DEFAULT_BLOCK = 32
@@ -314,7 +311,7 @@ class BatchRun:
     twin (`fotsm.kernels.flavour.fast_twin`: the same law with fewer transcendental calls),
     whose rows may differ from `simulate`'s in the last bits (docs/performance.md states the
     agreement measured); `exact=True` rows are `simulate`'s, bit for bit. `loop="c"` runs the
-    batch kernel generated as C for this experiment (`fotsm.simulation.generated_batch`: the same
+    batch kernel generated as C for this experiment (`fotsm.simulation.generated_loop`: the same
     rows, bit for bit, faster), `"auto"` does so where a C compiler is found and the loop can
     be generated, else runs numba's kernel (`loop_note` says which runs, in one line), `"numba"`
     (the default) runs numba's kernel. Given a
@@ -354,7 +351,7 @@ class BatchRun:
             raise ConfigurationError("loop='c' needs a C compiler: install gcc or clang, or set CC")
         self.generated: GeneratedLoops | None = None
         if loop != "numba" and compiled_loop and compiler_available():
-            self.generated = GeneratedLoops(batch_loop, fallback=batch_loop if loop == "auto" else None)
+            self.generated = GeneratedLoops(batch_loop, BATCH, fallback=batch_loop if loop == "auto" else None)
             self.loop = self.generated
         self.tolerance = float(tolerance)
         self.n_samples = run.n_samples()
@@ -375,7 +372,7 @@ class BatchRun:
         if self.generated is None:
             return "the batch loop runs on numba" + ("" if compiler_available() else " (no C compiler found)")
         if self.generated.note:
-            return self.generated.note
+            return f"the batch loop {self.generated.note}"
         return "the batch loop runs as C generated for the experiment" if self.generated.loops else ""
 
     def execute(
@@ -419,7 +416,8 @@ class BatchRun:
                 f"trajectories must have one index per row of x0s ({starts.shape[0]}); got shape {keys.shape}"
             )
         longest = int(sensor[:, S_DELAY].max()) if np.any(sensor[:, S_ACTIVE]) else 0
-        width = min(self.block, starts.shape[0])
+        # the generated C is fixed for a width: every batch gets a whole block (idle rows are idle)
+        width = self.block if self.generated is not None else min(self.block, starts.shape[0])
         n, m, n_logs = run.plant.n_states, parts.n_inputs, len(parts.log_names)
         out = np.empty((starts.shape[0], len(METRICS)))
         self.loop(

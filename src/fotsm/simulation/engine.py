@@ -38,6 +38,7 @@ from fotsm.kernels.jit import (
 from fotsm.kernels.rk4 import max_abs
 from fotsm.kernels.status import DIVERGED, NONFINITE_STATE, OK, Status
 from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.generated_loop import ENGINE, LOOPS, GeneratedLoops, compiler_available
 from fotsm.simulation.loop_models import (
     A_ACTIVE,
     ACTUATOR_STATE_BLOCKS,
@@ -213,8 +214,11 @@ class PreparedRun:
     reruns, from the same initial state) the loop into them. `simulate` is one prepared run;
     benchmarks and batch studies rerun one without allocating."""
 
-    def __init__(self, run: Experiment, engine: str = "auto", divergence_bound: float = DEFAULT_DIVERGENCE_BOUND) -> None:
+    def __init__(
+        self, run: Experiment, engine: str = "auto", divergence_bound: float = DEFAULT_DIVERGENCE_BOUND, loop: str = "numba"
+    ) -> None:
         one_of("engine", engine, ENGINES)
+        one_of("loop", loop, LOOPS)
         self.bound = positive("divergence_bound", divergence_bound)
         if run.T < run.Ts:
             raise ConfigurationError(f"T must be at least one sample period Ts = {run.Ts:g}; got T = {run.T:g}")
@@ -226,6 +230,12 @@ class PreparedRun:
             raise ConfigurationError("engine='compiled' needs a compiled plant and controller; a user function did not compile")
         self.run, self.parts, self.prepare = run, parts, prepare
         self.loop = closed_loop if fast and engine != "python" else interpreted(closed_loop)
+        if loop == "c" and not (self.loop is closed_loop and compiler_available()):
+            raise ConfigurationError("loop='c' needs a compiled plant and controller and a C compiler (gcc or clang, or CC)")
+        self.generated: GeneratedLoops | None = None
+        if loop != "numba" and self.loop is closed_loop and compiler_available():
+            self.generated = GeneratedLoops(closed_loop, ENGINE, fallback=closed_loop if loop == "auto" else None)
+            self.loop = self.generated
         n, n_states, n_logs, m = run.n_samples(), plant.n_states, len(parts.log_names), parts.n_inputs
         self.t_out, self.x_out = np.empty(n), np.empty((n, n_states))
         commands = 0 if run.actuator.ideal else m  # the law's command, after the logs
@@ -289,7 +299,7 @@ class PreparedRun:
             log_names=log_names,
             Ts=self.run.Ts,
             substeps=self.run.substeps,
-            engine="compiled" if self.loop is closed_loop else "python",
+            engine="compiled" if self.loop is closed_loop or self.generated is not None else "python",
             name=self.run.name,
             wall_time=wall_time,
             reference=tracking_reference(self.run.controller),
@@ -319,9 +329,14 @@ def simulate(
     substeps: int | None = None,
     divergence_bound: float = DEFAULT_DIVERGENCE_BOUND,
     engine: str = "auto",
+    loop: str = "numba",
 ) -> SimulationResult:
     """Simulate `experiment`, optionally at another sample period `Ts`, horizon `T` or number
     of RK4 `substeps` per sample.
+
+    `loop="c"` runs the engine's loop generated as C for the experiment
+    (`fotsm.simulation.generated_loop`: the same result, bit for bit; compiled once, then kept
+    on disk), `"auto"` does so where a C compiler is found and the loop can be generated.
 
     `engine="auto"` runs the compiled loop when the plant and the controller are compiled and
     the Python twin of the same loop otherwise; `"compiled"` refuses to fall back, `"python"`
@@ -340,7 +355,7 @@ def simulate(
         run = run.replace(T=positive("T", T))
     if substeps is not None:
         run = run.replace(substeps=positive_int("substeps", substeps))
-    prepared = PreparedRun(run, engine, divergence_bound)
+    prepared = PreparedRun(run, engine, divergence_bound, loop)
     run.plant.check(run.t0, run.x0)
     started = time.perf_counter()
     status, k = prepared.execute()

@@ -15,6 +15,7 @@ from __future__ import annotations
 import ast
 import builtins
 import copy
+import functools
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -287,9 +288,21 @@ class SourceFacts:
             visit(statement, ())
         self.loop_only = frozenset(for_targets - other_stores - outside_reads - set(params))
 
+    def copy(self) -> SourceFacts:
+        """A copy whose counts a translation may add to (the names of a tuple's items)."""
+        twin = copy.copy(self)
+        twin.stores = dict(self.stores)
+        return twin
+
     def once(self, name: str) -> bool:
         """Whether `name` is assigned at most once (a parameter: by the call)."""
         return self.stores.get(name, 0) <= 1
+
+
+@functools.lru_cache(maxsize=4096)
+def source_facts(tree: ast.FunctionDef) -> SourceFacts:
+    """The `SourceFacts` of a function's tree (the same for each of its translations)."""
+    return SourceFacts(tree)
 
 
 @dataclass
@@ -348,7 +361,7 @@ class Translator:
         self.program = program
         self.spec = spec
         self.source = spec.source
-        self.facts = SourceFacts(spec.source.tree)
+        self.facts = source_facts(spec.source.tree).copy()
         self.plan = plan
         self.learned = Plan()
         self.names = Names(program.prefix)

@@ -1,7 +1,8 @@
-"""The batch kernel generated as C for one experiment, from its one source: `batch_loop` transpiled.
+"""A closed loop generated as C for one experiment, from its one source: the loop kernel transpiled.
 
-`GeneratedBatch` hands `fotsm.transpile` the batch kernel itself (`batch.batch_loop`) with the
-very arguments `BatchRun.execute` gives numba, and compiles what comes out once: every kernel
+`GeneratedLoop` hands `fotsm.transpile` a loop kernel itself (the batch kernel
+`batch.batch_loop`, or the engine's `closed_loop` that `simulate()` runs) with the very
+arguments numba's kernel gets, and compiles what comes out once: every kernel
 it reaches (the plant's RK4 stages and rhs, or its block integrator sharing the disturbance;
 the law and its prepare step; the sensor and the actuator; the online metrics and the status
 checks) is translated with numba's semantics, so that a row is numba's row bit for bit. What
@@ -10,13 +11,15 @@ numba's kernel reads at run time, the C has fixed where it can:
 - the functions (plant, law, prepare) are bound: the C calls them directly, and the compiler
   inlines them into one loop;
 - the block width, the state, input and scratch sizes are static, Ts and the substeps constants;
-- the parameter matrices (plant, law, prepare, sensor, actuator) are given as *rows alike*
-  (`fotsm.transpile.array(alike=True)`): the first row's entries are known, and an entry that
-  a branch, a size or a count reads (the order, the number of nodes, the estimator, whether a
-  loop model is on) is baked into the C when every row has the same value there. The gains and
-  plant parameters that a sweep or a tuning study varies stay run-time rows: no row compiles.
+- the parameter vectors (plant, law, prepare, sensor, actuator) have known contents: an entry
+  that a branch, a size or a count reads (the order, the number of nodes, the estimator, whether
+  a loop model is on) is baked into the C. The batch's parameter matrices are given as *rows
+  alike* (`fotsm.transpile.array(alike=True)`): the first row's entries are known, and an entry
+  is baked only when every row has the same value there. The gains and plant parameters that a
+  sweep or a tuning study varies stay run-time rows: no row compiles.
 
-A generated loop serves every later batch whose rows have its baked values (`GeneratedBatch.fits`);
+Which arguments are which is the loop's `Layout` (`BATCH`, `ENGINE`). A generated loop serves
+every later call whose parameters have its baked values (`GeneratedLoop.fits`);
 `compile_library` keeps the library on disk under the hash of the source, the compiler and the
 flags, so a new process compiles nothing. cffi releases the GIL during the call, so that
 threads (a sweep's) run batches side by side.
@@ -41,15 +44,30 @@ from fotsm.transpile.kinds import Kind
 from fotsm.transpile.library import STRICT_FLOATS, Entry, Library, ToolchainMissing, compile_library, host_compiler
 from fotsm.transpile.precision import DOUBLE
 
+#: Where a loop runs: numba's compiled kernel, the kernel generated as C for the experiment, or
+#: C where a compiler is found and the loop can be generated, else numba.
+LOOPS = ("numba", "c", "auto")
 #: The flags of the exact loop: no fast-math, no contraction (numba's floats, bit for bit).
 EXACT_FLAGS = ("-std=c99", "-O2", "-march=native", *STRICT_FLOATS)
-#: The parameters of `batch_loop` that are parameter matrices, a row per trajectory or one row
-#: for all: their rows are alike, and the columns constant over the rows may be baked.
-ROW_MATRICES = ("plant_params", "prepare_params", "law_params", "sensor_params", "actuator_params")
-#: The parameters with a row per trajectory (their number of rows is a run-time size).
-PER_TRAJECTORY = frozenset({*ROW_MATRICES, "initial_states", "x0s", "out", "trajectories"})
-#: The scalar parameters fixed in the C.
-CONSTANT_SCALARS = frozenset({"Ts", "substeps"})
+
+
+@dataclass(frozen=True)
+class Layout:
+    """What the arguments of a loop kernel are, by name: the parameter vectors (or matrices of
+    rows alike: `alike`) whose contents the C may bake, the arrays whose first extent is a
+    run-time size (a row per trajectory, a row per sample), and the scalars fixed in the C."""
+
+    parameters: tuple[str, ...]
+    run_time_rows: frozenset[str]
+    constants: frozenset[str] = frozenset({"Ts", "substeps"})
+    alike: bool = False
+
+
+PARAMETERS = ("plant_params", "prepare_params", "law_params", "sensor_params", "actuator_params")
+#: `batch.batch_loop`: parameter matrices of a row per trajectory or one row for all.
+BATCH = Layout(PARAMETERS, frozenset({*PARAMETERS, "initial_states", "x0s", "out", "trajectories"}), alike=True)
+#: `engine.closed_loop`: parameter vectors of one design, the result arrays a row per sample.
+ENGINE = Layout(PARAMETERS, frozenset({"t_out", "x_out", "u_out", "log_out"}))
 
 
 def compiler_available() -> bool:
@@ -72,9 +90,9 @@ def parameter_names(loop: object) -> tuple[str, ...]:
     return tuple(inspect.signature(getattr(loop, "py_func", loop)).parameters)
 
 
-def loop_arguments(names: Sequence[str], values: Sequence[Any]) -> list[Argument]:
-    """The transpiler's arguments for the batch loop, whose parameters are `names`, called with
-    `values` (see the module)."""
+def loop_arguments(layout: Layout, names: Sequence[str], values: Sequence[Any]) -> list[Argument]:
+    """The transpiler's arguments for a loop of `layout`, whose parameters are `names`, called
+    with `values` (see the module)."""
     arguments: list[Argument] = []
     for name, value in zip(names, values, strict=True):
         if callable(value):
@@ -83,17 +101,19 @@ def loop_arguments(names: Sequence[str], values: Sequence[Any]) -> list[Argument
             arguments.append(scalar(Kind.BOOL, bool(value)))
         elif isinstance(value, np.ndarray):
             shape: tuple[int | None, ...] = value.shape
-            if name in PER_TRAJECTORY:
+            if name in layout.run_time_rows:
                 shape = (None, *value.shape[1:])
             kind = Kind.INT64 if value.dtype == np.int64 else Kind.REAL
-            if name in ROW_MATRICES:
+            if name in layout.parameters and layout.alike:
                 arguments.append(array(shape, value[0], bakeable=constant_columns(value), name=name, alike=True))
+            elif name in layout.parameters:
+                arguments.append(array(shape, value, name=name))
             else:
                 arguments.append(array(shape, kind=kind))
         elif isinstance(value, int | np.integer):
-            arguments.append(scalar(Kind.INT, int(value)) if name in CONSTANT_SCALARS else scalar(Kind.INT))
+            arguments.append(scalar(Kind.INT, int(value)) if name in layout.constants else scalar(Kind.INT))
         else:
-            arguments.append(scalar(Kind.REAL, float(value)) if name in CONSTANT_SCALARS else scalar(Kind.REAL))
+            arguments.append(scalar(Kind.REAL, float(value)) if name in layout.constants else scalar(Kind.REAL))
     return arguments
 
 
@@ -106,18 +126,19 @@ class Timing:
     compile: float
 
 
-class GeneratedBatch:
-    """`batch_loop` generated as C for the arguments `values` of one call (see the module);
-    calling it with the arguments of another batch that `fits` runs the C on them."""
+class GeneratedLoop:
+    """The loop kernel `loop` (of `layout`) generated as C for the arguments `values` of one
+    call (see the module); calling it with the arguments of another call that `fits` runs the C
+    on them."""
 
-    def __init__(self, loop: object, values: Sequence[Any], flags: Sequence[str] = EXACT_FLAGS) -> None:
+    def __init__(self, loop: object, layout: Layout, values: Sequence[Any], flags: Sequence[str] = EXACT_FLAGS) -> None:
         started = time.perf_counter()
         program = Program(DOUBLE, "fotsm")
-        self.names = parameter_names(loop)
-        root = program.root(loop, loop_arguments(self.names, values), "fotsm_batch")
+        self.names, self.layout = parameter_names(loop), layout
+        root = program.root(loop, loop_arguments(layout, self.names, values), "fotsm_loop")
         program.build()
         text = program.text()
-        entry = Entry(program, root, "fotsm_batch_entry")
+        entry = Entry(program, root, "fotsm_loop_entry")
         source = "#include <math.h>\n#include <stddef.h>\n#include <stdint.h>\n" + text + entry.text
         transpiled = time.perf_counter()
         self.library: Library = compile_library(source, flags)
@@ -125,27 +146,30 @@ class GeneratedBatch:
         self.source, self.entry, self.flags = source, entry, tuple(flags)
         self.function = self.library.function(entry)
         self.functions = tuple(value for value in values if callable(value))  # their ids key the loop
-        self.signature = shape_signature(self.names, values)
+        self.signature = shape_signature(layout, self.names, values)
         #: (argument position, column, value) of every entry fixed in the C
         self.baked = tuple((self.names.index(name), column, value) for name, column, value in program.baked_entries())
 
     def fits(self, values: Sequence[Any]) -> bool:
         """Whether this C runs `batch_loop(*values)`: the same functions, sizes and constants,
         and every row with the baked values."""
-        if shape_signature(self.names, values) != self.signature:
+        if shape_signature(self.layout, self.names, values) != self.signature:
             return False
         return all(
-            bool(np.all(values[index][:, column].view(np.uint64) == np.float64(value).view(np.uint64)))
+            bool(np.all(np.asarray(values[index])[..., column].view(np.uint64) == np.float64(value).view(np.uint64)))
             for index, column, value in self.baked
         )
 
-    def __call__(self, *values: Any) -> None:
-        """batch_loop(*values), in C (the GIL released)."""
-        self.function(*self.entry.arguments(self.library.ffi, values))
+    def __call__(self, *values: Any) -> Any:
+        """loop(*values), in C (the GIL released): its result."""
+        ffi = self.library.ffi
+        outputs = self.entry.outputs(ffi)
+        result = self.function(*self.entry.arguments(ffi, values), *outputs)
+        return tuple(cell[0] for cell in outputs) if outputs else result
 
 
-def shape_signature(names: Sequence[str], values: Sequence[Any]) -> tuple[object, ...]:
-    """What a generated loop is fixed for, of the batch loop's arguments: the functions, the
+def shape_signature(layout: Layout, names: Sequence[str], values: Sequence[Any]) -> tuple[object, ...]:
+    """What a generated loop is fixed for, of the loop's arguments: the functions, the
     flags, the static sizes and the constant scalars."""
     signature: list[object] = []
     for name, value in zip(names, values, strict=True):
@@ -154,9 +178,9 @@ def shape_signature(names: Sequence[str], values: Sequence[Any]) -> tuple[object
         elif isinstance(value, bool | np.bool_):
             signature.append(("b", bool(value)))
         elif isinstance(value, np.ndarray):
-            shape = value.shape[1:] if name in PER_TRAJECTORY else value.shape
+            shape = value.shape[1:] if name in layout.run_time_rows else value.shape
             signature.append(("a", shape, value.dtype.str))
-        elif name in CONSTANT_SCALARS:
+        elif name in layout.constants:
             signature.append(("c", np.float64(value).tobytes()))
         else:
             signature.append(("s",))
@@ -165,7 +189,7 @@ def shape_signature(names: Sequence[str], values: Sequence[Any]) -> tuple[object
 
 #: The loops generated in this process, by (kernel, flags, `shape_signature`): every
 #: `BatchRun` of the same experiment (a sweep's thread each builds its own) shares them.
-_GENERATED: dict[tuple[object, ...], list[GeneratedBatch]] = {}
+_GENERATED: dict[tuple[object, ...], list[GeneratedLoop]] = {}
 _GENERATING = threading.Lock()
 
 
@@ -175,46 +199,42 @@ class GeneratedLoops:
     generated (a kernel outside the subset, no compiler) runs the fallback instead, and `note`
     says why, in one line."""
 
-    def __init__(self, loop: object, flags: Sequence[str] = EXACT_FLAGS, fallback: Any = None) -> None:
-        self.loop, self.flags, self.fallback = loop, tuple(flags), fallback
+    def __init__(self, loop: object, layout: Layout, flags: Sequence[str] = EXACT_FLAGS, fallback: Any = None) -> None:
+        self.loop, self.layout, self.flags, self.fallback = loop, layout, tuple(flags), fallback
         self.names = parameter_names(loop)
-        self.loops: list[GeneratedBatch] = []
+        self.loops: list[GeneratedLoop] = []
         self.note = ""
 
-    def __call__(self, *values: Any) -> None:
+    def __call__(self, *values: Any) -> Any:
         if self.note:
-            self.fallback(*values)
-            return
+            return self.fallback(*values)
         generated = self.find(values)
         if generated is None:
             with _GENERATING:
                 generated = self.find(values) or self.generate(values)
-        if generated is None:
-            self.fallback(*values)
-        else:
-            generated(*values)
+        return self.fallback(*values) if generated is None else generated(*values)
 
-    def find(self, values: Sequence[Any]) -> GeneratedBatch | None:
+    def find(self, values: Sequence[Any]) -> GeneratedLoop | None:
         """A loop generated before (by this run, or another in the process) that runs `values`."""
         for generated in self.loops:
             if generated.fits(values):
                 return generated
-        key = (id(self.loop), self.flags, shape_signature(self.names, values))
+        key = (id(self.loop), self.flags, shape_signature(self.layout, self.names, values))
         for generated in _GENERATED.get(key, ()):
             if generated.fits(values):
                 self.loops.append(generated)
                 return generated
         return None
 
-    def generate(self, values: Sequence[Any]) -> GeneratedBatch | None:
+    def generate(self, values: Sequence[Any]) -> GeneratedLoop | None:
         """The loop for `values`, generated and compiled; None (with the `note`) when it cannot
         be and there is a fallback."""
         try:
-            generated = GeneratedBatch(self.loop, values, self.flags)
+            generated = GeneratedLoop(self.loop, self.layout, values, self.flags)
         except ConfigurationError as error:
             if self.fallback is None:
-                raise ConfigurationError(f"the batch loop cannot be generated as C: {error}") from None
-            self.note = f"the batch loop runs on numba, not as generated C: {str(error).splitlines()[0]}"
+                raise ConfigurationError(f"the loop cannot be generated as C: {error}") from None
+            self.note = f"runs on numba, not as generated C: {str(error).splitlines()[0]}"
             return None
         _GENERATED.setdefault((id(self.loop), self.flags, generated.signature), []).append(generated)
         self.loops.append(generated)

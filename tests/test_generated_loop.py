@@ -17,7 +17,7 @@ from fotsm.catalog.plants import builtin_plant
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.status import Status
 from fotsm.simulation import batch as batch_module
-from fotsm.simulation import generated_batch
+from fotsm.simulation import generated_loop
 from fotsm.simulation.batch import STATUS, BatchRun
 from kinds import KIND_EXAMPLES
 from test_batch_blocks import X0S, real_loop
@@ -91,13 +91,13 @@ def test_a_pendulum_written_in_an_experiment_file_gives_numbas_rows() -> None:
 
 def test_a_warm_start_compiles_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("FOTSM_CACHE_DIR", str(tmp_path))
-    monkeypatch.setattr(generated_batch, "_GENERATED", {})  # as in a new process
+    monkeypatch.setattr(generated_loop, "_GENERATED", {})  # as in a new process
     run = BatchRun(CASE2, loop="c")
     run.execute(X0S[:2])
     assert run.generated is not None
     cold = run.generated.loops[0]
     assert cold.library.built and cold.library.path.parent == tmp_path
-    monkeypatch.setattr(generated_batch, "_GENERATED", {})
+    monkeypatch.setattr(generated_loop, "_GENERATED", {})
     again = BatchRun(CASE2, loop="c")
     again.execute(X0S[:2])
     assert again.generated is not None
@@ -105,7 +105,7 @@ def test_a_warm_start_compiles_nothing(tmp_path: Path, monkeypatch: pytest.Monke
     assert not warm.library.built and warm.timing.compile == 0.0 and warm.library.path == cold.library.path
 
 
-def test_threads_run_generated_batches_side_by_side() -> None:
+def test_threads_run_generated_loopes_side_by_side() -> None:
     expected = BatchRun(CASE2).execute(X0S)
     results: list[np.ndarray] = []
 
@@ -137,10 +137,29 @@ def test_a_loop_outside_the_subset_runs_numba_under_auto_and_is_refused_under_c(
     rows = auto.execute(arm.x0)
     assert auto.loop_note.startswith("the batch loop runs on numba, not as generated C: ")
     assert same_rows(rows, BatchRun(arm).execute(arm.x0))
-    with pytest.raises(ConfigurationError, match="the batch loop cannot be generated as C"):
+    with pytest.raises(ConfigurationError, match="the loop cannot be generated as C"):
         BatchRun(arm, loop="c").execute(arm.x0)
 
 
 def test_a_loop_not_a_name_is_refused() -> None:
     with pytest.raises(ConfigurationError, match="loop"):
         BatchRun(CASE2, loop="gpu")
+
+
+@pytest.mark.parametrize("loop", ["ideal", "real"])
+def test_simulate_on_the_generated_loop_gives_the_same_result_bit_for_bit(loop: str) -> None:
+    experiment = real_loop(CASE2) if loop == "real" else CASE2
+    expected, result = fotsm.simulate(experiment), fotsm.simulate(experiment, loop="c")
+    for name in ("t", "x", "inputs", "logs"):
+        assert same_rows(getattr(result, name), getattr(expected, name)), name
+
+
+def test_a_diverging_simulation_on_the_generated_loop_stops_as_numbas_does() -> None:
+    experiment = CASE2.replace(x0=np.array([2.5, 2.5]))
+    errors = []
+    for loop in ("numba", "c"):
+        with pytest.raises(fotsm.errors.FotsmError) as caught:
+            fotsm.simulate(experiment, loop=loop)
+        errors.append(caught.value)
+    assert type(errors[0]) is type(errors[1]) and str(errors[0]) == str(errors[1])
+    assert same_rows(errors[0].result.x, errors[1].result.x)  # type: ignore[attr-defined]
