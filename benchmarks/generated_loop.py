@@ -7,6 +7,9 @@ a block of BATCH trajectories from the paper's x0:
 - numba's batch kernel (`BatchRun`), exact and fast (the laws' fast twins),
 - the generated C (`BatchRun(loop="c")`, `fotsm.simulation.generated_loop`), exact and fast
   twin: the same rows as numba's, bit for bit (checked here too);
+- with --fast-math: the generated loop of the fast twins compiled with `-O3 -ffast-math`, with
+  and without `-fno-finite-math-only` (not a library path: the rows differ in the last bits, and
+  finite-math deletes the NaN checks);
 - `fotsm.simulate()` end to end, one trajectory (it stores t, x, u and the logs, as the C loop
   stores t, x, u and s), on numba's engine and on the engine's loop generated as C
   (`simulate(loop="c")`: the same arrays, bit for bit, checked here).
@@ -16,7 +19,7 @@ on all alike; the best CPU time of each is kept (of this thread; the C loop's of
 and the wall time beside it. The ratios are to the C loop. Also printed: the cold generation
 of the exact loop (transpiling, compiling into an empty cache) and the load average.
 
-Run: .venv/bin/python benchmarks/generated_loop.py [--repeats N] [--T seconds]
+Run: .venv/bin/python benchmarks/generated_loop.py [--repeats N] [--T seconds] [--fast-math]
 """
 
 from __future__ import annotations
@@ -34,10 +37,14 @@ import numpy as np
 
 import fotsm
 from fotsm.simulation import generated_loop
-from fotsm.simulation.batch import BatchRun
+from fotsm.simulation.batch import BatchRun, batch_loop
 
 HERE = Path(__file__).resolve().parent
 BATCH = 32
+FAST_MATH = {
+    "generated C, -ffast-math": ("-std=c99", "-O3", "-march=native", "-ffast-math", "-fno-finite-math-only"),
+    "generated C, finite-math too": ("-std=c99", "-O3", "-march=native", "-ffast-math"),
+}
 
 
 def c_loop_binary(folder: Path) -> Path | None:
@@ -79,6 +86,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--T", type=float, default=2.0, help="horizon in seconds (the paper's is 10)")
+    parser.add_argument("--fast-math", action="store_true", help="also the fast twins' loop under -ffast-math")
     arguments = parser.parse_args()
     experiment = fotsm.paper_case(2).replace(T=arguments.T)
     n = experiment.n_samples()
@@ -91,6 +99,9 @@ def main() -> None:
         "generated C, exact": BatchRun(experiment, loop="c"),
         "generated C, fast twins": BatchRun(experiment, exact=False, loop="c"),
     }
+    for name, flags in FAST_MATH.items() if arguments.fast_math else ():
+        runs[name] = BatchRun(experiment, exact=False, loop="c")
+        runs[name].generated = runs[name].loop = generated_loop.GeneratedLoops(batch_loop, generated_loop.BATCH, flags)
     candidates: dict[str, Callable[[], object]] = {name: (lambda r=run: r.execute(starts)) for name, run in runs.items()}
     rows = {name: function() for name, function in candidates.items()}  # compile, or load from the caches
     simulated = {loop: fotsm.simulate(experiment, loop=loop) for loop in ("numba", "c")}

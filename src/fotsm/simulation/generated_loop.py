@@ -87,7 +87,8 @@ def constant_columns(matrix: np.ndarray) -> frozenset[int]:
 
 def parameter_names(loop: object) -> tuple[str, ...]:
     """The names of the parameters of the kernel `loop`."""
-    return tuple(inspect.signature(getattr(loop, "py_func", loop)).parameters)
+    target: Any = getattr(loop, "py_func", loop)
+    return tuple(inspect.signature(target).parameters)
 
 
 def loop_arguments(layout: Layout, names: Sequence[str], values: Sequence[Any]) -> list[Argument]:

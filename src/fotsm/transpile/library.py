@@ -133,7 +133,7 @@ class Entry:
         spec = root.spec
         assert spec is not None, "build the program first"
         self.spec, self.name = spec, name
-        printer = Printer(_Types(program.real_name))
+        printer = Printer(_Types(program.real_name))  # type: ignore[arg-type]
         params = [printer.ctype(p.ctype, p.name) for p in spec.params] + [printer.ctype(o.ctype, o.name) for o in spec.outputs]
         result = "void" if spec.return_kind is None else _type_name(spec.return_kind, program.real_name)
         self.declaration = f"{result} {name}({', '.join(params) or 'void'})"
@@ -146,7 +146,7 @@ class Entry:
         entry's types: written in place; scalars converted)."""
         args: list[Any] = []
         for param in self.spec.params:
-            value: Any = values[param.path[0]]  # type: ignore[index]
+            value: Any = values[param.path[0]]  # type: ignore[call-overload]
             rest = list(param.path[1:])
             while rest and isinstance(rest[0], int):
                 value = value[rest.pop(0)]
