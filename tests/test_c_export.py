@@ -256,6 +256,34 @@ def test_export_writes_the_four_files_and_the_cli_verifies(
     assert report["verification"]["passed"] and report["verification"]["trajectory"]["bit_identical"] == 100000
 
 
+def test_the_continuous_twisting_exports_from_its_kernels_and_verifies_bit_for_bit(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The law added with its declaration only (no C written for it): `fotsm export-c --verify`
+    of an experiment file of its kind, on a plant outside the paper's cases."""
+    source = tmp_path / "twisting.toml"
+    twisting = 'kind = "continuous-twisting"\nk1 = 13.7\nk2 = 8.3\nk3 = 6.3\nk4 = 3.0\nf = "x2**3 - x1"'
+    source.write_text(
+        CASE2_FILE.replace('f = "x2**3"', 'f = "x2**3 - x1"')
+        .replace("x0 = [1.0, 0.0]", "x0 = [0.7, -0.4]")
+        .split("[controller]")[0]
+        + f"[controller]\n{twisting}\n[simulation]\nTs = 1e-3\nT = 3.0\n"
+    )
+    code, out, err = fotsm_cli(
+        capsys, monkeypatch, "export-c", str(source), "--name", "ct", "--out", str(tmp_path / "c"), "--verify", "--json"
+    )
+    assert code == 0, err
+    verification = json.loads(out)["verification"]
+    assert verification["passed"] and verification["failures"] == []
+    assert verification["trajectory"]["bit_identical"] == verification["trajectory"]["samples"] == 3000
+    assert verification["excursions"]["bit_identical"] == verification["excursions"]["checked"] > 1900
+    loop = verification["closed_loop"]
+    assert loop["max_state_difference"] == 0.0 and loop["band"] == loop["engine_band"] < 1e-3
+    header = (tmp_path / "c" / "ct.h").read_text()
+    assert header.startswith("/* The continuous twisting controller at sample period Ts\n")
+    assert "CT_P_K = " in header and "CT_P_K_SIZE = 4," in header and "CT_S_ETA = 0," in header
+
+
 def one_line_error(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, *arguments: str) -> str:
     code, _, err = fotsm_cli(capsys, monkeypatch, "export-c", *arguments)
     lines = err.strip().splitlines()

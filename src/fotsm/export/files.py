@@ -86,6 +86,8 @@ class ExportedLaw:
     fixed: tuple[int, ...]
     #: the entries of params that --frozen set to 0 (the weights' adaptation rates)
     adaptation: tuple[int, ...]
+    #: the values of params at export (NAME_default_params, before rounding to the precision)
+    default_params: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -125,6 +127,12 @@ def frozen_twin(controller: SampledController) -> SampledController:
     params = parts.params.copy()
     params[list(adaptation_entries(controller))] = 0.0
     return controller.with_law_params(params)
+
+
+def exported_design(files: CFiles, controller: SampledController) -> SampledController:
+    """The controller whose `step()` the files of `controller` reproduce: its `frozen_twin`
+    when they were exported with frozen weights, else itself."""
+    return frozen_twin(controller) if files.law.adaptation else controller
 
 
 def controller_files(controller: SampledController, name: str, precision: Precision, frozen: bool) -> CFiles:
@@ -173,7 +181,7 @@ def controller_files(controller: SampledController, name: str, precision: Precis
     names = param_names(source_controller)
     fixed = tuple(index for root, index, _ in program.baked_entries() if root == "params")
     exported = ExportedLaw(
-        title=_first_line(type(controller).__doc__) or type(controller).__name__,
+        title=law_title(type(controller).__doc__) or type(controller).__name__,
         equations=kernel_source(parts.law).summary,
         n_states=n,
         n_inputs=m,
@@ -182,6 +190,7 @@ def controller_files(controller: SampledController, name: str, precision: Precis
         param_names=names,
         fixed=fixed,
         adaptation=adaptation_entries(controller) if frozen else (),
+        default_params=tuple(float(v) for v in parts.params),
     )
     layout = _Layout(name, precision, parts, exported, frozen)
     declarations = layout.declarations()
@@ -209,8 +218,12 @@ def _require_const(root: RootFunction, index: int, what: str) -> None:
         raise ConfigurationError(f"the law {kernel_source(root.target).qualname} writes {what}: C export keeps them const")
 
 
-def _first_line(text: str | None) -> str:
-    return (text or "").strip().splitlines()[0].strip() if (text or "").strip() else ""
+def law_title(text: str | None) -> str:
+    """The lead of a docstring's first paragraph, up to its first ". ", ";" or ":" (the class
+    docstrings go on to list their design's fields): "The continuous twisting controller at
+    sample period Ts"."""
+    paragraph = " ".join((text or "").strip().split("\n\n")[0].split())
+    return re.split(r"[;:]\s|\.\s+(?=[A-Z`])|\.$", paragraph, maxsplit=1)[0]
 
 
 def c_identifier(text: str) -> str:

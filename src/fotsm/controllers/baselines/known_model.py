@@ -2,27 +2,26 @@
 
 Their law reads $z = [x_1, \\dots, x_n, f(t, x), b(t, x)]$, written by the model-based
 controller's own `prepare` step (`model_based.GivenModel`), so every controller given a model
-sees it the same way, right or wrong. Here: the checks of that input, the relative-degree-one
-surface $s = x_n + \\sum_{i<n} c_i x_i$ of the conventional laws, and their base classes.
+sees it the same way, right or wrong. Here: the checks of that input, the kernels of the
+relative-degree-one surface $s = x_n + \\sum_{i<n} c_i x_i$ of the conventional laws (its gains
+are declared by `controllers.fields.surface`), and their base classes.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
-from fotsm._validation import vector
-from fotsm.controllers.base import LawParts, SampledController
+from fotsm.controllers.base import LawParts
+from fotsm.controllers.design import DeclaredController, Design
+from fotsm.controllers.fields import surface_vector
 from fotsm.controllers.paper.adaptive import all_finite
 from fotsm.controllers.paper.model_based import GivenModel
-from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Layout
 from fotsm.kernels.status import NONFINITE_CONTROL, NONFINITE_INPUT, OK, SINGULAR_INPUT_GAIN
-from fotsm.manifold.hurwitz import closed_loop_poles, is_hurwitz
 
 #: What a law that knows the model needs besides x (the entries of `needs`).
 MODEL = "model f, b"
@@ -80,42 +79,41 @@ def set_cancelling_control(u, z, drift, v):  # type: ignore[no-untyped-def]
     return set_control(u, (-z[n] - drift + v) / z[n + 1])
 
 
-def surface_gains(c: Sequence[float] | np.ndarray) -> np.ndarray:
-    """`c = [c_1, ..., c_{n-1}]` of $s = x_n + \\sum_{i<n} c_i x_i$, checked: on s = 0 the state
-    obeys $p^{n-1} + c_{n-1} p^{n-2} + \\dots + c_1$, which must be Hurwitz. Empty for n = 1."""
-    if len(c) == 0:
-        return np.zeros(0)
-    gains = vector("c", c)
-    if not is_hurwitz(gains):
-        roots = np.array2string(closed_loop_poles(gains), precision=4, separator=", ")
-        raise ConfigurationError(
-            f"c = {gains.tolist()} is not Hurwitz: on s = 0 the state has the poles {roots}; every pole needs "
-            "a negative real part (give the surface's poles instead)"
-        )
-    return gains
+class KnownModelDesign(Design):
+    """What the designs of the baselines given the model share (annotations, not fields: each
+    design declares its own): the model f, b and the sample period."""
+
+    f: ScalarLike
+    b: ScalarLike
+    Ts: float
 
 
-class KnownModelController(GivenModel, SampledController):
+K = TypeVar("K", bound=KnownModelDesign)
+
+
+class KnownModelController(GivenModel, DeclaredController[K]):
     """Base of the baselines given the model f, b (numbers or functions of (t, x), which may
     differ from the plant's): they read z = [x, f, b] and refuse b(t, x) = 0."""
 
     needs: ClassVar[tuple[str, ...]] = (MODEL,)
+    #: A law on a linear surface: its gains c (`_surface_parts`).
+    c: np.ndarray
 
-    def __init__(
+    def _model_parts(
         self,
+        design: K,
         *,
-        law: Callable[..., int],
+        law: Any,
+        layout: Layout,
         params: np.ndarray,
         initial_state: np.ndarray,
         log_names: tuple[str, ...],
-        f: ScalarLike,
-        b: ScalarLike,
-        Ts: float,
         n_states: int,
-        config: dict[str, Any],
-        layout: Layout | None = None,
-    ) -> None:
-        prepare = self._take_model(f, b)
+        state_names: tuple[str, ...] = (),
+    ) -> tuple[LawParts, int]:
+        """The parts of a law on z = [x, f, b] (no work array, one input), and n_states;
+        `params` packed by `layout` (which names them); `state_names` are its state `Layout`'s
+        fields (state0, ... when not given: the laws whose files were first written so)."""
         packed = np.ascontiguousarray(params, dtype=np.float64)
         parts = LawParts(
             law=law,
@@ -124,44 +122,20 @@ class KnownModelController(GivenModel, SampledController):
             work_size=0,
             log_names=log_names,
             n_inputs=1,
-            prepare=prepare,
+            prepare=self._take_model(design.f, design.b),
             prepare_params=np.zeros(0),
             z_size=n_states + 2,
-            param_names=() if layout is None else layout.names(packed),
+            param_names=layout.names(packed),
+            state_names=state_names,
         )
-        super().__init__(Ts=Ts, n_states=n_states, parts=parts, config=config)
+        return parts, n_states
 
-
-class LinearSurfaceController(KnownModelController):
-    """Base of the baselines on the surface $s = x_n + \\sum_{i<n} c_i x_i$ (`read_linear_surface`):
-    their parameters are a `Layout` whose last block, "c", holds the checked surface gains."""
-
-    c: np.ndarray
-
-    def __init__(
-        self,
-        c: Sequence[float] | np.ndarray,
-        *,
-        layout: Layout,
-        header: dict[str, float],
-        law: Callable[..., int],
-        initial_state: np.ndarray,
-        log_names: tuple[str, ...],
-        f: ScalarLike,
-        b: ScalarLike,
-        Ts: float,
-        config: dict[str, Any],
-    ) -> None:
-        self.c = surface_gains(c)
-        super().__init__(
-            law=law,
-            params=layout.pack(**header, c=self.c),
-            initial_state=initial_state,
-            log_names=log_names,
-            f=f,
-            b=b,
-            Ts=Ts,
-            n_states=self.c.size + 1,
-            config=config,
-            layout=layout,
-        )
+    def _surface_parts(
+        self, design: K, *, law: Any, layout: Layout, header: dict[str, float], relative_degree: int = 1, **parts: Any
+    ) -> tuple[LawParts, int]:
+        """The parts of a law on the linear surface of the design's gains `c` (of relative
+        degree `relative_degree` in u; Hurwitz, as its declaration checks): `layout` packs the
+        `header` values, then c; `parts` are `_model_parts`'s initial state, log and state names."""
+        self.c = surface_vector(design.c)  # type: ignore[attr-defined]
+        params = layout.pack(**header, c=self.c)
+        return self._model_parts(design, law=law, layout=layout, params=params, n_states=self.c.size + relative_degree, **parts)
