@@ -62,7 +62,7 @@ def test_swept_gains_and_plant_parameters_are_run_time_rows_of_one_loop() -> Non
 def test_a_batch_of_another_structure_gets_a_loop_of_its_own() -> None:
     other = CASE2.replace(sensor=fotsm.SensorModel(noise_std=1e-4, seed=3))
     generated = BatchRun(other, loop="c")
-    ideal_sensor = np.zeros_like(generated.prepared.loop_models.sensor_params)
+    ideal_sensor = np.zeros_like(generated.prepared.models[0])
     expected = BatchRun(other).execute(X0S[:4]), BatchRun(other).execute(X0S[:4], sensor_params=ideal_sensor)
     assert same_rows(generated.execute(X0S[:4]), expected[0])
     assert same_rows(generated.execute(X0S[:4], sensor_params=ideal_sensor), expected[1])

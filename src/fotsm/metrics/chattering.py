@@ -13,29 +13,28 @@ from __future__ import annotations
 
 import numpy as np
 
-from fotsm._validation import positive
+from fotsm._validation import positive, signal_rows, vector
 from fotsm.metrics.online import input_totals, per_second
 
 
-def _input_totals(u: np.ndarray) -> tuple[float, float]:
+def _input_totals(u: np.ndarray, n_samples: int | None = None) -> tuple[float, float]:
     """(total variation, max |u_i|) by the batch kernel's per-sample update (`metrics.online`)."""
-    values = np.asarray(u, dtype=np.float64)
-    matrix = np.ascontiguousarray(values.reshape(values.shape[0], -1))
+    matrix = signal_rows("u", u, n_samples)
     variation, peak = input_totals(matrix, np.zeros(matrix.shape[1]))
     return float(variation), float(peak)
 
 
 def total_variation_rate(t: np.ndarray, u: np.ndarray) -> float:
     """$\\sum_k |u_{k+1} - u_k|$ divided by the duration; summed over inputs for several."""
-    return float(per_second(_input_totals(u)[0], float(t[-1] - t[0])))
+    times = vector("t", t)
+    return float(per_second(_input_totals(u, times.size)[0], float(times[-1] - times[0])))
 
 
 def high_frequency_share(u: np.ndarray, Ts: float, cutoff_hz: float = 50.0) -> float:
     """The share of the spectral energy of $u - \\bar u$ above `cutoff_hz` (0 for constant u)."""
     period = positive("Ts", Ts)
     cutoff = positive("cutoff_hz", cutoff_hz)
-    signal = np.asarray(u, dtype=np.float64)
-    signal = signal[:, None] if signal.ndim == 1 else signal
+    signal = signal_rows("u", u)
     spectrum = np.abs(np.fft.rfft(signal - signal.mean(axis=0), axis=0)) ** 2
     frequencies = np.fft.rfftfreq(signal.shape[0], d=period)
     total = float(np.sum(spectrum))
@@ -46,15 +45,15 @@ def high_frequency_share(u: np.ndarray, Ts: float, cutoff_hz: float = 50.0) -> f
 
 def max_jump(u: np.ndarray) -> float:
     """$\\max_k |u_{k+1} - u_k|$: the largest step between samples (a discontinuity shows here)."""
-    values = np.asarray(u)
+    values = signal_rows("u", u)
     return float(np.max(np.abs(np.diff(values, axis=0)))) if values.shape[0] > 1 else 0.0
 
 
 def control_energy(t: np.ndarray, u: np.ndarray) -> float:
     """$\\int u^T u\\,dt$ with u held over each sample (exact for the zero-order hold)."""
-    values = np.asarray(u, dtype=np.float64)
-    values = values[:, None] if values.ndim == 1 else values
-    steps = np.diff(np.asarray(t))
+    times = vector("t", t)
+    values = signal_rows("u", u, times.size)
+    steps = np.diff(times)
     return float(np.sum(np.sum(values[:-1] ** 2, axis=1) * steps))
 
 

@@ -11,14 +11,16 @@ numba's kernel reads at run time, the C has fixed where it can:
 - the functions (plant, law, prepare) are bound: the C calls them directly, and the compiler
   inlines them into one loop;
 - the block width, the state, input and scratch sizes are static, Ts and the substeps constants;
-- the parameter vectors (plant, law, prepare, sensor, actuator) have known contents: an entry
+- the parameter matrices (plant, law, prepare, sensor, actuator) have known contents: an entry
   that a branch, a size or a count reads (the order, the number of nodes, the estimator, whether
-  a loop model is on) is baked into the C. The batch's parameter matrices are given as *rows
-  alike* (`fotsm.transpile.array(alike=True)`): the first row's entries are known, and an entry
-  is baked only when every row has the same value there. The gains and plant parameters that a
+  a loop model is on) is baked into the C. They are given as *rows alike*
+  (`fotsm.transpile.array(alike=True)`): the first row's entries are known, and an entry is
+  baked only when every row has the same value there (the engine's one row, always). The gains and plant parameters that a
   sweep or a tuning study varies stay run-time rows: no row compiles.
 
-Which arguments are which is the loop's `Layout` (`BATCH`, `ENGINE`). A generated loop serves
+The loop's arguments are the groups of `fotsm.simulation.loop` (tuples, given to the
+transpiler as `group`s); which item of them is which is the loop's `Layout` (`BATCH`,
+`ENGINE`), by path. A generated loop serves
 every later call whose parameters have its baked values (`GeneratedLoop.fits`);
 `compile_library` keeps the library on disk under the hash of the source, the compiler and the
 flags, so a new process compiles nothing. cffi releases the GIL during the call, so that
@@ -29,7 +31,6 @@ Flags: `EXACT_FLAGS` (-O2 with contraction off, as numba compiles: bit-identical
 
 from __future__ import annotations
 
-import inspect
 import threading
 import time
 from collections.abc import Sequence
@@ -39,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from fotsm.errors import ConfigurationError
-from fotsm.transpile import Argument, Program, array, function, scalar
+from fotsm.transpile import Argument, Program, array, function, group, scalar
 from fotsm.transpile.kinds import Kind
 from fotsm.transpile.library import STRICT_FLOATS, Entry, Library, ToolchainMissing, compile_library, host_compiler
 from fotsm.transpile.precision import DOUBLE
@@ -51,23 +52,35 @@ LOOPS = ("numba", "c", "auto")
 EXACT_FLAGS = ("-std=c99", "-O2", "-march=native", *STRICT_FLOATS)
 
 
+#: Where an item sits in a loop kernel's arguments: the argument's position, then the item's
+#: position in each group (`fotsm.simulation.loop` describes the groups).
+Path = tuple[int, ...]
+
+
 @dataclass(frozen=True)
 class Layout:
-    """What the arguments of a loop kernel are, by name: the parameter vectors (or matrices of
-    rows alike: `alike`) whose contents the C may bake, the arrays whose first extent is a
+    """What the items of a loop kernel's grouped arguments are, by path: the parameter matrices
+    of rows alike whose contents the C may bake (by name), the arrays whose first extent is a
     run-time size (a row per trajectory, a row per sample), and the scalars fixed in the C."""
 
-    parameters: tuple[str, ...]
-    run_time_rows: frozenset[str]
-    constants: frozenset[str] = frozenset({"Ts", "substeps"})
-    alike: bool = False
+    parameters: dict[str, Path]
+    run_time_rows: frozenset[Path]
+    constants: frozenset[Path] = frozenset({(3, 1), (3, 2)})  # the clock's Ts and substeps
 
 
-PARAMETERS = ("plant_params", "prepare_params", "law_params", "sensor_params", "actuator_params")
-#: `batch.batch_loop`: parameter matrices of a row per trajectory or one row for all.
-BATCH = Layout(PARAMETERS, frozenset({*PARAMETERS, "initial_states", "x0s", "out", "trajectories"}), alike=True)
-#: `engine.closed_loop`: parameter vectors of one design, the result arrays a row per sample.
-ENGINE = Layout(PARAMETERS, frozenset({"t_out", "x_out", "u_out", "log_out"}))
+#: The parameter matrices of the loop's groups (plant, controller, models).
+PARAMETERS: dict[str, Path] = {
+    "plant_params": (0, 0),
+    "prepare_params": (1, 2),
+    "law_params": (1, 4),
+    "sensor_params": (2, 0),
+    "actuator_params": (2, 1),
+}
+#: `batch.batch_loop`: a row per trajectory (or one row for all) of the parameters, the initial
+#: states and their keys, and of the tallies and metrics.
+BATCH = Layout(PARAMETERS, frozenset({*PARAMETERS.values(), (0, 1), (1, 5), (2, 2), (5, 0), (5, 5)}))
+#: `engine.closed_loop`: one trajectory, its stored arrays a row per sample.
+ENGINE = Layout(PARAMETERS, frozenset({(5, 0), (5, 1), (5, 2), (5, 3)}))
 
 
 def compiler_available() -> bool:
@@ -85,37 +98,50 @@ def constant_columns(matrix: np.ndarray) -> frozenset[int]:
     return frozenset(int(i) for i in np.flatnonzero(np.all(bits == bits[0], axis=0)))
 
 
-def parameter_names(loop: object) -> tuple[str, ...]:
-    """The names of the parameters of the kernel `loop`."""
-    target: Any = getattr(loop, "py_func", loop)
-    return tuple(inspect.signature(target).parameters)
+def item(values: Sequence[Any], path: Path) -> Any:
+    """The item of the loop's arguments `values` at `path`."""
+    value: Any = values
+    for index in path:
+        value = value[index]
+    return value
 
 
-def loop_arguments(layout: Layout, names: Sequence[str], values: Sequence[Any]) -> list[Argument]:
-    """The transpiler's arguments for a loop of `layout`, whose parameters are `names`, called
-    with `values` (see the module)."""
-    arguments: list[Argument] = []
-    for name, value in zip(names, values, strict=True):
-        if callable(value):
-            arguments.append(function(value))
-        elif isinstance(value, bool | np.bool_):
-            arguments.append(scalar(Kind.BOOL, bool(value)))
-        elif isinstance(value, np.ndarray):
-            shape: tuple[int | None, ...] = value.shape
-            if name in layout.run_time_rows:
-                shape = (None, *value.shape[1:])
-            kind = Kind.INT64 if value.dtype == np.int64 else Kind.REAL
-            if name in layout.parameters and layout.alike:
-                arguments.append(array(shape, value[0], bakeable=constant_columns(value), name=name, alike=True))
-            elif name in layout.parameters:
-                arguments.append(array(shape, value, name=name))
-            else:
-                arguments.append(array(shape, kind=kind))
-        elif isinstance(value, int | np.integer):
-            arguments.append(scalar(Kind.INT, int(value)) if name in layout.constants else scalar(Kind.INT))
+def leaves(values: Sequence[Any], path: Path = ()) -> list[tuple[Path, Any]]:
+    """(path, value) of every item of `values` that is not a tuple, in order."""
+    found: list[tuple[Path, Any]] = []
+    for index, value in enumerate(values):
+        if isinstance(value, tuple):
+            found.extend(leaves(value, (*path, index)))
         else:
-            arguments.append(scalar(Kind.REAL, float(value)) if name in layout.constants else scalar(Kind.REAL))
-    return arguments
+            found.append(((*path, index), value))
+    return found
+
+
+def loop_argument(layout: Layout, path: Path, value: Any) -> Argument:
+    """The transpiler's argument for the item `value` at `path` of a loop of `layout` (see the
+    module); a tuple is a `group` of its items'."""
+    if isinstance(value, tuple):
+        return group(*(loop_argument(layout, (*path, i), entry) for i, entry in enumerate(value)))
+    if callable(value):
+        return function(value)
+    if isinstance(value, bool | np.bool_):
+        return scalar(Kind.BOOL, bool(value))
+    if isinstance(value, np.ndarray):
+        shape: tuple[int | None, ...] = value.shape
+        if path in layout.run_time_rows:
+            shape = (None, *value.shape[1:])
+        names = [name for name, where in layout.parameters.items() if where == path]
+        if names:
+            return array(shape, value[0], bakeable=constant_columns(value), name=names[0], alike=True)
+        return array(shape, kind=Kind.INT64 if value.dtype == np.int64 else Kind.REAL)
+    if isinstance(value, int | np.integer):
+        return scalar(Kind.INT, int(value)) if path in layout.constants else scalar(Kind.INT)
+    return scalar(Kind.REAL, float(value)) if path in layout.constants else scalar(Kind.REAL)
+
+
+def loop_arguments(layout: Layout, values: Sequence[Any]) -> list[Argument]:
+    """The transpiler's arguments for a loop of `layout` called with `values`."""
+    return [loop_argument(layout, (i,), value) for i, value in enumerate(values)]
 
 
 @dataclass(frozen=True)
@@ -135,8 +161,8 @@ class GeneratedLoop:
     def __init__(self, loop: object, layout: Layout, values: Sequence[Any], flags: Sequence[str] = EXACT_FLAGS) -> None:
         started = time.perf_counter()
         program = Program(DOUBLE, "fotsm")
-        self.names, self.layout = parameter_names(loop), layout
-        root = program.root(loop, loop_arguments(layout, self.names, values), "fotsm_loop")
+        self.layout = layout
+        root = program.root(loop, loop_arguments(layout, values), "fotsm_loop")
         program.build()
         text = program.text()
         entry = Entry(program, root, "fotsm_loop_entry")
@@ -146,19 +172,19 @@ class GeneratedLoop:
         self.timing = Timing(transpiled - started, time.perf_counter() - transpiled if self.library.built else 0.0)
         self.source, self.entry, self.flags = source, entry, tuple(flags)
         self.function = self.library.function(entry)
-        self.functions = tuple(value for value in values if callable(value))  # their ids key the loop
-        self.signature = shape_signature(layout, self.names, values)
-        #: (argument position, column, value) of every entry fixed in the C
-        self.baked = tuple((self.names.index(name), column, value) for name, column, value in program.baked_entries())
+        self.signature = shape_signature(layout, values)
+        self.functions = tuple(value for _, value in leaves(values) if callable(value))  # their ids key the loop
+        #: (path of the parameter matrix, column, value) of every entry fixed in the C
+        self.baked = tuple((layout.parameters[name], column, value) for name, column, value in program.baked_entries())
 
     def fits(self, values: Sequence[Any]) -> bool:
-        """Whether this C runs `batch_loop(*values)`: the same functions, sizes and constants,
-        and every row with the baked values."""
-        if shape_signature(self.layout, self.names, values) != self.signature:
+        """Whether this C runs `loop(*values)`: the same functions, sizes and constants, and
+        every row with the baked values."""
+        if shape_signature(self.layout, values) != self.signature:
             return False
         return all(
-            bool(np.all(np.asarray(values[index])[..., column].view(np.uint64) == np.float64(value).view(np.uint64)))
-            for index, column, value in self.baked
+            bool(np.all(item(values, path)[:, column].view(np.uint64) == np.float64(value).view(np.uint64)))
+            for path, column, value in self.baked
         )
 
     def __call__(self, *values: Any) -> Any:
@@ -169,19 +195,19 @@ class GeneratedLoop:
         return tuple(cell[0] for cell in outputs) if outputs else result
 
 
-def shape_signature(layout: Layout, names: Sequence[str], values: Sequence[Any]) -> tuple[object, ...]:
+def shape_signature(layout: Layout, values: Sequence[Any]) -> tuple[object, ...]:
     """What a generated loop is fixed for, of the loop's arguments: the functions, the
     flags, the static sizes and the constant scalars."""
     signature: list[object] = []
-    for name, value in zip(names, values, strict=True):
+    for path, value in leaves(values):
         if callable(value):
             signature.append(("f", id(getattr(value, "py_func", value)), id(value)))
         elif isinstance(value, bool | np.bool_):
             signature.append(("b", bool(value)))
         elif isinstance(value, np.ndarray):
-            shape = value.shape[1:] if name in layout.run_time_rows else value.shape
+            shape = value.shape[1:] if path in layout.run_time_rows else value.shape
             signature.append(("a", shape, value.dtype.str))
-        elif name in layout.constants:
+        elif path in layout.constants:
             signature.append(("c", np.float64(value).tobytes()))
         else:
             signature.append(("s",))
@@ -202,7 +228,6 @@ class GeneratedLoops:
 
     def __init__(self, loop: object, layout: Layout, flags: Sequence[str] = EXACT_FLAGS, fallback: Any = None) -> None:
         self.loop, self.layout, self.flags, self.fallback = loop, layout, tuple(flags), fallback
-        self.names = parameter_names(loop)
         self.loops: list[GeneratedLoop] = []
         self.note = ""
 
@@ -220,7 +245,7 @@ class GeneratedLoops:
         for generated in self.loops:
             if generated.fits(values):
                 return generated
-        key = (id(self.loop), self.flags, shape_signature(self.layout, self.names, values))
+        key = (id(self.loop), self.flags, shape_signature(self.layout, values))
         for generated in _GENERATED.get(key, ()):
             if generated.fits(values):
                 self.loops.append(generated)
