@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from numba import types
 
-from fotsm._validation import format_array, matrix_rows, positive_int
+from fotsm._validation import format_array, matrix_rows, one_of, positive_int
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.flavour import fast_twin
 from fotsm.kernels.jit import compiled, interpreted
@@ -34,6 +34,7 @@ from fotsm.signals import SignalVector
 from fotsm.simulation import loop
 from fotsm.simulation.engine import DEFAULT_DIVERGENCE_BOUND, PreparedRun
 from fotsm.simulation.experiment import Experiment
+from fotsm.simulation.generated_loop import BATCH, LOOPS, GeneratedLoops, compiler_available
 from fotsm.simulation.loop import run_trajectories
 from fotsm.simulation.loop_models import S_ACTIVE, S_DELAY, delay_line_size
 from fotsm.simulation.records import BAND as BAND
@@ -88,7 +89,11 @@ class BatchRun:
     trajectories run `block` at a time, side by side. With `exact=False` the law is its fast
     twin (`fotsm.kernels.flavour.fast_twin`: the same law with fewer transcendental calls),
     whose rows may differ from `simulate`'s in the last bits (docs/performance.md states the
-    agreement measured); `exact=True` rows are `simulate`'s, bit for bit. Given a
+    agreement measured); `exact=True` rows are `simulate`'s, bit for bit. `loop="c"` runs the
+    batch kernel generated as C for this experiment (`fotsm.simulation.generated_loop`: the same
+    rows, bit for bit, faster), `"auto"` does so where a C compiler is found and the loop can
+    be generated, else runs numba's kernel (`loop_note` says which runs, in one line), `"numba"`
+    (the default) runs numba's kernel. Given a
     `reference` (a `SignalVector` of m signals), the metrics are of the angle errors
     |q_i - q_d,i| of the first m states (`fotsm.metrics.tracking`) instead of x.
     """
@@ -103,6 +108,7 @@ class BatchRun:
         reference: SignalVector | None = None,
         block: int = DEFAULT_BLOCK,
         exact: bool = True,
+        loop: str = "numba",
     ) -> None:
         if run.T < run.Ts:
             raise ConfigurationError(f"T must be at least one sample period Ts = {run.Ts:g}; got T = {run.T:g}")
@@ -116,6 +122,15 @@ class BatchRun:
             raise ConfigurationError(f"exact must be True or False; got {exact!r}")
         self.exact = exact
         self.law = self.prepared.parts.law if self.exact or not compiled_loop else fast_twin(self.prepared.parts.law)
+        one_of("loop", loop, LOOPS)
+        if loop == "c" and not compiled_loop:
+            raise ConfigurationError("loop='c' needs a compiled plant and controller; a user function did not compile")
+        if loop == "c" and not compiler_available():
+            raise ConfigurationError("loop='c' needs a C compiler: install gcc or clang, or set CC")
+        self.generated: GeneratedLoops | None = None
+        if loop != "numba" and compiled_loop and compiler_available():
+            self.generated = GeneratedLoops(batch_loop, BATCH, fallback=batch_loop if loop == "auto" else None)
+            self.loop = self.generated
         self.tolerance = float(tolerance)
         self.n_samples = run.n_samples()
         t_last = run.t0 + (self.n_samples - 1) * run.Ts
@@ -128,6 +143,15 @@ class BatchRun:
             )
         else:
             self.reference = np.array(reference.packed())
+
+    @property
+    def loop_note(self) -> str:
+        """One line on where the batch loop runs (empty before the first batch of loop="auto")."""
+        if self.generated is None:
+            return "the batch loop runs on numba" + ("" if compiler_available() else " (no C compiler found)")
+        if self.generated.note:
+            return f"the batch loop {self.generated.note}"
+        return "the batch loop runs as C generated for the experiment" if self.generated.loops else ""
 
     def execute(
         self,
@@ -167,7 +191,8 @@ class BatchRun:
         )
         keys = np.arange(count, dtype=np.float64) if trajectories is None else trajectory_keys(trajectories, count)
         longest = int(sensor[:, S_DELAY].max()) if np.any(sensor[:, S_ACTIVE]) else 0
-        width = min(self.block, starts.shape[0])
+        # the generated C is fixed for a width: every batch gets a whole block (idle rows are idle)
+        width = self.block if self.generated is not None else min(self.block, starts.shape[0])
         n = run.plant.n_states
         out = np.empty((starts.shape[0], len(METRICS)))
         tally = np.zeros((starts.shape[0], len(TALLY)))
