@@ -57,7 +57,7 @@ class ControllerKind:
 
 
 def _model_based(plant: Any, Ts: float, **given: Any) -> SampledController:
-    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | LOOP_OPTION_PARAMS | {"k_eta", "gamma", "f", "b", "initial_u2"}
+    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | LOOP_OPTION_PARAMS | {"k_eta", "gamma", "f", "b", "initial_u2", "discretization"}
     params = take(given, allowed, {"k_eta", "gamma"}, "model-based")
     manifold = manifold_from_params(params, plant.n_states)
     network = network_from_params(params, plant.n_states + 1)
@@ -66,7 +66,12 @@ def _model_based(plant: Any, Ts: float, **given: Any) -> SampledController:
 
 
 def _model_free(plant: Any, Ts: float, **given: Any) -> SampledController:
-    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | LOOP_OPTION_PARAMS | {"k_eta", "gamma", "chi", "initial_u"}
+    allowed = (
+        MANIFOLD_PARAMS
+        | NETWORK_PARAMS
+        | LOOP_OPTION_PARAMS
+        | {"k_eta", "gamma", "chi", "initial_u", "discretization", "nominal_b"}
+    )
     params = take(given, allowed, {"k_eta", "gamma", "chi"}, "model-free")
     manifold = manifold_from_params(params, plant.n_states)
     network = network_from_params(params, plant.n_states + 1)
@@ -129,7 +134,7 @@ def _feng(plant: Any, Ts: float, **given: Any) -> SampledController:
 
 def _linear_smc(kind: str, boundary_layer: bool) -> Builder:
     def build(plant: Any, Ts: float, **given: Any) -> SampledController:
-        allowed = {"c", "poles", "K", "q", "f", "b"} | ({"boundary_layer"} if boundary_layer else set())
+        allowed = {"c", "poles", "K", "q", "f", "b"} | ({"boundary_layer"} if boundary_layer else {"discretization"})
         params = take(given, allowed, {"K", "boundary_layer"} if boundary_layer else {"K"}, kind)
         c = surface_from_params(params, plant.n_states)
         return LinearSlidingModeController(c, Ts=Ts, **model_from_params(plant, params), **params)
@@ -147,7 +152,7 @@ def _ntsm(plant: Any, Ts: float, **given: Any) -> SampledController:
 
 
 def _super_twisting(plant: Any, Ts: float, **given: Any) -> SampledController:
-    params = take(given, {"c", "poles", "k1", "k2", "f", "b", "initial_w"}, {"k1", "k2"}, "super-twisting")
+    params = take(given, {"c", "poles", "k1", "k2", "f", "b", "initial_w", "discretization"}, {"k1", "k2"}, "super-twisting")
     c = surface_from_params(params, plant.n_states)
     return SuperTwistingController(c, Ts=Ts, **model_from_params(plant, params), **params)
 

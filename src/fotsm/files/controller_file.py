@@ -60,9 +60,10 @@ Controller = TypeVar("Controller", bound=SampledController)
 FORMAT = "fotsm controller"
 FORMAT_VERSION = 1
 FIELDS = ("class", "config", "law", "state_names", "state", "probes")
-#: Parameters added after format version 1, written only when set: a controller without them
-#: is written as before, and an older file (which lacks them) loads with their default None.
-WRITTEN_WHEN_SET = ("anti_windup",)
+#: Parameters added after format version 1 and their defaults, written only when set to another
+#: value: a controller at the defaults is written as before, and an older file (which lacks
+#: them) loads with the defaults.
+WRITTEN_WHEN_SET: dict[str, Any] = {"anti_windup": None, "discretization": "explicit", "nominal_b": None}
 #: Sample times and measured states at which the saved outputs are checked at load.
 PROBE_TIMES = (0.0, 0.37, 1.9)
 PROBE_RELATIVE_TOLERANCE = 1e-12
@@ -191,7 +192,7 @@ def _encoded_config(controller: SampledController) -> dict[str, Any]:
     return {
         key: _encode(key, value, controller)
         for key, value in controller.config.items()
-        if not (value is None and key in WRITTEN_WHEN_SET)
+        if not (key in WRITTEN_WHEN_SET and value == WRITTEN_WHEN_SET[key])
     }
 
 

@@ -28,6 +28,10 @@ from fotsm.manifold.hurwitz import closed_loop_poles, is_hurwitz
 MODEL = "model f, b"
 DISTURBANCE_BOUND = "bound on |d|"
 DISTURBANCE_RATE_BOUND = "bound on |d'|"
+#: What follows the surface gains c in the parameters of a conventional law run with
+#: discretization = "implicit": the sample period. An explicit law's vector ends with c, as it
+#: always did (controller files written before still load).
+IMPLICIT_TAIL = Layout("Ts")
 
 
 @kernel
@@ -70,6 +74,16 @@ def read_linear_surface(z, c):  # type: ignore[no-untyped-def]
         return status, 0.0, 0.0
     s, drift = linear_surface(z[:n], c)
     return status, s, drift
+
+
+@kernel
+def implicit_period(z, params, header):  # type: ignore[no-untyped-def]
+    """T_s of a surface law run implicitly, or 0.0 when explicit: the entry after c, which starts
+    at `header` and has n - 1 entries (n = z.size - 2), when there is one (`IMPLICIT_TAIL`)."""
+    at = header + z.size - 3
+    if params.size > at:
+        return params[at]
+    return 0.0
 
 
 @kernel
@@ -131,7 +145,8 @@ class KnownModelController(GivenModel, SampledController):
 
 class LinearSurfaceController(KnownModelController):
     """Base of the baselines on the surface $s = x_n + \\sum_{i<n} c_i x_i$ (`read_linear_surface`):
-    their parameters are a `Layout` whose last block, "c", holds the checked surface gains."""
+    their parameters are a `Layout` whose last block, "c", holds the checked surface gains, then,
+    for `implicit`, `IMPLICIT_TAIL` (`implicit_period` reads it)."""
 
     c: np.ndarray
 
@@ -148,11 +163,13 @@ class LinearSurfaceController(KnownModelController):
         b: ScalarLike,
         Ts: float,
         config: dict[str, Any],
+        implicit: bool = False,
     ) -> None:
         self.c = surface_gains(c)
+        tail = IMPLICIT_TAIL.pack(Ts=Ts) if implicit else np.zeros(0)
         super().__init__(
             law=law,
-            params=layout.pack(**header, c=self.c),
+            params=np.concatenate([layout.pack(**header, c=self.c), tail]),
             initial_state=initial_state,
             log_names=log_names,
             f=f,

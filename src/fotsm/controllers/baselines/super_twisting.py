@@ -12,7 +12,16 @@ $k_2 = 1.1 L$ (Levant 1998, 2003; `levant_gains`). u is continuous (w integrates
 The issue asks it for second-order plants; nothing in it depends on n, so it runs on any chain.
 
 Discretisation, as the paper's model-based law: at each sample form s, step w by Euler with
-the sample's own sgn(s), then output u.
+the sample's own sgn(s), then output u. With `discretization="implicit"`, the implicit scheme
+of Brogliato, Polyakov and Efimov (IEEE TAC 65, 2020) on the cancelled model's prediction:
+
+$$s_{k+1} = s_k + T_s\\big(-k_1\\operatorname{sig}^{1/2}(s_{k+1}) + w_{k+1}\\big),\\qquad
+w_{k+1} = w_k - T_s k_2 \\zeta,\\qquad \\zeta \\in \\operatorname{Sgn}(s_{k+1}),$$
+
+solved in closed form with $p = s_k + T_s w_k$: if $|p| \\le T_s^2 k_2$ then $s_{k+1} = 0$,
+$\\zeta = p / (T_s^2 k_2)$; else $\\zeta = \\operatorname{sgn}(p)$ and $\\sqrt{|s_{k+1}|}$ is the
+positive root of $r^2 + T_s k_1 r = |p| - T_s^2 k_2$. The output is
+$v_k = -k_1\\operatorname{sig}^{1/2}(s_{k+1}) + w_{k+1}$ (docs/digital-sliding-mode.md).
 """
 
 from __future__ import annotations
@@ -27,9 +36,11 @@ from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_RATE_BOUND,
     MODEL,
     LinearSurfaceController,
+    implicit_period,
     read_linear_surface,
     set_cancelling_control,
 )
+from fotsm.controllers.discretization import is_implicit
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -37,7 +48,7 @@ from fotsm.kernels.power import sig_power
 from fotsm.kernels.status import OK
 from fotsm.kernels.switching import sgn
 
-#: The law's parameters: Ts, k1, k2, then c.
+#: The law's parameters: Ts, k1, k2, then c (then, implicit only, `known_model.IMPLICIT_TAIL`).
 PARAMS = Layout("Ts", "k1", "k2", blocks=(Block("c"),))
 P_TS, P_K1, P_K2 = PARAMS.offsets("Ts", "k1", "k2")
 HEADER = PARAMS.size
@@ -47,15 +58,36 @@ S_W = STATE.offset("w")
 
 
 @kernel
+def implicit_super_twisting(s, w, period, k1, k2):  # type: ignore[no-untyped-def]
+    """(s_{k+1}, zeta) of the implicit super-twisting step (Brogliato, Polyakov and Efimov 2020)
+    from s_k = s and w_k = w: the one solution of s_{k+1} = p - T_s^2 k_2 zeta - T_s k_1
+    sig^{1/2}(s_{k+1}), zeta in Sgn(s_{k+1}), p = s + T_s w."""
+    p = s + period * w
+    layer = period * period * k2
+    if abs(p) <= layer:
+        return 0.0, p / layer
+    zeta = sgn(p)
+    half = 0.5 * period * k1
+    root = np.sqrt(half * half + abs(p) - layer) - half
+    return zeta * root * root, zeta
+
+
+@kernel
 def super_twisting_law(t, z, params, state, work, u, log):  # type: ignore[no-untyped-def]
     """One sample of the super-twisting law; z = [x_1..x_n, f(t, x), b(t, x)]; state = [w]."""
     status, s, drift = read_linear_surface(z, params[HEADER:])
     if status != OK:
         return status
-    state[S_W] -= params[P_TS] * params[P_K2] * sgn(s)
     log[0] = s
+    if implicit_period(z, params, HEADER) > 0.0:
+        s_next, zeta = implicit_super_twisting(s, state[S_W], params[P_TS], params[P_K1], params[P_K2])
+        state[S_W] -= params[P_TS] * params[P_K2] * zeta
+        v = -params[P_K1] * sig_power(s_next, 0.5) + state[S_W]
+    else:
+        state[S_W] -= params[P_TS] * params[P_K2] * sgn(s)
+        v = -params[P_K1] * sig_power(s, 0.5) + state[S_W]
     log[1] = state[S_W]
-    return set_cancelling_control(u, z, drift, -params[P_K1] * sig_power(s, 0.5) + state[S_W])
+    return set_cancelling_control(u, z, drift, v)
 
 
 def levant_gains(rate_bound: float) -> tuple[float, float]:
@@ -68,7 +100,8 @@ class SuperTwistingController(LinearSurfaceController):
     """Levant's super-twisting controller at sample period Ts.
 
     Parameters: the surface gains `c` = [c_1, ..., c_{n-1}], the gains `k1` > 0 and `k2` > 0,
-    the model `f` and `b`, and `initial_w` (w(0)).
+    the model `f` and `b`, `initial_w` (w(0)), and the `discretization` of the sign ("explicit"
+    or "implicit").
     """
 
     needs = (MODEL, DISTURBANCE_RATE_BOUND)
@@ -84,6 +117,7 @@ class SuperTwistingController(LinearSurfaceController):
         b: ScalarLike = 1.0,
         Ts: float,
         initial_w: float = 0.0,
+        discretization: str = "explicit",
     ) -> None:
         super().__init__(
             c,
@@ -95,5 +129,6 @@ class SuperTwistingController(LinearSurfaceController):
             f=f,
             b=b,
             Ts=Ts,
-            config=dict(c=c, k1=k1, k2=k2, f=f, b=b, Ts=Ts, initial_w=initial_w),
+            config=dict(c=c, k1=k1, k2=k2, f=f, b=b, Ts=Ts, initial_w=initial_w, discretization=discretization),
+            implicit=is_implicit(discretization),
         )

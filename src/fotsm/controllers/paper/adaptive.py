@@ -35,6 +35,7 @@ from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
 from fotsm.kernels.status import NONFINITE_CONTROL, OK
+from fotsm.kernels.switching import implicit_sgn, sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork, adapt_weights, gaussian_features
 
@@ -62,9 +63,12 @@ P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER = PARAMS.offsets(
     "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter"
 )
 #: The real-loop options: the regularisation width, the anti-windup's (mode, Ts / T_t, u_min,
-#: u_max), then a Levant differentiator's stage constants.
-OPTIONS = Layout("width", "sat_mode", "sat_rate", "u_min", "u_max", blocks=(Block("levant_stages"),))
-O_WIDTH, O_SAT_MODE, O_SAT_RATE, O_U_MIN, O_U_MAX = OPTIONS.offsets("width", "sat_mode", "sat_rate", "u_min", "u_max")
+#: u_max), the implicit discretization's step h of the sign (0: explicit; `switching_term`),
+#: then a Levant differentiator's stage constants.
+OPTIONS = Layout("width", "sat_mode", "sat_rate", "u_min", "u_max", "switching_step", blocks=(Block("levant_stages"),))
+O_WIDTH, O_SAT_MODE, O_SAT_RATE, O_U_MIN, O_U_MAX, O_SWITCHING_STEP = OPTIONS.offsets(
+    "width", "sat_mode", "sat_rate", "u_min", "u_max", "switching_step"
+)
 O_STAGES = OPTIONS.size
 P_ESTIMATOR = PARAMS.offset(ESTIMATOR.fields[0])
 HEADER = PARAMS.size
@@ -138,6 +142,17 @@ def anti_windup_on(params):  # type: ignore[no-untyped-def]
 
 
 @kernel
+def switching_term(s, params):  # type: ignore[no-untyped-def]
+    """The law's sign of s: sgn(s) explicit (Eqs. 8, 28), or implicit the selection
+    $\\operatorname{proj}_{[-1,1]}(s / h)$ of $\\operatorname{Sgn}(s - h\\zeta)$, h the option
+    `switching_step` (docs/digital-sliding-mode.md)."""
+    options = real_loop_options(params)
+    if options.size > 0 and options[O_SWITCHING_STEP] != 0.0:
+        return implicit_sgn(s, options[O_SWITCHING_STEP])
+    return sgn(s)
+
+
+@kernel
 def limited_output(previous, offset, slope, params, state, u):  # type: ignore[no-untyped-def]
     """With anti-windup on: u = the limited output offset + slope I and the integrator I kept
     from winding up, from I_{k-1} = `previous` and the law's update in state (`limit_integrator`)."""
@@ -173,13 +188,15 @@ def adaptive_law_parts(
     initial_weights: object,
     integral_name: str,
     anti_windup: AntiWindup | None = None,
+    switching_step: float = 0.0,
     prepare: object = None,
     prepare_params: np.ndarray | None = None,
     extra_inputs: int = 0,
 ) -> tuple[LawParts, RBFNetwork]:
     """Validate the shared design parameters and pack them for `law`; `integral_name` names
-    the integrator or filter entry of the state, `extra_inputs` counts the entries of z after x
-    (the model's f and b)."""
+    the integrator or filter entry of the state, `switching_step` is the implicit
+    discretization's h (0: explicit), `extra_inputs` counts the entries of z after x (the
+    model's f and b)."""
     if not isinstance(manifold, FOTSMManifold):
         raise ConfigurationError(f"manifold must be a FOTSMManifold; got {manifold!r}")
     n = manifold.order
@@ -196,9 +213,15 @@ def adaptive_law_parts(
     centres, inv_two_width_sq = net.packed()
     stages, levant_size = estimator_arrays(derivative)
     sat_mode, sat_rate, u_min, u_max = packed_anti_windup(anti_windup, period)
-    any_option = manifold.width > 0 or anti_windup is not None or levant_size > 0
+    any_option = manifold.width > 0 or anti_windup is not None or levant_size > 0 or switching_step > 0
     options = OPTIONS.pack(
-        width=manifold.width, sat_mode=sat_mode, sat_rate=sat_rate, u_min=u_min, u_max=u_max, levant_stages=stages
+        width=manifold.width,
+        sat_mode=sat_mode,
+        sat_rate=sat_rate,
+        u_min=u_min,
+        u_max=u_max,
+        switching_step=switching_step,
+        levant_stages=stages,
     )
     params = PARAMS.pack(
         order=n,

@@ -10,6 +10,12 @@ The network estimates $\\rho_1 = \\dot d$; the integrator makes u continuous (Re
 Discretisation at sample period Ts, at each sample $t_k$ in this order: estimate $\\dot x_n$,
 form s (Eq. 2) and phi (Eq. 5), step W by Euler (Eq. 9), then u2 by Euler with the new W
 (Eq. 8), and output u (Eq. 6): the control uses the current sample, with no extra delay.
+
+With `discretization="implicit"` the sign of Eq. (8) is taken of the predicted next s. With
+u1 cancelling the model, $s = d + u_2$, so $\\dot s = \\rho_1 + \\dot u_2$; the network's own
+estimate $\\hat W^T\\varphi$ of $\\rho_1$ cancels the $-\\hat W^T\\varphi$ of Eq. (8), and the
+prediction is $s_{k+1} = s_k - T_s(k + \\eta)\\zeta$, $\\zeta \\in \\operatorname{Sgn}(s_{k+1})$:
+$\\zeta = \\operatorname{proj}_{[-1,1]}(s_k / (T_s(k + \\eta)))$ (docs/digital-sliding-mode.md).
 """
 
 from __future__ import annotations
@@ -19,9 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import real_number
+from fotsm._validation import positive, real_number
 from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.derivative import BackwardDifference, DerivativeEstimator
+from fotsm.controllers.discretization import is_implicit
 from fotsm.controllers.paper.adaptive import (
     P_GAIN,
     P_ORDER,
@@ -33,11 +40,11 @@ from fotsm.controllers.paper.adaptive import (
     anti_windup_on,
     finish_sample,
     limited_output,
+    switching_term,
 )
 from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
 from fotsm.kernels.jit import PREPARE_SIGNATURE, kernel, try_compile
 from fotsm.kernels.status import NONFINITE_INPUT, SINGULAR_INPUT_GAIN
-from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
 
@@ -54,7 +61,7 @@ def model_based_law(t, z, params, state, work, u, log):  # type: ignore[no-untyp
         return SINGULAR_INPUT_GAIN
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
     previous = state[S_INTEGRAL]
-    state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * sgn(s))  # Eq. (8)
+    state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * switching_term(s, params))  # Eq. (8)
     u1 = -f - terms  # Eq. (7)
     if anti_windup_on(params):
         limited_output(previous, u1 / b, 1.0 / b, params, state, u)  # Eq. (6), limited
@@ -110,7 +117,8 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController):
     (`BackwardDifference`, `FilteredDifference` or `LevantDifferentiator`), `initial_u2`
     (u2(0)), `initial_weights` (W(0), zeros by default), and `anti_windup` (an `AntiWindup`:
     the actuator's limits and how the u2 integrator of Eq. 8 is kept from winding up against
-    them; the output is then limited to them).
+    them; the output is then limited to them), and the `discretization` of the sign of Eq. (8)
+    ("explicit" or "implicit").
     """
 
     needs = ("model f, b",)
@@ -129,7 +137,9 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController):
         initial_u2: float = 0.0,
         initial_weights: Any = None,
         anti_windup: AntiWindup | None = None,
+        discretization: str = "explicit",
     ) -> None:
+        implicit = is_implicit(discretization)
         self._build(
             model_based_law,
             manifold,
@@ -143,6 +153,7 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController):
             initial_weights=initial_weights,
             integral_name="u2",
             anti_windup=anti_windup,
+            switching_step=positive("Ts", Ts) * positive("k_eta", k_eta) if implicit else 0.0,
             prepare=self._take_model(f, b),
             extra_inputs=2,
             config=dict(
@@ -157,5 +168,6 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController):
                 initial_u2=initial_u2,
                 initial_weights=initial_weights,
                 anti_windup=anti_windup,
+                discretization=discretization,
             ),
         )
