@@ -290,16 +290,17 @@ def test_the_shipped_tune_summaries_are_the_commands(example: str, folder: str, 
 
 
 def test_the_cortex_m4_sizes_of_the_paper_cases_are_the_builds(tmp_path: Path) -> None:
-    """The M4 double / single columns of docs/c-export.md's closed-loop table (text / data /
-    bss in bytes, `arm-none-eabi-gcc -O2`), built from the paper's controllers."""
+    """The -O2 double / single columns of docs/c-export.md's Cortex-M4F size table (text /
+    data / bss in bytes, `arm-none-eabi-gcc -O2`), built from the paper's controllers."""
     import fotsm
     from fotsm.export import c_files
     from fotsm.export.toolchains import ToolchainMissing, build_cortex_m4
 
-    for case in (1, 2, 3, 4):
-        row = table_row("c-export.md", f"Case {case}")
+    for case, law in ((1, "model-based"), (2, "model-free")):
+        row = table_row("c-export.md", f"Case {case} {law}")
+        assert row[0] == f"Case {case} {law}", row
         controller = fotsm.paper_case(case).controller
-        for cell, precision in zip(row[6:8], ("double", "single"), strict=True):
+        for cell, precision in zip(row[1:3], ("double", "single"), strict=True):
             try:
                 sizes = build_cortex_m4(c_files(controller, f"m4_{case}_{precision}", precision), tmp_path / f"{case}{precision}")
             except ToolchainMissing as missing:

@@ -14,13 +14,13 @@ from fotsm.cli.progress import say, show
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
 from fotsm.export import export_c, load_source
-from fotsm.export.precision import PRECISIONS
 from fotsm.export.rounding import ROUNDINGS, RoundingAgreement
 from fotsm.export.toolchains import ToolchainMissing, build_cortex_m4
 from fotsm.export.verify import Verification, verify_export
 from fotsm.files.overrides import Override
 from fotsm.metrics.report import format_time
 from fotsm.simulation.experiment import Experiment
+from fotsm.transpile.precision import PRECISIONS
 
 
 def controller_and_experiment(
@@ -94,7 +94,7 @@ def export_c_command(
     written = export_c(controller, name, out or Path("results/c") / name, precision, frozen)
     report: dict[str, object] = {
         "folder": str(written.folder),
-        "files": [str(p) for p in (written.header, written.source, written.readme)],
+        "files": [str(p) for p in (written.header, written.source, written.tables, written.readme)],
     }
     verification = None
     if verify:

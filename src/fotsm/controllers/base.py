@@ -13,6 +13,7 @@ it (its model f and b, a reference), which its `prepare(t, x, params, z)` functi
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
@@ -35,7 +36,8 @@ class LawParts:
 
     `prepare` is None when the law reads the measured state as it is (z = x). `state_names`
     names the entries of the state (`state0`, `state1`, ... when not given), for
-    python-control systems and controller files.
+    python-control systems and controller files; `param_names` those of `params` (`param0`,
+    ... when not given: see `Layout.names`), for C export's tables of tunable gains.
     """
 
     law: Callable[..., int]
@@ -48,6 +50,7 @@ class LawParts:
     prepare_params: np.ndarray
     z_size: int
     state_names: tuple[str, ...] = ()
+    param_names: tuple[str, ...] = ()
 
 
 class Evaluation(NamedTuple):
@@ -107,6 +110,8 @@ class SampledController:
             raise ConfigurationError(
                 f"state_names must name the {parts.initial_state.size} state entries; got {len(parts.state_names)}"
             )
+        if parts.param_names and len(parts.param_names) != parts.params.size:
+            raise ConfigurationError(f"param_names must name the {parts.params.size} parameters; got {len(parts.param_names)}")
         self._config = dict(config)
         self._state = parts.initial_state.copy()
         self._work = np.zeros(parts.work_size)
@@ -222,6 +227,19 @@ class SampledController:
                 f"allowed: {', '.join(sorted(self._config))}"
             )
         return type(self)(**{**self._config, **changes})
+
+    def with_law_params(self, params: Any) -> SampledController:
+        """A copy that runs the same law on other packed parameters (of the same size), in this
+        controller's state: for variants its design parameters do not express (C export's
+        `--frozen`: the weights' adaptation rate 0)."""
+        twin = copy.copy(self)
+        twin._parts = dataclasses.replace(self._parts, params=vector("params", params, self._parts.params.size).copy())
+        twin._state = self._state.copy()
+        twin._work = np.zeros_like(self._work)
+        twin._z = np.zeros_like(self._z)
+        twin._u = self._u.copy()
+        twin._log = self._log.copy()
+        return twin
 
     def with_sample_period(self, Ts: float) -> SampledController:
         """The same design at another sample period."""

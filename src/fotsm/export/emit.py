@@ -11,53 +11,17 @@ from pathlib import Path
 from fotsm import _io
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
-from fotsm.export.laws import law_code
-from fotsm.export.precision import precision_named
-from fotsm.export.program import CFiles, assemble
+from fotsm.export.files import CFiles, controller_files
 from fotsm.files.controller_file import load_controller
 from fotsm.files.experiment_file import load_experiment
 from fotsm.files.overrides import Override
 from fotsm.simulation.experiment import Experiment
+from fotsm.transpile.cir import C_KEYWORDS
+from fotsm.transpile.precision import precision_named
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
-#: C99's keywords and the names of <math.h>, <stdint.h>, <stddef.h> a prefix could clash with.
-C_RESERVED = {
-    "auto",
-    "break",
-    "case",
-    "char",
-    "const",
-    "continue",
-    "default",
-    "do",
-    "double",
-    "else",
-    "enum",
-    "extern",
-    "float",
-    "for",
-    "goto",
-    "if",
-    "inline",
-    "int",
-    "long",
-    "register",
-    "restrict",
-    "return",
-    "short",
-    "signed",
-    "sizeof",
-    "static",
-    "struct",
-    "switch",
-    "typedef",
-    "union",
-    "unsigned",
-    "void",
-    "volatile",
-    "while",
-    "math",
-}
+#: What a prefix must not be: a C99 keyword, or `math` (whose functions a prefix would shadow).
+C_RESERVED = C_KEYWORDS | {"math"}
 #: The significant length of an external identifier that C99 guarantees, less the longest suffix.
 MAX_NAME = 31 - len("_reset")
 
@@ -71,6 +35,7 @@ class CExport:
     source: Path
     readme: Path
     files: CFiles
+    tables: Path
 
 
 def check_name(name: str) -> str:
@@ -91,27 +56,20 @@ def check_name(name: str) -> str:
 
 def c_files(controller: SampledController, name: str, precision: str = "double", frozen: bool = False) -> CFiles:
     """The C files of `controller` (in its current state), without writing them."""
-    prefix = check_name(name)
-    arithmetic = precision_named(precision)
-    law = law_code(controller, arithmetic, prefix, frozen)
-    weights = "frozen at their exported values" if frozen else "adapting on the target as in Python"
-    notes = (
-        f" * Precision: {arithmetic.name} ({arithmetic.ctype}). Network weights, where the law has any: {weights}.\n"
-        f" * State at export: {', '.join(law.state_names) or 'none'}.\n"
-    )
-    return assemble(prefix, law, arithmetic, notes)
+    return controller_files(controller, check_name(name), precision_named(precision), frozen)
 
 
 def export_c(
     controller: SampledController, name: str, folder: str | Path, precision: str = "double", frozen: bool = False
 ) -> CExport:
-    """Write NAME.h, NAME.c and README.md of `controller` into `folder` (created if need be)."""
+    """Write NAME.h, NAME.c, NAME_tables.c and README.md of `controller` into `folder`
+    (created if need be)."""
     files = c_files(controller, name, precision, frozen)
     target = _io.check_writable_folder(folder, "the output folder")
-    paths = (target / f"{name}.h", target / f"{name}.c", target / "README.md")
-    for path, text in zip(paths, (files.header, files.source, readme(files, frozen)), strict=True):
+    paths = (target / f"{name}.h", target / f"{name}.c", target / "README.md", target / f"{name}_tables.c")
+    for path, text in zip(paths, (files.header, files.source, readme(files, frozen), files.tables), strict=True):
         _io.write_text(path, text)
-    return CExport(target, *paths, files)
+    return CExport(target, paths[0], paths[1], paths[2], files, paths[3])
 
 
 def load_source(path: str | Path, overrides: tuple[Override, ...] = ()) -> tuple[SampledController, Experiment | None]:
@@ -133,18 +91,23 @@ def readme(files: CFiles, frozen: bool) -> str:
     single = " -Wdouble-promotion" if precision.name == "single" else ""
     return f"""# {name}: {law.title}
 
-{law.equations}, exported by fotsm (`fotsm export-c`) in {precision.name} precision
-({precision.ctype}); network weights {"frozen" if frozen else "adapting on the target"}.
+{law.equations} Exported by fotsm (`fotsm export-c`) from the kernels of its law, in
+{precision.name} precision ({precision.ctype}); network weights {"frozen" if frozen else "adapting on the target"}.
 
 - `{name}.h`, `{name}.c`: C99, no heap, no global mutable state; includes only `<math.h>`,
-  `<stdint.h>`, `<stddef.h>`.
-- `{name}_state` is yours: `{name}_init(&state)` sets it to the state at export (learned
-  weights included), `{name}_reset(&state)` to the design's initial state.
+  `<stdint.h>`, `<stddef.h>`. `{name}_tables.c`: the named entries of the parameters and of
+  the state (`{name}_params_table`, `{name}_state_table`), for wrappers that expose them.
+- `{name}_state` is yours (`values`: the packed state vector, named by `{name.upper()}_S_...`;
+  `log`): `{name}_init(&state)` sets it to the state at export (learned weights included),
+  `{name}_reset(&state)` to the design's initial state.
 - `int {name}_step(&state, t, x, u)`: one sample at time t from the measured state x
   ({law.n_states} values), writing u ({law.n_inputs} value(s)). It returns `{name.upper()}_OK` (0),
   or `{name.upper()}_NONFINITE_INPUT` (1), `{name.upper()}_SINGULAR_INPUT_GAIN` (2),
   `{name.upper()}_NONFINITE_CONTROL` (3) and then leaves u and the state as they were: u is never NaN.
-- `state.log` holds {", ".join(law.log_names)} of the last good sample.
+- `state.log` holds {", ".join(law.log_names) or "nothing"} of the last good sample.
+- `int {name}_step_with(params, &state, t, x, u)`: the same with the parameters `params`
+  ({name.upper()}_N_PARAMS values laid out as `{name}_default_params`, named by `{name.upper()}_P_...`); the
+  entries marked fixed at export are fixed in the code, every other is read from `params`.
 
 Build (no warnings with these flags; keep floating-point contraction off, as fotsm's code has it,
 so that the results match Python's):

@@ -28,7 +28,7 @@ from fotsm import _io
 from fotsm._version import __version__
 from fotsm.controllers.base import SampledController
 from fotsm.export.emit import c_files
-from fotsm.export.program import CFiles
+from fotsm.export.files import CFiles
 from fotsm.export.toolchains import STRICT_FLOATS, ToolchainMissing, host_compiler, run, warning_flags, write_sources
 
 WRAPPER = Path(__file__).with_name("fmi") / "fmi2Functions.c"
@@ -125,7 +125,7 @@ def model_description(files: CFiles, guid: str, Ts: float, stop_time: float | No
 def wrapper_source(files: CFiles, guid: str, Ts: float) -> str:
     """fmi2Functions.c for `files`."""
     template = WRAPPER.read_text(encoding="utf-8")
-    return files.precision.render(template, files.name, P=files.name.upper(), guid=guid, Ts=repr(Ts), Ts_literal=repr(Ts))
+    return files.render(template, guid=guid, Ts=repr(Ts), Ts_literal=repr(Ts))
 
 
 def build_binary(files: CFiles, sources: Path, binary: Path) -> None:

@@ -35,7 +35,7 @@ import numpy as np
 
 from fotsm.controllers.base import SampledController
 from fotsm.errors import ConfigurationError
-from fotsm.export.program import CFiles
+from fotsm.export.files import CFiles
 from fotsm.export.toolchains import (
     CORTEX_M4,
     STRICT_FLOATS,
@@ -91,7 +91,7 @@ def build_firmware(files: CFiles, folder: Path) -> Firmware:
     source = write_sources(files, folder)
     main = folder / "pil_main.c"
     main.write_text(
-        files.precision.render((TARGET_FILES / "pil_main.c").read_text(encoding="utf-8"), files.name, P=files.name.upper()),
+        files.render((TARGET_FILES / "pil_main.c").read_text(encoding="utf-8")),
         encoding="utf-8",
     )
     for name in ("startup.c", "an386.ld"):

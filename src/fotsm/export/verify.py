@@ -34,7 +34,7 @@ from fotsm._io import finite_or_none
 from fotsm.controllers.base import SampledController
 from fotsm.controllers.joint.tracking import TrackingController
 from fotsm.errors import FotsmError, SimulationError
-from fotsm.export.program import CFiles
+from fotsm.export.files import CFiles, frozen_twin
 from fotsm.export.rounding import RoundingAgreement, compare_rounded
 from fotsm.export.toolchains import build_shared
 from fotsm.kernels.status import Status
@@ -228,16 +228,6 @@ def compare(
     return agreement(record(c, fed), reference, controller.log_names, c.files.precision.name)
 
 
-def frozen_twin(controller: SampledController) -> SampledController:
-    """The controller with weights that cannot move (gamma = `FROZEN_GAMMA`: a step of
-    Ts s phi / gamma is lost in the rounding of any weight that is not exactly 0), the Python
-    reference of code exported with frozen weights."""
-    return controller.replace(gamma=FROZEN_GAMMA)
-
-
-FROZEN_GAMMA = 1e300
-
-
 def engine_run(experiment: Experiment) -> SimulationResult:
     """`simulate(experiment)`, or the part it ran when the run stopped (diverged)."""
     try:
@@ -413,7 +403,7 @@ def verify_export(
 ) -> Verification:
     """Compile `files` on the host and check them against `controller` (see the module doc);
     the experiment, when given, supplies the measurements and the closed loop."""
-    reference = frozen_twin(controller) if frozen and files.law.weights else controller
+    reference = frozen_twin(controller) if frozen else controller
     state = controller.state
 
     def checked(samples: Iterator[tuple[float, np.ndarray]]) -> Agreement | RoundingAgreement:

@@ -86,7 +86,7 @@ int main(void)
             reply[2 + i] = (double)u[i];
         }
         for (i = 0; i < ${P}_N_STATE; ++i) {
-            reply[2 + ${P}_N_INPUTS + i] = (double)((const ${p}_real *)&state)[i];
+            reply[2 + ${P}_N_INPUTS + i] = (double)state.values[i];
         }
         for (i = 0; i < ${P}_N_LOGS; ++i) {
             reply[2 + ${P}_N_INPUTS + ${P}_N_STATE + i] = (double)state.log[i];
