@@ -35,3 +35,57 @@ KIND_EXAMPLES: dict[str, tuple[str, dict[str, Any]]] = {
         },
     ),
 }
+
+#: The implicit discretization of the sign (docs/digital-sliding-mode.md), for every kind that
+#: has it, and with the paper's laws' real-loop options: label -> (kind, plant, parameters).
+IMPLICIT_EXAMPLES: dict[str, tuple[str, str, dict[str, Any]]] = {
+    "linear-smc": ("linear-smc", "paper-2nd-order", {"poles": [-3], "K": 1.0, "q": 2.0, "discretization": "implicit"}),
+    "super-twisting": (
+        "super-twisting",
+        "mismatch-2nd-order",
+        {"poles": [-3], "k1": 3.0, "k2": 4.4, "discretization": "implicit"},
+    ),
+    "model-based": (
+        "model-based",
+        "paper-2nd-order",
+        {"alpha": "9/16", "beta": [10, 7], "k_eta": 3, "gamma": 50, "discretization": "implicit"},
+    ),
+    "model-free": (
+        "model-free",
+        "paper-2nd-order",
+        {"alpha": "9/16", "beta": [10, 7], "k_eta": 40, "gamma": 50, "chi": 5, "discretization": "implicit", "nominal_b": 1},
+    ),
+    "model-based with regularisation, Levant and anti-windup": (
+        "model-based",
+        "paper-2nd-order",
+        {
+            "alpha": "9/16",
+            "beta": [10, 7],
+            "k_eta": 3,
+            "gamma": 50,
+            "discretization": "implicit",
+            "regularization": 1e-3,
+            "derivative": "levant",
+            "levant_lipschitz": 100,
+            "anti_windup": "back-calculation",
+            "u_max": 5,
+            "tracking_time": 0.05,
+        },
+    ),
+    "model-free-linear with the filtered difference and clamping": (
+        "model-free-linear",
+        "paper-3rd-order",
+        {
+            "poles": [-2, -5, -8],
+            "k_eta": 40,
+            "gamma": 50,
+            "chi": 5,
+            "discretization": "implicit",
+            "nominal_b": 2,
+            "derivative": "filtered",
+            "derivative_time_constant": 1e-3,
+            "anti_windup": "clamping",
+            "u_max": 20,
+        },
+    ),
+}

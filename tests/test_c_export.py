@@ -15,6 +15,7 @@ import re
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -45,7 +46,7 @@ from fotsm.export.verify import (
 from fotsm.kernels.status import Status
 from fotsm.studies.compare.design import comparison_plant, matched_design
 from helpers import CASE2_FILE, assert_identical, fotsm_cli
-from kinds import KIND_EXAMPLES
+from kinds import IMPLICIT_EXAMPLES, KIND_EXAMPLES
 
 pytest.importorskip("cffi")
 try:
@@ -220,9 +221,12 @@ def test_the_emulated_arm_run_agrees_with_the_host_single_precision_run(tmp_path
         assert np.array_equal(arm, host)  # the same IEEE single arithmetic and libm results, bit for bit
 
 
-@pytest.mark.parametrize("kind", sorted(kind.name for kind in KINDS))
-def test_every_kind_of_the_catalog_exports_and_is_bit_identical(kind: str) -> None:
-    plant_name, params = KIND_EXAMPLES[kind]
+@pytest.mark.parametrize(
+    ("kind", "plant_name", "params"),
+    [(kind.name, *KIND_EXAMPLES[kind.name]) for kind in KINDS] + list(IMPLICIT_EXAMPLES.values()),
+    ids=[kind.name for kind in KINDS] + [f"{label} implicit" for label in IMPLICIT_EXAMPLES],
+)
+def test_every_kind_of_the_catalog_exports_and_is_bit_identical(kind: str, plant_name: str, params: dict[str, Any]) -> None:
     plant = builtin_plant(plant_name)
     controller = build_controller(kind, plant, 1e-3, **params)
     files = c_files(controller, "kind")

@@ -11,7 +11,7 @@ from fotsm.errors import ConfigurationError
 from fotsm.simulation.checks import check_controller, check_plant
 from fotsm.simulation.experiment import Experiment
 from fotsm.systems.base import Plant, PlantLike
-from kinds import KIND_EXAMPLES
+from kinds import IMPLICIT_EXAMPLES, KIND_EXAMPLES
 
 
 @pytest.mark.parametrize("case", [1, 2, 3, 4])
@@ -35,6 +35,15 @@ def test_every_registered_kind_conforms(kind: str) -> None:
     assert isinstance(controller, ControllerLike)
     x0 = np.linspace(0.2, 0.5, plant.n_states)
     check_controller(controller, x0, plant=plant)
+
+
+@pytest.mark.parametrize("label", sorted(IMPLICIT_EXAMPLES))
+def test_every_implicit_law_conforms(label: str) -> None:
+    """step(), reset() and the engine agree with discretization = "implicit" too."""
+    kind, plant_name, params = IMPLICIT_EXAMPLES[label]
+    plant = builtin_plant(plant_name)
+    controller = build_controller(kind, plant, 1e-3, **params)
+    check_controller(controller, np.linspace(0.2, 0.5, plant.n_states), plant=plant)
 
 
 @pytest.mark.parametrize("name", sorted(BUILTIN_PLANTS))
