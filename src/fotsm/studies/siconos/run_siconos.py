@@ -49,7 +49,7 @@ def run(controller: type, spec: dict) -> dict:
     simulation.initialize()
     simulation.run()
     data = np.array(simulation.data())
-    every = int(round(spec["Ts"] / spec["h"]))
+    every = round(spec["Ts"] / spec["h"])
     samples = data[::every]
     return {"t": samples[:, 0].tolist(), "x1": samples[:, 1].tolist(), "x2": samples[:, 2].tolist(), "u": samples[:, 3].tolist()}
 
