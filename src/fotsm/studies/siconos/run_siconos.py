@@ -30,7 +30,7 @@ def run(controller: type, spec: dict) -> dict:
     """One closed loop of `controller` (a Siconos linear SMC class) on the spec's plant."""
     bias, amplitude, omega = spec["disturbance"]
 
-    class DisturbedDoubleIntegrator(FirstOrderLinearDS):  # type: ignore[misc]
+    class DisturbedDoubleIntegrator(FirstOrderLinearDS):
         def computeb(self, time: float) -> None:
             self.setbPtr([0.0, bias + amplitude * np.sin(omega * time)])
 
