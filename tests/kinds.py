@@ -72,6 +72,32 @@ IMPLICIT_EXAMPLES: dict[str, tuple[str, str, dict[str, Any]]] = {
             "tracking_time": 0.05,
         },
     ),
+    "decentralised-model-free": (
+        "decentralised-model-free",
+        "manipulator-2link",
+        {
+            "reference": "feng-2002",
+            "alpha": "9/16",
+            "beta": [10, 7],
+            "k_eta": 40,
+            "gamma": 50,
+            "chi": 5,
+            "discretization": "implicit",
+            "nominal_b": [0.18, 0.18],
+        },
+    ),
+    "multi-joint-model-based": (
+        "multi-joint-model-based",
+        "manipulator-2link",
+        {
+            "reference": "feng-2002",
+            "alpha": "9/16",
+            "beta": [10, 7],
+            "k_eta": [20, 10],
+            "gamma": 50,
+            "discretization": "implicit",
+        },
+    ),
     "model-free-linear with the filtered difference and clamping": (
         "model-free-linear",
         "paper-3rd-order",

@@ -93,7 +93,9 @@ def _on_linear_manifold(kind: str, build: Builder) -> Builder:
 
 
 def _decentralised_model_free(plant: Any, Ts: float, **given: Any) -> SampledController:
-    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | {"reference", "k_eta", "gamma", "chi", "initial_u"}
+    allowed = (
+        MANIFOLD_PARAMS | NETWORK_PARAMS | {"reference", "k_eta", "gamma", "chi", "initial_u", "discretization", "nominal_b"}
+    )
     params = take(given, allowed, {"reference", "k_eta", "gamma", "chi"}, "decentralised-model-free")
     order = order_per_joint(plant)
     reference = reference_from_spec(params.pop("reference"), plant.n_inputs)
@@ -103,7 +105,7 @@ def _decentralised_model_free(plant: Any, Ts: float, **given: Any) -> SampledCon
 
 
 def _multi_joint_model_based(plant: Any, Ts: float, **given: Any) -> SampledController:
-    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | MODEL_PARAMS | {"reference", "k_eta", "gamma", "initial_u2"}
+    allowed = MANIFOLD_PARAMS | NETWORK_PARAMS | MODEL_PARAMS | {"reference", "k_eta", "gamma", "initial_u2", "discretization"}
     params = take(given, allowed, {"reference", "k_eta", "gamma"}, "multi-joint-model-based")
     model = nominal_model(plant, params)
     reference = reference_from_spec(params.pop("reference"), model.n_joints)

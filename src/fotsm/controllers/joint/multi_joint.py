@@ -42,8 +42,8 @@ from fotsm.controllers.paper.adaptive import (
     adaptive_law_parts,
     all_finite,
 )
-from fotsm.controllers.paper.model_based import model_based_law
-from fotsm.controllers.paper.model_free import model_free_law
+from fotsm.controllers.paper.model_based import model_based_law, model_based_switching_step
+from fotsm.controllers.paper.model_free import model_free_law, model_free_switching_step
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -273,7 +273,10 @@ class DecentralisedModelFreeController(MultiJointFOTSM):
     `manifold` of each joint's errors (one for all joints, or one per joint; its order r is the
     plant's order per joint, 2 for a manipulator), the `network` (likewise; by default
     `RBFNetwork.evenly_spaced(r + 1)`), and `k_eta`, `gamma`, `chi`, `initial_u` (numbers or one
-    per joint) as in `ModelFreeController`. The plant's state must be [q, q', ...] (blocks).
+    per joint) as in `ModelFreeController`, and the `discretization` of the sign with, for
+    "implicit", `nominal_b` (one for all joints or one per joint: joint i's input gain is
+    (M^-1)_ii, which varies with the configuration; an upper bound never overshoots). The
+    plant's state must be [q, q', ...] (blocks).
     """
 
     needs = ("reference q_d and its derivatives",)
@@ -290,8 +293,16 @@ class DecentralisedModelFreeController(MultiJointFOTSM):
         Ts: float,
         derivative: DerivativeEstimator = BackwardDifference(),
         initial_u: float | Sequence[float] = 0.0,
+        discretization: str = "explicit",
+        nominal_b: float | Sequence[float] | None = None,
     ) -> None:
         m = require_reference(reference).size
+        steps = [
+            model_free_switching_step(discretization, b, chi=c, Ts=Ts, k_eta=k)
+            for b, c, k in zip(
+                per_joint("nominal_b", nominal_b, m), per_joint("chi", chi, m), per_joint("k_eta", k_eta, m), strict=True
+            )
+        ]
         joints = _joint_parts(
             model_free_law,
             m,
@@ -305,6 +316,7 @@ class DecentralisedModelFreeController(MultiJointFOTSM):
             derivative=derivative,
             initial_weights=None,
             integral_name="u_filter",
+            switching_step=steps,
         )
         order = joints[1][0].order
         self._build(
@@ -326,6 +338,8 @@ class DecentralisedModelFreeController(MultiJointFOTSM):
                 Ts=Ts,
                 derivative=derivative,
                 initial_u=initial_u,
+                discretization=discretization,
+                nominal_b=nominal_b,
             ),
         )
 
@@ -337,7 +351,8 @@ class MultiJointModelBasedController(MultiJointFOTSM):
 
     Parameters: the `reference`, the `model`, the `manifold` of order 2 and the `network` (one
     for all joints or one per joint), `k_eta`, `gamma`, `initial_u2` (numbers or one per joint)
-    as in `ModelBasedController`.
+    as in `ModelBasedController`, and the `discretization` of the sign (each joint's chain
+    e_i'' = v_i has b = 1 when the nominal model is the plant's).
     """
 
     needs = ("reference q_d and its derivatives", "nominal model M, C, G, F")
@@ -354,9 +369,11 @@ class MultiJointModelBasedController(MultiJointFOTSM):
         Ts: float,
         derivative: DerivativeEstimator = BackwardDifference(),
         initial_u2: float | Sequence[float] = 0.0,
+        discretization: str = "explicit",
     ) -> None:
         prepare_params = tracking_params(reference, 2, model)
         m = reference.size
+        steps = [model_based_switching_step(discretization, Ts=Ts, k_eta=k) for k in per_joint("k_eta", k_eta, m)]
         joints = _joint_parts(
             model_based_law,
             m,
@@ -370,6 +387,7 @@ class MultiJointModelBasedController(MultiJointFOTSM):
             derivative=derivative,
             initial_weights=None,
             integral_name="u2",
+            switching_step=steps,
         )
         if joints[1][0].order != 2:
             raise ConfigurationError(f"a manipulator's joints have order 2; the manifold has order {joints[1][0].order}")
@@ -393,5 +411,6 @@ class MultiJointModelBasedController(MultiJointFOTSM):
                 Ts=Ts,
                 derivative=derivative,
                 initial_u2=initial_u2,
+                discretization=discretization,
             ),
         )

@@ -70,6 +70,11 @@ def model_based_law(t, z, params, state, work, u, log):  # type: ignore[no-untyp
     return finish_sample(s, output, params, state, u, log)
 
 
+def model_based_switching_step(discretization: str, *, Ts: float, k_eta: float) -> float:
+    """h = T_s (k + eta) of the implicit sign of Eq. (8) (0.0 explicit)."""
+    return positive("Ts", Ts) * positive("k_eta", k_eta) if is_implicit(discretization) else 0.0
+
+
 @functools.lru_cache(maxsize=256)
 def model_prepare(f: ScalarFunction, b: ScalarFunction) -> Any:
     """`prepare(t, x, params, z)` writing z = [x, f(t, x), b(t, x)], compiled when f, b are."""
@@ -139,7 +144,6 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController):
         anti_windup: AntiWindup | None = None,
         discretization: str = "explicit",
     ) -> None:
-        implicit = is_implicit(discretization)
         self._build(
             model_based_law,
             manifold,
@@ -153,7 +157,7 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController):
             initial_weights=initial_weights,
             integral_name="u2",
             anti_windup=anti_windup,
-            switching_step=positive("Ts", Ts) * positive("k_eta", k_eta) if implicit else 0.0,
+            switching_step=model_based_switching_step(discretization, Ts=Ts, k_eta=k_eta),
             prepare=self._take_model(f, b),
             extra_inputs=2,
             config=dict(

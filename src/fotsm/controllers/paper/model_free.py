@@ -68,7 +68,7 @@ def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     return finish_sample(s, output, params, state, u, log)
 
 
-def implicit_step(discretization: str, nominal_b: float | None, *, chi: float, Ts: float, k_eta: float) -> float:
+def model_free_switching_step(discretization: str, nominal_b: float | None, *, chi: float, Ts: float, k_eta: float) -> float:
     """h = b^(1 - e^{-chi Ts})(k + eta) of the implicit sign (0.0 explicit); `nominal_b` is
     required for "implicit" and refused for "explicit"."""
     if not is_implicit(discretization):
@@ -131,7 +131,7 @@ class ModelFreeController(AdaptiveFOTSMController):
             initial_weights=initial_weights,
             integral_name="u_filter",
             anti_windup=anti_windup,
-            switching_step=implicit_step(discretization, nominal_b, chi=chi, Ts=Ts, k_eta=k_eta),
+            switching_step=model_free_switching_step(discretization, nominal_b, chi=chi, Ts=Ts, k_eta=k_eta),
             config=dict(
                 manifold=manifold,
                 network=network,
