@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from fotsm.cli import compare as compare
+from fotsm.cli import discretization as discretization
 from fotsm.cli import export_c as export_c
 from fotsm.cli import export_fmu as export_fmu
 from fotsm.cli import listing as listing

@@ -176,3 +176,21 @@ def compare_with_siconos(setup: Setup = Setup()) -> dict[str, Agreement]:
     """Both tools' implicit and explicit closed loops on `setup`, by discretization."""
     siconos = run_siconos(setup)
     return {name: Agreement(name, run_fotsm(setup, name), siconos[name]) for name in DISCRETIZATIONS}
+
+
+def render_siconos(agreements: dict[str, Agreement], setup: Setup = Setup()) -> str:
+    """The comparison of `setup` as a line and a Markdown table."""
+    bias, amplitude, omega = setup.disturbance
+    lines = [
+        f"x1' = x2, x2' = u + {bias:g} + {amplitude:g} sin({omega:g} t) from x = {list(setup.x0)}; s = {setup.c:g} x1 + x2, "
+        f"K = {setup.K:g}, Ts = {setup.Ts:g} s, T = {setup.T:g} s (Siconos: ZOH at Ts/{SUBSTEPS}; fotsm: RK4, {SUBSTEPS} substeps)",
+        "",
+        "| discretization | sign flips of u, fotsm | sign flips of u, Siconos | max abs s difference | max abs u difference |",
+        "|---|---|---|---|---|",
+    ]
+    for agreement in agreements.values():
+        lines.append(
+            f"| {agreement.discretization} | {agreement.fotsm.sign_flips} | {agreement.siconos.sign_flips} "
+            f"| {agreement.max_s_difference:.3g} | {agreement.max_u_difference:.3g} |"
+        )
+    return "\n".join(lines) + "\n"
