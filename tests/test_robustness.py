@@ -119,3 +119,14 @@ def test_the_numbers_of_the_real_loops_page() -> None:
     regularised = experiment.controller.replace(manifold=type(manifold)(manifold.beta, manifold.alpha, regularization=1e-3))
     smooth = run_rows(experiment.replace(controller=regularised), rows[2:], 3, "model-based (paper)", "width 1e-3")[0]
     assert 7 < noisy.chattering / smooth.chattering < 13
+
+
+def test_the_implicit_sign_is_one_more_variant(case2: Robustness) -> None:
+    """The laws with the implicit sign run the whole grid beside the explicit ones; in the ideal
+    loop the implicit linear SMC's u is the equivalent control, the model-free law's no longer
+    switches at every sample."""
+    for name in ("model-based (paper)", "model-free (paper)", "linear-smc", "super-twisting"):
+        assert f"{name}, implicit" in case2.controllers
+        assert len(case2.select(f"{name}, implicit", "Ts")) == 3
+    assert case2.ideal("linear-smc, implicit").chattering < 0.01 * case2.ideal("linear-smc").chattering
+    assert case2.ideal("model-free (paper), implicit").chattering < 0.2 * case2.ideal("model-free (paper)").chattering

@@ -35,7 +35,6 @@ from matplotlib.figure import Figure
 from fotsm import _io
 from fotsm.catalog.controllers import build_controller
 from fotsm.catalog.paper import HORIZON, INITIAL_STATES
-from fotsm.catalog.plants import builtin_plant
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.status import Status
 from fotsm.manifold.surface import FOTSMManifold
@@ -43,8 +42,8 @@ from fotsm.simulation.batch import BAND, CHATTERING, STATUS, T_CONV
 from fotsm.simulation.experiment import Experiment
 from fotsm.simulation.loop_models import ActuatorModel, SensorModel
 from fotsm.studies.compare.design import comparison_plant, matched_design
-from fotsm.studies.manipulator import manipulator_experiment
-from fotsm.studies.robustness import MANIPULATOR, batch_run
+from fotsm.studies.manipulator import arm_input_gain_bound, manipulator_experiment
+from fotsm.studies.robustness import MANIPULATOR, NOMINAL_B_KINDS, batch_run, implicit_options
 
 SAMPLE_PERIODS = (1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
 NOISE_STD = 1e-5
@@ -55,7 +54,6 @@ NOMINAL_B_FACTORS = (0.4, 0.6, 2.0)
 CASE_LAWS = ("model-based (paper)", "model-free (paper)", "linear-smc", "super-twisting")
 ARM_LAWS = ("multi-joint-model-based", "decentralised-model-free")
 PAPER_KINDS = ("model-based", "model-free", "multi-joint-model-based", "decentralised-model-free")
-MODEL_FREE_KINDS = ("model-free", "decentralised-model-free")
 LOOPS = ("ideal", f"noise {NOISE_STD:g}")
 
 
@@ -156,13 +154,13 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def _options(kind: str, variant: Variant, b: float) -> dict[str, Any]:
-    """The plain parameters a variant adds to a kind's."""
+def _options(kind: str, variant: Variant, b: Any) -> dict[str, Any]:
+    """The plain parameters a variant adds to a kind's; b is the plant's input gain (a number,
+    or one per joint)."""
     options: dict[str, Any] = {}
     if variant.discretization == "implicit":
-        options["discretization"] = "implicit"
-        if kind in MODEL_FREE_KINDS:
-            options["nominal_b"] = variant.nominal_b_factor * b
+        nominal = [variant.nominal_b_factor * v for v in b] if isinstance(b, list) else variant.nominal_b_factor * b
+        options.update(implicit_options(kind, nominal))
     if variant.width is not None:
         options["regularization"] = variant.width
     return options
@@ -186,16 +184,6 @@ def case_laws(case: int, T: float) -> list[Law]:
     return [law(label) for label in CASE_LAWS]
 
 
-def arm_input_gain_bound() -> list[float]:
-    """max over q1, q2 in [-pi, pi] (41 x 41 grid) of each (M(q)^-1)_ii of the two-link arm: the
-    nominal b of the decentralised model-free law's implicit sign (an upper bound on each joint's
-    input gain)."""
-    arm = builtin_plant("manipulator-2link")
-    angles = np.linspace(-math.pi, math.pi, 41)
-    diagonals = [np.diag(np.linalg.inv(arm.mass_matrix([a, b]))) for a in angles for b in angles]
-    return [float(v) for v in np.max(diagonals, axis=0)]
-
-
 def arm_laws(T: float) -> list[Law]:
     """The joint-space FOTSM laws of `fotsm run manipulator` on the two-link arm."""
     bound = arm_input_gain_bound()
@@ -203,9 +191,7 @@ def arm_laws(T: float) -> list[Law]:
     def law(name: str) -> Law:
         def make(Ts: float, variant: Variant) -> Experiment:
             experiment = manipulator_experiment(name, Ts=Ts, T=T)
-            options = _options(name, variant, 1.0)
-            if "nominal_b" in options:
-                options["nominal_b"] = [variant.nominal_b_factor * b for b in bound]
+            options = _options(name, variant, bound)
             width = options.pop("regularization", None)
             controller = experiment.controller
             if width is not None:
@@ -261,7 +247,7 @@ def discretization_study(
     tasks += [
         (law, Variant(f"implicit, b^ = {factor:g} b", "implicit", nominal_b_factor=factor), law.default_Ts)
         for law in laws
-        if law.kind in MODEL_FREE_KINDS
+        if law.kind in NOMINAL_B_KINDS
         for factor in NOMINAL_B_FACTORS
     ]
     for done, (law, variant, Ts) in enumerate(tasks, start=1):

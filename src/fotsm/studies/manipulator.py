@@ -118,6 +118,16 @@ def initial_state(x0: Sequence[float] = FENG_INITIAL_STATE, joints: int = 2) -> 
     return tuple(float(v) for v in values)
 
 
+def arm_input_gain_bound() -> list[float]:
+    """max over q1, q2 in [-pi, pi] (41 x 41 grid) of each (M(q)^-1)_ii of the two-link arm: the
+    nominal b of the decentralised model-free law's implicit sign (an upper bound on each joint's
+    input gain)."""
+    arm = feng_two_link_arm()
+    angles = np.linspace(-np.pi, np.pi, 41)
+    diagonals = [np.diag(np.linalg.inv(arm.mass_matrix([a, b]))) for a in angles for b in angles]
+    return [float(v) for v in np.max(diagonals, axis=0)]
+
+
 def manipulator_experiment(
     controller: str = "decentralised-model-free",
     *,

@@ -60,7 +60,7 @@ from fotsm.studies.compare.design import comparison_plant, matched_design
 from fotsm.studies.compare.run import DIVERGENCE_BOUND
 from fotsm.studies.manipulator import CONTROLLERS as ARM_CONTROLLERS
 from fotsm.studies.manipulator import DEFAULT_TS as ARM_TS
-from fotsm.studies.manipulator import manipulator_experiment
+from fotsm.studies.manipulator import arm_input_gain_bound, manipulator_experiment
 
 NOISE_STDS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
 RESOLUTIONS = (1e-6, 1e-5, 1e-4, 1e-3, 2 * math.pi / 4096)
@@ -113,6 +113,13 @@ class Grid:
 
 
 PAPER_LAWS = ("model-based (paper)", "model-free (paper)")
+#: The laws that also run with the implicit sign (docs/digital-sliding-mode.md), labelled
+#: "<label>, implicit": compare's on Case N, the joint-space FOTSM laws on the arm.
+IMPLICIT_LAWS = ("model-based (paper)", "model-free (paper)", "linear-smc", "super-twisting")
+ARM_IMPLICIT_LAWS = ("multi-joint-model-based", "decentralised-model-free")
+IMPLICIT = ", implicit"
+#: The kinds whose implicit sign needs a nominal input gain b.
+NOMINAL_B_KINDS = ("model-free", "decentralised-model-free")
 AXES = ("ideal", "noise_std", "resolution", "delay", "saturation", "Ts")
 MANIPULATOR = "manipulator"
 
@@ -131,28 +138,47 @@ class Target:
     paper_laws: tuple[str, ...]
 
 
+def implicit_options(kind: str, nominal_b: Any) -> dict[str, Any]:
+    """The parameters that switch a kind to the implicit sign: `nominal_b` for the kinds that
+    need it (`NOMINAL_B_KINDS`)."""
+    return {"discretization": "implicit", **({"nominal_b": nominal_b} if kind in NOMINAL_B_KINDS else {})}
+
+
 def case_target(case: int, T: float) -> Target:
-    """The controllers of `fotsm compare --case N` on Case N's plant, with compare's gains."""
+    """The controllers of `fotsm compare --case N` on Case N's plant, with compare's gains, and
+    `IMPLICIT_LAWS` again with the implicit sign (the model-free law with the plant's b)."""
     plant = comparison_plant(case)
     design = matched_design(case, plant)
     contenders = {c.label: c for c in design.contenders}
     x0 = INITIAL_STATES[plant.n_states]
+    plant_b = next(c.params["b"] for c in design.contenders if "b" in c.params)
 
     def make(label: str, Ts: float) -> Experiment:
-        contender = contenders[label]
-        return Experiment(plant, build_controller(contender.kind, plant, Ts, **contender.params), x0, T)
+        contender = contenders[label.removesuffix(IMPLICIT)]
+        params = {**contender.params, **(implicit_options(contender.kind, plant_b) if label.endswith(IMPLICIT) else {})}
+        return Experiment(plant, build_controller(contender.kind, plant, Ts, **params), x0, T)
 
-    return Target(f"Case {case}", f"case{case}", design.rule, tuple(contenders), make, DEFAULT_TS, PAPER_LAWS)
+    labels = (*contenders, *(label + IMPLICIT for label in IMPLICIT_LAWS))
+    return Target(f"Case {case}", f"case{case}", design.rule, labels, make, DEFAULT_TS, PAPER_LAWS)
 
 
 def manipulator_target(T: float) -> Target:
-    """The joint-space controllers of `fotsm run manipulator` on the two-link arm."""
+    """The joint-space controllers of `fotsm run manipulator` on the two-link arm, and
+    `ARM_IMPLICIT_LAWS` again with the implicit sign (the model-free law with
+    `arm_input_gain_bound` as its nominal b)."""
     rule = tuple(f"{name}: {', '.join(f'{k} = {v}' for k, v in gains.items())}" for name, gains in ARM_CONTROLLERS.items())
 
-    def make(label: str, Ts: float) -> Experiment:
-        return manipulator_experiment(label, Ts=Ts, T=T)
+    bound = arm_input_gain_bound()
 
-    return Target("the two-link arm", MANIPULATOR, rule, tuple(ARM_CONTROLLERS), make, ARM_TS, ())
+    def make(label: str, Ts: float) -> Experiment:
+        name = label.removesuffix(IMPLICIT)
+        experiment = manipulator_experiment(name, Ts=Ts, T=T)
+        if not label.endswith(IMPLICIT):
+            return experiment
+        return experiment.replace(controller=experiment.controller.replace(**implicit_options(name, bound)))
+
+    labels = (*ARM_CONTROLLERS, *(name + IMPLICIT for name in ARM_IMPLICIT_LAWS))
+    return Target("the two-link arm", MANIPULATOR, rule, labels, make, ARM_TS, ())
 
 
 def study_target(case: int | str, T: float) -> Target:
