@@ -357,3 +357,104 @@ def test_the_case_3_tune_table_is_the_shipped_summary() -> None:
     assert int(feasible) == summary["feasible_trials"]
     assert_percent(fresh, validation["tuned"]["success_rate"], "Case 3 validation")
     assert_percent(tuning, summary["chosen"]["success_rate"], "Case 3 tuning")
+
+
+# --- the discretization study: docs/figures/discretization/ against the command -------------------
+
+DISCRETIZATION = DOCS / "figures" / "discretization"
+DIGITAL = "digital-sliding-mode.md"
+TARGETS = {"Case 1": "case1", "Case 2": "case2", "Case 3": "case3", "Case 4": "case4", "arm": "manipulator"}
+
+
+@functools.cache
+def discretization(stem: str) -> dict[str, Any]:
+    """The shipped JSON of `fotsm discretization --case ...`."""
+    return json.loads((DISCRETIZATION / f"discretization_{stem}.json").read_text(encoding="utf-8"))
+
+
+@pytest.mark.parametrize(
+    "stem",
+    [
+        pytest.param(
+            stem, marks=pytest.mark.slow_command(f"fotsm discretization --case {case_of(stem)} --out docs/figures/discretization")
+        )
+        for stem in STUDIES
+    ],
+)
+def test_the_shipped_discretization_tables_are_the_commands(stem: str) -> None:
+    """`fotsm discretization --case N` writes the shipped discretization_<case>.md, line by line."""
+    from fotsm.studies.discretization import discretization_study, render_report
+
+    case = case_of(stem)
+    printed = render_report(discretization_study(int(case) if case.isdigit() else case)).splitlines()
+    shipped = (DISCRETIZATION / f"discretization_{stem}.md").read_text(encoding="utf-8").splitlines()
+    assert len(printed) == len(shipped)
+    for number, (quoted, measured) in enumerate(zip(shipped, printed, strict=True), start=1):
+        assert_cells_match(quoted, measured, f"discretization_{stem}.md:{number}")
+
+
+def discretization_values(stem: str) -> list[float]:
+    """Every number of a shipped discretization study: its points' metrics and its slopes."""
+    study = discretization(stem)
+    values = [p[key] for p in study["points"] for key in ("band", "chattering", "t_conv")]
+    values += [s[key] for s in study["slopes"] for key in ("band_slope", "tv_slope")]
+    return [v for v in values if v is not None]
+
+
+def test_the_digital_sliding_mode_table_quotes_the_shipped_studies() -> None:
+    """Each row of docs/digital-sliding-mode.md's table: the default Ts's points and the ideal slopes."""
+    lines = page(DIGITAL).splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("| target | law | variant | band, ideal"))
+    rows = 0
+    for line in lines[start + 2 :]:
+        if not line.startswith("|"):
+            break
+        target, law, variant, *numbers = (c.strip() for c in line.strip("|").split("|"))
+        study = discretization(TARGETS[target])
+        Ts = 1e-3 if target == "arm" else 1e-4
+
+        def at(
+            loop: str, law: str = law, variant: str = variant, study: dict[str, Any] = study, Ts: float = Ts
+        ) -> dict[str, Any]:
+            return next(p for p in study["points"] if (p["law"], p["variant"], p["loop"], p["Ts"]) == (law, variant, loop, Ts))
+
+        slopes = next(s for s in study["slopes"] if (s["law"], s["variant"], s["loop"]) == (law, variant, "ideal"))
+        ideal, noisy = at("ideal"), at("noise 1e-05")
+        measured = [
+            ideal["band"],
+            noisy["band"],
+            ideal["chattering"],
+            noisy["chattering"],
+            slopes["band_slope"],
+            slopes["tv_slope"],
+        ]
+        for cell, value in zip(numbers[:6], measured, strict=True):
+            assert_quoted(cell, value, f"{target} {law} {variant}")
+        if numbers[6] == "not reached":
+            assert ideal["t_conv"] is None
+        else:
+            assert_quoted(numbers[6], ideal["t_conv"], f"{target} {law} {variant} t_conv")
+        rows += 1
+    assert rows >= 30
+
+
+def test_the_digital_sliding_mode_passages_quote_numbers_of_the_shipped_studies() -> None:
+    """Every number of the page's measured passages (after its table) is a value of one of the
+    shipped studies, to the digits shown (the passages name which)."""
+    text = page(DIGITAL)
+    passages = text[text.index('**Does "chattering-free" hold') : text.index("The same implicit laws are one more variant")]
+    values = [v for stem in TARGETS.values() for v in discretization_values(stem)]
+    #: the grid's noise and periods, gains, the derivation's factors and orders: words, not measurements
+    words_not_measured = {"1e-5", "1e-2", "1e-4", "0.14", "0.01", "30", "400", "40", "3", "4", "2", "1", "0.6", "0.4"}
+    for quoted in re.findall(r"(?<![\w.^/-])-?\d+(?:\.\d+)?(?:e[+-]?\d+)?(?![\w.])", passages):
+        if quoted in words_not_measured:
+            continue
+        assert any(abs(float(quoted) - v) <= 0.5 * 10.0 ** _exponent(quoted) * (1 + 1e-9) for v in values), (
+            f"docs/{DIGITAL} quotes {quoted}, which no shipped discretization study measured"
+        )
+
+
+def _exponent(quoted: str) -> int:
+    from decimal import Decimal
+
+    return int(Decimal(quoted).as_tuple().exponent)  # type: ignore[arg-type]
