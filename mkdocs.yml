@@ -50,6 +50,13 @@ nav:
           - Case 3: figures/robustness/robustness_case3.md
           - Case 4: figures/robustness/robustness_case4.md
           - The two-link arm: figures/robustness/robustness_manipulator.md
+      - "Digital sliding mode: the implicit sign": digital-sliding-mode.md
+      - "Digital sliding mode, every table":
+          - Case 1: figures/discretization/discretization_case1.md
+          - Case 2: figures/discretization/discretization_case2.md
+          - Case 3: figures/discretization/discretization_case3.md
+          - Case 4: figures/discretization/discretization_case4.md
+          - The two-link arm: figures/discretization/discretization_manipulator.md
       - Tuning: tuning.md
       - Gymnasium environments: gym.md
       - C export: c-export.md

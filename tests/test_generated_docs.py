@@ -439,13 +439,14 @@ def test_the_digital_sliding_mode_table_quotes_the_shipped_studies() -> None:
 
 
 def test_the_digital_sliding_mode_passages_quote_numbers_of_the_shipped_studies() -> None:
-    """Every number of the page's measured passages (after its table) is a value of one of the
-    shipped studies, to the digits shown (the passages name which)."""
-    text = page(DIGITAL)
+    """Every number of the page's measured passages (after its table), and of docs/claims.md's
+    summary of them, is a value of one of the shipped studies, to the digits shown."""
+    text, claims = page(DIGITAL), page("claims.md")
     passages = text[text.index('**Does "chattering-free" hold') : text.index("The same implicit laws are one more variant")]
+    passages += claims[claims.index("## Digital sliding mode") : claims.index("fotsm's implicit linear SMC agrees with Siconos")]
     values = [v for stem in TARGETS.values() for v in discretization_values(stem)]
     #: the grid's noise and periods, gains, the derivation's factors and orders: words, not measurements
-    words_not_measured = {"1e-5", "1e-2", "1e-4", "0.14", "0.01", "30", "400", "40", "3", "4", "2", "1", "0.6", "0.4"}
+    words_not_measured = {"1e-5", "1e-2", "1e-4", "2010", "0.14", "0.01", "30", "400", "40", "3", "4", "2", "1", "0.6", "0.4"}
     for quoted in re.findall(r"(?<![\w.^/-])-?\d+(?:\.\d+)?(?:e[+-]?\d+)?(?![\w.])", passages):
         if quoted in words_not_measured:
             continue

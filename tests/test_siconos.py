@@ -5,6 +5,7 @@ double integrator with a matched disturbance: the same plant, gains and sample p
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,14 +15,17 @@ from fotsm.studies.siconos.check import (
     compare_with_siconos,
     fotsm_implicit_law,
     law_difference_bound,
+    render_siconos,
     siconos_available,
     siconos_implicit_law,
 )
+from quoted import assert_cells_match
 
 REASON = siconos_available()
 pytestmark = pytest.mark.skipif(REASON is not None, reason=f"Siconos is not available: {REASON}")
 
 SETUP = Setup()
+DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
 @pytest.fixture(scope="module")
@@ -77,3 +81,13 @@ def test_implicit_u_barely_changes_sign_and_explicit_u_chatters_in_both_tools(ru
         assert implicit.fotsm.sign_flips == implicit.siconos.sign_flips <= 2
         assert min(explicit.fotsm.sign_flips, explicit.siconos.sign_flips) >= 50
         assert abs(explicit.fotsm.sign_flips - explicit.siconos.sign_flips) <= 0.1 * explicit.siconos.sign_flips
+
+
+def test_the_digital_sliding_mode_page_quotes_the_command(runs: dict[float, dict]) -> None:
+    """docs/digital-sliding-mode.md's table is what `fotsm discretization --case siconos` prints."""
+    printed = render_siconos(runs[SETUP.Ts]).splitlines()
+    header = next(i for i, line in enumerate(printed) if line.startswith("| discretization |"))
+    lines = (DOCS / "digital-sliding-mode.md").read_text(encoding="utf-8").splitlines()
+    start = lines.index(printed[header])
+    for quoted, measured in zip(lines[start : start + 4], printed[header : header + 4], strict=True):
+        assert_cells_match(quoted, measured, "docs/digital-sliding-mode.md, the Siconos table")
