@@ -61,26 +61,37 @@ def case_of(stem: str) -> str:
     return stem.removeprefix("case")
 
 
+def study_report(command: str, case: str) -> str:
+    """The report `fotsm <command> --case <case>` writes (robustness or discretization)."""
+    from fotsm.studies import discretization, robustness
+
+    which = int(case) if case.isdigit() else case
+    if command == "robustness":
+        return robustness.render_report(robustness.robustness(which))
+    return discretization.render_report(discretization.discretization_study(which))
+
+
 @pytest.mark.parametrize(
-    "stem",
+    ("command", "stem"),
     [
         pytest.param(
-            stem, marks=pytest.mark.slow_command(f"fotsm robustness --case {case_of(stem)} --out docs/figures/robustness")
+            command,
+            stem,
+            marks=pytest.mark.slow_command(f"fotsm {command} --case {case_of(stem)} --out docs/figures/{command}"),
         )
+        for command in ("robustness", "discretization")
         for stem in STUDIES
     ],
 )
-def test_the_shipped_robustness_tables_are_the_commands(stem: str) -> None:
-    """`fotsm robustness --case N` (1-4, manipulator) writes the shipped robustness_<case>.md,
-    line by line, its numbers to the digits shown."""
-    from fotsm.studies.robustness import render_report, robustness
-
-    case = case_of(stem)
-    printed = render_report(robustness(int(case) if case.isdigit() else case)).splitlines()
-    shipped = (ROBUSTNESS / f"robustness_{stem}.md").read_text(encoding="utf-8").splitlines()
+def test_the_shipped_tables_are_the_commands(command: str, stem: str) -> None:
+    """`fotsm robustness --case N` and `fotsm discretization --case N` (1-4, manipulator) write
+    the shipped <command>_<case>.md under docs/figures/<command>/, line by line, its numbers to
+    the digits shown."""
+    printed = study_report(command, case_of(stem)).splitlines()
+    shipped = (DOCS / "figures" / command / f"{command}_{stem}.md").read_text(encoding="utf-8").splitlines()
     assert len(printed) == len(shipped)
     for number, (quoted, measured) in enumerate(zip(shipped, printed, strict=True), start=1):
-        assert_cells_match(quoted, measured, f"robustness_{stem}.md:{number}")
+        assert_cells_match(quoted, measured, f"{command}_{stem}.md:{number}")
 
 
 @pytest.mark.parametrize("stem", STUDIES)
@@ -370,27 +381,6 @@ TARGETS = {"Case 1": "case1", "Case 2": "case2", "Case 3": "case3", "Case 4": "c
 def discretization(stem: str) -> dict[str, Any]:
     """The shipped JSON of `fotsm discretization --case ...`."""
     return json.loads((DISCRETIZATION / f"discretization_{stem}.json").read_text(encoding="utf-8"))
-
-
-@pytest.mark.parametrize(
-    "stem",
-    [
-        pytest.param(
-            stem, marks=pytest.mark.slow_command(f"fotsm discretization --case {case_of(stem)} --out docs/figures/discretization")
-        )
-        for stem in STUDIES
-    ],
-)
-def test_the_shipped_discretization_tables_are_the_commands(stem: str) -> None:
-    """`fotsm discretization --case N` writes the shipped discretization_<case>.md, line by line."""
-    from fotsm.studies.discretization import discretization_study, render_report
-
-    case = case_of(stem)
-    printed = render_report(discretization_study(int(case) if case.isdigit() else case)).splitlines()
-    shipped = (DISCRETIZATION / f"discretization_{stem}.md").read_text(encoding="utf-8").splitlines()
-    assert len(printed) == len(shipped)
-    for number, (quoted, measured) in enumerate(zip(shipped, printed, strict=True), start=1):
-        assert_cells_match(quoted, measured, f"discretization_{stem}.md:{number}")
 
 
 def discretization_values(stem: str) -> list[float]:

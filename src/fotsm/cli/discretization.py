@@ -13,7 +13,7 @@ import typer
 from fotsm._validation import positive
 from fotsm.catalog.paper import HORIZON
 from fotsm.cli.app import app
-from fotsm.cli.progress import progress_bar, say, show
+from fotsm.cli.progress import show, show_study, with_progress
 from fotsm.errors import ConfigurationError
 from fotsm.studies.discretization import SEEDS, discretization_study, render_report, study_laws, write_study
 from fotsm.studies.siconos.check import SiconosMissing, compare_with_siconos, render_siconos
@@ -46,13 +46,6 @@ def discretization_command(
         return
     positive("--T", T)
     study_laws(case, T)  # a bad case is refused before any work
-    with progress_bar() as bar:
-        task = bar.add_task(f"{case}: discretizations", total=None)
-
-        def progress(done: int, total: int, what: str) -> None:
-            bar.update(task, completed=done, total=total, description=f"{case}: {what}")
-
-        study = discretization_study(case, seeds, T, progress)
-        paths = write_study(study, out)
-    show(json.dumps(study.as_json(), indent=1) if as_json else render_report(study))
-    say(f"figure and report: {', '.join(str(p) for p in paths)}")
+    study = with_progress(case, "discretizations", lambda progress: discretization_study(case, seeds, T, progress))
+    paths = write_study(study, out)
+    show_study(study.as_json() if as_json else None, render_report(study), f"figure and report: {', '.join(map(str, paths))}")

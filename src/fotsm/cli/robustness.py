@@ -3,7 +3,6 @@ noise, quantization, delay, saturation, sample period), on the batch kernel."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
@@ -12,7 +11,7 @@ import typer
 from fotsm._validation import positive
 from fotsm.catalog.paper import HORIZON
 from fotsm.cli.app import app
-from fotsm.cli.progress import progress_bar, say, show
+from fotsm.cli.progress import show_study, with_progress
 from fotsm.studies.robustness import SEEDS, render_report, robustness, study_target, write_robustness
 
 
@@ -32,13 +31,6 @@ def robustness_command(
     """
     positive("--T", T)
     study_target(case, T)  # a bad case is refused before any work
-    with progress_bar() as bar:
-        task = bar.add_task(f"{case}: real loops", total=None)
-
-        def progress(done: int, total: int, what: str) -> None:
-            bar.update(task, completed=done, total=total, description=f"{case}: {what}")
-
-        study = robustness(case, seeds, T, progress)
-        paths = write_robustness(study, out)
-    show(json.dumps(study.as_json(), indent=1) if as_json else render_report(study))
-    say(f"figures and report: {', '.join(str(p) for p in paths)}")
+    study = with_progress(case, "real loops", lambda progress: robustness(case, seeds, T, progress))
+    paths = write_robustness(study, out)
+    show_study(study.as_json() if as_json else None, render_report(study), f"figures and report: {', '.join(map(str, paths))}")

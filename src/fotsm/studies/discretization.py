@@ -99,7 +99,8 @@ class Point:
     diverged: float
 
     def as_json(self) -> dict[str, Any]:
-        return {key: (None if isinstance(v, float) and not math.isfinite(v) else v) for key, v in self.__dict__.items()}
+        """JSON-ready (inf and NaN become null)."""
+        return _io.finite_record(self.__dict__)
 
 
 @dataclass
@@ -135,8 +136,8 @@ class Study:
                 "law": law,
                 "variant": variant,
                 "loop": loop,
-                "band_slope": _finite(self.slope(law, variant, loop, "band")),
-                "tv_slope": _finite(self.slope(law, variant, loop, "chattering")),
+                "band_slope": _io.finite_or_none(self.slope(law, variant, loop, "band")),
+                "tv_slope": _io.finite_or_none(self.slope(law, variant, loop, "chattering")),
             }
             for law, variant in self.series()
             for loop in LOOPS
@@ -148,10 +149,6 @@ class Study:
             "slopes": slopes,
             "points": [p.as_json() for p in self.points],
         }
-
-
-def _finite(value: float) -> float | None:
-    return value if math.isfinite(value) else None
 
 
 def _options(kind: str, variant: Variant, b: Any) -> dict[str, Any]:
