@@ -449,3 +449,18 @@ def _exponent(quoted: str) -> int:
     from decimal import Decimal
 
     return int(Decimal(quoted).as_tuple().exponent)  # type: ignore[arg-type]
+
+
+def test_the_real_loops_page_on_the_implicit_sign_quotes_the_shipped_case_1_study() -> None:
+    """docs/real-loops.md's passage on the implicit sign: every number is a point of the shipped
+    robustness_case1.json (to the digits shown), but the grid's axes and the delay's polynomial."""
+    text = page("real-loops.md")
+    passage = text[text.index("### The implicit sign in the real-loop study") : text.index("### The benchmark")]
+    values = [p[key] for p in study("case1")["points"] for key in ("band", "chattering") if p[key] is not None]
+    axes = {"1", "2", "4", "25", "1e-7", "1e-5", "1e-2", "1e-6"}
+    for quoted in re.findall(r"(?<![\w.^/-])-?\d+(?:\.\d+)?(?:e[+-]?\d+)?(?![\w.])", passage):
+        if quoted in axes:
+            continue
+        assert any(abs(float(quoted) - v) <= 0.5 * 10.0 ** _exponent(quoted) * (1 + 1e-9) for v in values), (
+            f"docs/real-loops.md quotes {quoted}, which the shipped Case 1 robustness study did not measure"
+        )
