@@ -88,13 +88,26 @@ BAD_FILES = [
     (SMALL.replace("Ts = 1e-3", 'Ts = "fast"'), "simulation.Ts must be a valid number; got 'fast'"),
     (SMALL.replace("T = 3.0", "T = inf"), "simulation.T must be a finite number; got inf"),
     (SMALL.replace("x0 = [1.0, 0.0]", "x0 = [1.0]"), "system: x0 = [1.0] has 1 entries; order = 2 needs 2"),
-    (SMALL.replace('kind = "model-free"', 'kind = "pid"'), "controller: controller kind must be one of"),
+    (SMALL.replace('kind = "model-free"', 'kind = "pid"'), "controller.kind must be one of"),
     (SMALL.replace("chi = 5", "chi = 5\nkp = 2"), "controller: unknown parameter(s) kp for controller 'model-free'"),
     (
         SMALL.replace("chi = 5", "chi = 5\nTs = 0.1"),
-        "controller.Ts is not a controller parameter: the sample period is [simulation] Ts",
+        "controller: Ts is not a controller parameter: the sample period is [simulation] Ts",
     ),
     (SMALL.replace("beta = [10, 7]", "beta = [10, -7]"), "is not Hurwitz"),
+    (SMALL.replace("chi = 5", "chi = true"), "controller.chi must be a valid number; got True"),
+    (SMALL.replace("chi = 5", "chi = 5\nlevant_order = 2.5"), "controller.levant_order must be a valid integer; got 2.5"),
+    (
+        SMALL.replace("chi = 5", 'chi = 5\nderivative = "kalman"'),
+        "controller.derivative must be 'backward', 'filtered' or 'levant'; got 'kalman'",
+    ),
+    (
+        SMALL.replace("chi = 5", 'chi = 5\nderivative = "levant"\nlevant_lipschitz = 3\nlevant_order = 9'),
+        "controller: levant_order must be at most 5",
+    ),
+    (SMALL.replace("k_eta = 40\n", ""), "controller.k_eta is required"),
+    (SMALL.replace("chi = 5", 'chi = 5\nanti_windup = "clamping"\nu_max = -1'), "controller: u_max must be > 0; got -1"),
+    (SMALL.replace("chi = 5", "chi = 5\nmodel = 3"), "unknown parameter(s) model for controller 'model-free'; allowed: alpha,"),
     (
         SMALL.replace('f = "x2**3"', "f = \"__import__('os').system('echo hi')\""),
         "system.f = \"__import__('os').system('echo hi')\" is not allowed",

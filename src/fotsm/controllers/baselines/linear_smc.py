@@ -27,19 +27,23 @@ is the equivalent control that puts the predicted s at 0, with no switching.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from fotsm._validation import non_negative, positive
+from fotsm.controllers.base import LawParts
 from fotsm.controllers.baselines.known_model import (
     DISTURBANCE_BOUND,
     MODEL,
-    LinearSurfaceController,
+    KnownModelController,
+    KnownModelDesign,
     implicit_period,
     read_linear_surface,
     set_cancelling_control,
 )
 from fotsm.controllers.discretization import is_implicit
+from fotsm.controllers.fields import discretization, model_function, number, optional, sample_period, surface
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarLike
 from fotsm.kernels.jit import kernel
@@ -77,47 +81,50 @@ def linear_smc_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     return set_cancelling_control(u, z, drift, v)
 
 
-class LinearSlidingModeController(LinearSurfaceController):
-    """The conventional sliding mode controller at sample period Ts.
+@dataclass(frozen=True)
+class LinearSMCDesign(KnownModelDesign):
+    """The design of the conventional sliding mode law (Utkin 1977; Gao and Hung 1993)."""
 
-    Parameters: the surface gains `c` = [c_1, ..., c_{n-1}] (empty for n = 1), the switching
-    gain `K` > 0 (> sup|d| for sliding), the reaching gain `q` >= 0, the `boundary_layer`
-    width phi > 0 (None: sgn switching), the model `f` and `b`, and the `discretization` of the
-    sign ("explicit" or "implicit", without a boundary layer).
+    c: Sequence[float] | np.ndarray = surface()
+    K: float = number("the switching gain K > 0 (> sup|d| for sliding)")
+    q: float = number("the reaching gain q >= 0 of Gao and Hung's q s term", non_negative, default=0.0, unit="1/s")
+    boundary_layer: float | None = number(
+        "the boundary layer's width phi > 0 of sat(s / phi) (None: sgn)", optional(positive), default=None
+    )
+    f: ScalarLike = model_function("f", "the model's f(t, x), cancelled")
+    b: ScalarLike = model_function("b", "the model's input gain b(t, x), inverted", default=1.0)
+    Ts: float = sample_period()
+    discretization: str = discretization()
+
+
+class LinearSlidingModeController(KnownModelController[LinearSMCDesign]):
+    """The conventional sliding mode controller at sample period Ts; its parameters are the
+    fields of `LinearSMCDesign`: the surface gains `c` = [c_1, ..., c_{n-1}] (empty for n = 1),
+    the switching gain `K`, the reaching gain `q`, the `boundary_layer` width phi (None: sgn
+    switching), the model `f` and `b`, and the `discretization` of the sign ("explicit" or
+    "implicit", without a boundary layer).
     """
 
+    design_type = LinearSMCDesign
     needs = (MODEL, DISTURBANCE_BOUND)
     law_name = "the linear sliding mode law"
+    boundary_layer: float | None
 
-    def __init__(
-        self,
-        c: Sequence[float] | np.ndarray,
-        *,
-        K: float,
-        q: float = 0.0,
-        boundary_layer: float | None = None,
-        f: ScalarLike,
-        b: ScalarLike = 1.0,
-        Ts: float,
-        discretization: str = "explicit",
-    ) -> None:
-        self.boundary_layer = None if boundary_layer is None else positive("boundary_layer", boundary_layer)
-        implicit = is_implicit(discretization)
+    def _assemble(self, design: LinearSMCDesign) -> tuple[LawParts, int]:
+        self.boundary_layer = None if design.boundary_layer is None else float(design.boundary_layer)
+        implicit = is_implicit(design.discretization)
         if implicit and self.boundary_layer is not None:
             raise ConfigurationError(
                 "discretization = 'implicit' replaces the boundary layer (both remove the sign's switching, the "
                 "implicit one with a layer T_s K that shrinks with T_s): give one of them, not both"
             )
-        super().__init__(
-            c,
-            layout=PARAMS,
-            header=dict(K=positive("K", K), q=non_negative("q", q), boundary_layer=self.boundary_layer or 0.0),
+        header = {"K": design.K, "q": design.q, "boundary_layer": self.boundary_layer or 0.0}
+        return self._surface_parts(
+            design,
             law=linear_smc_law,
+            layout=PARAMS,
+            header=header,
+            implicit=implicit,
             initial_state=np.zeros(0),
             log_names=("s",),
-            f=f,
-            b=b,
-            Ts=Ts,
-            config=dict(c=c, K=K, q=q, boundary_layer=boundary_layer, f=f, b=b, Ts=Ts, discretization=discretization),
-            implicit=implicit,
         )
