@@ -177,7 +177,7 @@ def test_the_cli_refuses_a_bad_discretization_in_one_line(
         "simulation.T=0.01",
     )
     assert code == 2
-    assert "discretization must be one of 'explicit', 'implicit'; got 'backward'" in err
+    assert "controller.discretization must be 'explicit' or 'implicit'; got 'backward'" in err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 

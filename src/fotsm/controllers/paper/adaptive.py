@@ -65,13 +65,13 @@ P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER = PARAMS.offsets(
     "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter"
 )
 #: The real-loop options: the regularisation width, the anti-windup's (mode, Ts / T_t, u_min,
-#: u_max), the implicit discretization's step h of the sign (0: explicit; `switching_term`),
-#: then a Levant differentiator's stage constants.
-OPTIONS = Layout("width", "sat_mode", "sat_rate", "u_min", "u_max", "switching_step", blocks=(Block("levant_stages"),))
-O_WIDTH, O_SAT_MODE, O_SAT_RATE, O_U_MIN, O_U_MAX, O_SWITCHING_STEP = OPTIONS.offsets(
-    "width", "sat_mode", "sat_rate", "u_min", "u_max", "switching_step"
-)
+#: u_max), then a Levant differentiator's 2r + 1 stage constants, then, for the implicit sign
+#: only, its step h (`IMPLICIT_OPTION`, read by `switching_term`): a vector written before the
+#: implicit sign existed is unchanged.
+OPTIONS = Layout("width", "sat_mode", "sat_rate", "u_min", "u_max", blocks=(Block("levant_stages"),))
+O_WIDTH, O_SAT_MODE, O_SAT_RATE, O_U_MIN, O_U_MAX = OPTIONS.offsets("width", "sat_mode", "sat_rate", "u_min", "u_max")
 O_STAGES = OPTIONS.size
+IMPLICIT_OPTION = Layout("switching_step")
 #: The parameters' layout with the options' entries named by `OPTIONS` (for `Layout.names`).
 NAMED_PARAMS = Layout(*PARAMS.fields, blocks=(*PARAMS.blocks[:-1], Block("options", layout=OPTIONS)))
 P_ESTIMATOR = PARAMS.offset(ESTIMATOR.fields[0])
@@ -146,13 +146,16 @@ def anti_windup_on(params):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def switching_term(s, params):  # type: ignore[no-untyped-def]
+def switching_term(s, params, state):  # type: ignore[no-untyped-def]
     """The law's sign of s: sgn(s) explicit (Eqs. 8, 28), or implicit the selection
-    $\\operatorname{proj}_{[-1,1]}(s / h)$ of $\\operatorname{Sgn}(s - h\\zeta)$, h the option
-    `switching_step` (docs/digital-sliding-mode.md)."""
+    $\\operatorname{proj}_{[-1,1]}(s / h)$ of $\\operatorname{Sgn}(s - h\\zeta)$, h the entry after
+    the Levant stages (2r + 1 of them for the r + 1 entries z of the state after W) when there is
+    one (docs/digital-sliding-mode.md)."""
     options = real_loop_options(params)
-    if options.size > 0 and options[O_SWITCHING_STEP] != 0.0:
-        return implicit_sgn(s, options[O_SWITCHING_STEP])
+    levant = state.size - S_WEIGHTS - int(params[P_NODES])
+    at = O_STAGES + (2 * levant - 1 if levant > 0 else 0)
+    if options.size > at:
+        return implicit_sgn(s, options[at])
     return sgn(s)
 
 
@@ -221,13 +224,13 @@ def adaptive_law_parts(
     stages, levant_size = estimator_arrays(derivative)
     sat_mode, sat_rate, u_min, u_max = packed_anti_windup(anti_windup, period)
     any_option = manifold.width > 0 or anti_windup is not None or levant_size > 0 or switching_step > 0
+    implicit = IMPLICIT_OPTION.pack(switching_step=switching_step) if switching_step > 0 else np.zeros(0)
     options = OPTIONS.pack(
         width=manifold.width,
         sat_mode=sat_mode,
         sat_rate=sat_rate,
         u_min=u_min,
         u_max=u_max,
-        switching_step=switching_step,
         levant_stages=stages,
     )
     params = PARAMS.pack(
@@ -243,7 +246,7 @@ def adaptive_law_parts(
         alphas=manifold.alphas,
         centres=centres,
         inv_two_width_sq=inv_two_width_sq,
-        options=options if any_option else np.zeros(0),
+        options=np.concatenate([options, implicit]) if any_option else np.zeros(0),
     )
     state = STATE.pack(
         **dict.fromkeys(MEMORY_NAMES, 0.0),

@@ -74,7 +74,7 @@ def model_based_law(t, z, params, state, work, u, log):  # type: ignore[no-untyp
         return SINGULAR_INPUT_GAIN
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
     previous = state[S_INTEGRAL]
-    state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * switching_term(s, params))  # Eq. (8)
+    state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * switching_term(s, params, state))  # Eq. (8)
     u1 = -f - terms  # Eq. (7)
     if anti_windup_on(params):
         limited_output(previous, u1 / b, 1.0 / b, params, state, u)  # Eq. (6), limited

@@ -69,7 +69,7 @@ def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     if not all_finite(z):
         return NONFINITE_INPUT
     s, _terms, output = adaptive_fotsm_update(z, params, state, work)
-    tau = -params[P_GAIN] * switching_term(s, params) - output / params[P_CHI]  # Eq. (28)
+    tau = -params[P_GAIN] * switching_term(s, params, state) - output / params[P_CHI]  # Eq. (28)
     a = params[P_FILTER]
     previous = state[S_INTEGRAL]
     state[S_INTEGRAL] = a * previous + (1.0 - a) * tau  # Eq. (23)
