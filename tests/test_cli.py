@@ -93,6 +93,7 @@ REQUIRED_ARGUMENTS: dict[str, tuple[str, ...]] = {
     "reproduce": ("--case", "1"),
     "compare": ("--case", "1"),
     "robustness": ("--case", "1"),
+    "discretization": ("--case", "1"),
     "run": (str(EXAMPLES / "paper_case2.toml"),),
     "sweep": (str(EXAMPLES / "sweep_case2.toml"), "--workers", "0"),
     "tune": (str(EXAMPLES / "tune_case2.toml"), "--workers", "0"),
