@@ -17,7 +17,7 @@ from fotsm.catalog.controllers import build_controller
 from fotsm.catalog.plants import BUILTIN_PLANTS, builtin_plant
 from fotsm.kernels.rk4 import rk4_sample
 from fotsm.metrics import online
-from fotsm.simulation.loop_models import ACTUATOR_STATE_BLOCKS, ActuatorModel, SensorModel, actuate, measure
+from fotsm.simulation.loop_models import ActuatorModel, SensorModel, actuate, actuator_state_size, measure
 from fotsm.systems.paper import cubic_velocity
 from fotsm.transpile import Argument, array, function, scalar
 from fotsm.transpile.kinds import Kind
@@ -211,8 +211,8 @@ def test_the_loop_models_are_numba_bit_for_bit() -> None:
             assert c(k, 5, x, params, buffers[1], y_c) == ready
             assert same_bits(y_numba, y_c) and same_bits(buffers[0], buffers[1]), k
     params = actuator.packed(m, 1e-3)
-    c = Compiled(actuate, [array(m), array(params.size, params), array(ACTUATOR_STATE_BLOCKS * m), array(m)])
-    states = [np.zeros(ACTUATOR_STATE_BLOCKS * m) for _ in range(2)]
+    c = Compiled(actuate, [array(m), array(params.size, params), array(actuator_state_size(m)), array(m)])
+    states = [np.zeros(actuator_state_size(m)) for _ in range(2)]
     v_numba, v_c = np.zeros(m), np.zeros(m)
     for _ in range(samples):
         command = RANDOM.normal(0.0, 2.0, m)

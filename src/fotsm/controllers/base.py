@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from fotsm._validation import format_array, positive, vector
+from fotsm._validation import float_array, format_array, positive, real_number, vector
 from fotsm.errors import (
     ConfigurationError,
     FotsmError,
@@ -152,13 +153,9 @@ class SampledController:
         (overwritten at the next call: copy it to keep it). Allocates nothing when x is a
         float64 array and the controller is compiled.
         """
-        measured = np.ascontiguousarray(x, dtype=np.float64)
-        if measured.shape != self._shape:
-            raise ConfigurationError(
-                f"x must have shape {self._shape} (the plant's {self.n_states} states); got shape {measured.shape}"
-            )
+        measured = float_array("x", x, self._shape, "the plant's measured states")
         parts = self._parts
-        time = float(t)
+        time = t if type(t) is float and math.isfinite(t) else real_number("t", t)
         if parts.prepare is None:
             z = measured
         else:
