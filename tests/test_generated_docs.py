@@ -61,26 +61,37 @@ def case_of(stem: str) -> str:
     return stem.removeprefix("case")
 
 
+def study_report(command: str, case: str) -> str:
+    """The report `fotsm <command> --case <case>` writes (robustness or discretization)."""
+    from fotsm.studies import discretization, robustness
+
+    which = int(case) if case.isdigit() else case
+    if command == "robustness":
+        return robustness.render_report(robustness.robustness(which))
+    return discretization.render_report(discretization.discretization_study(which))
+
+
 @pytest.mark.parametrize(
-    "stem",
+    ("command", "stem"),
     [
         pytest.param(
-            stem, marks=pytest.mark.slow_command(f"fotsm robustness --case {case_of(stem)} --out docs/figures/robustness")
+            command,
+            stem,
+            marks=pytest.mark.slow_command(f"fotsm {command} --case {case_of(stem)} --out docs/figures/{command}"),
         )
+        for command in ("robustness", "discretization")
         for stem in STUDIES
     ],
 )
-def test_the_shipped_robustness_tables_are_the_commands(stem: str) -> None:
-    """`fotsm robustness --case N` (1-4, manipulator) writes the shipped robustness_<case>.md,
-    line by line, its numbers to the digits shown."""
-    from fotsm.studies.robustness import render_report, robustness
-
-    case = case_of(stem)
-    printed = render_report(robustness(int(case) if case.isdigit() else case)).splitlines()
-    shipped = (ROBUSTNESS / f"robustness_{stem}.md").read_text(encoding="utf-8").splitlines()
+def test_the_shipped_tables_are_the_commands(command: str, stem: str) -> None:
+    """`fotsm robustness --case N` and `fotsm discretization --case N` (1-4, manipulator) write
+    the shipped <command>_<case>.md under docs/figures/<command>/, line by line, its numbers to
+    the digits shown."""
+    printed = study_report(command, case_of(stem)).splitlines()
+    shipped = (DOCS / "figures" / command / f"{command}_{stem}.md").read_text(encoding="utf-8").splitlines()
     assert len(printed) == len(shipped)
     for number, (quoted, measured) in enumerate(zip(shipped, printed, strict=True), start=1):
-        assert_cells_match(quoted, measured, f"robustness_{stem}.md:{number}")
+        assert_cells_match(quoted, measured, f"{command}_{stem}.md:{number}")
 
 
 @pytest.mark.parametrize("stem", STUDIES)
@@ -357,3 +368,99 @@ def test_the_case_3_tune_table_is_the_shipped_summary() -> None:
     assert int(feasible) == summary["feasible_trials"]
     assert_percent(fresh, validation["tuned"]["success_rate"], "Case 3 validation")
     assert_percent(tuning, summary["chosen"]["success_rate"], "Case 3 tuning")
+
+
+# --- the discretization study: docs/figures/discretization/ against the command -------------------
+
+DISCRETIZATION = DOCS / "figures" / "discretization"
+DIGITAL = "digital-sliding-mode.md"
+TARGETS = {"Case 1": "case1", "Case 2": "case2", "Case 3": "case3", "Case 4": "case4", "arm": "manipulator"}
+
+
+@functools.cache
+def discretization(stem: str) -> dict[str, Any]:
+    """The shipped JSON of `fotsm discretization --case ...`."""
+    return json.loads((DISCRETIZATION / f"discretization_{stem}.json").read_text(encoding="utf-8"))
+
+
+def discretization_values(stem: str) -> list[float]:
+    """Every number of a shipped discretization study: its points' metrics and its slopes."""
+    study = discretization(stem)
+    values = [p[key] for p in study["points"] for key in ("band", "chattering", "t_conv")]
+    values += [s[key] for s in study["slopes"] for key in ("band_slope", "tv_slope")]
+    return [v for v in values if v is not None]
+
+
+def test_the_digital_sliding_mode_table_quotes_the_shipped_studies() -> None:
+    """Each row of docs/digital-sliding-mode.md's table: the default Ts's points and the ideal slopes."""
+    lines = page(DIGITAL).splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("| target | law | variant | band, ideal"))
+    rows = 0
+    for line in lines[start + 2 :]:
+        if not line.startswith("|"):
+            break
+        target, law, variant, *numbers = (c.strip() for c in line.strip("|").split("|"))
+        study = discretization(TARGETS[target])
+        Ts = 1e-3 if target == "arm" else 1e-4
+
+        def at(
+            loop: str, law: str = law, variant: str = variant, study: dict[str, Any] = study, Ts: float = Ts
+        ) -> dict[str, Any]:
+            return next(p for p in study["points"] if (p["law"], p["variant"], p["loop"], p["Ts"]) == (law, variant, loop, Ts))
+
+        slopes = next(s for s in study["slopes"] if (s["law"], s["variant"], s["loop"]) == (law, variant, "ideal"))
+        ideal, noisy = at("ideal"), at("noise 1e-05")
+        measured = [
+            ideal["band"],
+            noisy["band"],
+            ideal["chattering"],
+            noisy["chattering"],
+            slopes["band_slope"],
+            slopes["tv_slope"],
+        ]
+        for cell, value in zip(numbers[:6], measured, strict=True):
+            assert_quoted(cell, value, f"{target} {law} {variant}")
+        if numbers[6] == "not reached":
+            assert ideal["t_conv"] is None
+        else:
+            assert_quoted(numbers[6], ideal["t_conv"], f"{target} {law} {variant} t_conv")
+        rows += 1
+    assert rows >= 30
+
+
+def test_the_digital_sliding_mode_passages_quote_numbers_of_the_shipped_studies() -> None:
+    """Every number of the page's measured passages (after its table), and of docs/claims.md's
+    summary of them, is a value of one of the shipped studies, to the digits shown."""
+    text, claims = page(DIGITAL), page("claims.md")
+    passages = text[text.index('**Does "chattering-free" hold') : text.index("The same implicit laws are one more variant")]
+    passages += claims[claims.index("## Digital sliding mode") : claims.index("fotsm's implicit linear SMC agrees with Siconos")]
+    values = [v for stem in TARGETS.values() for v in discretization_values(stem)]
+    #: the grid's noise and periods, gains, the derivation's factors and orders: words, not measurements
+    words_not_measured = {"1e-5", "1e-2", "1e-4", "2010", "0.14", "0.01", "30", "400", "40", "3", "4", "2", "1", "0.6", "0.4"}
+    for quoted in re.findall(r"(?<![\w.^/-])-?\d+(?:\.\d+)?(?:e[+-]?\d+)?(?![\w.])", passages):
+        if quoted in words_not_measured:
+            continue
+        assert any(abs(float(quoted) - v) <= 0.5 * 10.0 ** _exponent(quoted) * (1 + 1e-9) for v in values), (
+            f"docs/{DIGITAL} quotes {quoted}, which no shipped discretization study measured"
+        )
+
+
+def _exponent(quoted: str) -> int:
+    from decimal import Decimal
+
+    return int(Decimal(quoted).as_tuple().exponent)  # type: ignore[arg-type]
+
+
+def test_the_real_loops_page_on_the_implicit_sign_quotes_the_shipped_case_1_study() -> None:
+    """docs/real-loops.md's passage on the implicit sign: every number is a point of the shipped
+    robustness_case1.json (to the digits shown), but the grid's axes and the delay's polynomial."""
+    text = page("real-loops.md")
+    passage = text[text.index("### The implicit sign in the real-loop study") : text.index("### The benchmark")]
+    values = [p[key] for p in study("case1")["points"] for key in ("band", "chattering") if p[key] is not None]
+    axes = {"1", "2", "4", "25", "1e-7", "1e-5", "1e-2", "1e-6"}
+    for quoted in re.findall(r"(?<![\w.^/-])-?\d+(?:\.\d+)?(?:e[+-]?\d+)?(?![\w.])", passage):
+        if quoted in axes:
+            continue
+        assert any(abs(float(quoted) - v) <= 0.5 * 10.0 ** _exponent(quoted) * (1 + 1e-9) for v in values), (
+            f"docs/real-loops.md quotes {quoted}, which the shipped Case 1 robustness study did not measure"
+        )

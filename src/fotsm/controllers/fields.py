@@ -15,7 +15,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from fotsm._validation import positive, positive_int, real_number, vector
+from fotsm._validation import one_of, positive, positive_int, real_number, vector
 from fotsm.controllers.anti_windup import METHODS, AntiWindup
 from fotsm.controllers.derivative import (
     LEVANT_GAINS,
@@ -24,6 +24,7 @@ from fotsm.controllers.derivative import (
     LevantDifferentiator,
 )
 from fotsm.controllers.design import MISSING, REQUIRED, AsGiven, Check, Context, Group, Number, Plain, declared
+from fotsm.controllers.discretization import DISCRETIZATIONS
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.functions import ScalarFunction, scalar_function
 from fotsm.manifold.hurwitz import beta_from_poles, closed_loop_poles, is_hurwitz
@@ -86,6 +87,28 @@ def number(
 def per_joint_number(description: str, check: Check = positive, *, default: Any = REQUIRED) -> Any:
     """A number for every joint, or one per joint (sweeps and tunes may vary it)."""
     return declared(description, default=default, check=each(check), form=AsGiven(PerJoint))
+
+
+def discretization() -> Any:
+    """How the law's sign is discretised (`controllers.discretization`): "explicit", the default,
+    or "implicit" (docs/digital-sliding-mode.md). Not varied by sweeps: it changes the arrays."""
+    return declared(
+        "the sign of s: 'explicit' (of the measured s) or 'implicit' (of the predicted next s, backward Euler)",
+        default=DISCRETIZATIONS[0],
+        check=lambda name, value: one_of(name, value, DISCRETIZATIONS),
+        form=AsGiven(Literal[DISCRETIZATIONS], runtime=False),
+    )
+
+
+def nominal_b(*, per_joint: bool = False) -> Any:
+    """The nominal input gain b^ the implicit sign of the model-free law predicts with (None
+    with the explicit sign), one for every joint or one per joint."""
+    return declared(
+        "a nominal input gain b^ > 0 for discretization = 'implicit' (an upper bound on b never overshoots)",
+        default=None,
+        check=each(optional(positive)) if per_joint else optional(positive),
+        form=AsGiven(PerJoint if per_joint else Number, runtime=False),
+    )
 
 
 def sample_period() -> Any:

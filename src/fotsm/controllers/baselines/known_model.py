@@ -27,6 +27,10 @@ from fotsm.kernels.status import NONFINITE_CONTROL, NONFINITE_INPUT, OK, SINGULA
 MODEL = "model f, b"
 DISTURBANCE_BOUND = "bound on |d|"
 DISTURBANCE_RATE_BOUND = "bound on |d'|"
+#: What follows the surface gains c in the parameters of a conventional law run with
+#: discretization = "implicit": the sample period. An explicit law's vector ends with c, as it
+#: always did (controller files written before still load).
+IMPLICIT_TAIL = Layout("Ts")
 
 
 @kernel
@@ -72,6 +76,16 @@ def read_linear_surface(z, c):  # type: ignore[no-untyped-def]
 
 
 @kernel
+def implicit_period(z, params, header):  # type: ignore[no-untyped-def]
+    """T_s of a surface law run implicitly, or 0.0 when explicit: the entry after c, which starts
+    at `header` and has n - 1 entries (n = z.size - 2), when there is one (`IMPLICIT_TAIL`)."""
+    at = header + z.size - 3
+    if params.size > at:
+        return params[at]
+    return 0.0
+
+
+@kernel
 def set_cancelling_control(u, z, drift, v):  # type: ignore[no-untyped-def]
     """$u = b^{-1}(-f - \\mathrm{drift} + v)$: the model and the state's part of $\\dot s$
     cancelled, so that $\\dot s = d + v$; the status of u."""
@@ -110,10 +124,12 @@ class KnownModelController(GivenModel, DeclaredController[K]):
         log_names: tuple[str, ...],
         n_states: int,
         state_names: tuple[str, ...] = (),
+        param_names: tuple[str, ...] = (),
     ) -> tuple[LawParts, int]:
         """The parts of a law on z = [x, f, b] (no work array, one input), and n_states;
         `params` packed by `layout` (which names them); `state_names` are its state `Layout`'s
-        fields (state0, ... when not given: the laws whose files were first written so)."""
+        fields (state0, ... when not given: the laws whose files were first written so);
+        `param_names` name `params` when `layout` alone does not."""
         packed = np.ascontiguousarray(params, dtype=np.float64)
         parts = LawParts(
             law=law,
@@ -125,17 +141,32 @@ class KnownModelController(GivenModel, DeclaredController[K]):
             prepare=self._take_model(design.f, design.b),
             prepare_params=np.zeros(0),
             z_size=n_states + 2,
-            param_names=layout.names(packed),
+            param_names=param_names or layout.names(packed),
             state_names=state_names,
         )
         return parts, n_states
 
     def _surface_parts(
-        self, design: K, *, law: Any, layout: Layout, header: dict[str, float], relative_degree: int = 1, **parts: Any
+        self,
+        design: K,
+        *,
+        law: Any,
+        layout: Layout,
+        header: dict[str, float],
+        relative_degree: int = 1,
+        implicit: bool = False,
+        **parts: Any,
     ) -> tuple[LawParts, int]:
         """The parts of a law on the linear surface of the design's gains `c` (of relative
         degree `relative_degree` in u; Hurwitz, as its declaration checks): `layout` packs the
-        `header` values, then c; `parts` are `_model_parts`'s initial state, log and state names."""
+        `header` values, then c, then for `implicit` `IMPLICIT_TAIL` (`implicit_period` reads it);
+        `parts` are `_model_parts`'s initial state, log and state names."""
         self.c = surface_vector(design.c)  # type: ignore[attr-defined]
         params = layout.pack(**header, c=self.c)
-        return self._model_parts(design, law=law, layout=layout, params=params, n_states=self.c.size + relative_degree, **parts)
+        names = layout.names(params)
+        if implicit:
+            tail = IMPLICIT_TAIL.pack(Ts=design.Ts)
+            params, names = np.concatenate([params, tail]), names + IMPLICIT_TAIL.names(tail)
+        return self._model_parts(
+            design, law=law, layout=layout, params=params, n_states=self.c.size + relative_degree, param_names=names, **parts
+        )

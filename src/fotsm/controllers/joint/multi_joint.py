@@ -28,7 +28,17 @@ from fotsm._validation import real_number
 from fotsm.controllers.base import LawParts
 from fotsm.controllers.derivative import DerivativeEstimator
 from fotsm.controllers.design import Context, Design
-from fotsm.controllers.fields import derivative, manifold, network, nominal_model, per_joint_number, reference, sample_period
+from fotsm.controllers.fields import (
+    derivative,
+    discretization,
+    manifold,
+    network,
+    nominal_b,
+    nominal_model,
+    per_joint_number,
+    reference,
+    sample_period,
+)
 from fotsm.controllers.joint.tracking import (
     TrackingController,
     model_z_size,
@@ -45,8 +55,8 @@ from fotsm.controllers.paper.adaptive import (
     adaptive_law_parts,
     all_finite,
 )
-from fotsm.controllers.paper.model_based import model_based_law
-from fotsm.controllers.paper.model_free import model_free_law
+from fotsm.controllers.paper.model_based import model_based_law, model_based_switching_step
+from fotsm.controllers.paper.model_free import model_free_law, model_free_switching_step
 from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
@@ -254,9 +264,19 @@ class MultiJointFOTSM(TrackingController[F]):
     networks: list[RBFNetwork]
 
     def _stacked(
-        self, law: object, design: F, *, chi: Any, leading_work: int, prepare: object, prepare_params: np.ndarray, z_size: int
+        self,
+        law: object,
+        design: F,
+        *,
+        chi: Any,
+        switching_step: list[float],
+        leading_work: int,
+        prepare: object,
+        prepare_params: np.ndarray,
+        z_size: int,
     ) -> tuple[LawParts, int]:
-        """Every joint's law parts (`_joint_parts`) stacked under `law`."""
+        """Every joint's law parts (`_joint_parts`) stacked under `law`; `switching_step` is each
+        joint's implicit sign's h (0.0: explicit)."""
         initial, name = self.integral
         reference = design.reference
         m = reference.size
@@ -273,6 +293,7 @@ class MultiJointFOTSM(TrackingController[F]):
             derivative=design.derivative,
             initial_weights=None,
             integral_name=name,
+            switching_step=switching_step,
         )
         order = self.manifolds[0].order
         params, state, work_size = stack_joint_laws(parts, order, leading_work)
@@ -315,6 +336,8 @@ class DecentralisedModelFreeDesign(JointFOTSMDesign):
     initial_u: float | Sequence[float] = per_joint_number(
         "u(0) of each joint's filter (Eq. 23; one number, or one per joint)", real_number, default=0.0
     )
+    discretization: str = discretization()
+    nominal_b: float | Sequence[float] | None = nominal_b(per_joint=True)
 
 
 class DecentralisedModelFreeController(MultiJointFOTSM[DecentralisedModelFreeDesign]):
@@ -326,7 +349,10 @@ class DecentralisedModelFreeController(MultiJointFOTSM[DecentralisedModelFreeDes
     all joints, or one per joint; its order r is the plant's order per joint, 2 for a
     manipulator), the `network` (likewise; by default `RBFNetwork.evenly_spaced(r + 1)`), and
     `k_eta`, `gamma`, `chi`, `initial_u` (numbers or one per joint) as in
-    `ModelFreeController`. The plant's state must be [q, q', ...] (blocks).
+    `ModelFreeController`, and the `discretization` of the sign with, for "implicit",
+    `nominal_b` (one for all joints or one per joint: joint i's input gain is (M^-1)_ii, which
+    varies with the configuration; an upper bound never overshoots). The plant's state must be
+    [q, q', ...] (blocks).
     """
 
     design_type = DecentralisedModelFreeDesign
@@ -337,10 +363,20 @@ class DecentralisedModelFreeController(MultiJointFOTSM[DecentralisedModelFreeDes
     def _assemble(self, design: DecentralisedModelFreeDesign) -> tuple[LawParts, int]:
         m = design.reference.size
         order = per_joint("manifold", design.manifold, m)[0].order
+        steps = [
+            model_free_switching_step(design.discretization, b, chi=c, Ts=design.Ts, k_eta=k)
+            for b, c, k in zip(
+                per_joint("nominal_b", design.nominal_b, m),
+                per_joint("chi", design.chi, m),
+                per_joint("k_eta", design.k_eta, m),
+                strict=True,
+            )
+        ]
         return self._stacked(
             decentralised_model_free_law,
             design,
             chi=design.chi,
+            switching_step=steps,
             leading_work=0,
             prepare=track_errors,
             prepare_params=tracking_params(design.reference, order),
@@ -364,6 +400,7 @@ class MultiJointModelBasedDesign(JointFOTSMDesign):
     initial_u2: float | Sequence[float] = per_joint_number(
         "u_2(0) of each joint's integrator (Eq. 8; one number, or one per joint)", real_number, default=0.0
     )
+    discretization: str = discretization()
 
     @classmethod
     def context(cls, plant: Any) -> Context:
@@ -377,7 +414,9 @@ class MultiJointModelBasedController(MultiJointFOTSM[MultiJointModelBasedDesign]
 
     Its parameters are the fields of `MultiJointModelBasedDesign`: the `reference`, the
     `model`, the `manifold` of order 2 and the `network` (one for all joints or one per joint),
-    `k_eta`, `gamma`, `initial_u2` (numbers or one per joint) as in `ModelBasedController`.
+    `k_eta`, `gamma`, `initial_u2` (numbers or one per joint) as in `ModelBasedController`,
+    and the `discretization` of the sign (each joint's chain e_i'' = v_i has b = 1 when the
+    nominal model is the plant's).
     """
 
     design_type = MultiJointModelBasedDesign
@@ -391,10 +430,14 @@ class MultiJointModelBasedController(MultiJointFOTSM[MultiJointModelBasedDesign]
         if order != 2:
             raise ConfigurationError(f"a manipulator's joints have order 2; the manifold has order {order}")
         self.model = design.model
+        steps = [
+            model_based_switching_step(design.discretization, Ts=design.Ts, k_eta=k) for k in per_joint("k_eta", design.k_eta, m)
+        ]
         return self._stacked(
             multi_joint_model_based_law,
             design,
             chi=0.0,
+            switching_step=steps,
             leading_work=m + 4 * m,  # v, then each [e, e', 0, 1]
             prepare=track_with_model,
             prepare_params=tracking_params(design.reference, 2, design.model),

@@ -37,6 +37,7 @@ from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.layout import Block, Layout
 from fotsm.kernels.status import NONFINITE_CONTROL, OK
+from fotsm.kernels.switching import implicit_sgn, sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork, adapt_weights, gaussian_features
 
@@ -64,10 +65,13 @@ P_ORDER, P_NODES, P_TS, P_GAIN, P_ADAPT_RATE, P_CHI, P_FILTER = PARAMS.offsets(
     "order", "nodes", "Ts", "gain", "adapt_rate", "chi", "filter"
 )
 #: The real-loop options: the regularisation width, the anti-windup's (mode, Ts / T_t, u_min,
-#: u_max), then a Levant differentiator's stage constants.
+#: u_max), then a Levant differentiator's 2r + 1 stage constants, then, for the implicit sign
+#: only, its step h (`IMPLICIT_OPTION`, read by `switching_term`): a vector written before the
+#: implicit sign existed is unchanged.
 OPTIONS = Layout("width", "sat_mode", "sat_rate", "u_min", "u_max", blocks=(Block("levant_stages"),))
 O_WIDTH, O_SAT_MODE, O_SAT_RATE, O_U_MIN, O_U_MAX = OPTIONS.offsets("width", "sat_mode", "sat_rate", "u_min", "u_max")
 O_STAGES = OPTIONS.size
+IMPLICIT_OPTION = Layout("switching_step")
 #: The parameters' layout with the options' entries named by `OPTIONS` (for `Layout.names`).
 NAMED_PARAMS = Layout(*PARAMS.fields, blocks=(*PARAMS.blocks[:-1], Block("options", layout=OPTIONS)))
 P_ESTIMATOR = PARAMS.offset(ESTIMATOR.fields[0])
@@ -142,6 +146,20 @@ def anti_windup_on(params):  # type: ignore[no-untyped-def]
 
 
 @kernel
+def switching_term(s, params, state):  # type: ignore[no-untyped-def]
+    """The law's sign of s: sgn(s) explicit (Eqs. 8, 28), or implicit the selection
+    $\\operatorname{proj}_{[-1,1]}(s / h)$ of $\\operatorname{Sgn}(s - h\\zeta)$, h the entry after
+    the Levant stages (2r + 1 of them for the r + 1 entries z of the state after W) when there is
+    one (docs/digital-sliding-mode.md)."""
+    options = real_loop_options(params)
+    levant = state.size - S_WEIGHTS - int(params[P_NODES])
+    at = O_STAGES + (2 * levant - 1 if levant > 0 else 0)
+    if options.size > at:
+        return implicit_sgn(s, options[at])
+    return sgn(s)
+
+
+@kernel
 def limited_output(previous, offset, slope, params, state, u):  # type: ignore[no-untyped-def]
     """With anti-windup on: u = the limited output offset + slope I and the integrator I kept
     from winding up, from I_{k-1} = `previous` and the law's update in state (`limit_integrator`)."""
@@ -189,13 +207,14 @@ def adaptive_law_parts(
     initial_weights: object,
     integral_name: str,
     anti_windup: AntiWindup | None = None,
+    switching_step: float = 0.0,
     prepare: object = None,
     prepare_params: np.ndarray | None = None,
     extra_inputs: int = 0,
 ) -> tuple[LawParts, RBFNetwork]:
     """Pack the shared design (checked by the kind's declaration) for `law`; `integral_name`
-    names the integrator or filter entry of the state, `extra_inputs` counts the entries of z
-    after x (the model's f and b)."""
+    names the integrator or filter entry of the state, `switching_step` is the implicit sign's h
+    (0: explicit), `extra_inputs` counts the entries of z after x (the model's f and b)."""
     n = manifold.order
     net = fitted_network(manifold, network)
     period = float(Ts)
@@ -204,9 +223,15 @@ def adaptive_law_parts(
     centres, inv_two_width_sq = net.packed()
     stages, levant_size = estimator_arrays(derivative)
     sat_mode, sat_rate, u_min, u_max = packed_anti_windup(anti_windup, period)
-    any_option = manifold.width > 0 or anti_windup is not None or levant_size > 0
+    any_option = manifold.width > 0 or anti_windup is not None or levant_size > 0 or switching_step > 0
+    implicit = IMPLICIT_OPTION.pack(switching_step=switching_step) if switching_step > 0 else np.zeros(0)
     options = OPTIONS.pack(
-        width=manifold.width, sat_mode=sat_mode, sat_rate=sat_rate, u_min=u_min, u_max=u_max, levant_stages=stages
+        width=manifold.width,
+        sat_mode=sat_mode,
+        sat_rate=sat_rate,
+        u_min=u_min,
+        u_max=u_max,
+        levant_stages=stages,
     )
     params = PARAMS.pack(
         order=n,
@@ -221,7 +246,7 @@ def adaptive_law_parts(
         alphas=manifold.alphas,
         centres=centres,
         inv_two_width_sq=inv_two_width_sq,
-        options=options if any_option else np.zeros(0),
+        options=np.concatenate([options, implicit]) if any_option else np.zeros(0),
     )
     state = STATE.pack(
         **dict.fromkeys(MEMORY_NAMES, 0.0),
@@ -298,6 +323,7 @@ class AdaptiveFOTSMController(DeclaredController[P]):
             initial_weights=design.initial_weights,
             integral_name=name,
             anti_windup=design.anti_windup,
+            switching_step=self._switching_step(design),
             prepare=prepare,
             extra_inputs=extra_inputs,
         )
@@ -307,6 +333,10 @@ class AdaptiveFOTSMController(DeclaredController[P]):
     def _model_input(self, design: P) -> tuple[object, int]:
         """(the `prepare` step, the entries of z after x): none for a law that reads x alone."""
         return None, 0
+
+    def _switching_step(self, design: P) -> float:
+        """The implicit sign's h (docs/digital-sliding-mode.md), 0.0 for the explicit sign."""
+        return 0.0
 
     @property
     def network_output(self) -> float:

@@ -10,6 +10,12 @@ The network estimates $\\rho_1 = \\dot d$; the integrator makes u continuous (Re
 Discretisation at sample period Ts, at each sample $t_k$ in this order: estimate $\\dot x_n$,
 form s (Eq. 2) and phi (Eq. 5), step W by Euler (Eq. 9), then u2 by Euler with the new W
 (Eq. 8), and output u (Eq. 6): the control uses the current sample, with no extra delay.
+
+With `discretization="implicit"` the sign of Eq. (8) is taken of the predicted next s. With
+u1 cancelling the model, $s = d + u_2$, so $\\dot s = \\rho_1 + \\dot u_2$; the network's own
+estimate $\\hat W^T\\varphi$ of $\\rho_1$ cancels the $-\\hat W^T\\varphi$ of Eq. (8), and the
+prediction is $s_{k+1} = s_k - T_s(k + \\eta)\\zeta$, $\\zeta \\in \\operatorname{Sgn}(s_{k+1})$:
+$\\zeta = \\operatorname{proj}_{[-1,1]}(s_k / (T_s(k + \\eta)))$ (docs/digital-sliding-mode.md).
 """
 
 from __future__ import annotations
@@ -20,12 +26,14 @@ from typing import Any
 
 import numpy as np
 
-from fotsm._validation import real_number
+from fotsm._validation import positive, real_number
 from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.derivative import DerivativeEstimator
+from fotsm.controllers.discretization import is_implicit
 from fotsm.controllers.fields import (
     anti_windup,
     derivative,
+    discretization,
     initial_weights,
     manifold,
     model_function,
@@ -45,11 +53,11 @@ from fotsm.controllers.paper.adaptive import (
     anti_windup_on,
     finish_sample,
     limited_output,
+    switching_term,
 )
 from fotsm.kernels.functions import ScalarFunction, ScalarLike, scalar_function
 from fotsm.kernels.jit import PREPARE_SIGNATURE, kernel, try_compile
 from fotsm.kernels.status import NONFINITE_INPUT, SINGULAR_INPUT_GAIN
-from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
 
@@ -66,13 +74,18 @@ def model_based_law(t, z, params, state, work, u, log):  # type: ignore[no-untyp
         return SINGULAR_INPUT_GAIN
     s, terms, output = adaptive_fotsm_update(z, params, state, work)
     previous = state[S_INTEGRAL]
-    state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * sgn(s))  # Eq. (8)
+    state[S_INTEGRAL] += params[P_TS] * (-output - params[P_GAIN] * switching_term(s, params, state))  # Eq. (8)
     u1 = -f - terms  # Eq. (7)
     if anti_windup_on(params):
         limited_output(previous, u1 / b, 1.0 / b, params, state, u)  # Eq. (6), limited
     else:
         u[0] = (u1 + state[S_INTEGRAL]) / b  # Eq. (6)
     return finish_sample(s, output, params, state, u, log)
+
+
+def model_based_switching_step(discretization: str, *, Ts: float, k_eta: float) -> float:
+    """h = T_s (k + eta) of the implicit sign of Eq. (8) (0.0 explicit)."""
+    return positive("Ts", Ts) * positive("k_eta", k_eta) if is_implicit(discretization) else 0.0
 
 
 @functools.lru_cache(maxsize=256)
@@ -131,6 +144,7 @@ class ModelBasedDesign(PaperLawDesign):
     anti_windup: AntiWindup | None = anti_windup(
         "the actuator's limits, with the u_2 integrator of Eq. (8) kept from winding up against them"
     )
+    discretization: str = discretization()
 
 
 class ModelBasedController(GivenModel, AdaptiveFOTSMController[ModelBasedDesign]):
@@ -138,7 +152,8 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController[ModelBasedDesign]
     are the fields of `ModelBasedDesign`: the `manifold` (Eq. 2), the `network` (Eq. 5), the
     model `f` and `b` (numbers or functions of (t, x); they may differ from the plant's), the
     gains `k_eta` and `gamma`, the `derivative` estimator of x_n', `initial_u2`,
-    `initial_weights` and `anti_windup` (an `AntiWindup`: the output is then limited).
+    `initial_weights`, `anti_windup` (an `AntiWindup`: the output is then limited) and the
+    `discretization` of the sign of Eq. (8).
     """
 
     design_type = ModelBasedDesign
@@ -148,3 +163,6 @@ class ModelBasedController(GivenModel, AdaptiveFOTSMController[ModelBasedDesign]
 
     def _model_input(self, design: ModelBasedDesign) -> tuple[object, int]:
         return self._take_model(design.f, design.b), 2
+
+    def _switching_step(self, design: ModelBasedDesign) -> float:
+        return model_based_switching_step(design.discretization, Ts=design.Ts, k_eta=design.k_eta)

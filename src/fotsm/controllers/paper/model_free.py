@@ -9,16 +9,39 @@ The network estimates the lumped unknown $\\rho_2$ of Eq. (26); the low-pass fil
 form s and phi, step W by Euler (Eq. 29), form tau with the new W (Eq. 28), and advance the
 filter exactly over one sample with tau held, $u_k = a u_{k-1} + (1 - a)\\tau_k$,
 $a = e^{-\\chi T_s}$ (Eq. 23): stable for any Ts.
+
+With `discretization="implicit"` the sign of Eq. (28) is taken of the predicted next s. Over
+one sample with tau held, the filter moves u by $(1 - a)(\\tau_k - u_{k-1})$ and s follows
+$b\\,\\Delta u$; the network's estimate of $\\rho_2$ (Eq. 25, which holds the $-\\chi u$ part)
+cancels its own term, so $s_{k+1} = s_k - \\hat b(1 - a)(k + \\eta)\\zeta$ and
+$\\zeta = \\operatorname{proj}_{[-1,1]}(s_k / (\\hat b(1 - a)(k + \\eta)))$. This needs what the
+paper's law does not: a nominal input gain $\\hat b$ (`nominal_b`). In the layer the sampled
+loop is $s_{k+1} = (1 - b/\\hat b)s_k$: it never overshoots for $\\hat b \\ge b$ (an upper bound
+on b, $1/c_1$ of Assumption 2, is the safe choice) and diverges to the explicit switching for
+$\\hat b < b/2$ (docs/digital-sliding-mode.md).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fotsm._validation import real_number
+import numpy as np
+
+from fotsm._validation import positive, real_number
 from fotsm.controllers.anti_windup import AntiWindup
 from fotsm.controllers.derivative import DerivativeEstimator
-from fotsm.controllers.fields import anti_windup, derivative, initial_weights, manifold, network, number, sample_period
+from fotsm.controllers.discretization import is_implicit
+from fotsm.controllers.fields import (
+    anti_windup,
+    derivative,
+    discretization,
+    initial_weights,
+    manifold,
+    network,
+    nominal_b,
+    number,
+    sample_period,
+)
 from fotsm.controllers.paper.adaptive import (
     P_CHI,
     P_FILTER,
@@ -31,10 +54,11 @@ from fotsm.controllers.paper.adaptive import (
     anti_windup_on,
     finish_sample,
     limited_output,
+    switching_term,
 )
+from fotsm.errors import ConfigurationError
 from fotsm.kernels.jit import kernel
 from fotsm.kernels.status import NONFINITE_INPUT
-from fotsm.kernels.switching import sgn
 from fotsm.manifold.surface import FOTSMManifold
 from fotsm.networks.rbf import RBFNetwork
 
@@ -45,7 +69,7 @@ def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     if not all_finite(z):
         return NONFINITE_INPUT
     s, _terms, output = adaptive_fotsm_update(z, params, state, work)
-    tau = -params[P_GAIN] * sgn(s) - output / params[P_CHI]  # Eq. (28)
+    tau = -params[P_GAIN] * switching_term(s, params, state) - output / params[P_CHI]  # Eq. (28)
     a = params[P_FILTER]
     previous = state[S_INTEGRAL]
     state[S_INTEGRAL] = a * previous + (1.0 - a) * tau  # Eq. (23)
@@ -54,6 +78,24 @@ def model_free_law(t, z, params, state, work, u, log):  # type: ignore[no-untype
     else:
         u[0] = state[S_INTEGRAL]
     return finish_sample(s, output, params, state, u, log)
+
+
+def model_free_switching_step(discretization: str, nominal_b: float | None, *, chi: float, Ts: float, k_eta: float) -> float:
+    """h = b^(1 - e^{-chi Ts})(k + eta) of the implicit sign (0.0 explicit); `nominal_b` is
+    required for "implicit" and refused for "explicit"."""
+    if not is_implicit(discretization):
+        if nominal_b is not None:
+            raise ConfigurationError(
+                "nominal_b is used only by discretization = 'implicit' (the explicit law needs no model); "
+                f"got nominal_b = {nominal_b!r}"
+            )
+        return 0.0
+    if nominal_b is None:
+        raise ConfigurationError(
+            "discretization = 'implicit' of the model-free law needs nominal_b, a nominal input gain b > 0 (an "
+            "upper bound on b never overshoots): s moves by b (1 - e^(-chi Ts)) (k + eta) zeta over one sample"
+        )
+    return positive("nominal_b", nominal_b) * -np.expm1(-positive("chi", chi) * positive("Ts", Ts)) * positive("k_eta", k_eta)
 
 
 @dataclass(frozen=True)
@@ -72,6 +114,8 @@ class ModelFreeDesign(PaperLawDesign):
     anti_windup: AntiWindup | None = anti_windup(
         "the actuator's limits, with the filter state u of Eq. (23) kept from winding up against them"
     )
+    discretization: str = discretization()
+    nominal_b: float | None = nominal_b()
 
 
 class ModelFreeController(AdaptiveFOTSMController[ModelFreeDesign]):
@@ -79,11 +123,17 @@ class ModelFreeController(AdaptiveFOTSMController[ModelFreeDesign]):
     parameters are the fields of `ModelFreeDesign`: the `manifold` (Eq. 2), the `network`
     (Eq. 5), the gains `k_eta`, `gamma` and `chi`, the `derivative` estimator of x_n'
     (`BackwardDifference`, `FilteredDifference` or `LevantDifferentiator`), `initial_u`,
-    `initial_weights` and `anti_windup` (an `AntiWindup`: the output is then limited). It needs
-    neither f nor b.
+    `initial_weights`, `anti_windup` (an `AntiWindup`: the output is then limited), and the
+    `discretization` of the sign of Eq. (28) (implicit needs `nominal_b`, a nominal input gain
+    b > 0). It needs neither f nor b (explicit).
     """
 
     design_type = ModelFreeDesign
     needs = ()
     law = staticmethod(model_free_law)
     integral = ("initial_u", "u_filter")
+
+    def _switching_step(self, design: ModelFreeDesign) -> float:
+        return model_free_switching_step(
+            design.discretization, design.nominal_b, chi=design.chi, Ts=design.Ts, k_eta=design.k_eta
+        )
