@@ -172,12 +172,6 @@ def read_json_object(path: str | os.PathLike[str]) -> dict[str, Any] | None:
     return value if isinstance(value, dict) else None
 
 
-def text_file_copy(source: str | os.PathLike[str], target: str | os.PathLike[str]) -> None:
-    """Write the text of `source` to `target` atomically, ending with a newline."""
-    text = Path(source).read_text(encoding="utf-8")
-    write_text(target, text if text.endswith("\n") else text + "\n")
-
-
 def _umask() -> int:
     current = os.umask(0)
     os.umask(current)

@@ -1798,17 +1798,6 @@ def same_number(a: Number, b: Number) -> bool:
     return a == b
 
 
-def static_offset(data: Expr) -> int | None:
-    """The offset of a view's data from a variable, when it is a sum of literals (p + 3 + 2)."""
-    offset = 0
-    while isinstance(data, Bin) and data.op == "+" and isinstance(data.right, Lit) and data.right.text.lstrip("-").isdigit():
-        offset += int(data.right.text)
-        data = data.left
-    if isinstance(data, Bin) and data.op == "+":
-        return None
-    return offset if isinstance(data, Var) else None
-
-
 def offset_of(data: Expr, offset: Expr) -> Expr:
     if isinstance(offset, Lit) and offset.text == "0":
         return data
